@@ -1,0 +1,107 @@
+"""Input checks shared by the public functions (validation at the door)."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import (
+    EmptyDataError,
+    MatrixPropertyError,
+    NonFiniteError,
+    ShapeError,
+    ZeroFrequencyError,
+)
+
+
+def finite_array(name: str, value, ndim: int | None = None, dtype=None) -> np.ndarray:
+    """Return ``value`` as an array, refusing NaN/Inf, wrong rank and emptiness."""
+    try:
+        arr = np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{name}: cannot be read as a numeric array ({exc})") from None
+    if arr.dtype == object or not (
+        np.issubdtype(arr.dtype, np.number) or arr.dtype == bool
+    ):
+        raise ShapeError(f"{name}: expected a numeric array, got dtype {arr.dtype}")
+    if ndim is not None and arr.ndim != ndim:
+        raise ShapeError(f"{name}: expected a {ndim}-D array, got shape {arr.shape}")
+    if arr.size == 0:
+        raise EmptyDataError(f"{name}: is empty (shape {arr.shape}); it must hold data")
+    check_finite(name, arr)
+    return arr
+
+
+def check_finite(name: str, arr: np.ndarray) -> None:
+    """Raise :class:`NonFiniteError` naming where the first bad value is."""
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        where = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise NonFiniteError(
+            f"{name}: holds {int(bad.sum())} NaN or infinite value(s), the first at "
+            f"index {where}; remove or interpolate those lines before identification"
+        )
+
+
+def system_matrix(
+    name: str,
+    value,
+    n: int | None = None,
+    symmetric: bool = True,
+    real: bool = True,
+    allow_sparse: bool = False,
+    rtol: float = 1e-8,
+):
+    """Validate a model matrix: square, of order ``n``, finite, (real,) symmetric.
+
+    Sparse input is kept sparse when ``allow_sparse``; otherwise it is refused.
+    """
+    if sp.issparse(value):
+        if not allow_sparse:
+            raise MatrixPropertyError(f"{name}: sparse matrices are not accepted here; pass a dense array")
+        mat = sp.csr_array(value)
+        data = mat.data
+    else:
+        mat = finite_array(name, value, ndim=2)
+        data = mat
+    rows, cols = mat.shape
+    if rows != cols:
+        raise MatrixPropertyError(f"{name}: must be square, got shape {mat.shape}")
+    if n is not None and rows != n:
+        raise ShapeError(
+            f"{name}: has order {rows} but the data has R = {n} coordinates; "
+            f"expected shape ({n}, {n})"
+        )
+    if sp.issparse(mat):
+        check_finite(name, data)
+    if real and np.iscomplexobj(data):
+        if np.any(data.imag != 0):
+            raise MatrixPropertyError(f"{name}: must be real, got complex entries")
+        mat = mat.real
+    if symmetric:
+        asym = abs(mat - mat.T)
+        scale = abs(mat).max()
+        worst = (asym.max() if asym.nnz else 0.0) if sp.issparse(asym) else asym.max()
+        if worst > rtol * max(scale, np.finfo(float).tiny):
+            raise MatrixPropertyError(
+                f"{name}: must be symmetric; max |{name} - {name}.T| = {worst:.3g} "
+                f"against max |{name}| = {scale:.3g}"
+            )
+    return mat
+
+
+def frequencies(name: str, value, n: int | None = None, nonzero: bool = False) -> np.ndarray:
+    """Validate angular frequencies (rad/s): 1-D, finite, real, optionally non-zero."""
+    w = finite_array(name, value, ndim=1)
+    if np.iscomplexobj(w):
+        raise ShapeError(f"{name}: angular frequencies must be real (rad/s), got complex values")
+    w = w.astype(float, copy=False)
+    if n is not None and w.shape[0] != n:
+        raise ShapeError(f"{name}: has {w.shape[0]} entries but {n} are expected (one per column)")
+    if nonzero and np.any(w == 0):
+        idx = np.flatnonzero(w == 0)
+        raise ZeroFrequencyError(
+            f"{name}: is 0 rad/s at {idx.size} column(s) (first: {int(idx[0])}), but this "
+            "equation divides by omega; drop the 0 Hz line first"
+        )
+    return w

@@ -1,0 +1,442 @@
+"""Orthonormal spectral basis of forced responses, X = A φ (Eqs. 7–13, 18)."""
+
+from __future__ import annotations
+
+from functools import cached_property
+from math import comb, log
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from ._validate import finite_array
+from .errors import EmptyDataError, RedundantCoordinateError, ShapeError, SpecbasisError
+
+__all__ = ["SpectralBasis", "spectral_basis", "estimate_noise_level"]
+
+#: A basis function counts as dynamical when its Gram–Schmidt residual exceeds
+#: this many times the relative noise level (see :func:`spectral_basis`).
+RANK_THRESHOLD = 3.0
+
+#: Order of the finite differences along frequency used to estimate noise.
+NOISE_DIFF_ORDER = 6
+
+# Columns per block when streaming products over N: keeps temporaries to a
+# few MB however large N is, while each block is still a large BLAS-3 call.
+_BLOCK = 8192
+
+# Difference windows used by the noise estimate (subsampled beyond this).
+_NOISE_WINDOWS = 2**18
+
+# Above this condition number of the row-normalised A the semi-normal
+# equations (error ~ cond² eps) give way to the explicit Q (error ~ cond eps).
+_SNE_MAX_COND = 1e3
+
+
+def _singular_tol(R: int, N: int) -> float:
+    """Relative residual below which a row is a combination of earlier rows to
+    working precision (the LAPACK/NumPy rank convention, times 10)."""
+    return 10.0 * max(R, N) * np.finfo(float).eps
+
+
+def _row_norms(X: np.ndarray) -> np.ndarray:
+    # einsum over the real and imaginary views avoids an (R, N) temporary.
+    return np.sqrt(
+        np.einsum("ij,ij->i", X.real, X.real) + np.einsum("ij,ij->i", X.imag, X.imag)
+    )
+
+
+def estimate_noise_level(X, load_case=None, order: int = NOISE_DIFF_ORDER) -> float:
+    """Estimate the relative rms measurement noise of forced-response rows.
+
+    Parameters
+    ----------
+    X : array_like, complex, shape (R, N)
+        Responses, columns being frequency lines in ascending order within
+        each load case (the layout of :meth:`ResponseData.from_frf`).
+    load_case : array_like of int, shape (N,), optional
+        Load case of each column; difference windows never straddle two
+        load cases. Default: one load case.
+    order : int
+        Order ``k`` of the finite differences along frequency.
+
+    Returns
+    -------
+    float
+        Estimated relative rms error ``|δx| / |x|`` of one value.
+
+    Notes
+    -----
+    Structural FRFs are smooth functions of frequency between lines, noise
+    is not. The ``k``-th difference ``d_f = Σ_j (-1)^j C(k, j) x_{f+j}``
+    cancels a polynomial trend of degree ``k - 1``, so it is left with the
+    noise, whose variance is ``σ² Σ_j C(k, j)² |x_{f+j}|²`` for the
+    multiplicative model of the paper. The ratio
+    ``ρ_f² = |d_f|² / Σ_j C(k, j)² |x_{f+j}|²`` then has mean ``σ²`` and,
+    for circular noise, median ``σ² ln 2``; the median over all rows and
+    windows is used so that the few windows on a sharp resonance, where the
+    trend does not cancel, do not bias it. On the paper's example (uniform
+    noise, 100 lines) the estimate is about 15 % above the true rms (the
+    uniform law is lighter-tailed than the Gaussian); on noise-free data it
+    returns the small residue of the smooth trend (about 1e-5 there).
+    """
+    X = finite_array("X", X, ndim=2)
+    R, N = X.shape
+    if order < 1:
+        raise SpecbasisError(f"order: must be a positive integer, got {order}")
+    c = np.array([(-1) ** j * comb(order, j) for j in range(order + 1)], dtype=float)
+    n_win = N - order
+    starts = np.arange(max(n_win, 0))
+    if load_case is not None:
+        lc = np.asarray(load_case)
+        if lc.shape != (N,):
+            raise ShapeError(f"load_case: expected shape ({N},), got {lc.shape}")
+        starts = starts[lc[:n_win] == lc[order:]]
+    if starts.size < 8:
+        raise EmptyDataError(
+            f"X: only {starts.size} windows of {order + 1} consecutive frequency lines; "
+            "too few to estimate the noise level, pass noise=... explicitly"
+        )
+    # A few hundred thousand windows fix the median to well under 1 %; taking
+    # evenly spaced ones keeps the cost independent of the size of X.
+    starts = starts[:: max(1, R * starts.size // _NOISE_WINDOWS)]
+    d = np.zeros((R, starts.size), dtype=complex)
+    s2 = np.zeros((R, starts.size))
+    for j, cj in enumerate(c):
+        seg = X[:, starts + j]
+        d += cj * seg
+        s2 += cj**2 * (seg.real**2 + seg.imag**2)
+    ok = s2 > 0
+    rho2 = (d.real**2 + d.imag**2)[ok] / s2[ok]
+    if rho2.size == 0:
+        raise EmptyDataError("X: all values are zero; nothing to estimate a noise level from")
+    return float(np.sqrt(np.median(rho2) / log(2.0)))
+
+
+class SpectralBasis:
+    """The spectral basis decomposition ``X = A φ`` of Eq. (7).
+
+    Built by :func:`spectral_basis`; not meant to be constructed directly.
+
+    Attributes
+    ----------
+    A : ndarray, complex, shape (R, R)
+        Lower-triangular transformation matrix with real, non-negative
+        diagonal (Eq. 18: ``A = X φ^H``).
+    residuals : ndarray, float, shape (R,)
+        ``|A_ii| / ||x_i||``: the norm of row ``i`` of ``X`` left after
+        removing its projection on the rows before it, relative to the
+        row's norm — the Gram–Schmidt residual, in coordinate order. 1 for
+        a row orthogonal to all earlier ones, 0 for a linear combination.
+    noise : float
+        Relative rms noise level used for the rank criterion.
+    noise_estimated : bool
+        True when ``noise`` was estimated from the data.
+    threshold : float
+        Residual above which a basis function is dynamical.
+    dynamical : ndarray of bool, shape (R,)
+        Whether basis function ``i`` (row ``i`` of ``φ``) carries dynamics.
+    rank : int
+        Dynamical rank: the number of dynamical basis functions.
+    redundant : tuple of int
+        Coordinates whose new information is at or below the noise floor.
+    singular : tuple of int
+        Coordinates that are linear combinations of earlier ones to working
+        precision (A singular); a subset of ``redundant``.
+    """
+
+    def __init__(self, X, reflectors, tau, signs, A, row_norms, noise, noise_estimated):
+        self._X = X
+        self._reflectors = reflectors
+        self._tau = tau
+        self._signs = signs
+        self.A = A
+        self.row_norms = row_norms
+        R, N = X.shape
+        with np.errstate(invalid="ignore", divide="ignore"):
+            self.residuals = np.where(row_norms > 0, np.abs(np.diag(A).real) / row_norms, 0.0)
+        self.noise = float(noise)
+        self.noise_estimated = bool(noise_estimated)
+        tol = _singular_tol(R, N)
+        self.threshold = max(RANK_THRESHOLD * self.noise, tol)
+        self.dynamical = self.residuals > self.threshold
+        self.rank = int(self.dynamical.sum())
+        self.redundant = tuple(int(i) for i in np.flatnonzero(~self.dynamical))
+        self.singular = tuple(int(i) for i in np.flatnonzero(self.residuals <= tol))
+
+    @property
+    def R(self) -> int:
+        return self._X.shape[0]
+
+    @property
+    def N(self) -> int:
+        return self._X.shape[1]
+
+    @cached_property
+    def _Q(self) -> np.ndarray:
+        """Explicit ``Q`` of ``X^H = Q A^H`` (N, R), so that ``φ = Q^H``."""
+        q, _, info = sla.lapack.zungqr(self._reflectors, self._tau)
+        if info != 0:  # pragma: no cover - LAPACK argument errors only
+            raise RuntimeError(f"zungqr failed with info={info}")
+        # Same sign flip that made diag(A) non-negative in spectral_basis.
+        q *= self._signs
+        return q
+
+    @property
+    def phi(self) -> np.ndarray:
+        """Orthonormal spectral basis ``φ`` (R, N), ``φ φ^H = I`` (Eq. 8)."""
+        return self._phi
+
+    @cached_property
+    def _phi(self) -> np.ndarray:
+        return np.ascontiguousarray(self._Q.conj().T)
+
+    @cached_property
+    def _well_conditioned(self) -> bool:
+        if self.singular:
+            return False
+        scaled = self.A / self.row_norms[:, None]
+        return bool(np.linalg.cond(scaled) <= _SNE_MAX_COND)
+
+    def pinv(self) -> np.ndarray:
+        """The unique right pseudoinverse ``X⁺ = φ^H A⁻¹`` of Eq. (9), shape (N, R).
+
+        Raises
+        ------
+        RedundantCoordinateError
+            When ``A`` is singular to working precision.
+        """
+        self.require_nonsingular()
+        # X⁺ = Q A⁻¹  ⇔  A^T X⁺^T = Q^T (a triangular solve, never an inverse).
+        return sla.solve_triangular(self.A, self._Q.T, lower=True, trans="T").T
+
+    def apply_pinv(self, Y, weights=None) -> np.ndarray:
+        """``(Y · diag(weights)) X⁺`` without forming ``X⁺`` or an N×N matrix.
+
+        Parameters
+        ----------
+        Y : ndarray or sparse matrix, shape (m, N)
+            Matrix multiplying the pseudoinverse from the left.
+        weights : ndarray, shape (N,), optional
+            Column scaling (e.g. ``omega**2`` for ``X Ω²``), broadcast.
+
+        Returns
+        -------
+        ndarray, complex, shape (m, R)
+
+        Notes
+        -----
+        Because ``φ = A⁻¹ X``, ``X⁺ = φ^H A⁻¹ = X^H A^{-H} A⁻¹``, so the
+        product is ``(Y W X^H) A^{-H} A⁻¹``: one streamed matrix product
+        over the columns and two triangular solves with the ``A`` of the
+        QR factorisation (the semi-normal equations, error ~ cond(A)² ε).
+        When the row-normalised ``A`` has condition above 1e3 the explicit
+        ``Q`` of the factorisation is used instead, ``(Y W Q) A⁻¹`` (error
+        ~ cond(A) ε); both are Eq. (9) exactly in exact arithmetic.
+        """
+        self.require_nonsingular()
+        if self._well_conditioned:
+            P = _stream_product(Y, weights, self._X, conj=True)
+            Y1 = sla.solve_triangular(self.A, P.conj().T, lower=True).conj().T
+        else:
+            Y1 = _stream_product(Y, weights, self._Q.T, conj=False)
+        return sla.solve_triangular(self.A, Y1.T, lower=True, trans="T").T
+
+    def require_nonsingular(self) -> None:
+        """Raise :class:`RedundantCoordinateError` when ``A`` is singular."""
+        if self.singular:
+            raise RedundantCoordinateError(
+                f"X: the responses at coordinate(s) {list(self.singular)} are linear "
+                "combinations of earlier coordinates to working precision (Gram–Schmidt "
+                f"residual(s) {np.array2string(self.residuals[list(self.singular)], precision=2)}"
+                "), so A of Eq. (7) is singular and no unique pseudoinverse exists; "
+                "remove those coordinates or choose others",
+                self.singular,
+            )
+
+    def moore_penrose_errors(self) -> np.ndarray:
+        """Relative residuals of the four Moore–Penrose conditions, Eqs. (10)–(13).
+
+        Returns
+        -------
+        ndarray, shape (4,)
+            ``‖X⁺XX⁺ − X⁺‖/‖X⁺‖``, ``‖XX⁺X − X‖/‖X‖``,
+            ``‖(XX⁺)^H − XX⁺‖/‖XX⁺‖``, ``‖(X⁺X)^H − X⁺X‖/‖X⁺X‖``
+            (Frobenius norms).
+
+        Notes
+        -----
+        ``X⁺X`` is N×N. It is never stored: for N ≤ 8192 the residual of
+        Eq. (13) is computed exactly in row blocks (cost O(N² R)); above,
+        it is estimated from 32 Gaussian probe vectors ``z`` through
+        ``‖E‖_F² = E‖E z‖²`` (a seeded estimate within about ±30 %).
+        """
+        X = self._X
+        Xp = self.pinv()
+        XXp = X @ Xp  # (R, R)
+        fro = np.linalg.norm
+        e1 = fro(Xp @ XXp - Xp) / fro(Xp)
+        e2 = fro(XXp @ X - X) / fro(X)
+        e3 = fro(XXp.conj().T - XXp) / fro(XXp)
+        N = X.shape[1]
+        if N <= 8192:
+            num = den = 0.0
+            for c0 in range(0, N, 1024):
+                rows = Xp[c0 : c0 + 1024] @ X  # rows of P = X⁺X
+                cols = (X[:, c0 : c0 + 1024].conj().T @ Xp.conj().T)  # rows of P^H
+                num += fro(cols - rows) ** 2
+                den += fro(rows) ** 2
+            e4 = np.sqrt(num / den)
+        else:
+            rng = np.random.default_rng(0)
+            Z = rng.standard_normal((N, 32)) + 1j * rng.standard_normal((N, 32))
+            PZ = Xp @ (X @ Z)
+            PHZ = X.conj().T @ (Xp.conj().T @ Z)
+            e4 = fro(PHZ - PZ) / fro(PZ)
+        return np.array([e1, e2, e3, e4])
+
+    def __repr__(self) -> str:
+        return (
+            f"SpectralBasis(R={self.R}, N={self.N}, rank={self.rank}, "
+            f"redundant={list(self.redundant)}, noise={self.noise:.3g}"
+            f"{' (estimated)' if self.noise_estimated else ''})"
+        )
+
+
+def _stream_product(Y, weights, V, conj: bool) -> np.ndarray:
+    """``(Y · diag(w)) V^H`` (conj) or ``(Y · diag(w)) V^T``, V of shape (R, N).
+
+    Streams over column blocks so no (m, N) temporary is made; a sparse ``Y``
+    (forces with one unit entry per column) is multiplied sparsely.
+    """
+    N = V.shape[1]
+    if sp.issparse(Y):
+        return _sparse_product(sp.coo_array(Y), weights, V, conj)
+    out = np.zeros((Y.shape[0], V.shape[0]), dtype=np.result_type(Y, V))
+    for c0 in range(0, N, _BLOCK):
+        blk = slice(c0, c0 + _BLOCK)
+        Yb = Y[:, blk] if weights is None else Y[:, blk] * weights[blk]
+        Vb = V[:, blk]
+        out += Yb @ (Vb.conj().T if conj else Vb.T)
+    return out
+
+
+def _sparse_product(S, weights, V, conj: bool) -> np.ndarray:
+    """``_stream_product`` for a sparse ``S``: one matrix–vector product per row
+    of ``S`` over the columns it touches, O(nnz · R) with no copy of ``V``
+    when those columns are contiguous (one load case of FRF data)."""
+    vals = S.data if weights is None else S.data * weights[S.col]
+    out = np.zeros((S.shape[0], V.shape[0]), dtype=np.result_type(vals, V))
+    for r in np.unique(S.row):
+        sel = S.row == r
+        cols, v = S.col[sel], vals[sel]
+        if cols.size and cols[-1] - cols[0] + 1 == cols.size and np.all(np.diff(cols) == 1):
+            cols = slice(cols[0], cols[-1] + 1)
+        Vr = V[:, cols]
+        out[r] = (Vr @ v.conj()).conj() if conj else Vr @ v
+    return out
+
+
+def spectral_basis(X, noise: float | None = None, load_case=None) -> SpectralBasis:
+    """Orthonormal spectral basis of forced responses, ``X = A φ`` (Eq. 7).
+
+    Parameters
+    ----------
+    X : array_like, complex, shape (R, N)
+        Forced responses: one row per coordinate, one column per
+        (frequency line, load case). Rows are orthogonalised in this
+        (coordinate) order, as the paper's Gram–Schmidt procedure does.
+    noise : float, optional
+        Relative rms measurement noise ``|δx| / |x|`` of one value (0.05
+        for 5 %). The paper's model with errors up to ±5 % in the real and
+        imaginary part (:func:`specbasis.add_noise` with level 0.05) has rms
+        0.05·√(2/3) ≈ 0.041, so passing its bound 0.05 is slightly
+        conservative. ``None`` (default): estimated from the data with
+        :func:`estimate_noise_level`. ``0``: noise-free data; only
+        round-off counts.
+    load_case : array_like of int, shape (N,), optional
+        Load case of each column, used only by the noise estimate.
+
+    Returns
+    -------
+    SpectralBasis
+        With ``A`` (R, R) lower triangular, ``phi`` (R, N) orthonormal rows,
+        ``residuals``, ``rank``, ``redundant``, ``pinv()`` and
+        ``moore_penrose_errors()``.
+
+    Raises
+    ------
+    ShapeError, NonFiniteError, EmptyDataError
+        ``X`` not 2-D, NaN/Inf, empty, or fewer columns than rows (no right
+        pseudoinverse exists then).
+    SpecbasisError
+        ``noise`` negative or not finite.
+
+    Notes
+    -----
+    **Computation.** Gram–Schmidt over the rows of ``X`` is the QR
+    factorisation ``X^H = Q A^H`` (LAPACK ``zgeqrf``, Householder, in place
+    on one copy of ``X``): ``A`` is lower triangular and ``φ = Q^H`` has
+    orthonormal rows. Signs are fixed so that ``diag(A) ≥ 0``, which makes
+    the decomposition unique (Eq. 18, ``A = X φ^H``). ``φ`` is formed only
+    when asked for.
+
+    **Dynamical rank.** The residual ``r_i = |A_ii| / ||x_i||`` of
+    coordinate ``i`` is the relative size of the part of its response not
+    explained by earlier coordinates; basis function ``i`` is that part,
+    normalised. If it is noise only, ``r_i`` is about the relative noise
+    level ``ε`` and ``φ_i`` looks like noise against frequency; if it holds
+    a structural term of Eq. (17) above the noise, ``r_i`` is larger and
+    ``φ_i`` shows the resonances. Basis function ``i`` is counted as
+    *dynamical* when ``r_i > 3 ε`` (and above ``10 max(R, N) eps`` to work
+    with noise-free data); the dynamical rank is the number of such
+    functions. This is the quantitative form of the paper's visual
+    criterion of Fig. 3, where a plotted basis function is judged to show
+    "the dynamical characteristics associated with the displacement
+    mobilities" or to be "due to nondynamical information". On the paper's
+    example (5 % noise, 100 lines in 0.1–3.0 rad/s) over 2,000 noise
+    realisations, the largest noise-only residual was 2.2 ε̂ and the
+    weakest dynamical one 9 ε̂ (ε̂ the estimated level), so the factor 3
+    separates them with margin on both sides; it gives rank 2 as the
+    paper does. The numerical rank (6 there) is not the dynamical rank.
+
+    A coordinate whose basis function is not dynamical is *redundant*
+    (its response is a linear combination of earlier ones up to noise);
+    one whose residual is at round-off level makes ``A`` singular
+    (:attr:`SpectralBasis.singular`), and the pseudoinverse does not exist.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from specbasis import spectral_basis
+    >>> w = np.linspace(0.5, 2.0, 200)
+    >>> X = np.vstack([1 / (1 - w**2 + 0.1j), 1 / (2 - w**2 + 0.1j)])
+    >>> X = np.vstack([X, X[0] + 2 * X[1]])  # a redundant third sensor
+    >>> b = spectral_basis(X, noise=0)
+    >>> b.rank, b.redundant
+    (2, (2,))
+    """
+    X = finite_array("X", X, ndim=2)
+    R, N = X.shape
+    if N < R:
+        raise ShapeError(
+            f"X: has {R} coordinates (rows) but only {N} columns; a right pseudoinverse "
+            "needs at least as many frequency lines × load cases as coordinates"
+        )
+    if noise is None:
+        level, estimated = estimate_noise_level(X, load_case), True
+    else:
+        if not np.isfinite(noise) or noise < 0:
+            raise SpecbasisError(f"noise: must be a finite relative level >= 0, got {noise!r}")
+        level, estimated = float(noise), False
+    X = np.asarray(X, dtype=complex)
+    # X^H as an F-ordered (N, R) array is the conjugate of X's memory, one copy
+    # that LAPACK then overwrites with the Householder reflectors.
+    XH = X.conj().T
+    if not XH.flags.f_contiguous:
+        XH = np.asfortranarray(XH)
+    (reflectors, tau), Rq = sla.qr(XH, overwrite_a=True, mode="raw", check_finite=False)
+    d = np.diag(Rq).real
+    signs = np.where(d < 0, -1.0, 1.0)
+    A = Rq.conj().T * signs  # column i of A times s_i, row i of φ times s_i
+    return SpectralBasis(X, reflectors, tau, signs, A, _row_norms(X), level, estimated)

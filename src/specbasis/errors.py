@@ -1,0 +1,74 @@
+"""Exceptions and warnings raised by specbasis.
+
+Every error about bad input is a :class:`SpecbasisError`, which is also a
+:class:`ValueError`, so ``except ValueError`` keeps working for callers that do
+not know this package. Messages name the argument, what was wrong and what is
+expected.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+__all__ = [
+    "EmptyDataError",
+    "MatrixPropertyError",
+    "NonFiniteError",
+    "NonUniqueWarning",
+    "RedundantCoordinateError",
+    "ShapeError",
+    "SpecbasisError",
+    "ZeroFrequencyError",
+]
+
+
+class SpecbasisError(ValueError):
+    """Base class of every input or feasibility error raised by specbasis."""
+
+
+class ShapeError(SpecbasisError):
+    """An array has the wrong number of dimensions or mismatching sizes."""
+
+
+class NonFiniteError(SpecbasisError):
+    """An array holds NaN or infinite values."""
+
+
+class EmptyDataError(SpecbasisError):
+    """An array that must hold data has no rows, columns or frequency lines."""
+
+
+class MatrixPropertyError(SpecbasisError):
+    """A system matrix is not square, not symmetric or not real where required."""
+
+
+class ZeroFrequencyError(SpecbasisError):
+    """A frequency line is zero where the equation divides by omega."""
+
+
+class RedundantCoordinateError(SpecbasisError):
+    """The response matrix is singular to working precision.
+
+    Raised when the rows of ``X`` at some coordinates are linear combinations
+    of the rows before them, so the spectral basis transformation ``A`` of
+    Eq. (7) is singular and no pseudoinverse of Eq. (9) exists.
+
+    Attributes
+    ----------
+    coordinates : tuple of int
+        Zero-based indices of the redundant coordinates (rows of ``X``).
+    """
+
+    def __init__(self, message: str, coordinates: Sequence[int] = ()):
+        super().__init__(message)
+        self.coordinates = tuple(int(c) for c in coordinates)
+
+
+class NonUniqueWarning(UserWarning):
+    """A result exists but is not unique to the structure.
+
+    Issued when the dynamical rank of the data is below the model order
+    ``R``: the extra basis functions come from noise, so another data set
+    would give another model that fits its data as well (paper, Eq. 19 and
+    the discussion of Fig. 3).
+    """

@@ -1,0 +1,411 @@
+"""Linear structural dynamic models: mass, stiffness and damping matrices.
+
+A :class:`System` holds the matrices of the equations of motion of the paper,
+Eqs. (3)/(4),
+
+.. math::
+
+    (-\\omega^2 M + i\\omega C + K + iD)\\, x = f,
+
+and computes what the identification routines need from a known model: the
+receptance FRF (by solving, never inverting, the impedance), the undamped
+natural frequencies and the mass-normalised mode shapes.
+
+Conventions: angular frequency ``omega`` in rad/s; receptance is
+displacement per unit force; FRF arrays are complex with the frequency axis
+first, shape ``(n_freq, n_out, n_in)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ._validate import frequencies, system_matrix
+from .errors import MatrixPropertyError, ShapeError, SpecbasisError
+
+__all__ = ["System"]
+
+_FRF_METHODS = ("auto", "exact")
+
+# Largest sparse order densified for the eigenproblem: a dense (2000, 2000) eigh takes about a
+# second and 64 MB; beyond that a band-limited sparse eigensolver is the right tool.
+_MAX_DENSE_EIG = 2000
+
+# A generalized eigenvalue below -_NEG_EIG_RTOL * max|lambda| cannot be a rounded rigid-body
+# mode: K is then indefinite and the model has no real undamped natural frequencies.
+_NEG_EIG_RTOL = 1e-6
+
+
+class System:
+    """Linear structural dynamic model ``(M, C, K, D)``.
+
+    Parameters
+    ----------
+    M : array_like or scipy.sparse matrix, shape (n, n)
+        Mass matrix, real symmetric.
+    K : array_like or scipy.sparse matrix, shape (n, n)
+        Stiffness matrix, real symmetric.
+    C : array_like or scipy.sparse matrix, shape (n, n), optional
+        Viscous damping matrix (force per velocity), real symmetric.
+    D : array_like or scipy.sparse matrix, shape (n, n), optional
+        Hysteretic (structural) damping matrix (force per displacement, acting
+        in quadrature), real symmetric. ``C`` and ``D`` may both be given.
+    retained : sequence of int, length n, optional
+        For a condensed model: the zero-based indices, in a larger model, of
+        the coordinates this model keeps (one per coordinate, all distinct).
+        Only stored.
+
+    Attributes
+    ----------
+    M, K : numpy.ndarray or scipy.sparse.csr_array, shape (n, n)
+        Mass and stiffness matrices (float).
+    C, D : numpy.ndarray or scipy.sparse.csr_array, shape (n, n), or None
+        Viscous and hysteretic damping; None when absent.
+    retained : tuple of int or None
+        Coordinates of the larger model kept by a condensed model.
+
+    Raises
+    ------
+    MatrixPropertyError
+        A matrix is not square, not real or not symmetric.
+    ShapeError
+        The matrices have different orders, or ``retained`` is malformed.
+    NonFiniteError
+        A matrix holds NaN or infinite values.
+
+    Notes
+    -----
+    If any matrix is sparse the whole model is stored sparse (CSR), so that
+    large finite-element models stay sparse; otherwise it is dense.
+    """
+
+    def __init__(self, M, K, C=None, D=None, retained: Sequence[int] | None = None):
+        sparse = any(sp.issparse(a) for a in (M, K, C, D) if a is not None)
+        M = system_matrix("M", M, allow_sparse=True)
+        n = M.shape[0]
+        mats = {"M": M}
+        for name, value in (("K", K), ("C", C), ("D", D)):
+            if value is None:
+                mats[name] = None
+                continue
+            mat = system_matrix(name, value, allow_sparse=True)
+            if mat.shape != M.shape:
+                raise ShapeError(
+                    f"{name}: has shape {mat.shape} but M has shape {M.shape}; every matrix "
+                    f"of a System must have the same order n = {n}"
+                )
+            mats[name] = mat
+        for name, mat in mats.items():
+            if mat is not None:
+                mats[name] = (
+                    sp.csr_array(mat, dtype=float) if sparse else np.asarray(mat, dtype=float)
+                )
+        self.M = mats["M"]
+        self.K = mats["K"]
+        self.C = mats["C"]
+        self.D = mats["D"]
+        self.retained = None if retained is None else _retained(retained, n)
+
+    @property
+    def n(self) -> int:
+        """Order of the model (number of coordinates)."""
+        return int(self.M.shape[0])
+
+    @property
+    def is_sparse(self) -> bool:
+        """True when the matrices are stored as scipy.sparse arrays."""
+        return sp.issparse(self.M)
+
+    def __repr__(self) -> str:
+        damping = [name for name in ("C", "D") if getattr(self, name) is not None]
+        parts = [f"n={self.n}", "sparse" if self.is_sparse else "dense"]
+        parts.append("damping=" + ("+".join(damping) if damping else "none"))
+        if self.retained is not None:
+            parts.append(f"retained={len(self.retained)} coordinates")
+        return f"System({', '.join(parts)})"
+
+    # ------------------------------------------------------------------ response
+
+    def impedance(self, omega) -> np.ndarray:
+        """Dynamic stiffness ``Z(omega) = K + iD + i omega C - omega^2 M``.
+
+        Parameters
+        ----------
+        omega : array_like, shape (n_freq,)
+            Angular frequencies in rad/s.
+
+        Returns
+        -------
+        Z : numpy.ndarray, complex, shape (n_freq, n, n)
+            Impedance (force per displacement) at each frequency.
+
+        Raises
+        ------
+        SpecbasisError
+            The model is sparse (a dense stack would not fit in memory for
+            large models; :meth:`frf` solves the sparse system directly).
+        """
+        if self.is_sparse:
+            raise SpecbasisError(
+                "impedance: is only built for dense models, but this System is sparse "
+                f"(n = {self.n}); use System.frf, which factorises the sparse impedance "
+                "frequency by frequency"
+            )
+        w = frequencies("omega", omega)
+        return self._dense_impedance(w)
+
+    def _dense_impedance(self, w: np.ndarray) -> np.ndarray:
+        Z = self.K[None, :, :] - (w**2)[:, None, None] * self.M[None, :, :]
+        Z = Z.astype(complex)
+        if self.D is not None:
+            Z += 1j * self.D[None, :, :]
+        if self.C is not None:
+            Z += 1j * w[:, None, None] * self.C[None, :, :]
+        return Z
+
+    def frf(self, omega, coordinates: Sequence[int] | None = None, method: str = "auto"):
+        """Receptance FRF ``H(omega) = Z(omega)^{-1}``, by solving the full system.
+
+        Parameters
+        ----------
+        omega : array_like, shape (n_freq,)
+            Angular frequencies in rad/s. A 0 rad/s line is allowed when the
+            static stiffness ``K + iD`` is nonsingular.
+        coordinates : sequence of int, length R, optional
+            Zero-based coordinates at which to return the FRF (responses and
+            unit forces both at these coordinates). Default: all ``n``.
+        method : {"auto", "exact"}
+            ``"exact"`` solves the full impedance at every line (dense: one
+            batched LU solve; sparse: a sparse LU per line). ``"auto"`` picks
+            the best available method, currently ``"exact"``.
+
+        Returns
+        -------
+        H : numpy.ndarray, complex, shape (n_freq, R, R)
+            Receptance (displacement per unit force); ``H[f, i, j]`` is the
+            response at ``coordinates[i]`` to a unit force at
+            ``coordinates[j]`` at ``omega[f]``. ``R = n`` without coordinates.
+
+        Raises
+        ------
+        ShapeError, NonFiniteError, EmptyDataError
+            ``omega`` is not a finite real 1-D array, or ``coordinates`` are
+            out of range, duplicated or not integers.
+        SpecbasisError
+            Unknown ``method``, or the impedance is singular at some
+            frequency (e.g. 0 rad/s for a model with rigid-body modes).
+
+        Notes
+        -----
+        Only the ``R`` unit-force columns ``E`` are solved for, ``Z X = E``,
+        and the rows of ``X`` at the coordinates are kept: this is the RR
+        block of ``Z^{-1}``, the dynamically condensed receptance of the
+        paper's Eqs. (25)-(32), obtained without forming ``Z_SS^{-1}``.
+        """
+        if not isinstance(method, str) or method not in _FRF_METHODS:
+            raise SpecbasisError(
+                f"method: unknown FRF method {method!r}; expected one of "
+                + ", ".join(repr(m) for m in _FRF_METHODS)
+            )
+        w = frequencies("omega", omega)
+        coords = _coordinates(coordinates, self.n)
+        if self.is_sparse:
+            return self._frf_sparse(w, coords)
+        return self._frf_dense(w, coords)
+
+    def _frf_dense(self, w: np.ndarray, coords: np.ndarray) -> np.ndarray:
+        Z = self._dense_impedance(w)
+        E = np.zeros((self.n, coords.size), dtype=complex)
+        E[coords, np.arange(coords.size)] = 1.0
+        # LU without pivot-size checks silently returns garbage for a singular static
+        # stiffness (rounding makes the zero pivot tiny, not 0), so test the 0 rad/s lines,
+        # the only ones where a damped or undamped physical model is singular in practice.
+        for f in np.flatnonzero(w == 0):
+            if np.linalg.cond(Z[f]) > 1.0 / (self.n * np.finfo(float).eps):
+                raise _singular(w, f)
+        try:
+            X = np.linalg.solve(Z, np.broadcast_to(E, (w.size, *E.shape)))
+        except np.linalg.LinAlgError:
+            raise _singular(w, _first_singular(Z)) from None
+        bad = ~np.isfinite(X).all(axis=(1, 2))
+        if bad.any():
+            raise _singular(w, int(np.flatnonzero(bad)[0]))
+        return X[:, coords, :]
+
+    def _frf_sparse(self, w: np.ndarray, coords: np.ndarray) -> np.ndarray:
+        n, R = self.n, coords.size
+        E = np.zeros((n, R), dtype=complex)
+        E[coords, np.arange(R)] = 1.0
+        static = sp.csc_array(self.K, dtype=complex)
+        if self.D is not None:
+            static = static + 1j * self.D
+        M = sp.csc_array(self.M, dtype=complex)
+        C = None if self.C is None else sp.csc_array(self.C, dtype=complex)
+        H = np.empty((w.size, R, R), dtype=complex)
+        tiny = 1e3 * np.finfo(float).eps
+        for f, wf in enumerate(w):
+            Z = static - wf**2 * M
+            if C is not None:
+                Z = Z + 1j * wf * C
+            try:
+                lu = spla.splu(sp.csc_array(Z))
+            except RuntimeError:
+                raise _singular(w, f) from None
+            # At 0 rad/s a rigid-body mode makes the static stiffness singular, but rounding
+            # leaves a pivot of noise level that splu accepts; elsewhere a physical model is
+            # singular only exactly at an undamped resonance, which splu does report.
+            if wf == 0:
+                piv = np.abs(lu.U.diagonal())
+                if piv.min() <= tiny * piv.max():
+                    raise _singular(w, f)
+            H[f] = lu.solve(E)[coords, :]
+            if not np.isfinite(H[f]).all():
+                raise _singular(w, f)
+        return H
+
+    # ------------------------------------------------------------------ modes
+
+    def _eig(self, vectors: bool):
+        if self.is_sparse:
+            if self.n > _MAX_DENSE_EIG:
+                raise SpecbasisError(
+                    f"natural_frequencies: the sparse model has n = {self.n} > "
+                    f"{_MAX_DENSE_EIG} coordinates, too many to densify; use a band-limited "
+                    "sparse eigensolver (e.g. scipy.sparse.linalg.eigsh with shift-invert) "
+                    "for the modes in the band of interest"
+                )
+            K, M = self.K.toarray(), self.M.toarray()
+        else:
+            K, M = self.K, self.M
+        try:
+            out = sla.eigh(K, M, eigvals_only=not vectors)
+        except np.linalg.LinAlgError:
+            raise MatrixPropertyError(
+                "M: must be positive definite for the undamped eigenproblem K psi = lambda M "
+                "psi, but its Cholesky factorisation failed"
+            ) from None
+        lam = out if not vectors else out[0]
+        scale = max(np.abs(lam).max(), np.finfo(float).tiny)
+        if lam.min() < -_NEG_EIG_RTOL * scale:
+            raise MatrixPropertyError(
+                f"K: must be positive semi-definite, but the eigenproblem K psi = lambda M psi "
+                f"has eigenvalue {lam.min():.3g} (largest |lambda| = {scale:.3g})"
+            )
+        # Rigid-body modes come out as rounding-level negative eigenvalues.
+        freqs = np.sqrt(np.clip(lam, 0.0, None))
+        return (freqs, out[1]) if vectors else freqs
+
+    def natural_frequencies(self) -> np.ndarray:
+        """Undamped natural frequencies, from ``K psi = lambda M psi``.
+
+        Returns
+        -------
+        omega_n : numpy.ndarray, shape (n,)
+            ``sqrt(lambda)`` in rad/s, ascending; rigid-body modes give 0.
+
+        Raises
+        ------
+        MatrixPropertyError
+            ``M`` is not positive definite or ``K`` is not positive
+            semi-definite.
+        SpecbasisError
+            The model is sparse with ``n > 2000`` (densifying it is refused).
+
+        Notes
+        -----
+        Damping is ignored. Sparse models up to order 2000 are densified.
+        """
+        return self._eig(vectors=False)
+
+    def modes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Undamped natural frequencies and mass-normalised mode shapes.
+
+        Returns
+        -------
+        omega_n : numpy.ndarray, shape (n,)
+            Natural frequencies in rad/s, ascending (as
+            :meth:`natural_frequencies`).
+        shapes : numpy.ndarray, shape (n, n)
+            Column ``r`` is the mode shape of ``omega_n[r]``, scaled so that
+            ``shapes.T @ M @ shapes = I`` and
+            ``shapes.T @ K @ shapes = diag(omega_n**2)``; the sign makes the
+            largest-magnitude entry of each column positive.
+
+        Raises
+        ------
+        MatrixPropertyError, SpecbasisError
+            As :meth:`natural_frequencies`.
+        """
+        freqs, psi = self._eig(vectors=True)
+        # eigh's signs are arbitrary; fix them so results are reproducible across LAPACKs.
+        peak = psi[np.argmax(np.abs(psi), axis=0), np.arange(psi.shape[1])]
+        return freqs, psi * np.where(peak < 0, -1.0, 1.0)
+
+
+def _coordinates(coordinates, n: int) -> np.ndarray:
+    if coordinates is None:
+        return np.arange(n)
+    arr = np.asarray(coordinates)
+    if arr.ndim != 1:
+        raise ShapeError(
+            f"coordinates: expected a 1-D sequence of coordinate indices, got shape {arr.shape}"
+        )
+    if arr.size == 0:
+        raise ShapeError("coordinates: is empty; give at least one coordinate index")
+    if arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
+        raise ShapeError(f"coordinates: must be integer indices, got dtype {arr.dtype}")
+    out = (arr < 0) | (arr >= n)
+    if out.any():
+        raise ShapeError(
+            f"coordinates: index {int(arr[out][0])} is out of range; expected indices in "
+            f"0..{n - 1} for a model of order n = {n}"
+        )
+    uniq, counts = np.unique(arr, return_counts=True)
+    if (counts > 1).any():
+        raise ShapeError(
+            f"coordinates: index {int(uniq[counts > 1][0])} is repeated; each coordinate "
+            "may appear once (a repeated coordinate makes the FRF matrix singular)"
+        )
+    return arr.astype(np.intp)
+
+
+def _retained(retained, n: int) -> tuple[int, ...]:
+    arr = np.asarray(retained)
+    if arr.ndim != 1 or arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
+        raise ShapeError(
+            f"retained: expected a 1-D sequence of integer coordinate indices, got "
+            f"shape {arr.shape} and dtype {arr.dtype}"
+        )
+    if arr.size != n:
+        raise ShapeError(
+            f"retained: has {arr.size} indices but the model has n = {n} coordinates; "
+            "expected one index of the larger model per retained coordinate"
+        )
+    if (arr < 0).any():
+        raise ShapeError(f"retained: index {int(arr[arr < 0][0])} is negative; expected >= 0")
+    if np.unique(arr).size != arr.size:
+        raise ShapeError("retained: holds repeated indices; each coordinate may be kept once")
+    return tuple(int(i) for i in arr)
+
+
+def _first_singular(Z: np.ndarray) -> int:
+    # Error path only: find which line numpy's batched solve stopped at.
+    for f in range(Z.shape[0]):
+        try:
+            np.linalg.solve(Z[f], np.eye(Z.shape[1]))
+        except np.linalg.LinAlgError:
+            return f
+    return 0
+
+
+def _singular(w: np.ndarray, f: int) -> SpecbasisError:
+    return SpecbasisError(
+        f"omega: the impedance K + iD + i omega C - omega^2 M is singular at omega[{f}] = "
+        f"{w[f]:.6g} rad/s, so the receptance does not exist there; drop that frequency "
+        "line (at 0 rad/s: the model has rigid-body modes or no static stiffness)"
+    )
