@@ -58,7 +58,9 @@ def system_matrix(
     """
     if sp.issparse(value):
         if not allow_sparse:
-            raise MatrixPropertyError(f"{name}: sparse matrices are not accepted here; pass a dense array")
+            raise MatrixPropertyError(
+                f"{name}: sparse matrices are not accepted here; pass a dense array"
+            )
         mat = sp.csr_array(value)
         data = mat.data
     else:

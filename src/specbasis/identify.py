@@ -39,10 +39,11 @@ def _basis_of(data, weighting: str, noise: float | None) -> SpectralBasis:
     basis = spectral_basis(data.X, noise=noise, load_case=data.load_case)
     basis.require_nonsingular()
     if basis.rank < data.R:
+        low = np.array2string(basis.residuals[list(basis.redundant)], precision=3)
         warnings.warn(
             f"the dynamical rank of X is {basis.rank}, below the model order R = {data.R}: "
             f"the basis functions of coordinate(s) {list(basis.redundant)} are at the noise "
-            f"level (residuals {np.array2string(basis.residuals[list(basis.redundant)], precision=3)}"
+            f"level (residuals {low}"
             f" <= threshold {basis.threshold:.3g}, noise {basis.noise:.3g}"
             f"{' estimated' if basis.noise_estimated else ''}). The identified matrix fits this "
             "data but is not unique to the structure (Eq. 19, N1 <= R < N2): use fewer "
