@@ -9,7 +9,11 @@ buffers) relative to the size of ``X``.
 Targets (issue 2): identification <= 1.5x the bare QR, >= 4x faster than the
 pinv version, peak memory < 3x the size of X.
 
-Run: ``python benchmarks/bench_identify.py [--R 200] [--N 50000] [--repeat 3]``
+The data are noise-free FRFs of a random 200-DOF model (natural frequencies
+1–100 rad/s, 2 % non-proportional damping) at all coordinates for 10 shakers,
+5,000 lines in 0.5–110 rad/s, so the estimate can be checked against the truth.
+
+Run: ``python benchmarks/bench_identify.py [--R 200] [--N 50000] [--load-cases 10]``
 """
 
 from __future__ import annotations
@@ -17,7 +21,6 @@ from __future__ import annotations
 import argparse
 import time
 import tracemalloc
-import warnings
 
 import numpy as np
 
@@ -59,24 +62,29 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--R", type=int, default=200)
     p.add_argument("--N", type=int, default=50_000)
+    p.add_argument("--load-cases", type=int, default=10)
     p.add_argument("--repeat", type=int, default=3)
     args = p.parse_args(argv)
-    R, N = args.R, args.N
-    n_freq = N // R  # one load case per coordinate: N = n_freq * R columns
+    R, N, n_in = args.R, args.N, args.load_cases
+    n_freq = N // n_in  # N = n_freq * n_in columns
     rng = np.random.default_rng(0)
     results = {}
     for model in ("hysteretic", "viscous"):
         system = random_system(R, rng=rng, damping=model, band=(1.0, 100.0))
         omega = np.linspace(0.5, 110.0, n_freq)
-        data = sb.ResponseData.from_frf(system.frf(omega), omega)
+        inputs = np.linspace(0, R - 1, n_in).astype(int)  # shakers spread over the structure
+        H = system.frf(omega, coordinates=np.arange(R))[:, :, inputs]
+        data = sb.ResponseData.from_frf(H, omega, inputs=inputs)
+        del H
         true = system.D if model == "hysteretic" else system.C
         X = data.X
-        print(f"\n{model} damping, X: {X.shape}, {X.nbytes / 2**20:.0f} MiB")
+        basis = sb.spectral_basis(X, load_case=data.load_case)
+        print(f"\n{model} damping, X: {X.shape} ({n_freq} lines x {n_in} load cases), "
+              f"{X.nbytes / 2**20:.0f} MiB; dynamical rank {basis.rank}, "
+              f"estimated noise {basis.noise:.1e}")
 
         def ours(model=model, data=data, system=system):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", sb.NonUniqueWarning)
-                return sb.identify_damping(data, system.M, system.K, model=model)
+            return sb.identify_damping(data, system.M, system.K, model=model)
 
         t_qr, _ = best_time(lambda X=X: np.linalg.qr(X.conj().T), args.repeat)
         t_ours, est = best_time(ours, args.repeat)

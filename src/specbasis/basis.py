@@ -7,7 +7,6 @@ from math import comb, log
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
 
 from ._validate import finite_array
 from .errors import EmptyDataError, RedundantCoordinateError, ShapeError, SpecbasisError
@@ -21,16 +20,23 @@ RANK_THRESHOLD = 3.0
 #: Order of the finite differences along frequency used to estimate noise.
 NOISE_DIFF_ORDER = 6
 
-# Columns per block when streaming products over N: keeps temporaries to a
-# few MB however large N is, while each block is still a large BLAS-3 call.
-_BLOCK = 8192
+# Elements per column block when streaming products over N (2**18 complex
+# values, 4 MiB): temporaries stay small however large N is, each block is
+# still a large BLAS-3 call, and it stays in cache (measured on R = 200:
+# 1,024 columns as fast as 8,192 with a tenth of the memory).
+_BLOCK_ELEMENTS = 2**18
 
 # Difference windows used by the noise estimate (subsampled beyond this).
 _NOISE_WINDOWS = 2**18
 
 # Above this condition number of the row-normalised A the semi-normal
-# equations (error ~ cond² eps) give way to the explicit Q (error ~ cond eps).
-_SNE_MAX_COND = 1e3
+# equations give way to the explicit Q, which costs one more LAPACK pass over
+# X (zungqr, slower than the factorisation itself). Their error bound is
+# cond² eps, but on consistent (noise-free) data the error measured in
+# identification stays far below it: 1e-12 to 8e-11 for cond 5e3 to 1.7e4
+# on random 12- to 200-DOF models (Q: 1e-14 to 6e-13); with noisy data
+# the noise dominates either way.
+_SNE_MAX_COND = 1e4
 
 
 def _singular_tol(R: int, N: int) -> float:
@@ -46,7 +52,9 @@ def _row_norms(X: np.ndarray) -> np.ndarray:
     )
 
 
-def estimate_noise_level(X, load_case=None, order: int = NOISE_DIFF_ORDER) -> float:
+def estimate_noise_level(
+    X, load_case=None, order: int = NOISE_DIFF_ORDER, check_finite: bool = True
+) -> float:
     """Estimate the relative rms measurement noise of forced-response rows.
 
     Parameters
@@ -55,10 +63,13 @@ def estimate_noise_level(X, load_case=None, order: int = NOISE_DIFF_ORDER) -> fl
         Responses, columns being frequency lines in ascending order within
         each load case (the layout of :meth:`ResponseData.from_frf`).
     load_case : array_like of int, shape (N,), optional
-        Load case of each column; difference windows never straddle two
-        load cases. Default: one load case.
+        Load case of each column; the columns of each load case are taken
+        in their order, and difference windows never straddle two load
+        cases. Default: one load case.
     order : int
         Order ``k`` of the finite differences along frequency.
+    check_finite : bool
+        Check ``X`` for NaN/Inf (skip only for data already checked).
 
     Returns
     -------
@@ -80,17 +91,22 @@ def estimate_noise_level(X, load_case=None, order: int = NOISE_DIFF_ORDER) -> fl
     uniform law is lighter-tailed than the Gaussian); on noise-free data it
     returns the small residue of the smooth trend (about 1e-5 there).
     """
-    X = finite_array("X", X, ndim=2)
+    X = finite_array("X", X, ndim=2) if check_finite else np.asarray(X)
     R, N = X.shape
     if order < 1:
         raise SpecbasisError(f"order: must be a positive integer, got {order}")
     c = np.array([(-1) ** j * comb(order, j) for j in range(order + 1)], dtype=float)
     n_win = N - order
+    # Columns grouped by load case, keeping their order within each, so that
+    # no window straddles two load cases however the columns are interleaved.
+    cols = np.arange(N)
     starts = np.arange(max(n_win, 0))
     if load_case is not None:
         lc = np.asarray(load_case)
         if lc.shape != (N,):
             raise ShapeError(f"load_case: expected shape ({N},), got {lc.shape}")
+        cols = np.argsort(lc, kind="stable")
+        lc = lc[cols]
         starts = starts[lc[:n_win] == lc[order:]]
     if starts.size < 8:
         raise EmptyDataError(
@@ -103,7 +119,7 @@ def estimate_noise_level(X, load_case=None, order: int = NOISE_DIFF_ORDER) -> fl
     d = np.zeros((R, starts.size), dtype=complex)
     s2 = np.zeros((R, starts.size))
     for j, cj in enumerate(c):
-        seg = X[:, starts + j]
+        seg = X[:, cols[starts + j]]
         d += cj * seg
         s2 += cj**2 * (seg.real**2 + seg.imag**2)
     ok = s2 > 0
@@ -215,10 +231,13 @@ class SpectralBasis:
 
         Parameters
         ----------
-        Y : ndarray or sparse matrix, shape (m, N)
-            Matrix multiplying the pseudoinverse from the left.
+        Y : ndarray, shape (m, N), or callable
+            Matrix multiplying the pseudoinverse from the left; or a function
+            ``Y(cols)`` returning its columns ``cols`` (a slice) as an
+            ``(m, len)`` array, so that ``Y`` is never held whole.
         weights : ndarray, shape (N,), optional
-            Column scaling (e.g. ``omega**2`` for ``X Ω²``), broadcast.
+            Column scaling (e.g. ``omega**2`` for ``X Ω²``), broadcast;
+            only with an array ``Y``.
 
         Returns
         -------
@@ -227,19 +246,32 @@ class SpectralBasis:
         Notes
         -----
         Because ``φ = A⁻¹ X``, ``X⁺ = φ^H A⁻¹ = X^H A^{-H} A⁻¹``, so the
-        product is ``(Y W X^H) A^{-H} A⁻¹``: one streamed matrix product
-        over the columns and two triangular solves with the ``A`` of the
-        QR factorisation (the semi-normal equations, error ~ cond(A)² ε).
-        When the row-normalised ``A`` has condition above 1e3 the explicit
+        product is ``(Y W X^H) A^{-H} A⁻¹``: one pass over the columns in
+        blocks and two triangular solves with the ``A`` of the QR
+        factorisation (the semi-normal equations, error ~ cond(A)² ε).
+        When the row-normalised ``A`` has condition above 1e4 the explicit
         ``Q`` of the factorisation is used instead, ``(Y W Q) A⁻¹`` (error
         ~ cond(A) ε); both are Eq. (9) exactly in exact arithmetic.
         """
         self.require_nonsingular()
+        if callable(Y):
+            if weights is not None:
+                raise SpecbasisError("weights: not accepted with a callable Y; scale inside it")
+            blocks = ((cols, Y(cols)) for cols in _column_slices(self.R, self.N))
+        else:
+            Y = np.asarray(Y)
+            if Y.ndim != 2 or Y.shape[1] != self.N:
+                raise ShapeError(f"Y: expected shape (m, {self.N}), got {Y.shape}")
+            blocks = (
+                (cols, Y[:, cols] if weights is None else Y[:, cols] * weights[cols])
+                for cols in _column_slices(self.R, self.N)
+            )
         if self._well_conditioned:
-            P = _stream_product(Y, weights, self._X, conj=True)
+            P = sum(Yb @ self._X[:, cols].conj().T for cols, Yb in blocks)
             Y1 = sla.solve_triangular(self.A, P.conj().T, lower=True).conj().T
         else:
-            Y1 = _stream_product(Y, weights, self._Q.T, conj=False)
+            Q = self._Q
+            Y1 = sum(Yb @ Q[cols] for cols, Yb in blocks)
         return sla.solve_triangular(self.A, Y1.T, lower=True, trans="T").T
 
     def require_nonsingular(self) -> None:
@@ -303,41 +335,14 @@ class SpectralBasis:
         )
 
 
-def _stream_product(Y, weights, V, conj: bool) -> np.ndarray:
-    """``(Y · diag(w)) V^H`` (conj) or ``(Y · diag(w)) V^T``, V of shape (R, N).
-
-    Streams over column blocks so no (m, N) temporary is made; a sparse ``Y``
-    (forces with one unit entry per column) is multiplied sparsely.
-    """
-    N = V.shape[1]
-    if sp.issparse(Y):
-        return _sparse_product(sp.coo_array(Y), weights, V, conj)
-    out = np.zeros((Y.shape[0], V.shape[0]), dtype=np.result_type(Y, V))
-    for c0 in range(0, N, _BLOCK):
-        blk = slice(c0, c0 + _BLOCK)
-        Yb = Y[:, blk] if weights is None else Y[:, blk] * weights[blk]
-        Vb = V[:, blk]
-        out += Yb @ (Vb.conj().T if conj else Vb.T)
-    return out
+def _column_slices(R: int, N: int):
+    step = max(256, _BLOCK_ELEMENTS // max(R, 1))
+    return [slice(c0, min(c0 + step, N)) for c0 in range(0, N, step)]
 
 
-def _sparse_product(S, weights, V, conj: bool) -> np.ndarray:
-    """``_stream_product`` for a sparse ``S``: one matrix–vector product per row
-    of ``S`` over the columns it touches, O(nnz · R) with no copy of ``V``
-    when those columns are contiguous (one load case of FRF data)."""
-    vals = S.data if weights is None else S.data * weights[S.col]
-    out = np.zeros((S.shape[0], V.shape[0]), dtype=np.result_type(vals, V))
-    for r in np.unique(S.row):
-        sel = S.row == r
-        cols, v = S.col[sel], vals[sel]
-        if cols.size and cols[-1] - cols[0] + 1 == cols.size and np.all(np.diff(cols) == 1):
-            cols = slice(cols[0], cols[-1] + 1)
-        Vr = V[:, cols]
-        out[r] = (Vr @ v.conj()).conj() if conj else Vr @ v
-    return out
-
-
-def spectral_basis(X, noise: float | None = None, load_case=None) -> SpectralBasis:
+def spectral_basis(
+    X, noise: float | None = None, load_case=None, check_finite: bool = True
+) -> SpectralBasis:
     """Orthonormal spectral basis of forced responses, ``X = A φ`` (Eq. 7).
 
     Parameters
@@ -356,6 +361,9 @@ def spectral_basis(X, noise: float | None = None, load_case=None) -> SpectralBas
         round-off counts.
     load_case : array_like of int, shape (N,), optional
         Load case of each column, used only by the noise estimate.
+    check_finite : bool
+        Check ``X`` for NaN/Inf. Skip only for data already checked (a
+        :class:`ResponseData` is checked when it is built).
 
     Returns
     -------
@@ -416,7 +424,7 @@ def spectral_basis(X, noise: float | None = None, load_case=None) -> SpectralBas
     >>> b.rank, b.redundant
     (2, (2,))
     """
-    X = finite_array("X", X, ndim=2)
+    X = finite_array("X", X, ndim=2) if check_finite else np.asarray(X)
     R, N = X.shape
     if N < R:
         raise ShapeError(
@@ -424,7 +432,7 @@ def spectral_basis(X, noise: float | None = None, load_case=None) -> SpectralBas
             "needs at least as many frequency lines × load cases as coordinates"
         )
     if noise is None:
-        level, estimated = estimate_noise_level(X, load_case), True
+        level, estimated = estimate_noise_level(X, load_case, check_finite=False), True
     else:
         if not np.isfinite(noise) or noise < 0:
             raise SpecbasisError(f"noise: must be a finite relative level >= 0, got {noise!r}")

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
 
 import numpy as np
-import scipy.sparse as sp
 
 from ._validate import check_finite, finite_array, frequencies
 from .errors import ShapeError, SpecbasisError, ZeroFrequencyError
@@ -56,7 +54,8 @@ class ResponseData:
     load_case: np.ndarray = field(default=None)
 
     def __post_init__(self):
-        X = finite_array("X", self.X, ndim=2).astype(complex, copy=False)
+        # C order: identification views each row block as interleaved (re, im) pairs.
+        X = np.ascontiguousarray(finite_array("X", self.X, ndim=2), dtype=complex)
         F = finite_array("forces", self.forces, ndim=2)
         if F.shape != X.shape:
             raise ShapeError(
@@ -89,17 +88,6 @@ class ResponseData:
     @property
     def n_load_cases(self) -> int:
         return int(np.unique(self.load_case).size)
-
-    @cached_property
-    def forces_operator(self):
-        """``forces`` as a CSR matrix when each column has at most one non-zero
-        entry (unit-force FRF data), else the dense array: products with it
-        then cost O(N R) instead of O(N R²)."""
-        F = self.forces
-        if np.count_nonzero(F, axis=0).max() <= 1:
-            rows, cols = np.nonzero(F)
-            return sp.csr_array((F[rows, cols], (rows, cols)), shape=F.shape)
-        return F
 
     @classmethod
     def from_frf(cls, H, omega, inputs=None, kind: str = "receptance") -> ResponseData:

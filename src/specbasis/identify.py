@@ -36,7 +36,7 @@ def _basis_of(data, weighting: str, noise: float | None) -> SpectralBasis:
     """Check the weighting, decompose X and report non-uniqueness."""
     if weighting not in WEIGHTINGS:
         raise SpecbasisError(f"weighting: {weighting!r} is not one of {WEIGHTINGS}")
-    basis = spectral_basis(data.X, noise=noise, load_case=data.load_case)
+    basis = spectral_basis(data.X, noise=noise, load_case=data.load_case, check_finite=False)
     basis.require_nonsingular()
     if basis.rank < data.R:
         low = np.array2string(basis.residuals[list(basis.redundant)], precision=3)
@@ -52,6 +52,37 @@ def _basis_of(data, weighting: str, noise: float | None) -> SpectralBasis:
             stacklevel=3,
         )
     return basis
+
+
+def _bracket_pinv(basis, data, force_sign, terms, power) -> np.ndarray:
+    """``[s F + Σ c_k L_k X Ω^p_k] Ω^power X⁺`` for the equations (20)–(24).
+
+    ``terms`` is a list of ``(c_k, L_k, p_k)``: a scalar, a real (R, R) model
+    matrix and a power of ω. The bracket is formed block by block of columns
+    and handed to :meth:`SpectralBasis.apply_pinv`, so it is never held
+    whole. Forming it first lets the large terms (K X against M X Ω², say)
+    cancel column by column at working precision before the pseudoinverse,
+    instead of after it where the cancellation would amplify its error.
+    """
+    X, F, w = data.X, data.forces, data.omega
+    stacked = np.vstack([L for _, L, _ in terms])  # real (n_terms·R, R)
+    R = data.R
+
+    def block(cols):
+        wb = w[cols]
+        # A real matrix times complex data is a real product on the interleaved
+        # (re, im) pairs: half the flops of a complex one, and no copies.
+        LX = (stacked @ X[:, cols].view(np.float64)).view(complex)
+        out = force_sign * F[:, cols] + 0j
+        for k, (c, _, p) in enumerate(terms):
+            term = LX[k * R : (k + 1) * R]
+            term *= c if p == 0 else c * wb**p
+            out += term
+        if power:
+            out *= wb**power
+        return out
+
+    return basis.apply_pinv(block)
 
 
 def _real_symmetric(A: np.ndarray) -> np.ndarray:
@@ -121,11 +152,13 @@ def identify_damping(
     if model == "viscous":
         require_nonzero_omega(data, "Eq. (20) (viscous damping)")
     basis = _basis_of(data, weighting, noise)
-    w, F, X = data.omega, data.forces_operator, data.X
     if model == "viscous":
-        B = basis.apply_pinv(F, 1 / w) - K @ basis.apply_pinv(X, 1 / w) + M @ basis.apply_pinv(X, w)
-        return _real_symmetric(-1j * B)
-    return _real_symmetric(-1j * (basis.apply_pinv(F) + M @ basis.apply_pinv(X, w**2) - K))
+        # Eq. (20): -i [F - K X + M X Ω²] Ω⁻¹ X⁺
+        B = _bracket_pinv(basis, data, 1.0, [(-1.0, K, 0), (1.0, M, 2)], power=-1)
+    else:
+        # Eq. (21): -i {[F + M X Ω²] X⁺ - K} = -i [F + M X Ω² - K X] X⁺, as X X⁺ = I.
+        B = _bracket_pinv(basis, data, 1.0, [(1.0, M, 2), (-1.0, K, 0)], power=0)
+    return _real_symmetric(-1j * B)
 
 
 def identify_complex_stiffness(
@@ -163,7 +196,7 @@ def identify_complex_stiffness(
     R = _order_of(data)
     M = system_matrix("M", M, n=R)
     basis = _basis_of(data, weighting, noise)
-    Kc = basis.apply_pinv(data.forces_operator) + M @ basis.apply_pinv(data.X, data.omega**2)
+    Kc = _bracket_pinv(basis, data, 1.0, [(1.0, M, 2)], power=0)  # Eq. (22)
     return (Kc + Kc.T) / 2
 
 
@@ -217,16 +250,12 @@ def identify_mass(
             "not both"
         )
     R = _order_of(data)
-    K = system_matrix("K", K, n=R)
-    Kc = K.astype(complex)
-    if D is not None:
-        Kc = Kc + 1j * system_matrix("D", D, n=R)
+    terms = [(1.0, system_matrix("K", K, n=R), 0)]
     if C is not None:
-        C = system_matrix("C", C, n=R)
+        terms.append((1j, system_matrix("C", C, n=R), 1))  # Eq. (23): i C X Ω
+    if D is not None:
+        terms.append((1j, system_matrix("D", D, n=R), 0))  # Eq. (24): i D X
     require_nonzero_omega(data, "Eqs. (23)-(24) (mass)")
     basis = _basis_of(data, weighting, noise)
-    w, X = data.omega, data.X
-    Mest = Kc @ basis.apply_pinv(X, w**-2) - basis.apply_pinv(data.forces_operator, w**-2)
-    if C is not None:
-        Mest = Mest + 1j * C @ basis.apply_pinv(X, 1 / w)
-    return _real_symmetric(Mest)
+    # [i C X Ω + (K + iD) X - F] Ω⁻² X⁺
+    return _real_symmetric(_bracket_pinv(basis, data, -1.0, terms, power=-2))

@@ -1,0 +1,287 @@
+"""Tests of specbasis.data: the forced-response data X, F, omega of Eqs. (5)-(6).
+
+The truths here are hand-built: FRF arrays whose entries are known, and the closed-form
+conversions mobility = i·omega·receptance, accelerance = -omega²·receptance of DESIGN.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import specbasis
+from specbasis import ResponseData
+from specbasis.errors import (
+    EmptyDataError,
+    MatrixPropertyError,
+    NonFiniteError,
+    RedundantCoordinateError,
+    ShapeError,
+    SpecbasisError,
+    ZeroFrequencyError,
+)
+from specbasis.examples import chain
+
+N_FREQ = 7
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20240611)
+
+
+def random_frf(rng, n_freq=N_FREQ, n_out=3, n_in=3):
+    shape = (n_freq, n_out, n_in)
+    return rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+
+
+def omega_lines(n_freq=N_FREQ):
+    return np.linspace(0.5, 3.5, n_freq)
+
+
+# --------------------------------------------------------------------------- error classes
+
+
+@pytest.mark.parametrize(
+    "cls",
+    [
+        ShapeError,
+        NonFiniteError,
+        EmptyDataError,
+        MatrixPropertyError,
+        ZeroFrequencyError,
+        RedundantCoordinateError,
+    ],
+)
+def test_every_input_error_is_a_specbasis_error_and_a_value_error(cls):
+    assert issubclass(cls, SpecbasisError)
+    assert issubclass(cls, ValueError)
+    # Also exported at the package top level, as DESIGN.md's public API says.
+    assert getattr(specbasis, cls.__name__) is cls
+
+
+def test_redundant_coordinate_error_keeps_the_coordinates_as_ints():
+    err = RedundantCoordinateError("X: coordinate 3 is redundant", np.array([3, 5]))
+    assert err.coordinates == (3, 5)
+    assert all(type(c) is int for c in err.coordinates)
+    assert "coordinate 3" in str(err)
+
+
+def test_nonunique_warning_is_a_warning_not_an_error():
+    assert issubclass(specbasis.NonUniqueWarning, UserWarning)
+    assert not issubclass(specbasis.NonUniqueWarning, SpecbasisError)
+
+
+# --------------------------------------------------------------------------- from_frf layout
+
+
+def test_from_frf_columns_are_load_case_by_load_case_with_unit_force_in_driven_row(rng):
+    H = random_frf(rng)
+    w = omega_lines()
+    data = ResponseData.from_frf(H, w)
+    n_freq, n, _ = H.shape
+    assert (data.R, data.N, data.n_load_cases) == (n, n * n_freq, n)
+    for j in range(n):
+        cols = slice(j * n_freq, (j + 1) * n_freq)
+        # Column j·n_freq + f is H[f, :, j] itself: a copy, no arithmetic, so exact equality.
+        np.testing.assert_array_equal(data.X[:, cols], H[:, :, j].T)
+        expected_force = np.zeros((n, n_freq))
+        expected_force[j] = 1.0
+        np.testing.assert_array_equal(data.forces[:, cols], expected_force)
+        np.testing.assert_array_equal(data.omega[cols], w)
+        np.testing.assert_array_equal(data.load_case[cols], np.full(n_freq, j))
+
+
+def test_from_frf_omega_is_tiled_and_load_case_repeated(rng):
+    H = random_frf(rng, n_in=3)
+    w = omega_lines()
+    data = ResponseData.from_frf(H, w)
+    np.testing.assert_array_equal(data.omega, np.tile(w, 3))
+    np.testing.assert_array_equal(data.load_case, np.repeat(np.arange(3), N_FREQ))
+    assert np.issubdtype(data.load_case.dtype, np.integer)
+
+
+def test_from_frf_subset_of_inputs_puts_unit_force_in_row_inputs_j(rng):
+    H = random_frf(rng, n_out=4, n_in=2)
+    w = omega_lines()
+    inputs = [3, 1]
+    data = ResponseData.from_frf(H, w, inputs=inputs)
+    assert (data.R, data.N, data.n_load_cases) == (4, 2 * N_FREQ, 2)
+    for j, driven in enumerate(inputs):
+        cols = slice(j * N_FREQ, (j + 1) * N_FREQ)
+        np.testing.assert_array_equal(data.X[:, cols], H[:, :, j].T)
+        expected_force = np.zeros((4, N_FREQ))
+        expected_force[driven] = 1.0
+        np.testing.assert_array_equal(data.forces[:, cols], expected_force)
+
+
+def test_from_frf_one_load_case_gives_one_column_per_frequency_line(rng):
+    H = random_frf(rng, n_out=3, n_in=1)
+    data = ResponseData.from_frf(H, omega_lines(), inputs=[2])
+    assert (data.R, data.N, data.n_load_cases) == (3, N_FREQ, 1)
+    np.testing.assert_array_equal(data.X, H[:, :, 0].T)
+    np.testing.assert_array_equal(data.forces[2], np.ones(N_FREQ))
+    np.testing.assert_array_equal(data.forces[:2], np.zeros((2, N_FREQ)))
+
+
+def test_from_frf_does_not_modify_its_input(rng):
+    H = random_frf(rng)
+    H_before = H.copy()
+    ResponseData.from_frf(H, omega_lines(), kind="accelerance")
+    ResponseData.from_frf(H, omega_lines(), kind="mobility")
+    np.testing.assert_array_equal(H, H_before)
+
+
+# --------------------------------------------------------------------------- from_frf kinds
+
+
+@pytest.mark.parametrize("kind", ["mobility", "accelerance"])
+def test_from_frf_converts_mobility_and_accelerance_back_to_the_receptance(kind):
+    system = chain([1.0, 0.5, 0.5], [1.0, 1.0, 10.0], hysteretic=[0.05, 0.05, 0.5])
+    w = np.linspace(0.1, 8.0, 60)
+    receptance = system.frf(w)
+    factor = 1j * w if kind == "mobility" else -(w**2)
+    H = receptance * factor[:, None, None]
+    X = ResponseData.from_frf(H, w, kind=kind).X
+    X_ref = ResponseData.from_frf(receptance, w).X
+    # One multiplication and one division by the same factor: a few ulps per value.
+    np.testing.assert_allclose(X, X_ref, rtol=1e-14, atol=0)
+
+
+def test_from_frf_receptance_is_taken_as_is(rng):
+    H = random_frf(rng)
+    data = ResponseData.from_frf(H, omega_lines(), kind="receptance")
+    np.testing.assert_array_equal(data.X, ResponseData.from_frf(H, omega_lines()).X)
+
+
+def test_from_frf_unknown_kind_raises_naming_kind(rng):
+    with pytest.raises(SpecbasisError, match="kind"):
+        ResponseData.from_frf(random_frf(rng), omega_lines(), kind="inertance")
+
+
+@pytest.mark.parametrize("kind", ["mobility", "accelerance"])
+def test_from_frf_zero_frequency_cannot_be_converted_from_mobility_or_accelerance(rng, kind):
+    w = omega_lines()
+    w[0] = 0.0
+    with pytest.raises(ZeroFrequencyError, match="omega"):
+        ResponseData.from_frf(random_frf(rng), w, kind=kind)
+
+
+def test_from_frf_zero_frequency_is_fine_for_receptance(rng):
+    w = omega_lines()
+    w[0] = 0.0
+    data = ResponseData.from_frf(random_frf(rng), w)
+    assert data.omega[0] == 0.0
+
+
+# --------------------------------------------------------------------------- from_frf errors
+
+
+def test_from_frf_rectangular_H_without_inputs_raises_naming_inputs(rng):
+    with pytest.raises(ShapeError, match="inputs"):
+        ResponseData.from_frf(random_frf(rng, n_out=4, n_in=2), omega_lines())
+
+
+@pytest.mark.parametrize(
+    "inputs",
+    [[0], [0, 1, 2], [0, 4], [-1, 0], [0.0, 1.0]],
+    ids=["too-few", "too-many", "out-of-range", "negative", "not-integer"],
+)
+def test_from_frf_bad_inputs_raise_naming_inputs(rng, inputs):
+    with pytest.raises(ShapeError, match="inputs"):
+        ResponseData.from_frf(random_frf(rng, n_out=4, n_in=2), omega_lines(), inputs=inputs)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_from_frf_nonfinite_H_raises_naming_H(rng, bad):
+    H = random_frf(rng)
+    H[3, 1, 2] = bad
+    with pytest.raises(NonFiniteError, match=r"H: .*index \(3, 1, 2\)"):
+        ResponseData.from_frf(H, omega_lines())
+
+
+def test_from_frf_nonfinite_omega_raises_naming_omega(rng):
+    w = omega_lines()
+    w[2] = np.nan
+    with pytest.raises(NonFiniteError, match="omega"):
+        ResponseData.from_frf(random_frf(rng), w)
+
+
+def test_from_frf_omega_length_must_match_n_freq(rng):
+    with pytest.raises(ShapeError, match="omega"):
+        ResponseData.from_frf(random_frf(rng), omega_lines(N_FREQ + 1))
+
+
+def test_from_frf_H_must_be_three_dimensional(rng):
+    with pytest.raises(ShapeError, match="H"):
+        ResponseData.from_frf(random_frf(rng)[:, :, 0], omega_lines())
+
+
+def test_from_frf_empty_H_raises_empty_data_error(rng):
+    with pytest.raises(EmptyDataError, match="H"):
+        ResponseData.from_frf(np.zeros((0, 3, 3), complex), np.zeros(0))
+
+
+# --------------------------------------------------------------------------- constructor
+
+
+def test_response_data_defaults_to_one_load_case_and_complex_X():
+    X = np.arange(6.0).reshape(2, 3)
+    data = ResponseData(X, np.ones((2, 3)), [1.0, 2.0, 3.0])
+    assert data.X.dtype == complex
+    np.testing.assert_array_equal(data.X.real, X)
+    np.testing.assert_array_equal(data.load_case, np.zeros(3, dtype=int))
+    assert (data.R, data.N, data.n_load_cases) == (2, 3, 1)
+    assert "R=2" in repr(data) and "N=3" in repr(data)
+
+
+def test_forces_shape_must_match_X():
+    with pytest.raises(ShapeError, match="forces"):
+        ResponseData(np.ones((3, 10)), np.ones((3, 9)), np.linspace(1, 2, 10))
+
+
+def test_omega_needs_one_entry_per_column():
+    with pytest.raises(ShapeError, match="omega"):
+        ResponseData(np.ones((3, 10)), np.ones((3, 10)), np.linspace(1, 2, 9))
+
+
+def test_omega_must_be_real():
+    with pytest.raises(ShapeError, match="omega"):
+        ResponseData(np.ones((3, 10)), np.ones((3, 10)), np.linspace(1, 2, 10) + 1j)
+
+
+@pytest.mark.parametrize("name", ["X", "forces", "omega"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_nonfinite_values_raise_naming_the_argument(name, bad):
+    args = {"X": np.ones((3, 10), complex), "forces": np.ones((3, 10)), "omega": np.ones(10)}
+    args[name][..., 4] = bad
+    with pytest.raises(NonFiniteError, match=name):
+        ResponseData(args["X"], args["forces"], args["omega"])
+
+
+def test_empty_X_raises_empty_data_error():
+    with pytest.raises(EmptyDataError, match="X"):
+        ResponseData(np.zeros((0, 4)), np.zeros((0, 4)), np.ones(4))
+
+
+def test_X_must_be_two_dimensional():
+    with pytest.raises(ShapeError, match="X"):
+        ResponseData(np.ones(10), np.ones(10), np.ones(10))
+
+
+def test_X_must_be_numeric():
+    with pytest.raises(ShapeError, match="X"):
+        ResponseData([["a", "b"]], np.ones((1, 2)), np.ones(2))
+
+
+@pytest.mark.parametrize(
+    "load_case", [np.zeros(9, int), np.zeros(10, float)], ids=["wrong-length", "not-integer"]
+)
+def test_load_case_must_be_one_integer_per_column(load_case):
+    with pytest.raises(ShapeError, match="load_case"):
+        ResponseData(np.ones((3, 10)), np.ones((3, 10)), np.ones(10), load_case)
+
+
+def test_load_case_counts_distinct_cases():
+    data = ResponseData(np.ones((2, 6)), np.ones((2, 6)), np.ones(6), [0, 0, 3, 3, 7, 7])
+    assert data.n_load_cases == 3
