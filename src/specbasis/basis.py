@@ -87,9 +87,14 @@ def estimate_noise_level(
     for circular noise, median ``σ² ln 2``; the median over all rows and
     windows is used so that the few windows on a sharp resonance, where the
     trend does not cancel, do not bias it. On the paper's example (uniform
-    noise, 100 lines) the estimate is about 15 % above the true rms (the
-    uniform law is lighter-tailed than the Gaussian); on noise-free data it
-    returns the small residue of the smooth trend (about 1e-5 there).
+    noise, 100 lines, 2,000 realisations) the estimate is 3 % to 26 % above
+    the true rms, median 14 % (the uniform law is lighter-tailed than the
+    Gaussian); on noise-free data it returns the small residue of the
+    smooth trend (about 1e-5 there).
+
+    The estimate assumes several lines per half-power bandwidth: where the
+    lines are too coarse for the resonances, the FRF itself looks rough and
+    the estimate is too high (use ``noise=`` then).
     """
     X = finite_array("X", X, ndim=2) if check_finite else np.asarray(X)
     R, N = X.shape
@@ -144,6 +149,8 @@ class SpectralBasis:
         removing its projection on the rows before it, relative to the
         row's norm — the Gram–Schmidt residual, in coordinate order. 1 for
         a row orthogonal to all earlier ones, 0 for a linear combination.
+    row_norms : ndarray, float, shape (R,)
+        Euclidean norm of each row of ``X``.
     noise : float
         Relative rms noise level used for the rank criterion.
     noise_estimated : bool
@@ -403,8 +410,8 @@ def spectral_basis(
     "the dynamical characteristics associated with the displacement
     mobilities" or to be "due to nondynamical information". On the paper's
     example (5 % noise, 100 lines in 0.1–3.0 rad/s) over 2,000 noise
-    realisations, the largest noise-only residual was 2.2 ε̂ and the
-    weakest dynamical one 9 ε̂ (ε̂ the estimated level), so the factor 3
+    realisations, the largest noise-only residual was 2.0 ε̂ and the
+    weakest dynamical one 8.7 ε̂ (ε̂ the estimated level), so the factor 3
     separates them with margin on both sides; it gives rank 2 as the
     paper does. The numerical rank (6 there) is not the dynamical rank.
 
