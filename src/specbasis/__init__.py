@@ -6,14 +6,18 @@ Dynamic Systems", AIAA Journal 26(1), 1988.
 
 from . import examples
 from .basis import SpectralBasis, estimate_noise_level, spectral_basis
+from .condense import condense
 from .data import ResponseData
 from .errors import (
     EmptyDataError,
     MatrixPropertyError,
     NonFiniteError,
     NonUniqueWarning,
+    NotPositiveDefiniteWarning,
+    OvertruncationWarning,
     RedundantCoordinateError,
     ShapeError,
+    SingularPartitionError,
     SpecbasisError,
     ZeroFrequencyError,
 )
@@ -28,14 +32,18 @@ __all__ = [
     "MatrixPropertyError",
     "NonFiniteError",
     "NonUniqueWarning",
+    "NotPositiveDefiniteWarning",
+    "OvertruncationWarning",
     "RedundantCoordinateError",
     "ResponseData",
     "ShapeError",
+    "SingularPartitionError",
     "SpecbasisError",
     "SpectralBasis",
     "System",
     "ZeroFrequencyError",
     "add_noise",
+    "condense",
     "estimate_noise_level",
     "examples",
     "identify_complex_stiffness",

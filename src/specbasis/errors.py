@@ -15,7 +15,10 @@ __all__ = [
     "MatrixPropertyError",
     "NonFiniteError",
     "NonUniqueWarning",
+    "NotPositiveDefiniteWarning",
+    "OvertruncationWarning",
     "RedundantCoordinateError",
+    "SingularPartitionError",
     "ShapeError",
     "SpecbasisError",
     "ZeroFrequencyError",
@@ -72,3 +75,24 @@ class NonUniqueWarning(UserWarning):
     would give another model that fits its data as well (paper, Eq. 19 and
     the discussion of Fig. 3).
     """
+
+
+class SingularPartitionError(SpecbasisError):
+    """A block of a partitioned model that must be factorised is singular.
+
+    In condensation: K_SS (or Z_SS at Kidder's frequency) is singular because
+    the retained coordinates do not restrain the rigid-body motion of the
+    condensed-out part.
+    """
+
+
+class OvertruncationWarning(UserWarning):
+    """Fewer retained coordinates than modes in the band (R < N1 of Eq. 19).
+
+    The reduced model is unique but cannot reproduce every resonance of the
+    band, so it is not accurate there.
+    """
+
+
+class NotPositiveDefiniteWarning(UserWarning):
+    """An identified or reduced mass (or stiffness) matrix is not positive definite."""

@@ -1,0 +1,225 @@
+"""Dynamic condensation, Eqs. (25)–(32), and the baselines a user would pick instead."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from specbasis import (
+    NonUniqueWarning,
+    OvertruncationWarning,
+    RedundantCoordinateError,
+    SingularPartitionError,
+    SpecbasisError,
+    System,
+    condense,
+)
+from specbasis.condense import METHODS
+from specbasis.examples import chain, fabunmi_1988, random_system
+
+
+def rel(a, b):
+    return np.linalg.norm(a - b) / np.linalg.norm(b)
+
+
+@pytest.fixture(scope="module")
+def chain10():
+    # A 10-mass grounded chain with uneven masses and springs: modes well separated.
+    rng = np.random.default_rng(4)
+    s = chain(rng.uniform(0.5, 2.0, 10), rng.uniform(50.0, 200.0, 10))
+    return s.M, s.K, s.natural_frequencies()
+
+
+def quiet(fn, *args, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return fn(*args, **kwargs)
+
+
+def test_guyan_is_exact_at_zero_frequency(chain10):
+    M, K, _ = chain10
+    r = [2, 5, 9]
+    red = quiet(condense, M, K, r, method="guyan")
+    # The reduced static flexibility equals the full model's at the retained coordinates.
+    np.testing.assert_allclose(np.linalg.inv(red.K), np.linalg.inv(K)[np.ix_(r, r)], rtol=1e-10)
+    assert red.retained == tuple(r)
+
+
+def test_kidder_is_exact_at_its_frequency_schur_complement(chain10):
+    M, K, wn = chain10
+    r = [1, 4, 7, 9]
+    w0 = 0.5 * (wn[1] + wn[2])
+    red = quiet(condense, M, K, r, method="kidder", frequency=w0)
+    Z = K - w0**2 * M
+    s = np.setdiff1d(np.arange(10), r)
+    schur = Z[np.ix_(r, r)] - Z[np.ix_(r, s)] @ np.linalg.solve(Z[np.ix_(s, s)], Z[np.ix_(s, r)])
+    np.testing.assert_allclose(
+        red.K - w0**2 * red.M, schur, rtol=1e-9, atol=1e-9 * abs(schur).max()
+    )
+    # ...so the reduced receptance at w0 is the full one at the retained coordinates.
+    full = System(M, K).frf([w0], coordinates=r)[0]
+    np.testing.assert_allclose(red.frf([w0])[0], full, rtol=1e-8)
+
+
+def test_serep_reproduces_its_retained_eigenpairs(chain10):
+    M, K, wn = chain10
+    r = [0, 3, 6, 9]
+    red = quiet(condense, M, K, r, method="serep")
+    np.testing.assert_allclose(red.natural_frequencies(), wn[:4], rtol=1e-8)
+    lam, psi = sla.eigh(K, M)
+    lam_r, psi_r = sla.eigh(red.K, red.M)
+    for k in range(4):
+        full = psi[r, k] / psi[r, k][np.argmax(abs(psi[r, k]))]
+        reduced = psi_r[:, k] / psi_r[:, k][np.argmax(abs(psi_r[:, k]))]
+        np.testing.assert_allclose(reduced, full, atol=1e-8)
+
+
+def test_serep_with_fewer_modes_than_coordinates_keeps_those_modes(chain10):
+    M, K, wn = chain10
+    red = quiet(condense, M, K, [0, 3, 6, 9], method="serep", n_modes=2)
+    # Ψ Ψ_R⁺ with two modes: the reduced model holds them (and two spurious zeros).
+    lam = sla.eigh(red.K, red.M + 1e-12 * np.eye(4), eigvals_only=True)
+    found = np.sqrt(np.clip(lam, 0, None))
+    for target in wn[:2]:
+        assert np.min(abs(found - target)) < 1e-6 * target
+
+
+def test_iterated_irs_converges_to_the_lowest_modes(chain10):
+    M, K, wn = chain10
+    r = [1, 4, 7, 9]
+    red, info = quiet(condense, M, K, r, method="iterated-irs", return_info=True)
+    changes = info["eigenvalue_changes"]
+    assert changes[-1] < 1e-10 and len(changes) < 200
+    # Friswell, Garvey & Penny (1995): the iteration converges to SEREP of the lowest R modes.
+    np.testing.assert_allclose(red.natural_frequencies(), wn[:4], rtol=1e-6)
+
+
+def test_irs_improves_on_guyan(chain10):
+    M, K, wn = chain10
+    r = [1, 4, 7, 9]
+    err = {
+        m: np.max(abs(quiet(condense, M, K, r, method=m).natural_frequencies() - wn[:4]) / wn[:4])
+        for m in ("guyan", "irs")
+    }
+    assert err["irs"] < err["guyan"] / 5
+
+
+def test_spectral_recovers_an_exactly_reducible_model_R_equals_L():
+    s = random_system(5, rng=3, damping=None, band=(1.0, 4.0))
+    w = np.linspace(0.5, 5.0, 200)
+    red = condense(s.M, s.K, range(5), w)
+    assert rel(red.K, s.K) < 1e-12
+    assert rel(red.M, s.M) < 1e-9
+
+
+def test_spectral_beats_guyan_on_the_papers_example_reduced_to_two_coordinates():
+    s = fabunmi_1988()
+    w = np.linspace(0.1, 3.0, 100)
+    wn = s.natural_frequencies()[:2]
+    errors = {}
+    for method in ("spectral", "guyan"):
+        red = condense(s.M, s.K, [0, 1], w, method=method)
+        errors[method] = np.max(abs(red.natural_frequencies() - wn) / wn)
+    assert errors["spectral"] < 1e-3
+    assert errors["spectral"] < errors["guyan"] / 10
+
+
+def test_spectral_reduced_frf_matches_the_full_model_in_band(chain10):
+    M, K, wn = chain10
+    r = [3, 9]
+    w = np.linspace(0.3 * wn[0], 0.5 * (wn[1] + wn[2]), 300)
+    full = System(M, K).frf(w, coordinates=r)
+    spec = condense(M, K, r, w)
+    guy = condense(M, K, r, w, method="guyan")
+    err = {m: rel(red.frf(w), full) for m, red in (("spectral", spec), ("guyan", guy))}
+    assert err["spectral"] < err["guyan"] / 3
+
+
+def test_diagnostics_flag_R_above_the_in_band_mode_count(chain10):
+    M, K, wn = chain10
+    w = np.linspace(0.2 * wn[0], 0.5 * (wn[1] + wn[2]), 200)  # two modes in band
+    with pytest.warns(NonUniqueWarning, match=r"R = 4 .* only 2 modes"):
+        condense(M, K, [1, 4, 7, 9], w)
+
+
+def test_diagnostics_flag_over_truncation_R_below_the_in_band_mode_count(chain10):
+    M, K, wn = chain10
+    w = np.linspace(0.2 * wn[0], 0.5 * (wn[4] + wn[5]), 200)  # five modes
+    with pytest.warns(OvertruncationWarning, match=r"R = 2 .* 5 modes"):
+        condense(M, K, [4, 9], w, method="guyan")
+
+
+def symmetric_chain(n=6):
+    """Chain clamped at both ends, symmetric about its middle."""
+    k = np.full(n + 1, 100.0)
+    K = np.diag(k[:-1] + k[1:]) - np.diag(k[1:-1], 1) - np.diag(k[1:-1], -1)
+    return np.eye(n), K
+
+
+def test_all_ones_load_case_on_symmetric_coordinates_is_redundant_and_named():
+    M, K = symmetric_chain()
+    w = np.linspace(1.0, 12.0, 200)
+    with pytest.raises(RedundantCoordinateError, match=r"\[5\].*per-coordinate") as exc:
+        condense(M, K, [0, 5], w, load_cases="all-ones")
+    assert exc.value.coordinates == (5,)
+    # One load case per coordinate breaks the symmetry: no error.
+    red = quiet(condense, M, K, [0, 5], w, load_cases="per-coordinate")
+    assert red.M.shape == (2, 2)
+
+
+def test_singular_condensed_block_gives_a_clear_error_or_a_shift_handles_it():
+    # Free-free 4-mass chain plus a fifth mass on its own: with coordinate 0 retained, the
+    # lone mass can still move rigidly, so K_SS is singular.
+    s = chain([1.0, 1.0, 1.0, 1.0], [10.0, 10.0, 10.0], grounded=False)
+    M = np.eye(5)
+    K = np.zeros((5, 5))
+    K[:4, :4] = s.K
+    with pytest.raises(SingularPartitionError, match=r"K: .*rigid-body"):
+        condense(M, K, [0, 2], method="guyan")
+    red = quiet(condense, M, K, [0, 2], method="guyan", shift=1.0)
+    assert np.all(np.isfinite(red.M)) and np.all(np.isfinite(red.K))
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_sparse_and_dense_inputs_agree(chain10, method):
+    M, K, wn = chain10
+    r = [1, 4, 7, 9]
+    w = np.linspace(0.2 * wn[0], 0.5 * (wn[3] + wn[4]), 120)
+    dense = quiet(condense, M, K, r, w, method=method)
+    sparse = quiet(condense, sp.csr_array(M), sp.csr_array(K), r, w, method=method)
+    np.testing.assert_allclose(sparse.M, dense.M, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(sparse.K, dense.K, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "kwargs, pattern",
+    [
+        (dict(method="magic"), "method"),
+        (dict(load_cases="some"), "load_cases"),
+        (dict(weighting="odd"), "weighting"),
+        (dict(method="serep", n_modes=7), "n_modes"),
+        (dict(shift=-1.0), "shift"),
+    ],
+)
+def test_bad_options_raise_naming_them(chain10, kwargs, pattern):
+    M, K, wn = chain10
+    with pytest.raises(SpecbasisError, match=pattern):
+        condense(M, K, [1, 4], np.linspace(1, 10, 50), **kwargs)
+
+
+def test_bad_inputs_raise_naming_them(chain10):
+    M, K, _ = chain10
+    with pytest.raises(SpecbasisError, match="coordinates"):
+        condense(M, K, [1, 40], np.linspace(1, 10, 50))
+    with pytest.raises(SpecbasisError, match="omega"):
+        condense(M, K, [1, 4], np.linspace(0, 10, 50))
+    with pytest.raises(SpecbasisError, match="omega"):
+        condense(M, K, [1, 4])
+    with pytest.raises(SpecbasisError, match="frequency"):
+        condense(M, K, [1, 4], method="kidder")
+    with pytest.raises(SpecbasisError, match="K"):
+        condense(M, K[:5, :5], [1, 4], method="guyan")
