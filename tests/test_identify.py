@@ -509,3 +509,33 @@ def test_too_few_lines_to_estimate_noise_asks_for_noise(good):
     short = ResponseData(data.X[:, :10], data.forces[:, :10], data.omega[:10])
     with pytest.raises(EmptyDataError, match="noise="):
         identify_complex_stiffness(short, system.M)
+
+
+@pytest.mark.parametrize("n", [2, 5])
+def test_column_norm_weighting_is_exact_on_noise_free_data(n):
+    # Eqs. (5)-(6) hold column by column, so scaling columns keeps the estimator exact.
+    system = random_system(n, rng=50 + n, damping="hysteretic")
+    data = frf_data(system)
+    D = identify_damping(data, system.M, system.K, model="hysteretic", weighting="column-norm")
+    assert rel(D, system.D) < EXACT
+    M = identify_mass(data, system.K, D=system.D, weighting="column-norm")
+    assert rel(M, system.M) < EXACT
+
+
+def test_column_norm_weighting_cuts_the_noise_bias_on_the_papers_system():
+    # Paper's system, 5 % noise, 1,000 lines over a band with all three resonances: the
+    # plain estimator is biased by the noise at the resonance peaks (errors of tens of
+    # per cent), the column-normalised fit much less. Medians over 10 seeds.
+    system = fabunmi_1988()
+    w = np.linspace(0.1, 8.0, 1000)
+    H = system.frf(w)
+    errors = {"none": [], "column-norm": []}
+    for seed in range(10):
+        data = ResponseData.from_frf(add_noise(H, 0.05, seed), w)
+        for weighting in errors:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", NonUniqueWarning)
+                D = identify_damping(data, system.M, system.K, "hysteretic", weighting=weighting)
+            errors[weighting].append(rel(D, system.D))
+    assert np.median(errors["none"]) > 0.1
+    assert np.median(errors["column-norm"]) < np.median(errors["none"]) / 3

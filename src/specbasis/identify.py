@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 
 from ._validate import system_matrix
-from .basis import SpectralBasis, spectral_basis
+from .basis import spectral_basis
 from .data import ResponseData, require_nonzero_omega
 from .errors import NonUniqueWarning, SpecbasisError
 
@@ -18,8 +18,12 @@ __all__ = [
     "identify_mass",
 ]
 
-#: Column weightings accepted by the identify functions; "none" is the paper's estimator.
-WEIGHTINGS = ("none",)
+#: Column weightings accepted by the identify functions. "none" is the paper's
+#: estimator; "column-norm" divides each column of X and F by the norm of the
+#: column of X, so that every (frequency line, load case) counts alike in the
+#: least-squares fit instead of the few lines at resonance peaks. Either is
+#: exact on noise-free data, since Eqs. (5)–(6) hold column by column.
+WEIGHTINGS = ("none", "column-norm")
 
 DAMPING_MODELS = ("viscous", "hysteretic")
 
@@ -32,10 +36,23 @@ def _order_of(data) -> int:
     return data.R
 
 
-def _basis_of(data, weighting: str, noise: float | None) -> SpectralBasis:
-    """Check the weighting, decompose X and report non-uniqueness."""
+def _weighted(data: ResponseData, weighting: str) -> ResponseData:
     if weighting not in WEIGHTINGS:
         raise SpecbasisError(f"weighting: {weighting!r} is not one of {WEIGHTINGS}")
+    if weighting == "none":
+        return data
+    norms = np.sqrt(np.einsum("ij,ij->j", data.X.real, data.X.real)
+                    + np.einsum("ij,ij->j", data.X.imag, data.X.imag))
+    w = np.divide(1.0, norms, out=np.zeros_like(norms), where=norms > 0)
+    return ResponseData(data.X * w, data.forces * w, data.omega, data.load_case)
+
+
+def _basis_of(data, weighting: str, noise: float | None):
+    """Weight the columns, decompose X and report non-uniqueness.
+
+    Returns the (weighted) data and its spectral basis.
+    """
+    data = _weighted(data, weighting)
     basis = spectral_basis(data.X, noise=noise, load_case=data.load_case, check_finite=False)
     basis.require_nonsingular()
     if basis.rank < data.R:
@@ -51,7 +68,7 @@ def _basis_of(data, weighting: str, noise: float | None) -> SpectralBasis:
             NonUniqueWarning,
             stacklevel=3,
         )
-    return basis
+    return data, basis
 
 
 def _bracket_pinv(basis, data, force_sign, terms, power) -> np.ndarray:
@@ -111,8 +128,9 @@ def identify_damping(
     model : {"viscous", "hysteretic"}
         ``"viscous"``: ``C`` of Eq. (3), force ``iωC x`` (units N·s/m).
         ``"hysteretic"``: ``D`` of Eq. (4), force ``iD x`` (units N/m).
-    weighting : {"none"}
-        Column weighting of the fit; ``"none"`` is the paper's estimator.
+    weighting : {"none", "column-norm"}
+        Column weighting of the fit (see ``WEIGHTINGS``); ``"none"`` is the
+        paper's estimator.
     noise : float, optional
         Relative rms noise of ``X`` for the dynamical-rank check (see
         :func:`spectral_basis`); ``None`` estimates it.
@@ -151,7 +169,7 @@ def identify_damping(
     K = system_matrix("K", K, n=R)
     if model == "viscous":
         require_nonzero_omega(data, "Eq. (20) (viscous damping)")
-    basis = _basis_of(data, weighting, noise)
+    data, basis = _basis_of(data, weighting, noise)
     if model == "viscous":
         # Eq. (20): -i [F - K X + M X Ω²] Ω⁻¹ X⁺
         B = _bracket_pinv(basis, data, 1.0, [(-1.0, K, 0), (1.0, M, 2)], power=-1)
@@ -172,8 +190,9 @@ def identify_complex_stiffness(
         Receptance responses, forces and ``omega`` (rad/s).
     M : array_like, shape (R, R)
         Known real symmetric mass matrix.
-    weighting : {"none"}
-        Column weighting; ``"none"`` is the paper's estimator.
+    weighting : {"none", "column-norm"}
+        Column weighting (see ``WEIGHTINGS``); ``"none"`` is the paper's
+        estimator.
     noise : float, optional
         Relative rms noise of ``X`` for the dynamical-rank check.
 
@@ -195,7 +214,7 @@ def identify_complex_stiffness(
     """
     R = _order_of(data)
     M = system_matrix("M", M, n=R)
-    basis = _basis_of(data, weighting, noise)
+    data, basis = _basis_of(data, weighting, noise)
     Kc = _bracket_pinv(basis, data, 1.0, [(1.0, M, 2)], power=0)  # Eq. (22)
     return (Kc + Kc.T) / 2
 
@@ -221,8 +240,9 @@ def identify_mass(
     D : array_like, shape (R, R), optional
         Known hysteretic damping (Eq. 24). Give at most one of ``C``, ``D``;
         with neither the model is undamped (Eq. 23 with ``C = 0``).
-    weighting : {"none"}
-        Column weighting; ``"none"`` is the paper's estimator.
+    weighting : {"none", "column-norm"}
+        Column weighting (see ``WEIGHTINGS``); ``"none"`` is the paper's
+        estimator.
     noise : float, optional
         Relative rms noise of ``X`` for the dynamical-rank check.
 
@@ -256,6 +276,6 @@ def identify_mass(
     if D is not None:
         terms.append((1j, system_matrix("D", D, n=R), 0))  # Eq. (24): i D X
     require_nonzero_omega(data, "Eqs. (23)-(24) (mass)")
-    basis = _basis_of(data, weighting, noise)
+    data, basis = _basis_of(data, weighting, noise)
     # [i C X Ω + (K + iD) X - F] Ω⁻² X⁺
     return _real_symmetric(_bracket_pinv(basis, data, -1.0, terms, power=-2))
