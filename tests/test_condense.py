@@ -223,3 +223,45 @@ def test_bad_inputs_raise_naming_them(chain10):
         condense(M, K, [1, 4], method="kidder")
     with pytest.raises(SpecbasisError, match="K"):
         condense(M, K[:5, :5], [1, 4], method="guyan")
+
+
+@pytest.fixture(scope="module")
+def free_frame():
+    from specbasis.examples import grid_frame, grid_frame_dof
+
+    nx = ny = 8
+    g = grid_frame(nx, ny, support="free")
+    wn = g.natural_frequencies()
+
+    def dof(i, j, c):
+        return grid_frame_dof(nx, ny, i, j, c)
+
+    return g, wn, dof
+
+
+def test_free_free_frame_all_ones_load_case_is_caught_as_redundant(free_frame):
+    # Corner sensors of a square free-free frame: with one all-ones load case the responses
+    # are linear combinations of each other by symmetry (residual ~1e-14); one load case per
+    # coordinate (the default) breaks the symmetry.
+    g, wn, dof = free_frame
+    r = [dof(0, 0, "v"), dof(7, 0, "v"), dof(0, 7, "v"), dof(7, 7, "v"), dof(0, 0, "u"),
+         dof(7, 7, "u")]
+    w = np.linspace(0.2 * wn[3], np.sqrt(wn[5] * wn[6]), 200)
+    with pytest.raises(RedundantCoordinateError, match="all-ones") as exc:
+        quiet(condense, g.M, g.K, r, w, load_cases="all-ones")
+    assert set(exc.value.coordinates) <= set(r)
+    red, info = quiet(condense, g.M, g.K, r, w, return_info=True)
+    assert min(info["basis_residuals"]) > 1e-3
+    # Rigid-body modes count among the modes at or below the band top (Eq. 19).
+    assert info["modes_below_band_top"] == 6
+
+
+def test_free_free_frame_with_unrestrained_rigid_motion_raises_or_is_shifted(free_frame):
+    g, wn, dof = free_frame
+    r = [dof(3, 3, "v")]  # one translation cannot hold u-translation and rotation
+    with pytest.raises(SingularPartitionError, match="rigid-body"):
+        condense(g.M, g.K, r, method="guyan")
+    red = quiet(condense, g.M, g.K, r, method="guyan", shift=1.0)
+    # The shifted transformation still projects the true K, so K_R = Tᵀ K T is finite and
+    # positive semi-definite.
+    assert np.isfinite(red.K).all() and red.K[0, 0] >= -1e-9
