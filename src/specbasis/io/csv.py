@@ -1,0 +1,138 @@
+"""Delimited text: ``.csv`` (written with commas) and ``.txt`` (written with blanks).
+
+Dense matrices only. On reading, the delimiter is found from the text: ``;`` if
+a line holds one (outside quotes), else ``,``, else runs of whitespace. Lines
+starting with ``#`` are comments. The first line is a header of labels, one per
+column, when one of its fields is not a number; labels are written quoted, so
+labels that look like numbers (node numbers) still read back as labels. Entries are
+written with ``'%.17g'`` (``'%.17g%+.17gj'`` for complex), which reads back to the
+same float64 bit for bit. Real files read as float64, files with complex
+entries (``1.5-2j``) as complex128.
+
+Sparse input is densified by :func:`specbasis.io.write_matrix` when it has at
+most :data:`specbasis.io.matrix.DENSIFY_LIMIT` entries and refused above that.
+
+Use :func:`specbasis.io.read_matrix` / :func:`~specbasis.io.write_matrix`; the
+functions here assume validated input and write to the path given, not atomically.
+"""
+
+from __future__ import annotations
+
+import csv as _csv
+import io
+import re
+import shlex
+
+import numpy as np
+
+from ..errors import EmptyDataError, SpecbasisError
+from ._common import MatrixFormat, quoted
+
+_QUOTED = re.compile(r'"[^"]*"')
+
+
+def _content_lines(path) -> list[str]:
+    # utf-8-sig: spreadsheet programs often start UTF-8 text with a byte-order mark.
+    with open(path, encoding="utf-8-sig") as fh:
+        lines = [line.strip() for line in fh]
+    return [line for line in lines if line and not line.startswith("#")]
+
+
+def _delimiter(lines: list[str]) -> str | None:
+    """``;`` if any line holds one outside quotes, else ``,`` likewise, else None (blanks)."""
+    unquoted = [_QUOTED.sub("", line) for line in lines]
+    for delimiter in (";", ","):
+        if any(delimiter in line for line in unquoted):
+            return delimiter
+    return None
+
+
+def _is_number(field: str) -> bool:
+    try:
+        complex(field)
+    except ValueError:
+        return False
+    return True
+
+
+def _split(path) -> tuple[list[str] | None, list[str], str | None]:
+    """Split a text file into (labels or None, data lines, delimiter)."""
+    lines = _content_lines(path)
+    if not lines:
+        raise EmptyDataError(f"path: {quoted(path)} holds no data lines")
+    delimiter = _delimiter(lines)
+    fields = [f.strip() for f in lines[0].split(delimiter)]
+    if all(_is_number(f) for f in fields if f):
+        return None, lines, delimiter
+    if delimiter is None:
+        labels = shlex.split(lines[0])
+    else:
+        labels = next(_csv.reader([lines[0]], delimiter=delimiter, skipinitialspace=True))
+    return labels, lines[1:], delimiter
+
+
+def read_csv(path, name=None):
+    """Read a delimited text matrix with an optional header of labels.
+
+    Returns
+    -------
+    A : ndarray, shape (m, n)
+        float64, or complex128 if any entry is complex; unvalidated.
+    labels : list of str or None
+        The header fields, if the file has a header.
+    key : None
+    """
+    labels, lines, delimiter = _split(path)
+    if not lines:
+        raise EmptyDataError(f"path: {quoted(path)} holds a header but no data lines")
+    complex_entries = any("j" in line or "J" in line for line in lines)
+    dtype = complex if complex_entries else float
+    return np.loadtxt(lines, delimiter=delimiter, dtype=dtype, ndmin=2), labels, None
+
+
+def read_csv_labels(path):
+    """The header labels of a delimited text file, or None if it has no header."""
+    return _split(path)[0]
+
+
+def _write(path, A, labels, delimiter: str):
+    # A whitespace header is parsed back by shlex, for which quotes and backslashes are special.
+    forbidden = "\r\n" if delimiter != " " else '\r\n"\\'
+    for label in labels or ():
+        if any(c in label for c in forbidden):
+            raise SpecbasisError(
+                f"labels: {label!r} cannot go in a header line of this text format; expected "
+                f"labels without any of {forbidden!r}"
+            )
+    n = A.shape[1]
+    fmt = ["%.17g%+.17gj"] * n if np.iscomplexobj(A) else "%.17g"
+    with open(path, "w", encoding="utf-8", newline="") as fh:
+        if labels is not None:
+            header = io.StringIO()
+            _csv.writer(
+                header, delimiter=delimiter, quoting=_csv.QUOTE_ALL, lineterminator="\n"
+            ).writerow(labels)
+            fh.write(header.getvalue())
+        np.savetxt(fh, A, fmt=fmt, delimiter=delimiter, newline="\n")
+
+
+def write_csv(path, A, name=None, labels=None):
+    """Write dense ``A`` (m, n) comma-separated, after a header of labels if given."""
+    _write(path, A, labels, ",")
+
+
+def write_txt(path, A, name=None, labels=None):
+    """Write dense ``A`` (m, n) blank-separated, after a header of labels if given."""
+    _write(path, A, labels, " ")
+
+
+FORMATS = (
+    MatrixFormat(
+        ".csv", "comma-separated text (dense; optional header row of labels)",
+        read_csv, read_csv_labels, write_csv, named=False, labels=True, sparse=False,
+    ),
+    MatrixFormat(
+        ".txt", "whitespace-separated text (dense; optional header row of labels)",
+        read_csv, read_csv_labels, write_txt, named=False, labels=True, sparse=False,
+    ),
+)

@@ -1,0 +1,300 @@
+"""Read and write model matrices, choosing the file format from the suffix.
+
+Every format lives in its own module (:mod:`.mtx`, :mod:`.npy`, :mod:`.mat`,
+:mod:`.csv`); this module validates at the door — one set of rules for every
+format — and makes every write atomic.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._atomic import atomic_path
+from ..errors import EmptyDataError, NonFiniteError, ShapeError, SpecbasisError
+from . import csv, mat, mtx, npy
+from ._common import MatrixFileNotFoundError, MatrixFormat, quoted
+
+__all__ = ["DENSIFY_LIMIT", "MATRIX_FORMATS", "read_matrix", "read_matrix_labels", "write_matrix"]
+
+_FORMATS: dict[str, MatrixFormat] = {
+    f.suffix: f for module in (csv, mat, mtx, npy) for f in module.FORMATS
+}
+
+#: Supported suffixes (lower case, with the dot) and what each format holds.
+MATRIX_FORMATS = MappingProxyType({s: _FORMATS[s].description for s in sorted(_FORMATS)})
+
+#: Largest number of entries (rows x columns) of a sparse matrix that is densified
+#: to be written to a dense-only format (.csv, .txt, .npy); larger ones are refused.
+DENSIFY_LIMIT = 1_000_000
+
+# What the readers of numpy and scipy raise on a damaged or foreign file.
+_READ_ERRORS = (
+    ValueError, TypeError, KeyError, IndexError, EOFError, OSError, NotImplementedError,
+    zipfile.BadZipFile,
+)
+
+
+def _format_of(path) -> tuple[Path, MatrixFormat]:
+    try:
+        path = Path(path)
+    except TypeError:
+        raise SpecbasisError(
+            f"path: expected a file path (str or os.PathLike), got {type(path).__name__}"
+        ) from None
+    fmt = _FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise SpecbasisError(
+            f"path: {quoted(path)} has suffix {path.suffix!r}, which names no matrix format; "
+            f"expected one of {', '.join(MATRIX_FORMATS)}"
+        )
+    return path, fmt
+
+
+def _check_name(name, fmt: MatrixFormat) -> None:
+    if name is None:
+        return
+    if not isinstance(name, str):
+        raise SpecbasisError(f"name: expected a str or None, got {type(name).__name__}")
+    if not fmt.named:
+        raise SpecbasisError(
+            f"name: a {fmt.suffix} file holds one unnamed matrix, so name={name!r} picks "
+            f"nothing; pass name=None, or use a format with names ("
+            f"{', '.join(s for s, f in _FORMATS.items() if f.named)})"
+        )
+
+
+def _reading(path: Path, fmt: MatrixFormat, reader, *args):
+    """Call ``reader(path, *args)``, turning library errors into SpecbasisErrors."""
+    try:
+        open(path, "rb").close()
+    except FileNotFoundError as exc:
+        raise MatrixFileNotFoundError(f"path: no matrix file there ({exc})") from None
+    except IsADirectoryError as exc:
+        raise SpecbasisError(f"path: is a folder, expected a matrix file ({exc})") from None
+    try:
+        return reader(path, *args)
+    except SpecbasisError:
+        raise
+    except _READ_ERRORS as exc:
+        raise SpecbasisError(
+            f"path: {quoted(path)} cannot be read as {fmt.suffix} ({fmt.description}): "
+            f"{type(exc).__name__}: {exc}"
+        ) from exc
+
+
+def _checked_matrix(what: str, A):
+    """``A`` as a 2-D numeric finite ndarray or csr_array, else a SpecbasisError."""
+    if sp.issparse(A):
+        if A.ndim != 2:
+            raise ShapeError(f"{what}: expected a 2-D matrix, got a sparse array of shape "
+                             f"{A.shape}")
+        A = sp.csr_array(A)
+        values = A.data
+    else:
+        try:
+            A = np.asarray(A)
+        except (TypeError, ValueError) as exc:
+            raise ShapeError(f"{what}: cannot be read as a numeric matrix ({exc})") from None
+        if A.ndim != 2:
+            raise ShapeError(f"{what}: expected a 2-D matrix, got shape {A.shape}")
+        values = A
+    if not np.issubdtype(A.dtype, np.number):
+        raise ShapeError(
+            f"{what}: expected a numeric (integer, real or complex) matrix, got dtype {A.dtype}"
+        )
+    if 0 in A.shape:
+        raise EmptyDataError(f"{what}: is empty (shape {A.shape}); it must hold data")
+    bad = ~np.isfinite(values)
+    if bad.any():
+        if sp.issparse(A):
+            coo = A.tocoo()
+            first = int(np.flatnonzero(~np.isfinite(coo.data))[0])
+            where = (int(coo.row[first]), int(coo.col[first]))
+        else:
+            where = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise NonFiniteError(
+            f"{what}: holds {int(bad.sum())} NaN or infinite value(s), the first at "
+            f"(row, column) {where}; expected finite values"
+        )
+    return A
+
+
+def _checked_labels(labels, n_columns: int) -> list[str] | None:
+    if labels is None:
+        return None
+    if isinstance(labels, str | bytes):
+        raise SpecbasisError(
+            "labels: expected a sequence of str, one per column, got a single string"
+        )
+    try:
+        labels = list(labels)
+    except TypeError:
+        raise SpecbasisError(
+            f"labels: expected a sequence of str, got {type(labels).__name__}"
+        ) from None
+    for label in labels:
+        if not isinstance(label, str):
+            raise SpecbasisError(
+                f"labels: expected str entries, got {type(label).__name__} {label!r}"
+            )
+    if len(labels) != n_columns:
+        raise ShapeError(
+            f"labels: got {len(labels)} labels for a matrix with {n_columns} columns; "
+            "expected one per column (coordinate)"
+        )
+    return [str(label) for label in labels]
+
+
+def read_matrix(path, name=None, *, with_labels=False):
+    """Read a model matrix from a file; the suffix picks the format.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; its suffix (case-insensitive) is one of :data:`MATRIX_FORMATS`:
+        ``.mtx``, ``.npy``, ``.npz``, ``.mat``, ``.csv``, ``.txt``.
+    name : str, optional
+        Which array (``.npz``) or variable (``.mat``) to read. By default the
+        only one (besides ``labels``), else the one called ``"matrix"`` or
+        ``"A"``. Formats holding one unnamed matrix refuse a name.
+    with_labels : bool, default False
+        Also return the coordinate labels the file carries.
+
+    Returns
+    -------
+    A : ndarray or scipy.sparse.csr_array, shape (m, n)
+        Dense as stored, or sparse (CSR, canonical) where the file stores it
+        sparse (``.mtx`` coordinate, sparse ``.npz``, MATLAB sparse). Integer,
+        real or complex; the dtype is the stored one (text files: float64 or
+        complex128).
+    labels : list of str or None
+        Only with ``with_labels=True``: one label per column, from the ``labels``
+        array (``.npz``) or variable (``.mat``) or the header row (``.csv``,
+        ``.txt``); None if the file has none or its format carries none.
+
+    Raises
+    ------
+    SpecbasisError
+        Unknown suffix; the file is missing (then also a ``FileNotFoundError``),
+        damaged or holds pickled Python objects (never unpickled); ``name``
+        matches nothing, or is needed because the file holds several matrices
+        (the message lists them); the matrix is not 2-D numeric, empty, or holds
+        NaN/Inf (:class:`~specbasis.NonFiniteError`); the labels do not match
+        the columns.
+
+    Examples
+    --------
+    >>> import numpy as np, tempfile, pathlib
+    >>> from specbasis.io import read_matrix, write_matrix
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "K.csv"
+    >>> _ = write_matrix(path, np.array([[2.0, -1.0], [-1.0, 1.0]]), labels=["1X", "2X"])
+    >>> K, labels = read_matrix(path, with_labels=True)
+    >>> K.tolist(), labels
+    ([[2.0, -1.0], [-1.0, 1.0]], ['1X', '2X'])
+    """
+    path, fmt = _format_of(path)
+    _check_name(name, fmt)
+    A, labels, key = _reading(path, fmt, fmt.read, name)
+    what = f"path: {quoted(path)}" + ("" if key is None else f" ({key!r})")
+    A = _checked_matrix(what, A)
+    if sp.issparse(A):
+        A.sum_duplicates()
+    if labels is not None and len(labels) != A.shape[1]:
+        raise ShapeError(
+            f"{what}: holds {len(labels)} labels for a matrix with {A.shape[1]} columns; "
+            "expected one label per column"
+        )
+    return (A, labels) if with_labels else A
+
+
+def read_matrix_labels(path):
+    """Read only the coordinate labels of a matrix file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A file of one of :data:`MATRIX_FORMATS`.
+
+    Returns
+    -------
+    labels : list of str or None
+        One label per column as stored, or None if the file has none (always
+        None for ``.mtx`` and ``.npy``). Unlike ``read_matrix(path,
+        with_labels=True)`` this does not read the matrix, so the count is not
+        checked against its columns.
+
+    Raises
+    ------
+    SpecbasisError
+        As :func:`read_matrix`, for the path and the labels.
+    """
+    path, fmt = _format_of(path)
+    return _reading(path, fmt, fmt.read_labels)
+
+
+def write_matrix(path, A, name=None, labels=None):
+    """Write a model matrix to a file atomically; the suffix picks the format.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The target; its suffix is one of :data:`MATRIX_FORMATS`. Missing
+        folders are created. The matrix goes to a temporary file beside it that
+        is renamed over ``path`` only once complete, so an interrupted write
+        leaves any earlier file intact and no partial one.
+    A : array_like or scipy.sparse matrix/array, shape (m, n)
+        Integer, real or complex, finite. Sparse input stays sparse in ``.mtx``,
+        ``.npz`` and ``.mat``; the dense-only ``.npy``, ``.csv`` and ``.txt`` get
+        it densified if it has at most :data:`DENSIFY_LIMIT` entries, and refuse
+        it otherwise.
+    name : str, optional
+        Array (``.npz``, dense only) or variable (``.mat``) name; default
+        ``"matrix"``. ``"labels"`` is reserved. Other formats refuse a name.
+    labels : sequence of str, optional
+        One label per column (coordinate), for ``.npz`` (a ``labels`` array),
+        ``.mat`` (a ``labels`` cell array) and ``.csv``/``.txt`` (a quoted
+        header row). Other formats refuse labels.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    SpecbasisError
+        Unknown suffix; ``A`` not 2-D numeric, empty or not finite; a sparse
+        ``A`` too large for a dense-only format; ``name`` or ``labels`` given
+        to a format that cannot hold them, or not fitting it.
+
+    Notes
+    -----
+    Values round-trip exactly: binary formats store the bits, Matrix Market
+    the shortest decimal that reads back to the same float64, text files
+    ``'%.17g'`` (enough digits for any float64).
+    """
+    path, fmt = _format_of(path)
+    _check_name(name, fmt)
+    A = _checked_matrix("A", A)
+    labels = _checked_labels(labels, A.shape[1])
+    if labels is not None and not fmt.labels:
+        raise SpecbasisError(
+            f"labels: a {fmt.suffix} file cannot carry labels; pass labels=None, or use a "
+            f"format with labels ({', '.join(s for s, f in _FORMATS.items() if f.labels)})"
+        )
+    if sp.issparse(A) and not fmt.sparse:
+        if A.shape[0] * A.shape[1] > DENSIFY_LIMIT:
+            raise SpecbasisError(
+                f"A: is sparse with shape {A.shape}; the dense-only {fmt.suffix} format would "
+                f"need {A.shape[0] * A.shape[1]} entries (limit {DENSIFY_LIMIT}); use one of "
+                f"{', '.join(s for s, f in _FORMATS.items() if f.sparse)}"
+            )
+        A = A.toarray()
+    with atomic_path(path) as tmp:
+        fmt.write(tmp, A, name, labels)
+    return path

@@ -1,0 +1,199 @@
+"""NumPy ``.npy`` (one dense array) and ``.npz`` (named dense arrays, or one sparse matrix).
+
+An ``.npz`` holds either dense arrays under names (``name`` picks one; the
+default is the only array, else ``"matrix"`` or ``"A"``) or one sparse matrix
+in the layout of :func:`scipy.sparse.save_npz` (arrays ``format``, ``shape``,
+``data`` and ``indices``/``indptr`` or ``row``/``col``), recognised by its keys.
+Either kind may carry an optional ``labels`` array of str, one per column.
+Sparse matrices are written in that layout as CSR, so ``scipy.sparse.load_npz``
+reads them too.
+
+Files are always opened with ``allow_pickle=False``: a file holding Python
+objects is refused before anything in it is unpickled, since unpickling runs
+code chosen by whoever wrote the file.
+
+Use :func:`specbasis.io.read_matrix` / :func:`~specbasis.io.write_matrix`; the
+functions here assume validated input and write to the path given, not atomically.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import SpecbasisError
+from ._common import (
+    LABELS_KEY,
+    WRITE_NAME,
+    MatrixFormat,
+    labels_from_strings,
+    quoted,
+    select_name,
+)
+
+#: Keys every :func:`scipy.sparse.save_npz` archive has.
+SPARSE_KEYS = frozenset({"format", "shape", "data"})
+
+
+_NPY_MAGIC = b"\x93NUMPY"
+_ZIP_MAGIC = b"PK\x03\x04"
+
+
+@contextlib.contextmanager
+def _refusing_pickles(path):
+    """Turn numpy's allow_pickle refusal into a SpecbasisError naming the file."""
+    try:
+        yield
+    except ValueError as exc:
+        if "allow_pickle" not in str(exc) or isinstance(exc, SpecbasisError):
+            raise
+        with open(path, "rb") as fh:
+            magic = fh.read(len(_NPY_MAGIC))
+        if not magic.startswith((_NPY_MAGIC, _ZIP_MAGIC)):
+            # numpy takes any file that is neither .npy nor .npz for a pickle.
+            raise SpecbasisError(
+                f"path: {quoted(path)} is neither an .npy array nor an .npz archive (it does "
+                "not start with their signature); if it is a pickle, specbasis will not "
+                "unpickle it, as that can run arbitrary code"
+            ) from None
+        raise SpecbasisError(
+            f"path: {quoted(path)} holds pickled Python objects ({exc}); specbasis never "
+            "unpickles files, as that can run arbitrary code; save a numeric array instead"
+        ) from None
+
+
+def _load(path):
+    with _refusing_pickles(path):
+        return np.load(path, allow_pickle=False)
+
+
+def read_npy(path, name=None):
+    """Read the single array of an ``.npy`` file.
+
+    Returns
+    -------
+    A : ndarray
+        The stored array, unvalidated.
+    labels : None
+    key : None
+    """
+    arr = _load(path)
+    if isinstance(arr, np.lib.npyio.NpzFile):
+        arr.close()
+        raise SpecbasisError(
+            f"path: {quoted(path)} is an .npz archive, not a single .npy array; "
+            "rename it to .npz"
+        )
+    return arr, None, None
+
+
+def read_npy_labels(path):
+    """``.npy`` files carry no labels: always None."""
+    return None
+
+
+def write_npy(path, A, name=None, labels=None):
+    """Write dense ``A`` (m, n) to ``path`` as ``.npy``."""
+    with open(path, "wb") as fh:
+        np.save(fh, A, allow_pickle=False)
+
+
+def _open_npz(path):
+    archive = _load(path)
+    if not isinstance(archive, np.lib.npyio.NpzFile):
+        raise SpecbasisError(
+            f"path: {quoted(path)} is a single .npy array, not an .npz archive; "
+            "rename it to .npy"
+        )
+    return archive
+
+
+def _npz_labels(archive, path):
+    if LABELS_KEY not in archive.files:
+        return None
+    with _refusing_pickles(path):
+        return labels_from_strings(archive[LABELS_KEY], path)
+
+
+def read_npz(path, name=None):
+    """Read a dense array (by name) or the sparse matrix of an ``.npz`` archive.
+
+    Returns
+    -------
+    A : ndarray or scipy.sparse array
+        The stored matrix, unvalidated.
+    labels : list of str or None
+        The ``labels`` array, if present.
+    key : str or None
+        The name of the dense array read; None for a sparse archive.
+    """
+    with _open_npz(path) as archive:
+        keys = set(archive.files)
+        labels = _npz_labels(archive, path)
+        if SPARSE_KEYS <= keys:
+            if name is not None:
+                raise SpecbasisError(
+                    f"name: {quoted(path)} holds one unnamed sparse matrix "
+                    f"(scipy.sparse.save_npz layout), so there is no array {name!r} to "
+                    "pick; pass name=None"
+                )
+            return sp.load_npz(path), labels, None
+        key = select_name(sorted(keys - {LABELS_KEY}), name, path, "array")
+        with _refusing_pickles(path):
+            return archive[key], labels, key
+
+
+def read_npz_labels(path):
+    """The ``labels`` array of an ``.npz`` archive as a list of str, or None."""
+    with _open_npz(path) as archive:
+        return _npz_labels(archive, path)
+
+
+def write_npz(path, A, name=None, labels=None):
+    """Write ``A`` (m, n) to ``path`` as a compressed ``.npz``.
+
+    Dense ``A`` is stored under ``name`` (default ``"matrix"``); sparse ``A`` in
+    the :func:`scipy.sparse.save_npz` CSR layout, which has no name.
+    """
+    if sp.issparse(A):
+        if name is not None:
+            raise SpecbasisError(
+                f"name: a sparse matrix is written to .npz in the scipy.sparse.save_npz "
+                f"layout, which holds one unnamed matrix; got name={name!r}, expected None"
+            )
+        # The layout of scipy.sparse.save_npz, written here so labels can sit beside it.
+        arrays = {
+            "format": np.array("csr".encode("ascii")),
+            "shape": np.array(A.shape),
+            "data": A.data,
+            "indices": A.indices,
+            "indptr": A.indptr,
+            "_is_array": np.array(True),
+        }
+    else:
+        key = WRITE_NAME if name is None else name
+        if key == LABELS_KEY or not key:
+            raise SpecbasisError(
+                f"name: {key!r} cannot name the matrix ({LABELS_KEY!r} is reserved for the "
+                "labels); expected another non-empty string"
+            )
+        arrays = {key: A}
+    if labels is not None:
+        arrays[LABELS_KEY] = np.array(labels, dtype=str)
+    with open(path, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+
+
+FORMATS = (
+    MatrixFormat(
+        ".npy", "NumPy array (dense, no labels)", read_npy, read_npy_labels, write_npy,
+        named=False, labels=False, sparse=False,
+    ),
+    MatrixFormat(
+        ".npz",
+        "NumPy archive (dense arrays by name, or a scipy.sparse.save_npz matrix; labels)",
+        read_npz, read_npz_labels, write_npz, named=True, labels=True, sparse=True,
+    ),
+)
