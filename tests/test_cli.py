@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from specbasis.cli import main
@@ -42,3 +43,47 @@ def test_help_shows_examples(capsys):
         main(["--help"])
     assert exc.value.code == 0
     assert "examples:" in capsys.readouterr().out
+
+
+@pytest.fixture()
+def beam_files(tmp_path):
+    from specbasis.examples import clamped_beam
+    from specbasis.io import write_matrix
+
+    beam = clamped_beam(40, sparse=True)
+    write_matrix(tmp_path / "M.mtx", beam.M)
+    write_matrix(tmp_path / "K.npz", beam.K)
+    return tmp_path, beam
+
+
+def test_condense_command_writes_the_reduced_model_and_prints_frequencies(beam_files, capsys):
+    from specbasis import condense
+    from specbasis.io.model import read_model
+
+    folder, beam = beam_files
+    out = folder / "reduced.npz"
+    code = main(["condense", "--mass", str(folder / "M.mtx"), "--stiffness",
+                 str(folder / "K.npz"), "--retain", "26,52,78", "--band", "0.7:86",
+                 "--lines", "300", "--out", str(out)])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "dynamical rank 3" in text and "modes of the full model at or below" in text
+    model, info = read_model(out, with_info=True)
+    assert model.retained == (26, 52, 78)
+    # The file holds what the library computes for the same call.
+    expected = condense(beam.M, beam.K, [26, 52, 78], np.linspace(0.7, 86, 300))
+    np.testing.assert_allclose(model.M, expected.M, rtol=1e-12)
+    np.testing.assert_allclose(model.K, expected.K, rtol=1e-12)
+    assert info["modes_below_band_top"] == 3
+
+
+def test_condense_command_reports_bad_arguments_with_exit_2(beam_files, capsys):
+    folder, _ = beam_files
+    base = ["condense", "--mass", str(folder / "M.mtx"), "--stiffness", str(folder / "K.npz")]
+    assert main(base + ["--retain", "2,x", "--band", "1:10"]) == 2
+    assert "--retain" in capsys.readouterr().err
+    assert main(base + ["--retain", "2", "--band", "10:1"]) == 2
+    assert "--band" in capsys.readouterr().err
+    assert main(["condense", "--mass", str(folder / "none.mtx"), "--stiffness",
+                 str(folder / "K.npz"), "--retain", "2", "--band", "1:10"]) == 2
+    assert "none.mtx" in capsys.readouterr().err

@@ -1,0 +1,104 @@
+"""A model (M, K, optional C, D and retained coordinates) in one ``.npz`` file.
+
+Layout: arrays ``M``, ``K`` and, when present, ``C``, ``D`` (dense, real),
+``retained`` (int, the coordinates of a larger model a condensed model
+keeps) and ``info`` (a JSON string of diagnostics). No pickles: everything is
+a plain NumPy array, read with ``allow_pickle=False``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._atomic import atomic_path
+from ..errors import SpecbasisError
+from ..system import System
+from ._common import MatrixFileNotFoundError, quoted
+
+__all__ = ["read_model", "write_model"]
+
+_MATRICES = ("M", "K", "C", "D")
+
+
+def write_model(path, system: System, info: dict | None = None) -> Path:
+    """Write ``system`` to a ``.npz`` model file, atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        Target file; must end in ``.npz``.
+    system : System
+        Dense model (a condensed or identified one); sparse FE models are
+        written matrix by matrix with :func:`specbasis.io.write_matrix`.
+    info : dict, optional
+        JSON-serialisable diagnostics stored beside the matrices.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    path = Path(path)
+    if path.suffix.lower() != ".npz":
+        raise SpecbasisError(f"path: a model file must end in .npz, got {quoted(path)}")
+    arrays = {}
+    for name in _MATRICES:
+        A = getattr(system, name)
+        if A is None:
+            continue
+        if sp.issparse(A):
+            raise SpecbasisError(
+                f"system.{name}: is sparse; write large sparse models matrix by matrix with "
+                "specbasis.io.write_matrix (.mtx or .npz)"
+            )
+        arrays[name] = np.asarray(A)
+    if system.retained is not None:
+        arrays["retained"] = np.asarray(system.retained, dtype=np.int64)
+    if info is not None:
+        arrays["info"] = np.array(json.dumps(info, default=_jsonable))
+    with atomic_path(path) as tmp:
+        np.savez(tmp, **arrays)
+    return path
+
+
+def read_model(path, with_info: bool = False):
+    """Read a model file written by :func:`write_model`.
+
+    Returns
+    -------
+    System, or (System, dict or None) with ``with_info=True``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise MatrixFileNotFoundError(f"path: no such model file {quoted(path)}")
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {k: archive[k] for k in archive.files}
+    except (ValueError, OSError) as exc:
+        raise SpecbasisError(f"path: {quoted(path)} is not a readable .npz model ({exc})") from None
+    missing = [k for k in ("M", "K") if k not in arrays]
+    if missing:
+        raise SpecbasisError(
+            f"path: {quoted(path)} lacks {missing}; a model file holds at least M and K "
+            f"(it holds {sorted(arrays)})"
+        )
+    retained = arrays.get("retained")
+    system = System(
+        arrays["M"], arrays["K"], C=arrays.get("C"), D=arrays.get("D"),
+        retained=None if retained is None else retained.tolist(),
+    )
+    if not with_info:
+        return system
+    info = json.loads(str(arrays["info"])) if "info" in arrays else None
+    return system, info
+
+
+def _jsonable(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
