@@ -84,7 +84,7 @@ def main(argv=None):
               f"estimated noise {basis.noise:.1e}")
 
         def ours(model=model, data=data, system=system):
-            return sb.identify_damping(data, system.M, system.K, model=model)
+            return sb.identify_damping(data, system.M, system.K, model=model, weighting="none")
 
         t_qr, _ = best_time(lambda X=X: np.linalg.qr(X.conj().T), args.repeat)
         t_ours, est = best_time(ours, args.repeat)

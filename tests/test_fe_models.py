@@ -325,7 +325,7 @@ def test_one_row_clamped_edge_grid_is_a_cantilever_under_tip_loads():
     f = np.zeros(K.shape[0])
     f[tip["u"]] = P
     f[tip["v"]] = P
-    x = spla.spsolve(sp.csc_array(K), f)
+    x = spla.spsolve(sp.csc_array(K), f, use_umfpack=False)
     # Bar and Hermite beam elements are nodally exact for end loads.
     assert x[tip["u"]] == pytest.approx(P * L / EA, rel=1e-10)
     assert x[tip["v"]] == pytest.approx(P * L**3 / (3 * EI), rel=1e-10)

@@ -5,6 +5,7 @@ Dynamic Systems", AIAA Journal 26(1), 1988.
 """
 
 from . import examples
+from .baselines import impedance_inversion, mck_least_squares
 from .basis import SpectralBasis, estimate_noise_level, spectral_basis
 from .condense import condense
 from .data import ResponseData
@@ -23,17 +24,22 @@ from .errors import (
 )
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
 from .noise import add_noise
+from .selection import RankEstimate, estimate_rank, select_coordinates
 from .system import System
+from .uncertainty import BootstrapResult, bootstrap, bootstrap_identify
+from .uniqueness import UniquenessResult, uniqueness_study
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "BootstrapResult",
     "EmptyDataError",
     "MatrixPropertyError",
     "NonFiniteError",
     "NonUniqueWarning",
     "NotPositiveDefiniteWarning",
     "OvertruncationWarning",
+    "RankEstimate",
     "RedundantCoordinateError",
     "ResponseData",
     "ShapeError",
@@ -41,13 +47,21 @@ __all__ = [
     "SpecbasisError",
     "SpectralBasis",
     "System",
+    "UniquenessResult",
     "ZeroFrequencyError",
     "add_noise",
+    "bootstrap",
+    "bootstrap_identify",
     "condense",
     "estimate_noise_level",
+    "estimate_rank",
     "examples",
     "identify_complex_stiffness",
     "identify_damping",
     "identify_mass",
+    "impedance_inversion",
+    "mck_least_squares",
+    "select_coordinates",
     "spectral_basis",
+    "uniqueness_study",
 ]

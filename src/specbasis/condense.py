@@ -25,7 +25,8 @@ from .errors import (
     SingularPartitionError,
     SpecbasisError,
 )
-from .identify import WEIGHTINGS, identify_mass
+from .identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
+from .identify import identify_mass
 from .system import System, _coordinates
 
 __all__ = ["METHODS", "LOAD_CASES", "Partition", "condense"]

@@ -118,7 +118,8 @@ def _complex_stiffness_study(system: System, level: float, rng) -> dict:
         data = ResponseData.from_frf(add_noise(system.frf(w), level, rng), w)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", NonUniqueWarning)
-            Kc = identify_complex_stiffness(data, system.M)
+            # The paper's own estimator, as the example is about the paper.
+            Kc = identify_complex_stiffness(data, system.M, weighting="none")
         basis = spectral_basis(data.X, load_case=data.load_case)
         out[name] = {
             "band_rad_s": list(band),
