@@ -87,3 +87,83 @@ def test_condense_command_reports_bad_arguments_with_exit_2(beam_files, capsys):
     assert main(["condense", "--mass", str(folder / "none.mtx"), "--stiffness",
                  str(folder / "K.npz"), "--retain", "2", "--band", "1:10"]) == 2
     assert "none.mtx" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- predict
+
+
+@pytest.fixture()
+def reduced_model(tmp_path):
+    from specbasis import condense
+    from specbasis.examples import clamped_beam
+    from specbasis.io.model import write_model
+
+    beam = clamped_beam(20)
+    retained = [8, 18, 28, 38]
+    reduced = condense(beam.M, beam.K, retained, np.linspace(1.0, 150.0, 200))
+    path = write_model(tmp_path / "reduced.npz", reduced)
+    return tmp_path, path, reduced
+
+
+def test_predict_command_writes_report_plot_and_frfs(reduced_model, capsys):
+    from specbasis.io.model import read_model
+    from specbasis.modify import Modification, predict_modification
+
+    folder, path, reduced = reduced_model
+    code = main(["predict", "--model", str(path), "--add-mass", "38:0.1",
+                 "--add-spring", "18-38:30", "--ground-spring", "28:100",
+                 "--add-damper", "8-38:0.05", "--band", "1:150", "--lines", "300",
+                 "--report", str(folder / "out.html"), "--plot", str(folder / "out.png"),
+                 "--out", str(folder / "predicted.npz"),
+                 "--save-model", str(folder / "modified.npz")])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "point mass 0.1 at coordinate 38" in text and "before (rad/s)" in text
+    page = (folder / "out.html").read_text()
+    assert page.startswith("<!DOCTYPE html>") and "data:image/png;base64," in page
+    assert (folder / "out.png").stat().st_size > 10_000
+    mod = Modification(dM=[(38, 38, 0.1)], dK=[(18, 38, 30.0), (28, 28, 100.0)],
+                       dC=[(8, 38, 0.05)])
+    w = np.linspace(1.0, 150.0, 300)
+    with np.load(folder / "predicted.npz") as f:
+        np.testing.assert_allclose(f["omega"], w)
+        assert f["coordinates"].tolist() == [8, 18, 28, 38]
+        np.testing.assert_allclose(f["H_predicted"], predict_modification(reduced, mod, w),
+                                   rtol=1e-12)
+        np.testing.assert_allclose(f["H_original"], reduced.frf(w), rtol=1e-12)
+        before, after = f["natural_frequencies_before"], f["natural_frequencies_after"]
+    np.testing.assert_allclose(before, reduced.natural_frequencies())
+    assert after[0] > before[0]  # the grounded spring stiffens the first mode
+    new = read_model(folder / "modified.npz")
+    assert new.retained == (8, 18, 28, 38) and new.C is not None
+
+
+def test_predict_command_runs_as_a_user_would_in_a_temp_folder(reduced_model):
+    folder, path, _ = reduced_model
+    proc = subprocess.run(
+        [sys.executable, "-m", "specbasis.cli", "predict", "--model", path.name,
+         "--add-mass", "38:0.2", "--band", "1:20", "--hz", "--lines", "50",
+         "--plot", "p.png"],
+        cwd=folder, capture_output=True, text=True, timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "before (Hz)" in proc.stdout and (folder / "p.png").exists()
+
+
+def test_predict_command_reports_bad_arguments_with_exit_2(reduced_model, capsys):
+    folder, path, _ = reduced_model
+    base = ["predict", "--model", str(path), "--band", "1:150"]
+    assert main(base + ["--add-mass", "7:0.1"]) == 2
+    assert "[7]" in capsys.readouterr().err  # not a retained coordinate
+    assert main(base + ["--add-mass", "38:-1"]) == 2
+    assert "--add-mass" in capsys.readouterr().err
+    assert main(base + ["--add-spring", "18-x:3"]) == 2
+    assert "--add-spring" in capsys.readouterr().err
+    assert main(base) == 2
+    assert "no modification" in capsys.readouterr().err
+    assert main(["predict", "--model", str(folder / "none.npz"), "--band", "1:10",
+                 "--add-mass", "8:1"]) == 2
+    assert "none.npz" in capsys.readouterr().err
+    assert main(base + ["--add-mass", "8:1", "--out", str(folder / "x.txt")]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert not (folder / "x.txt").exists()

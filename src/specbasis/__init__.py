@@ -23,6 +23,7 @@ from .errors import (
     ZeroFrequencyError,
 )
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
+from .modify import Modification, modified, predict_modification
 from .noise import add_noise
 from .selection import RankEstimate, estimate_rank, select_coordinates
 from .system import System
@@ -35,6 +36,7 @@ __all__ = [
     "BootstrapResult",
     "EmptyDataError",
     "MatrixPropertyError",
+    "Modification",
     "NonFiniteError",
     "NonUniqueWarning",
     "NotPositiveDefiniteWarning",
@@ -61,6 +63,8 @@ __all__ = [
     "identify_mass",
     "impedance_inversion",
     "mck_least_squares",
+    "modified",
+    "predict_modification",
     "select_coordinates",
     "spectral_basis",
     "uniqueness_study",
