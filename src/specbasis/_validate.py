@@ -10,6 +10,7 @@ from .errors import (
     MatrixPropertyError,
     NonFiniteError,
     ShapeError,
+    SpecbasisError,
     ZeroFrequencyError,
 )
 
@@ -107,3 +108,13 @@ def frequencies(name: str, value, n: int | None = None, nonzero: bool = False) -
             "equation divides by omega; drop the 0 Hz line first"
         )
     return w
+
+
+def choice(name: str, value, options: tuple[str, ...]) -> str:
+    """Return ``value`` if it is one of the string ``options``, else raise naming ``name``."""
+    if not isinstance(value, str) or value not in options:
+        raise SpecbasisError(
+            f"{name}: unknown value {value!r}; expected one of "
+            + ", ".join(repr(o) for o in options)
+        )
+    return value

@@ -33,8 +33,8 @@ import warnings
 import numpy as np
 
 from ._validate import finite_array, frequencies
-from .data import FRF_KINDS, ResponseData
-from .errors import NonUniqueWarning, ShapeError, SpecbasisError, ZeroFrequencyError
+from .data import FRF_KINDS, ResponseData, to_receptance
+from .errors import NonUniqueWarning, ShapeError, SpecbasisError
 
 __all__ = ["MODELS", "impedance_inversion", "mck_least_squares"]
 
@@ -354,14 +354,7 @@ def impedance_inversion(H, omega, model: str = "viscous", kind: str = "receptanc
         )
     w = frequencies("omega", omega, n=n_freq)
     H = H.astype(complex, copy=False)
-    if kind != "receptance":
-        if np.any(w == 0):
-            raise ZeroFrequencyError(
-                f"omega: line {int(np.flatnonzero(w == 0)[0])} is 0 rad/s, where {kind} "
-                "cannot be converted to receptance (division by omega); drop the 0 Hz line"
-            )
-        factor = 1j * w if kind == "mobility" else -(w**2)
-        H = H / factor[:, None, None]
+    H = to_receptance(H, w, kind)
     if np.unique(np.abs(w)).size < 2:
         raise SpecbasisError(
             f"omega: has {np.unique(np.abs(w)).size} distinct |ω| value(s); separating K from "

@@ -9,7 +9,7 @@ import numpy as np
 from ._validate import check_finite, finite_array, frequencies
 from .errors import ShapeError, SpecbasisError, ZeroFrequencyError
 
-__all__ = ["ResponseData", "FRF_KINDS"]
+__all__ = ["FRF_KINDS", "ResponseData", "to_receptance"]
 
 #: FRF kinds accepted by :meth:`ResponseData.from_frf`.
 FRF_KINDS = ("receptance", "mobility", "accelerance")
@@ -145,14 +145,7 @@ class ResponseData:
         if inputs.min() < 0 or inputs.max() >= n_out:
             raise ShapeError(f"inputs: indices must lie in 0..{n_out - 1}, got {inputs.tolist()}")
 
-        if kind != "receptance":
-            if np.any(w == 0):
-                raise ZeroFrequencyError(
-                    f"omega: line {int(np.flatnonzero(w == 0)[0])} is 0 rad/s, where {kind} "
-                    "cannot be converted to receptance (division by omega); drop the 0 Hz line"
-                )
-            factor = 1j * w if kind == "mobility" else -(w**2)
-            H = H / factor[:, None, None]
+        H = to_receptance(H, w, kind)
 
         # (n_freq, n_out, n_in) -> (n_out, n_in, n_freq) -> (n_out, n_in * n_freq):
         # columns load case by load case, the layout the noise estimator expects.
@@ -168,6 +161,38 @@ class ResponseData:
             f"ResponseData(R={self.R}, N={self.N}, load_cases={self.n_load_cases}, "
             f"omega=[{self.omega.min():.4g}, {self.omega.max():.4g}] rad/s)"
         )
+
+
+def to_receptance(H: np.ndarray, omega: np.ndarray, kind: str) -> np.ndarray:
+    """Convert an FRF array of ``kind`` to receptance (displacement per force).
+
+    Parameters
+    ----------
+    H : ndarray, complex, shape (n_freq, ...)
+        FRFs, frequency first (already validated).
+    omega : ndarray, shape (n_freq,)
+        Angular frequencies, rad/s.
+    kind : {"receptance", "mobility", "accelerance"}
+        Mobility is ``i·omega`` times receptance, accelerance ``-omega**2`` times.
+
+    Raises
+    ------
+    ZeroFrequencyError
+        A 0 rad/s line with mobility or accelerance (division by omega).
+    SpecbasisError
+        Unknown ``kind``.
+    """
+    if kind not in FRF_KINDS:
+        raise SpecbasisError(f"kind: {kind!r} is not one of {FRF_KINDS}")
+    if kind == "receptance":
+        return H
+    if np.any(omega == 0):
+        raise ZeroFrequencyError(
+            f"omega: line {int(np.flatnonzero(omega == 0)[0])} is 0 rad/s, where {kind} "
+            "cannot be converted to receptance (division by omega); drop the 0 Hz line"
+        )
+    factor = 1j * omega if kind == "mobility" else -(omega**2)
+    return H / factor.reshape((-1,) + (1,) * (H.ndim - 1))
 
 
 def require_nonzero_omega(data: ResponseData, equation: str) -> None:

@@ -22,6 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from ._validate import choice as _choice
 from .errors import NonFiniteError, ShapeError, SpecbasisError
 from .system import System
 
@@ -744,13 +745,6 @@ def _positive(name: str, value) -> float:
     return x
 
 
-def _choice(name: str, value, options: tuple[str, ...]) -> str:
-    if not isinstance(value, str) or value not in options:
-        raise SpecbasisError(
-            f"{name}: unknown value {value!r}; expected one of "
-            + ", ".join(repr(o) for o in options)
-        )
-    return value
 
 
 def _flag(name: str, value) -> bool:

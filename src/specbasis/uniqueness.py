@@ -20,6 +20,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
+from ._validate import choice as _choice
 from ._validate import frequencies
 from .baselines import impedance_inversion, mck_least_squares
 from .data import ResponseData
@@ -197,13 +198,6 @@ class UniquenessResult:
         )
 
 
-def _choice(name: str, value, options: tuple[str, ...]) -> str:
-    if not isinstance(value, str) or value not in options:
-        raise SpecbasisError(
-            f"{name}: unknown value {value!r}; expected one of "
-            + ", ".join(repr(o) for o in options)
-        )
-    return value
 
 
 def _int_index(name: str, value, n: int) -> int:
