@@ -8,3 +8,17 @@ One module per format (:mod:`~specbasis.io.mtx`, :mod:`~specbasis.io.npy`,
 from .matrix import MATRIX_FORMATS, read_matrix, read_matrix_labels, write_matrix
 
 __all__ = ["MATRIX_FORMATS", "read_matrix", "read_matrix_labels", "write_matrix"]
+
+# Measured FRFs (UFF dataset 58/58b, .npz): :mod:`~specbasis.io.frf`.
+from .frf import (  # noqa: E402
+    FRF_FORMATS,
+    FRFData,
+    FRFFileNotFoundError,
+    FRFReadWarning,
+    read_frf,
+    write_frf,
+)
+
+__all__ += [
+    "FRF_FORMATS", "FRFData", "FRFFileNotFoundError", "FRFReadWarning", "read_frf", "write_frf",
+]

@@ -1,0 +1,304 @@
+"""Read and write measured frequency response functions, choosing the format from the suffix.
+
+Every format lives in its own module (:mod:`.uff` for Universal File Format
+dataset 58/58b, :mod:`.frf_npz` for NumPy archives); this module holds the
+:class:`FRFData` container, applies one set of rules at the door for every
+format (dropping unusable frequency lines, validating what comes back) and
+makes every write atomic.
+"""
+
+from __future__ import annotations
+
+import warnings
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+
+from .._atomic import atomic_path
+from .._validate import finite_array
+from ..data import FRF_KINDS, ResponseData
+from ..errors import EmptyDataError, ShapeError, SpecbasisError
+from . import frf_npz, uff
+from ._common import quoted
+
+__all__ = [
+    "FRF_FORMATS", "FRFData", "FRFFileNotFoundError", "FRFReadWarning", "read_frf", "write_frf",
+]
+
+_FORMATS = {s: m for m in (uff, frf_npz) for s in m.SUFFIXES}
+
+#: Supported suffixes (lower case, with the dot) and what each format holds.
+FRF_FORMATS = MappingProxyType({s: _FORMATS[s].DESCRIPTION for s in sorted(_FORMATS)})
+
+# What numpy raises on a damaged archive; pyuff raises bare Exceptions, handled in .uff.
+_READ_ERRORS = (
+    ValueError, TypeError, KeyError, IndexError, EOFError, OSError, zipfile.BadZipFile,
+)
+
+
+class FRFFileNotFoundError(SpecbasisError, FileNotFoundError):
+    """The FRF file does not exist (both a SpecbasisError and a FileNotFoundError)."""
+
+
+class FRFReadWarning(UserWarning):
+    """A file's FRFs were read, but something was dropped, skipped or filled in."""
+
+
+def _labels(what: str, labels, n: int) -> tuple[str, ...]:
+    if isinstance(labels, str | bytes):
+        raise SpecbasisError(f"{what}: expected a sequence of str, one per index, got a string")
+    try:
+        labels = tuple(labels)
+    except TypeError:
+        raise SpecbasisError(
+            f"{what}: expected a sequence of str, got {type(labels).__name__}"
+        ) from None
+    bad = [x for x in labels if not isinstance(x, str)]
+    if bad:
+        raise SpecbasisError(f"{what}: expected str entries, got {bad[0]!r}")
+    if len(labels) != n:
+        raise ShapeError(f"{what}: got {len(labels)} labels for {n} entries; expected one each")
+    seen = set()
+    dup = [x for x in labels if x in seen or seen.add(x)]
+    if dup:
+        raise SpecbasisError(f"{what}: label(s) {sorted(set(dup))} occur more than once")
+    return labels
+
+
+@dataclass(frozen=True, eq=False)
+class FRFData:
+    """Measured FRFs with the labels of their responses and references.
+
+    Parameters
+    ----------
+    H : array_like, complex, shape (n_freq, n_out, n_in)
+        ``H[f, i, j]``: response ``responses[i]`` to a unit force at
+        ``references[j]``, of the given ``kind``. Finite.
+    omega : array_like, shape (n_freq,)
+        Angular frequencies, rad/s, non-negative and strictly increasing.
+    kind : {"receptance", "mobility", "accelerance"}
+        Displacement, velocity or acceleration per unit force.
+    responses, references : sequence of str, optional
+        Unique labels, ``"node:direction"`` such as ``"12:+Z"`` where they
+        come from a UFF file. Default (square ``H`` only): ``"1:+X"``,
+        ``"2:+X"``, ... for both, so input ``j`` drives output ``j``.
+
+    Raises
+    ------
+    SpecbasisError
+        Shapes, values, kind or labels that do not fit.
+    """
+
+    H: np.ndarray
+    omega: np.ndarray
+    kind: str = "receptance"
+    responses: tuple = field(default=None)
+    references: tuple = field(default=None)
+
+    def __post_init__(self):
+        if self.kind not in FRF_KINDS:
+            raise SpecbasisError(f"kind: {self.kind!r} is not one of {FRF_KINDS}")
+        H = np.array(finite_array("H", self.H, ndim=3), dtype=complex)
+        n_freq, n_out, n_in = H.shape
+        w = finite_array("omega", self.omega, ndim=1)
+        if np.iscomplexobj(w):
+            raise ShapeError("omega: angular frequencies must be real (rad/s), got complex")
+        w = np.array(w, dtype=float)
+        if w.shape[0] != n_freq:
+            raise ShapeError(f"omega: has {w.shape[0]} entries but H has {n_freq} lines")
+        if w[0] < 0 or np.any(np.diff(w) <= 0):
+            raise SpecbasisError(
+                "omega: expected non-negative, strictly increasing angular frequencies (rad/s)"
+            )
+        responses, references = self.responses, self.references
+        if responses is None and references is None and n_out == n_in:
+            responses = references = [f"{i + 1}:+X" for i in range(n_out)]
+        if responses is None or references is None:
+            raise SpecbasisError(
+                f"responses, references: H is {n_out} x {n_in} (not square), so both label "
+                "lists must be given"
+            )
+        H.setflags(write=False)
+        w.setflags(write=False)
+        object.__setattr__(self, "H", H)
+        object.__setattr__(self, "omega", w)
+        object.__setattr__(self, "responses", _labels("responses", responses, n_out))
+        object.__setattr__(self, "references", _labels("references", references, n_in))
+
+    @property
+    def inputs(self) -> list[int]:
+        """Index of each reference among the responses (the driven output of each input).
+
+        Raises
+        ------
+        SpecbasisError
+            A reference whose label is not among the responses (no
+            driving-point FRF was measured there), naming it.
+        """
+        index = {label: i for i, label in enumerate(self.responses)}
+        missing = [r for r in self.references if r not in index]
+        if missing:
+            raise SpecbasisError(
+                f"references: {missing} are not among the responses {list(self.responses)}, "
+                "so the force of those load cases has no row in X; measure (or fill by "
+                "reciprocity) the responses at the driven coordinates"
+            )
+        return [index[r] for r in self.references]
+
+    def to_response_data(self) -> ResponseData:
+        """The FRFs as receptance :class:`~specbasis.ResponseData` (via ``from_frf``)."""
+        return ResponseData.from_frf(self.H, self.omega, inputs=self.inputs, kind=self.kind)
+
+    def __repr__(self) -> str:
+        n_freq, n_out, n_in = self.H.shape
+        return (
+            f"FRFData({self.kind}, n_freq={n_freq}, {n_out} responses x {n_in} references, "
+            f"omega=[{self.omega[0]:.4g}, {self.omega[-1]:.4g}] rad/s)"
+        )
+
+
+def _format_of(path):
+    try:
+        path = Path(path)
+    except TypeError:
+        raise SpecbasisError(
+            f"path: expected a file path (str or os.PathLike), got {type(path).__name__}"
+        ) from None
+    fmt = _FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise SpecbasisError(
+            f"path: {quoted(path)} has suffix {path.suffix!r}, which names no FRF format; "
+            f"expected one of {', '.join(FRF_FORMATS)}"
+        )
+    return path, fmt
+
+
+def _hz(w) -> str:
+    return ", ".join(f"{x / (2 * np.pi):.6g}" for x in w[:10]) + (" ..." if len(w) > 10 else "")
+
+
+def _usable_lines(path, H, omega, kind):
+    """Drop NaN/Inf lines and, for mobility/accelerance, the 0 Hz line, with a warning."""
+    H, omega = np.asarray(H), np.asarray(omega)
+    if not (np.issubdtype(H.dtype, np.number) and np.issubdtype(omega.dtype, np.number)):
+        raise ShapeError(f"path: {quoted(path)} holds non-numeric H or omega")
+    if H.ndim != 3 or omega.shape != H.shape[:1]:
+        raise ShapeError(
+            f"path: {quoted(path)} holds H of shape {H.shape} and omega of shape "
+            f"{omega.shape}; expected (n_freq, n_out, n_in) and (n_freq,)"
+        )
+    if np.iscomplexobj(omega):
+        raise ShapeError(f"path: {quoted(path)} holds complex omega; expected rad/s")
+    keep = np.isfinite(H).all(axis=(1, 2)) & np.isfinite(omega)
+    if (~keep).any():
+        warnings.warn(
+            f"{quoted(path)}: dropped {int((~keep).sum())} frequency line(s) holding NaN or "
+            f"infinite values, at {_hz(omega[~keep])} Hz",
+            FRFReadWarning, stacklevel=3,
+        )
+    if kind != "receptance":
+        zero = keep & (omega == 0)
+        if zero.any():
+            warnings.warn(
+                f"{quoted(path)}: dropped the 0 Hz line, where {kind} cannot be converted to "
+                "receptance (division by omega)",
+                FRFReadWarning, stacklevel=3,
+            )
+            keep &= ~zero
+    if not keep.any():
+        raise EmptyDataError(f"path: {quoted(path)} has no usable frequency line left")
+    return H[keep], omega[keep]
+
+
+def read_frf(path, *, reciprocity: bool = False) -> FRFData:
+    """Read FRFs from a file; the suffix picks the format.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.uff``/``.unv`` (Universal File Format, dataset 58 ASCII or 58b
+        binary) or ``.npz`` (arrays ``H``, ``omega``, ``kind``,
+        ``responses``, ``references``, as :func:`write_frf` writes them).
+    reciprocity : bool, default False
+        UFF only: fill a missing ``H[response a, reference b]`` from the
+        record of response ``b`` to reference ``a`` (Maxwell–Betti), with a
+        :class:`FRFReadWarning` naming the filled pairs.
+
+    Returns
+    -------
+    FRFData
+        Frequencies in rad/s (UFF stores Hz: ``omega = 2 pi f``).
+
+    Warns
+    -----
+    FRFReadWarning
+        Frequency lines holding NaN/Inf in any FRF are dropped for every FRF;
+        for mobility and accelerance the 0 Hz line is dropped (converting to
+        receptance divides by omega there); the message says how many and
+        which frequencies. Also: UFF records of other function types skipped
+        beside the FRFs, pairs filled by reciprocity.
+
+    Raises
+    ------
+    SpecbasisError
+        Unknown suffix; file missing (also a ``FileNotFoundError``), damaged
+        or truncated; a UFF file holding no FRF (the message says what it
+        holds), frequency axes that differ across records, unknown ordinate
+        types, (response, reference) pairs without a record (named by label).
+    """
+    path, fmt = _format_of(path)
+    try:
+        open(path, "rb").close()
+    except FileNotFoundError as exc:
+        raise FRFFileNotFoundError(f"path: no FRF file there ({exc})") from None
+    except IsADirectoryError as exc:
+        raise SpecbasisError(f"path: is a folder, expected an FRF file ({exc})") from None
+    try:
+        H, omega, kind, responses, references = fmt.read(path, reciprocity=reciprocity)
+    except SpecbasisError:
+        raise
+    except _READ_ERRORS as exc:
+        raise SpecbasisError(
+            f"path: {quoted(path)} cannot be read as {fmt.DESCRIPTION}: "
+            f"{type(exc).__name__}: {exc}"
+        ) from exc
+    H, omega = _usable_lines(path, H, omega, kind)
+    return FRFData(H, omega, kind, responses, references)
+
+
+def write_frf(path, frf: FRFData, *, binary: bool = False) -> Path:
+    """Write FRFs to a file atomically; the suffix picks the format.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.uff``/``.unv`` or ``.npz``; missing folders are created. Written to
+        a temporary file beside it, renamed over ``path`` once complete.
+    frf : FRFData
+    binary : bool, default False
+        UFF only: write dataset 58b (binary doubles, frequencies exact)
+        instead of ASCII 58 (values to 12, frequencies to 6 significant
+        digits, the format's limit).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    SpecbasisError
+        Unknown suffix; ``frf`` not an :class:`FRFData`; labels that UFF
+        cannot hold (it needs ``"node:direction"``); ``binary`` for ``.npz``.
+    """
+    path, fmt = _format_of(path)
+    if not isinstance(frf, FRFData):
+        raise SpecbasisError(f"frf: expected an FRFData, got {type(frf).__name__}")
+    if binary and fmt is not uff:
+        raise SpecbasisError(f"binary: only UFF files have a binary variant, not {path.suffix}")
+    with atomic_path(path) as tmp:
+        fmt.write(tmp, frf, binary=binary)
+    return path

@@ -1,0 +1,69 @@
+"""FRFs in a NumPy ``.npz`` archive of ``H``, ``omega``, ``kind``, ``responses``, ``references``.
+
+``H`` is complex ``(n_freq, n_out, n_in)``, ``omega`` in rad/s, ``kind`` a 0-d
+string array, the labels 1-D string arrays. Files are opened with
+``allow_pickle=False``: one holding Python objects is refused, never unpickled.
+
+Use :func:`specbasis.io.read_frf` / :func:`~specbasis.io.write_frf`; the functions
+here write to the path given, not atomically.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import SpecbasisError
+from ._common import labels_from_strings, quoted
+
+SUFFIXES = (".npz",)
+DESCRIPTION = "NumPy archive of FRFs (H, omega, kind, responses, references)"
+KEYS = ("H", "omega", "kind", "responses", "references")
+
+
+def read(path, reciprocity=False):
+    """``(H, omega, kind, responses, references)`` as stored, unvalidated."""
+    try:
+        archive = np.load(path, allow_pickle=False)
+    except ValueError as exc:
+        raise SpecbasisError(
+            f"path: {quoted(path)} is not an .npz archive of plain arrays ({exc}); specbasis "
+            "never unpickles files"
+        ) from None
+    if not isinstance(archive, np.lib.npyio.NpzFile):
+        raise SpecbasisError(f"path: {quoted(path)} holds a single array, not an .npz archive")
+    with archive:
+        missing = [k for k in KEYS if k not in archive.files]
+        if missing:
+            raise SpecbasisError(
+                f"path: {quoted(path)} lacks the array(s) {missing}; an FRF archive holds "
+                f"{list(KEYS)} and this one holds {sorted(archive.files)}"
+            )
+        try:
+            arrays = {k: archive[k] for k in KEYS}
+        except ValueError as exc:
+            raise SpecbasisError(
+                f"path: {quoted(path)} holds pickled Python objects ({exc}); specbasis never "
+                "unpickles files"
+            ) from None
+    kind = arrays["kind"]
+    if kind.dtype.kind not in "US" or kind.size != 1:
+        raise SpecbasisError(f"path: {quoted(path)} has a 'kind' that is not one string")
+    kind = labels_from_strings(kind, path)[0]
+    H, omega = arrays["H"], arrays["omega"]
+    for name, arr in (("H", H), ("omega", omega)):
+        if not np.issubdtype(arr.dtype, np.number):
+            raise SpecbasisError(
+                f"path: {quoted(path)} has {name!r} of dtype {arr.dtype}; expected numbers"
+            )
+    return (H, omega, kind, labels_from_strings(arrays["responses"], path),
+            labels_from_strings(arrays["references"], path))
+
+
+def write(path, frf, binary=False):
+    """Write ``frf`` (an :class:`~specbasis.io.FRFData`) to ``path`` as given."""
+    with open(path, "wb") as fh:
+        np.savez(
+            fh, H=frf.H, omega=frf.omega, kind=np.array(frf.kind),
+            responses=np.array(frf.responses, dtype=str),
+            references=np.array(frf.references, dtype=str),
+        )

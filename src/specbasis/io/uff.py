@@ -1,0 +1,330 @@
+"""FRFs in Universal File Format files: dataset 58 (ASCII) and 58b (binary), through pyuff.
+
+One dataset-58 record holds one FRF: response node and direction, reference
+node and direction, an abscissa in Hz and complex ordinates. Reading gathers
+the records of function type 4 (FRF) into ``H[f, response, reference]`` by
+their labels ``"node:direction"`` (directions 1..6 = X, Y, Z, RX, RY, RZ,
+negative for the negative axis, 0 = scalar: label ``"node"`` alone); responses
+and references are numbered in the order they first appear in the file.
+
+The kind follows the ordinate / denominator specific data types: 8
+(displacement), 11 (velocity) or 12 (acceleration) over 13 (excitation
+force) give receptance, mobility or accelerance. Unit exponents are not
+applied: values are taken in the file's (consistent) units. An abscissa of
+type 18 (frequency) is read as Hz; type 0 (unknown, written by some tools) is
+taken as Hz too, since the function type says the record is an FRF. All
+records must share one frequency axis (to 1e-5 of its largest frequency, the
+precision of ASCII abscissae).
+
+Records of other function types beside the FRFs (coherence, say) are skipped
+with a warning; a file with no FRF record is refused with a message counting
+what it holds. Truncation is caught where it shows: a record with fewer values
+than its header announces, or bytes after the last complete dataset. A
+reference label is matched to a response label exactly: ``"3:-Z"`` and
+``"3:+Z"`` are different coordinates here.
+
+Writing emits one record per (response, reference) pair, Hz abscissa (type
+18). ASCII records hold values to 12 significant digits but the abscissa to 6
+(``%13.5e``, the format's limit), so frequencies round-trip to about 1e-6
+relative; binary records (58b) are written with an uneven abscissa, so the
+frequencies are stored as doubles and round-trip exactly.
+
+Use :func:`specbasis.io.read_frf` / :func:`~specbasis.io.write_frf`.
+"""
+
+from __future__ import annotations
+
+import re
+import warnings
+
+import numpy as np
+
+from ..errors import SpecbasisError
+from ._common import quoted
+
+SUFFIXES = (".uff", ".unv")
+DESCRIPTION = "Universal File Format, dataset 58/58b (FRFs)"
+
+#: UFF function types (dataset 58, record 6 field 1).
+FUNCTION_TYPES = {
+    0: "general or unknown", 1: "time response", 2: "auto spectrum", 3: "cross spectrum",
+    4: "frequency response function", 5: "transmissibility", 6: "coherence",
+    7: "auto correlation", 8: "cross correlation", 9: "power spectral density",
+    10: "energy spectral density", 11: "probability density function", 12: "spectrum",
+    13: "cumulative frequency distribution", 14: "peaks valley", 15: "stress/cycles",
+    16: "strain/cycles", 17: "orbit", 18: "mode indicator function", 19: "force pattern",
+    20: "partial power", 21: "partial coherence", 22: "eigenvalue", 23: "eigenvector",
+    24: "shock response spectrum", 25: "finite impulse response filter",
+    26: "multiple coherence", 27: "order function",
+}
+FRF_FUNCTION_TYPE = 4
+
+#: What the UFF dataset numbers hold (for messages about files without FRFs).
+DATASETS = {
+    15: "nodes", 18: "coordinate systems", 55: "data at nodes", 58: "functions at nodal DOF",
+    82: "trace lines", 151: "header", 164: "units", 1858: "dataset-58 qualifiers",
+    2400: "model header", 2411: "nodes", 2412: "elements", 2414: "analysis data",
+    2420: "coordinate systems", 2429: "groups", 2467: "groups",
+}
+
+#: Specific data types (records 8-11) and the FRF kind of ordinate / 13 (force).
+SPEC_DATA_TYPES = {
+    0: "unknown", 1: "general", 2: "stress", 3: "strain", 5: "temperature", 6: "heat flux",
+    8: "displacement", 9: "reaction force", 11: "velocity", 12: "acceleration",
+    13: "excitation force", 15: "pressure", 16: "mass", 17: "time", 18: "frequency",
+    19: "rpm", 20: "order",
+}
+KIND_OF_ORDINATE = {8: "receptance", 11: "mobility", 12: "accelerance"}
+ORDINATE_OF_KIND = {k: v for v, k in KIND_OF_ORDINATE.items()}
+FORCE, FREQUENCY = 13, 18
+
+DIRECTIONS = ("X", "Y", "Z", "RX", "RY", "RZ")
+_LABEL = re.compile(r"^\s*(\d+)\s*(?::\s*([+-]?)\s*(X|Y|Z|RX|RY|RZ)\s*)?$", re.IGNORECASE)
+
+
+def label(node, direction) -> str:
+    """``"12:+Z"`` for node 12, direction 3; ``"12"`` for a scalar (direction 0)."""
+    node, direction = int(node), int(direction)
+    if direction == 0:
+        return str(node)
+    if not 1 <= abs(direction) <= 6:
+        raise SpecbasisError(
+            f"direction: {direction} at node {node} is not a UFF direction (0, +-1..+-6)"
+        )
+    return f"{node}:{'+' if direction > 0 else '-'}{DIRECTIONS[abs(direction) - 1]}"
+
+
+def node_direction(text: str) -> tuple[int, int]:
+    """Inverse of :func:`label`: ``"12:+Z"`` -> ``(12, 3)``, ``"12:-RX"`` -> ``(12, -4)``."""
+    m = _LABEL.match(text)
+    if m is None:
+        raise SpecbasisError(
+            f"labels: {text!r} cannot be written to UFF, which needs 'node:direction' "
+            "(a node number and one of +X, -Y, Z, RX, ..., e.g. '12:+Z') or a node number alone"
+        )
+    node, sign, name = m.groups()
+    if name is None:
+        return int(node), 0
+    d = DIRECTIONS.index(name.upper()) + 1
+    return int(node), -d if sign == "-" else d
+
+
+def _counts(pairs) -> str:
+    """'3 records of dataset 58 with function type 1 (time response) and 1 of dataset 15 ...'."""
+    out = []
+    for i, ((what, name), n) in enumerate(pairs.items()):
+        rec = f"{n} record{'s' if n != 1 else ''}" if i == 0 else f"{n}"
+        out.append(f"{rec} of {what} ({name})" if name else f"{rec} of {what}")
+    if len(out) > 1:
+        return ", ".join(out[:-1]) + " and " + out[-1]
+    return out[0] if out else "no UFF dataset"
+
+
+def _pyuff():
+    # Imported on use, so that importing specbasis stays fast.
+    try:
+        import pyuff
+    except ImportError:
+        raise SpecbasisError(
+            "path: UFF files need the package pyuff (a dependency of specbasis); "
+            "install it with pip install pyuff"
+        ) from None
+    return pyuff
+
+
+def _read_records(path):
+    pyuff = _pyuff()
+
+    try:
+        uf = pyuff.UFF(str(path))
+        types = [int(t) for t in uf.get_set_types()]
+        idx58 = [i for i, t in enumerate(types) if t == 58]
+        records = uf.read_sets(idx58) if idx58 else []
+    except Exception as exc:  # pyuff raises bare Exceptions on damaged files
+        raise SpecbasisError(
+            f"path: {quoted(path)} cannot be read as UFF ({type(exc).__name__}: {exc}); the "
+            "file may be truncated or corrupted"
+        ) from exc
+    if isinstance(records, dict):
+        records = [records]
+    # pyuff ignores what follows the last complete dataset: a truncated file would
+    # silently lose its last records, and the matrix could still look complete.
+    blocks = getattr(uf, "_block_ind", None)
+    raw = path.read_bytes()
+    tail = raw[int(blocks[-1][1]) + 7:] if types and blocks is not None else raw
+    if tail.strip() and not types:
+        raise SpecbasisError(
+            f"path: {quoted(path)} holds no complete UFF dataset ({len(tail)} bytes, none "
+            f"delimited by '    -1' lines); expected FRFs (dataset 58 with function type "
+            f"{FRF_FUNCTION_TYPE}); the file is not UFF, or truncated"
+        )
+    if tail.strip():
+        raise SpecbasisError(
+            f"path: {quoted(path)} ends with {len(tail)} bytes that are no complete UFF dataset "
+            f"(after {len(types)} complete one(s)); the file is truncated or corrupted"
+        )
+    return types, records
+
+
+def _describe(types, records) -> str:
+    counts: dict = {}
+    for r in records:
+        ft = int(r.get("func_type", -1))
+        key = (f"dataset 58 with function type {ft}", FUNCTION_TYPES.get(ft, "unknown"))
+        counts[key] = counts.get(key, 0) + 1
+    for t in types:
+        if t != 58:
+            key = (f"dataset {t}", DATASETS.get(t, ""))
+            counts[key] = counts.get(key, 0) + 1
+    return _counts(counts)
+
+
+def read(path, reciprocity=False):
+    """``(H, omega, kind, responses, references)`` assembled from the FRF records."""
+    types, records = _read_records(path)
+    frfs = [r for r in records if int(r.get("func_type", -1)) == FRF_FUNCTION_TYPE]
+    if not frfs:
+        raise SpecbasisError(
+            f"path: {quoted(path)} holds {_describe(types, records)}; expected FRFs "
+            f"(dataset 58 with function type {FRF_FUNCTION_TYPE})"
+        )
+    others = [r for r in records if int(r.get("func_type", -1)) != FRF_FUNCTION_TYPE]
+    if others:
+        warnings.warn(
+            f"{quoted(path)}: skipped {_describe([], others)} beside the "
+            f"{len(frfs)} FRF record(s)", _warning(), stacklevel=3,
+        )
+
+    kinds, freq, first = set(), None, None
+    responses: list[str] = []
+    references: list[str] = []
+    by_pair: dict[tuple[str, str], np.ndarray] = {}
+    for n, r in enumerate(frfs):
+        try:
+            rsp = label(r["rsp_node"], r["rsp_dir"])
+            ref = label(r["ref_node"], r["ref_dir"])
+            x = np.asarray(r["x"], dtype=float)
+            data = np.asarray(r["data"], dtype=complex)
+            codes = (int(r["abscissa_spec_data_type"]), int(r["ordinate_spec_data_type"]),
+                     int(r["orddenom_spec_data_type"]))
+            num_pts = int(r["num_pts"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise SpecbasisError(
+                f"path: {quoted(path)}: FRF record {n} is incomplete or damaged ({exc})"
+            ) from None
+        where = f"path: {quoted(path)}: FRF record {n} ({rsp} / {ref})"
+        if data.ndim != 1 or x.shape != data.shape or data.size != num_pts or num_pts < 1:
+            raise SpecbasisError(
+                f"{where} holds {data.size} values where its header announces {num_pts}; the "
+                "file is truncated or corrupted"
+            )
+        kinds.add(_kind(where, codes))
+        if freq is None:
+            freq, first = x, (rsp, ref)
+        elif x.shape != freq.shape or not np.allclose(
+                x, freq, rtol=0, atol=1e-5 * np.max(np.abs(freq))):
+            raise SpecbasisError(
+                f"{where} has a frequency axis of {x.size} lines over [{x[0]:.6g}, "
+                f"{x[-1]:.6g}] Hz that differs from that of {first[0]} / {first[1]} "
+                f"({freq.size} lines over [{freq[0]:.6g}, {freq[-1]:.6g}] Hz); expected every "
+                "FRF on the same frequency lines (resample them first)"
+            )
+        if (rsp, ref) in by_pair:
+            raise SpecbasisError(f"{where} repeats an earlier FRF of the same pair")
+        by_pair[(rsp, ref)] = data
+        if rsp not in responses:
+            responses.append(rsp)
+        if ref not in references:
+            references.append(ref)
+    if len(kinds) > 1:
+        raise SpecbasisError(
+            f"path: {quoted(path)} mixes FRF kinds {sorted(kinds)}; expected one kind"
+        )
+    if np.any(np.diff(freq) <= 0):
+        raise SpecbasisError(
+            f"path: {quoted(path)}: the frequency axis is not strictly increasing"
+        )
+
+    missing = [(a, b) for a in responses for b in references if (a, b) not in by_pair]
+    if missing and reciprocity:
+        filled = [(a, b) for a, b in missing if (b, a) in by_pair]
+        for a, b in filled:
+            by_pair[(a, b)] = by_pair[(b, a)]
+        if filled:
+            warnings.warn(
+                f"{quoted(path)}: filled {len(filled)} FRF(s) by reciprocity (H[response, "
+                f"reference] = H[reference, response]): {_pairs(filled)}",
+                _warning(), stacklevel=3,
+            )
+        missing = [p for p in missing if p not in filled]
+    if missing:
+        hint = "" if reciprocity else "; reciprocity=True fills those whose transpose exists"
+        raise SpecbasisError(
+            f"path: {quoted(path)} has no FRF for {len(missing)} (response, reference) "
+            f"pair(s) of its {len(responses)} responses x {len(references)} references: "
+            f"{_pairs(missing)}{hint}"
+        )
+    H = np.empty((freq.size, len(responses), len(references)), dtype=complex)
+    for i, a in enumerate(responses):
+        for j, b in enumerate(references):
+            H[:, i, j] = by_pair[(a, b)]
+    return H, 2 * np.pi * freq, kinds.pop(), responses, references
+
+
+def _warning():
+    from .frf import FRFReadWarning  # frf imports this module
+
+    return FRFReadWarning
+
+
+def _pairs(pairs, limit=20) -> str:
+    text = ", ".join(f"({a}, {b})" for a, b in pairs[:limit])
+    return text + (f" and {len(pairs) - limit} more" if len(pairs) > limit else "")
+
+
+def _kind(where, codes) -> str:
+    abscissa, ordinate, denominator = codes
+    if abscissa not in (FREQUENCY, 0):
+        raise SpecbasisError(
+            f"{where} has abscissa type {abscissa} ({SPEC_DATA_TYPES.get(abscissa, 'unknown')});"
+            f" expected frequency in Hz ({FREQUENCY})"
+        )
+    if ordinate not in KIND_OF_ORDINATE or denominator != FORCE:
+        raise SpecbasisError(
+            f"{where} has ordinate type {ordinate} "
+            f"({SPEC_DATA_TYPES.get(ordinate, 'unknown')}) over denominator type {denominator} "
+            f"({SPEC_DATA_TYPES.get(denominator, 'unknown')}); expected displacement (8), "
+            f"velocity (11) or acceleration (12) over excitation force ({FORCE})"
+        )
+    return KIND_OF_ORDINATE[ordinate]
+
+
+def write(path, frf, binary=False):
+    """One dataset-58 record per (response, reference) pair of ``frf``, to ``path`` as given."""
+    pyuff = _pyuff()
+
+    rsp = [node_direction(s) for s in frf.responses]
+    ref = [node_direction(s) for s in frf.references]
+    f = frf.omega / (2 * np.pi)
+    step = np.diff(f)
+    # Binary: uneven abscissa, so the frequencies are stored as doubles, not as %13.5e.
+    even = not binary and f.size > 1 and np.allclose(step, step[0], rtol=1e-9, atol=0)
+    if f.size < 2:
+        raise SpecbasisError("frf: UFF dataset 58 needs at least 2 frequency lines")
+    sets = []
+    for i, (rn, rd) in enumerate(rsp):
+        for j, (fn, fd) in enumerate(ref):
+            sets.append(pyuff.prepare_58(
+                binary=int(binary), func_type=FRF_FUNCTION_TYPE, rsp_node=rn, rsp_dir=rd,
+                ref_node=fn, ref_dir=fd, data=np.ascontiguousarray(frf.H[:, i, j]), x=f,
+                id1=f"specbasis {frf.kind}", rsp_ent_name="specbasis",
+                ref_ent_name="specbasis", abscissa_spacing=int(even),
+                abscissa_spec_data_type=FREQUENCY, abscissa_axis_units_lab="Hz",
+                ordinate_spec_data_type=ORDINATE_OF_KIND[frf.kind],
+                orddenom_spec_data_type=FORCE,
+            ))
+    try:
+        # "add" to the empty temporary file: pyuff's "overwrite" truncates its own 58b header.
+        pyuff.UFF(str(path)).write_sets(sets, mode="add")
+    except Exception as exc:  # pyuff raises bare Exceptions
+        raise SpecbasisError(f"path: writing UFF to {quoted(path)} failed: {exc}") from exc

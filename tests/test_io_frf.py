@@ -1,0 +1,240 @@
+"""Reading and writing FRFs: UFF dataset 58/58b and .npz, labels, refusals."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pyuff = pytest.importorskip("pyuff")
+
+from specbasis import SpecbasisError, examples  # noqa: E402
+from specbasis.io.frf import FRFData, FRFFileNotFoundError, FRFReadWarning, read_frf, write_frf  # noqa: E402
+
+BEAM = Path(__file__).resolve().parents[1] / "data" / "beam-accelerance"
+OMEGA = np.linspace(0.1, 3.0, 40)
+
+
+@pytest.fixture(scope="module")
+def receptance():
+    return FRFData(examples.fabunmi_1988().frf(OMEGA), OMEGA)
+
+
+def accelerance_of(frf):
+    return FRFData(-(frf.omega**2)[:, None, None] * frf.H, frf.omega, "accelerance",
+                   frf.responses, frf.references)
+
+
+def record(rsp_node=1, ref_node=1, f=None, data=None, func_type=4, ordinate=12, binary=0,
+           spacing=1):
+    f = np.arange(1.0, 11.0) if f is None else f
+    data = np.exp(1j * f) + 1.0 if data is None else data
+    return pyuff.prepare_58(
+        binary=binary, func_type=func_type, rsp_node=rsp_node, rsp_dir=1, ref_node=ref_node,
+        ref_dir=1, data=np.asarray(data, dtype=complex), x=f, abscissa_spacing=spacing,
+        abscissa_spec_data_type=18, ordinate_spec_data_type=ordinate, orddenom_spec_data_type=13,
+    )
+
+
+def write_uff(path, sets):
+    pyuff.UFF(str(path)).write_sets(sets, mode="add")
+    return path
+
+
+def relative_error(a, b):
+    return np.abs(a - b).max() / np.abs(b).max()
+
+
+# --- round trips ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("binary", [False, True])
+@pytest.mark.parametrize("as_accelerance", [False, True])
+def test_uff_round_trip_recovers_system_frfs(tmp_path, receptance, binary, as_accelerance):
+    frf = accelerance_of(receptance) if as_accelerance else receptance
+    back = read_frf(write_frf(tmp_path / "h.uff", frf, binary=binary))
+    assert back.kind == frf.kind
+    assert back.responses == back.references == ("1:+X", "2:+X", "3:+X")
+    assert relative_error(back.H, frf.H) < 1e-6
+    # ASCII 58 stores the abscissa as %13.5e; 58b stores it as doubles.
+    np.testing.assert_allclose(back.omega, OMEGA, rtol=1e-15 if binary else 1e-5)
+    assert relative_error(back.to_response_data().X, receptance.to_response_data().X) < 1e-4
+
+
+def test_npz_round_trip_is_exact(tmp_path, receptance):
+    frf = accelerance_of(receptance)
+    back = read_frf(write_frf(tmp_path / "h.npz", frf))
+    assert np.array_equal(back.H, frf.H) and np.array_equal(back.omega, frf.omega)
+    assert (back.kind, back.responses, back.references) == (
+        frf.kind, frf.responses, frf.references)
+
+
+def test_write_is_atomic_and_leaves_no_temporary_files(tmp_path, receptance):
+    write_frf(tmp_path / "sub" / "h.uff", receptance)
+    assert [p.name for p in (tmp_path / "sub").iterdir()] == ["h.uff"]
+
+
+def test_labels_carry_node_and_signed_direction(tmp_path):
+    H = np.ones((5, 2, 1), dtype=complex)
+    frf = FRFData(H, np.arange(1.0, 6.0), "mobility", ["12:+Z", "7:-RX"], ["12:+Z"])
+    back = read_frf(write_frf(tmp_path / "h.uff", frf))
+    assert back.responses == ("12:+Z", "7:-RX") and back.references == ("12:+Z",)
+    assert back.kind == "mobility" and back.inputs == [0]
+
+
+def test_file_written_by_pyuff_directly_is_read(tmp_path):
+    f = np.linspace(1.0, 50.0, 50)
+    sets = [record(1, 1, f, 1 + f * 1j), record(2, 1, f, 2 + f * 1j, spacing=0)]
+    frf = read_frf(write_uff(tmp_path / "direct.unv", sets))
+    assert frf.H.shape == (50, 2, 1) and frf.kind == "accelerance"
+    np.testing.assert_allclose(frf.H[:, 1, 0], 2 + f * 1j, rtol=1e-10)
+    np.testing.assert_allclose(frf.omega, 2 * np.pi * f, rtol=1e-5)
+
+
+# --- the measured beam -------------------------------------------------------------------
+
+def test_measured_beam_accelerance_drops_0_hz_line(tmp_path):
+    f = np.arange(1001.0)
+    sets = [record(1, j, f, np.genfromtxt(BEAM / f"meas_point_{j}.txt", dtype=complex),
+                   binary=1) for j in (1, 2, 3)]
+    path = write_uff(tmp_path / "beam.uff", sets)
+    with pytest.warns(FRFReadWarning, match="0 Hz"):
+        frf = read_frf(path)
+    assert frf.kind == "accelerance" and frf.H.shape == (1000, 1, 3)
+    assert frf.responses == ("1:+X",) and frf.references == ("1:+X", "2:+X", "3:+X")
+    np.testing.assert_allclose(frf.omega, 2 * np.pi * f[1:])
+    np.testing.assert_allclose(
+        frf.H[:, 0, 1], np.genfromtxt(BEAM / "meas_point_2.txt", dtype=complex)[1:])
+    with pytest.raises(SpecbasisError, match=r"\['2:\+X', '3:\+X'\] are not among"):
+        _ = frf.inputs
+
+
+# --- refusals -------------------------------------------------------------------------------
+
+def test_time_history_is_refused_naming_what_the_file_holds(tmp_path):
+    sets = [record(1, 1, func_type=1, ordinate=12) for _ in range(3)]
+    sets.append(pyuff.prepare_15(node_nums=[1], def_cs=[0], disp_cs=[0], color=[1],
+                                 x=[0.0], y=[0.0], z=[0.0]))
+    with pytest.raises(SpecbasisError, match=r"3 records of dataset 58 with function type 1 "
+                       r"\(time response\) and 1 of dataset 15 \(nodes\); expected FRFs"):
+        read_frf(write_uff(tmp_path / "time.uff", sets))
+
+
+def test_geometry_only_file_is_refused(tmp_path):
+    sets = [pyuff.prepare_15(node_nums=[1, 2], def_cs=[0, 0], disp_cs=[0, 0], color=[1, 1],
+                             x=[0.0, 1.0], y=[0.0, 0.0], z=[0.0, 0.0])]
+    with pytest.raises(SpecbasisError, match=r"1 record of dataset 15 \(nodes\); expected FRFs"):
+        read_frf(write_uff(tmp_path / "geometry.uff", sets))
+
+
+def test_unknown_ordinate_is_refused_naming_the_codes(tmp_path):
+    path = write_uff(tmp_path / "pressure.uff", [record(ordinate=15)])
+    with pytest.raises(SpecbasisError, match=r"ordinate type 15 \(pressure\) over denominator "
+                       r"type 13"):
+        read_frf(path)
+
+
+def test_mismatched_frequency_axes_are_refused(tmp_path):
+    sets = [record(1, 1, np.arange(10.0)), record(2, 1, np.arange(10.0) * 2)]
+    with pytest.raises(SpecbasisError, match="differs from that of 1:\\+X / 1:\\+X"):
+        read_frf(write_uff(tmp_path / "axes.uff", sets))
+
+
+def test_missing_pair_is_named_and_filled_by_reciprocity(tmp_path):
+    # responses 1, 2 x references 1, 2 with (1, 2) missing; (2, 1) holds its transpose.
+    data = {(1, 1): 1.0, (2, 1): 2.0, (2, 2): 3.0}
+    sets = [record(r, s, data=np.full(10, v + 1j)) for (r, s), v in data.items()]
+    sets.insert(1, record(1, 2, func_type=6))  # a coherence record is skipped, not used
+    path = write_uff(tmp_path / "gap.uff", sets)
+    with pytest.warns(FRFReadWarning, match="skipped 1 record of dataset 58 with function "
+                      "type 6 \\(coherence\\)"):
+        with pytest.raises(SpecbasisError, match=r"no FRF for 1 .* \(1:\+X, 2:\+X\)"):
+            read_frf(path)
+    with pytest.warns(FRFReadWarning) as caught:
+        frf = read_frf(path, reciprocity=True)
+    assert any("reciprocity" in str(w.message) and "(1:+X, 2:+X)" in str(w.message)
+               for w in caught)
+    assert frf.responses == frf.references == ("1:+X", "2:+X")
+    np.testing.assert_allclose(frf.H[0].real, [[1.0, 2.0], [2.0, 3.0]])
+
+
+def test_nan_line_is_dropped_with_a_warning(tmp_path):
+    f = np.arange(1.0, 11.0)
+    path = write_uff(tmp_path / "nan.uff", [record(1, 1, f), record(2, 1, f)])
+    text = path.read_text().splitlines(keepends=True)
+    # Line 14 of the second record holds f = 3 Hz (values 4 per line: re, im, re, im).
+    start = [i for i, line in enumerate(text) if line.startswith("    58")][1]
+    row = start + 13
+    text[row] = f"{'nan':>20}" + text[row][20:]
+    path.write_text("".join(text))
+    with pytest.warns(FRFReadWarning, match=r"dropped 1 frequency line.* at 3 Hz"):
+        frf = read_frf(path)
+    np.testing.assert_allclose(frf.omega / (2 * np.pi), np.delete(f, 2), rtol=1e-6)
+
+
+@pytest.mark.parametrize("binary", [False, True])
+@pytest.mark.parametrize("cut", [0.3, 0.6, 0.95, 0.999])
+def test_truncated_uff_is_refused(tmp_path, receptance, cut, binary):
+    path = write_frf(tmp_path / "h.uff", receptance, binary=binary)
+    raw = path.read_bytes()
+    path.write_bytes(raw[: int(len(raw) * cut)])
+    with pytest.raises(SpecbasisError):
+        read_frf(path)
+
+
+def test_corrupted_files_are_refused(tmp_path, receptance):
+    uff = write_frf(tmp_path / "h.uff", receptance)
+    raw = bytearray(uff.read_bytes())
+    raw[900:960] = b"x" * 60
+    uff.write_bytes(bytes(raw))
+    with pytest.raises(SpecbasisError):
+        read_frf(uff)
+    npz = write_frf(tmp_path / "h.npz", receptance)
+    npz.write_bytes(npz.read_bytes()[:200])
+    with pytest.raises(SpecbasisError):
+        read_frf(npz)
+    (tmp_path / "junk.unv").write_bytes(b"\x00\xff garbage\n" * 10)
+    with pytest.raises(SpecbasisError, match="no complete UFF dataset"):
+        read_frf(tmp_path / "junk.unv")
+
+
+def test_missing_file_unknown_suffix_and_foreign_npz(tmp_path, receptance):
+    with pytest.raises(FRFFileNotFoundError):
+        read_frf(tmp_path / "none.uff")
+    with pytest.raises(SpecbasisError, match="names no FRF format"):
+        read_frf(tmp_path / "h.csv")
+    np.savez(tmp_path / "other.npz", matrix=np.eye(2))
+    with pytest.raises(SpecbasisError, match="lacks the array"):
+        read_frf(tmp_path / "other.npz")
+    with pytest.raises(SpecbasisError, match="binary"):
+        write_frf(tmp_path / "h.npz", receptance, binary=True)
+    with pytest.raises(SpecbasisError, match="node:direction"):
+        write_frf(tmp_path / "h.uff", FRFData(receptance.H, OMEGA, responses=["a", "b", "c"],
+                                              references=["a", "b", "c"]))
+
+
+def test_frfdata_validates_and_maps_inputs(receptance):
+    assert receptance.inputs == [0, 1, 2]
+    frf = FRFData(receptance.H[:, :, 1:], OMEGA, responses=["1", "2", "3"],
+                  references=["3", "2"])
+    assert frf.inputs == [2, 1]
+    assert frf.to_response_data().R == 3
+    with pytest.raises(SpecbasisError, match="not square"):
+        FRFData(receptance.H[:, :, :2], OMEGA)
+    with pytest.raises(SpecbasisError, match="more than once"):
+        FRFData(receptance.H, OMEGA, responses=["1", "1", "2"], references=["1", "2", "3"])
+    with pytest.raises(SpecbasisError, match="kind"):
+        FRFData(receptance.H, OMEGA, kind="compliance")
+    with pytest.raises(SpecbasisError, match="increasing"):
+        FRFData(receptance.H, OMEGA[::-1])
+
+
+def test_mixed_kinds_repeated_pairs_and_time_abscissa_are_refused(tmp_path):
+    mixed = write_uff(tmp_path / "mixed.uff", [record(1, 1), record(2, 1, ordinate=11)])
+    with pytest.raises(SpecbasisError, match="mixes FRF kinds"):
+        read_frf(mixed)
+    twice = write_uff(tmp_path / "twice.uff", [record(1, 1), record(1, 1)])
+    with pytest.raises(SpecbasisError, match="repeats"):
+        read_frf(twice)
+    s = record()
+    s["abscissa_spec_data_type"] = 17
+    with pytest.raises(SpecbasisError, match=r"abscissa type 17 \(time\)"):
+        read_frf(write_uff(tmp_path / "time_axis.uff", [s]))
