@@ -30,7 +30,7 @@ def test_demo_command_in_a_temp_folder_writes_its_files(tmp_path):
 
 def test_bad_option_value_exits_2_with_a_message(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path), "--noise", "-0.1"]) == 2
-    assert "level" in capsys.readouterr().err
+    assert "--noise" in capsys.readouterr().err
 
 
 def test_no_command_prints_help_and_exits_2(capsys):

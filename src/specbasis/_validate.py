@@ -118,3 +118,16 @@ def choice(name: str, value, options: tuple[str, ...]) -> str:
             + ", ".join(repr(o) for o in options)
         )
     return value
+
+
+def real_number(name: str, value, minimum: float | None = None, strict: bool = False) -> float:
+    """A finite real scalar (not bool), optionally ``>= minimum`` (``> minimum`` if strict)."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+        raise SpecbasisError(f"{name}: expected a finite real number, got {value!r}")
+    value = float(value)
+    if minimum is not None and (value <= minimum if strict else value < minimum):
+        op = ">" if strict else ">="
+        raise SpecbasisError(f"{name}: must be {op} {minimum:g}, got {value:g}")
+    return value

@@ -8,7 +8,7 @@ from math import comb, log
 import numpy as np
 import scipy.linalg as sla
 
-from ._validate import finite_array
+from ._validate import finite_array, real_number
 from .errors import EmptyDataError, RedundantCoordinateError, ShapeError, SpecbasisError
 
 __all__ = ["SpectralBasis", "spectral_basis", "estimate_noise_level"]
@@ -441,9 +441,7 @@ def spectral_basis(
     if noise is None:
         level, estimated = estimate_noise_level(X, load_case, check_finite=False), True
     else:
-        if not np.isfinite(noise) or noise < 0:
-            raise SpecbasisError(f"noise: must be a finite relative level >= 0, got {noise!r}")
-        level, estimated = float(noise), False
+        level, estimated = real_number("noise", noise, minimum=0.0), False
     X = np.asarray(X, dtype=complex)
     # X^H as an F-ordered (N, R) array is the conjugate of X's memory, one copy
     # that LAPACK then overwrites with the Householder reflectors.

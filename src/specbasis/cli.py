@@ -27,6 +27,8 @@ def _cmd_demo(args) -> int:
     from .paper_example import run_paper_example
     from .report import write_paper_example
 
+    if not args.noise >= 0:
+        raise SpecbasisError(f"--noise: must be a fraction >= 0 (0.05 for 5 %), got {args.noise}")
     t0 = time.perf_counter()
     example = run_paper_example(seed=args.seed, noise=args.noise)
     results = write_paper_example(example, args.out)

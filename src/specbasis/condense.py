@@ -14,10 +14,11 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ._validate import frequencies, system_matrix
+from ._validate import frequencies, real_number, system_matrix
 from .basis import spectral_basis
 from .data import ResponseData
 from .errors import (
+    MatrixPropertyError,
     NonUniqueWarning,
     NotPositiveDefiniteWarning,
     OvertruncationWarning,
@@ -147,10 +148,16 @@ def _eigh_lowest(M, K, n_modes: int, shift: float | None = None):
     singular K (free–free model) factorises.
     """
     L = K.shape[0]
-    if not (sp.issparse(K) or sp.issparse(M)) or L <= 600:
+    if not (sp.issparse(K) or sp.issparse(M)) or L <= 600 or n_modes >= L - 1:
         Kd = K.toarray() if sp.issparse(K) else K
         Md = M.toarray() if sp.issparse(M) else M
-        lam, psi = sla.eigh(Kd, Md, subset_by_index=[0, n_modes - 1])
+        try:
+            lam, psi = sla.eigh(Kd, Md, subset_by_index=[0, n_modes - 1])
+        except np.linalg.LinAlgError:
+            raise MatrixPropertyError(
+                "M: must be positive definite for the eigenproblem K psi = lambda M psi "
+                "(its Cholesky factorisation failed)"
+            ) from None
         return np.clip(lam, 0, None), psi
     Kc, Mc = sp.csc_array(K), sp.csc_array(M)
     if shift is None:
@@ -166,13 +173,13 @@ def _eigh_lowest(M, K, n_modes: int, shift: float | None = None):
 def _count_modes_below(M, K, w_max: float, start: int) -> tuple[int, np.ndarray]:
     """Number of natural frequencies ≤ ``w_max`` (rigid-body modes included)."""
     L = K.shape[0]
-    k = min(max(start, 4), L - 1)
+    k = min(max(start, 4), L)
     while True:
         lam, _ = _eigh_lowest(M, K, k)
         wn = np.sqrt(lam)
-        if wn[-1] > w_max or k >= L - 1:
+        if wn[-1] > w_max or k >= L:
             return int(np.count_nonzero(wn <= w_max)), wn
-        k = min(2 * k, L - 1)
+        k = min(2 * k, L)
 
 
 # ---------------------------------------------------------------- methods
@@ -438,8 +445,15 @@ def condense(
         K = system_matrix("K", K, n=None, allow_sparse=True)
         if K.shape != M.shape:
             raise SpecbasisError(f"K: has shape {K.shape} but M has shape {M.shape}")
-    if not np.isfinite(shift) or shift < 0:
-        raise SpecbasisError(f"shift: must be a finite value >= 0, got {shift!r}")
+    shift = real_number("shift", shift, minimum=0.0)
+    if method == "iterated-irs":
+        if isinstance(max_iter, bool) or not isinstance(max_iter, int | np.integer) or max_iter < 1:
+            raise SpecbasisError(f"max_iter: must be an integer >= 1, got {max_iter!r}")
+        tol = real_number("tol", tol, minimum=0.0, strict=True)
+    if frequency is not None:
+        frequency = real_number("frequency", frequency, minimum=0.0)
+    if retained is None:
+        raise SpecbasisError("retained: give the indices of the coordinates to keep")
     part = Partition(M, K, retained, shift)
     w = None if omega is None else frequencies("omega", omega, nonzero=method == "spectral")
     info = {"method": method, "R": part.R, "L": part.L}

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import system_matrix
+from ._validate import real_number, system_matrix
 from .basis import spectral_basis
 from .data import ResponseData, require_nonzero_omega
 from .errors import EmptyDataError, NonUniqueWarning, ShapeError, SpecbasisError
@@ -198,8 +198,8 @@ def _prepare(reps, weighting: str, noise: float | None):
     """
     scheme = _resolve(weighting, len(reps))
     instrument, column_norm = _SCHEMES[scheme]
-    if noise is not None and (isinstance(noise, bool) or not np.isfinite(noise) or noise < 0):
-        raise SpecbasisError(f"noise: must be a finite relative level >= 0, got {noise!r}")
+    if noise is not None:
+        noise = real_number("noise", noise, minimum=0.0)
     first = reps[0]
     w, lc = first.omega, first.load_case
     p = len(reps)

@@ -75,7 +75,13 @@ def read_model(path, with_info: bool = False):
     if not path.is_file():
         raise MatrixFileNotFoundError(f"path: no such model file {quoted(path)}")
     try:
-        with np.load(path, allow_pickle=False) as archive:
+        loaded = np.load(path, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise SpecbasisError(
+                f"path: {quoted(path)} holds a single array, not a model archive (.npz with "
+                "M and K)"
+            )
+        with loaded as archive:
             arrays = {k: archive[k] for k in archive.files}
     except (ValueError, OSError) as exc:
         raise SpecbasisError(f"path: {quoted(path)} is not a readable .npz model ({exc})") from None

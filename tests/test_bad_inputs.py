@@ -1,0 +1,349 @@
+"""Bad inputs across the public API and the command line: one table.
+
+Each row is a call that must fail at the door with a :class:`specbasis.SpecbasisError`
+subclass whose message names the argument and what was wrong (DESIGN.md, "Errors"). The
+rows are checked for the error class and a fragment of the message (a regex for
+``pytest.raises(match=...)``). Command-line rows run ``specbasis.cli.main(argv)``, which must
+return exit code 2 and print a one-line message; they are checked through :class:`CliFailed`,
+raised by the test with the captured stderr (stdout for the help printed without a command).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import specbasis
+from specbasis import (
+    ResponseData,
+    condense,
+    identify_complex_stiffness,
+    identify_damping,
+    identify_mass,
+    modified,
+    spectral_basis,
+)
+from specbasis.cli import main
+from specbasis.errors import (
+    EmptyDataError,
+    MatrixPropertyError,
+    NonFiniteError,
+    RedundantCoordinateError,
+    ShapeError,
+    SingularPartitionError,
+    SpecbasisError,
+    ZeroFrequencyError,
+)
+from specbasis.examples import random_system
+from specbasis.io import read_matrix, write_matrix
+from specbasis.io.model import write_model
+
+# --------------------------------------------------------------------------- fixtures
+# A small well-conditioned model and its noise-free receptances (module level, built once).
+
+SYS = random_system(3, rng=0, damping="viscous")
+M, K, C = SYS.M, SYS.K, SYS.C
+W = np.linspace(0.3, 6.0, 40)
+H = SYS.frf(W)
+DATA = ResponseData.from_frf(H, W)
+X, F = DATA.X, DATA.forces
+W0 = np.concatenate([[0.0], W[1:]])  # a 0 rad/s line first
+DATA_W0 = ResponseData.from_frf(SYS.frf(W0), W0)
+
+
+def _with(a, index, value):
+    out = np.array(a, dtype=np.result_type(a, type(value)))
+    out[index] = value
+    return out
+
+
+def _nonsymmetric(a):
+    return _with(a, (0, 1), a[0, 1] + 1.0)
+
+
+def _redundant_data():
+    """Sensor 2 reads x0 + 2 x1 exactly: a linear combination of sensors 0 and 1."""
+    X3 = X[:2].copy()
+    X3 = np.vstack([X3, X3[0] + 2.0 * X3[1]])
+    return ResponseData(X3, F, DATA.omega)
+
+
+# Free two-mass chain plus a third coordinate with no stiffness at all: retaining 0 and 1
+# leaves K_SS = [[0]], singular (nothing holds coordinate 2).
+K_FREE = np.array([[1.0, -1.0, 0.0], [-1.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
+M_FREE = np.eye(3)
+
+
+class Cli:
+    """A command-line row: ``main(argv)`` must return 2 with ``fragment`` in its message."""
+
+    def __init__(self, *argv):
+        self.argv = list(argv)
+
+    def __repr__(self) -> str:
+        return f"Cli({' '.join(self.argv)})"
+
+
+class CliFailed(Exception):
+    """Raised by the test with the message a failing command printed."""
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """Matrix files for the io and CLI rows."""
+    d = tmp_path_factory.mktemp("bad_inputs")
+    write_matrix(d / "M.npy", M)
+    write_matrix(d / "K.npy", K)
+    np.save(d / "pickled.npy", np.array([{"a": 1}, None], dtype=object), allow_pickle=True)
+    np.save(d / "cube.npy", np.ones((2, 2, 2)))
+    (d / "M.xyz").write_text("1 0\n0 1\n")
+    write_model(d / "model.npz", SYS)
+    return d
+
+
+def _cond(*extra):
+    return ("condense", "--mass", "{d}/M.npy", "--stiffness", "{d}/K.npy", *extra)
+
+
+# (id, callable or Cli, expected error class, regex fragment of the message). Callables that
+# need the files take the folder as their one argument.
+CASES = [
+    # -- NaN / Inf
+    ("H-nan", lambda: ResponseData.from_frf(_with(H, (3, 1, 2), np.nan), W),
+     NonFiniteError, r"H: holds 1 NaN or infinite value\(s\), the first at index \(3, 1, 2\)"),
+    ("X-inf", lambda: ResponseData(_with(X, (0, 5), np.inf), F, DATA.omega),
+     NonFiniteError, r"X: holds 1 NaN .* index \(0, 5\)"),
+    ("forces-nan", lambda: ResponseData(X, _with(F, (1, 1), np.nan), DATA.omega),
+     NonFiniteError, r"forces: holds"),
+    ("omega-nan", lambda: ResponseData.from_frf(H, _with(W, 4, np.nan)),
+     NonFiniteError, r"omega: holds"),
+    ("M-nan", lambda: identify_damping(DATA, _with(M, (1, 1), np.nan), K, noise=0),
+     NonFiniteError, r"M: holds"),
+    ("K-inf", lambda: identify_mass(DATA, _with(K, (0, 0), np.inf), noise=0),
+     NonFiniteError, r"K: holds"),
+    # -- shapes
+    ("forces-shape", lambda: ResponseData(X, F[:, :-1], DATA.omega),
+     ShapeError, r"forces: shape \(3, 119\) does not match X \(3, 120\)"),
+    ("omega-length", lambda: ResponseData(X, F, DATA.omega[:-1]),
+     ShapeError, r"omega: has 119 entries but 120 are expected"),
+    ("frf-omega-length", lambda: ResponseData.from_frf(H, W[:-1]),
+     ShapeError, r"omega: has 39 entries but 40"),
+    ("H-2d", lambda: ResponseData.from_frf(H[:, :, 0], W),
+     ShapeError, r"H: expected a 3-D array"),
+    ("frf-inputs-missing", lambda: ResponseData.from_frf(H[:, :, :2], W),
+     ShapeError, r"inputs: H has 3 outputs and 2 inputs"),
+    ("frf-inputs-range", lambda: ResponseData.from_frf(H, W, inputs=[0, 1, 3]),
+     ShapeError, r"inputs: indices must lie in 0\.\.2"),
+    ("M-order", lambda: identify_damping(DATA, M[:2, :2], K, noise=0),
+     ShapeError, r"M: has order 2 but the data has R = 3"),
+    ("M-nonsquare", lambda: identify_complex_stiffness(DATA, M[:, :2], noise=0),
+     MatrixPropertyError, r"M: must be square, got shape \(3, 2\)"),
+    ("M-nonsymmetric", lambda: identify_damping(DATA, _nonsymmetric(M), K, noise=0),
+     MatrixPropertyError, r"M: must be symmetric"),
+    ("K-nonsymmetric", lambda: identify_damping(DATA, M, _nonsymmetric(K), noise=0),
+     MatrixPropertyError, r"K: must be symmetric"),
+    ("K-complex", lambda: identify_damping(DATA, M, K + 0.1j * np.eye(3), noise=0),
+     MatrixPropertyError, r"K: must be real"),
+    ("C-complex", lambda: identify_mass(DATA, K, C=C + 1j * np.eye(3), noise=0),
+     MatrixPropertyError, r"C: must be real"),
+    # -- zero frequency
+    ("viscous-omega0", lambda: identify_damping(DATA_W0, M, K, noise=0),
+     ZeroFrequencyError, r"data\.omega: .* 0 rad/s .* Eq\. \(20\)"),
+    ("mass-omega0", lambda: identify_mass(DATA_W0, K, C=C, noise=0),
+     ZeroFrequencyError, r"Eqs\. \(23\)-\(24\)"),
+    ("accelerance-omega0", lambda: ResponseData.from_frf(SYS.frf(W0), W0, kind="accelerance"),
+     ZeroFrequencyError, r"omega: line 0 is 0 rad/s, where accelerance"),
+    ("spectral-condense-omega0", lambda: condense(M, K, [0, 1], W0),
+     ZeroFrequencyError, r"omega: is 0 rad/s"),
+    # -- empty data / too few columns
+    ("X-empty", lambda: ResponseData(np.zeros((3, 0)), np.zeros((3, 0)), np.zeros(0)),
+     EmptyDataError, r"X: is empty"),
+    ("repeats-empty", lambda: identify_damping([], M, K),
+     EmptyDataError, r"data: the sequence of repeats is empty"),
+    ("fewer-columns", lambda: spectral_basis(X[:, :2], noise=0),
+     ShapeError, r"X: has 3 coordinates \(rows\) but only 2 columns"),
+    ("fewer-columns-identify",
+     lambda: identify_damping(ResponseData(X[:, :2], F[:, :2], DATA.omega[:2]), M, K, noise=0),
+     ShapeError, r"only 2 columns"),
+    # -- unknown options
+    ("kind", lambda: ResponseData.from_frf(H, W, kind="inertance"),
+     SpecbasisError, r"kind: 'inertance' is not one of"),
+    ("model", lambda: identify_damping(DATA, M, K, model="coulomb", noise=0),
+     SpecbasisError, r"model: 'coulomb' is not one of"),
+    ("weighting", lambda: identify_damping(DATA, M, K, weighting="ols", noise=0),
+     SpecbasisError, r"weighting: 'ols' is not one of"),
+    ("weighting-iv-single", lambda: identify_mass(DATA, K, C=C, weighting="iv", noise=0),
+     SpecbasisError, r"needs at least 2 independent repeated"),
+    ("method", lambda: condense(M, K, [0, 1], W, method="craig"),
+     SpecbasisError, r"method: 'craig' is not one of"),
+    ("load_cases", lambda: condense(M, K, [0, 1], W, load_cases="some"),
+     SpecbasisError, r"load_cases: 'some' is not one of"),
+    ("C-and-D", lambda: identify_mass(DATA, K, C=C, D=C, noise=0),
+     SpecbasisError, r"C, D: .* not both"),
+    # -- noise
+    ("noise-basis", lambda: spectral_basis(X, noise=-0.01),
+     SpecbasisError, r"noise: must be >= 0, got -0\.01"),
+    ("noise-identify", lambda: identify_complex_stiffness(DATA, M, noise=-1.0),
+     SpecbasisError, r"noise: must be >= 0"),
+    ("noise-nan", lambda: spectral_basis(X, noise=float("nan")),
+     SpecbasisError, r"noise: expected a finite real number"),
+    ("add-noise-negative", lambda: specbasis.add_noise(H, -0.05, 0),
+     SpecbasisError, r"level: must be a finite number >= 0"),
+    # -- redundant sensor
+    ("redundant-sensor", lambda: identify_damping(_redundant_data(), M, K, noise=0),
+     RedundantCoordinateError, r"coordinate\(s\) \[2\] are linear combinations"),
+    ("redundant-sensor-pinv", lambda: spectral_basis(_redundant_data().X, noise=0).pinv(),
+     RedundantCoordinateError, r"coordinate\(s\) \[2\]"),
+    # -- condensation
+    ("retained-range", lambda: condense(M, K, [0, 3], W, method="guyan"),
+     ShapeError, r"index 3 is out of range; expected indices in 0\.\.2"),
+    ("retained-repeated", lambda: condense(M, K, [1, 1], W),
+     ShapeError, r"index 1 is repeated"),
+    ("retained-negative", lambda: condense(M, K, [-1], W),
+     ShapeError, r"index -1 is out of range"),
+    ("K_SS-singular", lambda: condense(M_FREE, K_FREE, [0, 1], method="guyan"),
+     SingularPartitionError, r"K: its block at the 1 condensed-out coordinates is singular"),
+    ("K_SS-singular-spectral", lambda: condense(M_FREE, K_FREE, [0, 1], W),
+     SingularPartitionError, r"is singular"),
+    ("condense-K-shape", lambda: condense(M, K[:2, :2], [0], W),
+     SpecbasisError, r"K: has shape \(2, 2\) but M has shape \(3, 3\)"),
+    ("condense-shift", lambda: condense(M, K, [0, 1], W, shift=-1.0),
+     SpecbasisError, r"shift: must be >= 0, got -1"),
+    # -- files
+    ("read-missing", lambda d: read_matrix(d / "absent.npy"),
+     SpecbasisError, r"path: no matrix file there"),
+    ("read-suffix", lambda d: read_matrix(d / "M.xyz"),
+     SpecbasisError, r"suffix '\.xyz', which names no matrix format"),
+    ("read-pickle", lambda d: read_matrix(d / "pickled.npy"),
+     SpecbasisError, r"holds pickled Python objects"),
+    ("read-3d", lambda d: read_matrix(d / "cube.npy"),
+     ShapeError, r"expected a 2-D matrix, got shape \(2, 2, 2\)"),
+    ("write-model-suffix", lambda d: write_model(d / "model.mat", SYS),
+     SpecbasisError, r"path: a model file must end in \.npz"),
+    ("read-model-missing", lambda d: specbasis.io.model.read_model(d / "absent.npz"),
+     SpecbasisError, r"path: no such model file"),
+    # -- structural modification
+    ("modify-range", lambda: modified(SYS, dK=[(0, 3, 1.0)]),
+     ShapeError, r"dK: entry 0 \(0, 3, 1\) refers to coordinate 3, outside .* 0\.\.2"),
+    ("modify-negative-mass", lambda: modified(SYS, dM=[(1, 1, -0.5)]),
+     MatrixPropertyError, r"dM: entry 0 adds a negative mass -0\.5 at coordinate 1"),
+    ("modify-connecting-mass", lambda: modified(SYS, dM=[(0, 1, 0.5)]),
+     MatrixPropertyError, r"connects two coordinates"),
+    ("modify-nan", lambda: modified(SYS, dC=[(0, 0, np.nan)]),
+     NonFiniteError, r"dC: entry 0 \(0, 0\) has value nan"),
+    ("modify-indefinite", lambda: modified(SYS, dK=[(0, 0, -1e6)]),
+     MatrixPropertyError, r"dK: makes K indefinite"),
+    # -- command line (main(argv) returns 2 and prints the message)
+    ("cli-no-command", Cli(), CliFailed, r"usage: specbasis"),
+    ("cli-bad-retain", Cli(*_cond("--retain", "0,x", "--band", "1:10")),
+     CliFailed, r"specbasis condense: error: --retain: 'x' is not an index"),
+    ("cli-empty-retain", Cli(*_cond("--retain", ",", "--band", "1:10")),
+     CliFailed, r"--retain: give at least one coordinate index"),
+    ("cli-bad-band", Cli(*_cond("--retain", "0,1", "--band", "10:1")),
+     CliFailed, r"--band: expected 0 < W1 < WF, got 10:1"),
+    ("cli-band-text", Cli(*_cond("--retain", "0,1", "--band", "fast")),
+     CliFailed, r"--band: expected W1:WF \(two numbers\), got 'fast'"),
+    ("cli-missing-matrix",
+     Cli("condense", "--mass", "{d}/nothing.mtx", "--stiffness", "{d}/K.npy",
+         "--retain", "0,1", "--band", "1:10"),
+     CliFailed, r"specbasis condense: error: path: no matrix file there"),
+    ("cli-retain-range", Cli(*_cond("--retain", "0,7", "--band", "1:10", "--lines", "20")),
+     CliFailed, r"index 7 is out of range"),
+    ("cli-demo-noise", Cli("demo", "--noise", "-0.1", "--out", "{d}/demo"),
+     CliFailed, r"specbasis demo: error: --noise: must be a fraction >= 0"),
+    ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
+     CliFailed, r"predict: no modification given"),
+    ("cli-predict-negative-mass",
+     Cli("predict", "--model", "{d}/model.npz", "--band", "1:10", "--add-mass", "0:-1"),
+     CliFailed, r"--add-mass: '0:-1' is a negative mass"),
+]
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "match"), [c[1:] for c in CASES], ids=[c[0] for c in CASES]
+)
+def test_bad_input(call, error, match, files, capsys):
+    assert issubclass(error, SpecbasisError) or error is CliFailed
+    with pytest.raises(error, match=match) as info:
+        if isinstance(call, Cli):
+            rc = main([a.format(d=files) for a in call.argv])
+            out = capsys.readouterr()
+            assert rc == 2, (rc, out)
+            message = out.err or out.out
+            if out.err:
+                assert message.count("\n") == 1, f"not a one-line message: {message!r}"
+            raise CliFailed(message)
+        elif call.__code__.co_argcount == 1:
+            call(files)
+        else:
+            call()
+    if error is not CliFailed:
+        # Every input error is also a ValueError (DESIGN.md, "Errors").
+        assert isinstance(info.value, ValueError)
+
+
+# Bad inputs that once failed deep inside scipy or numpy, or with a message naming the wrong
+# argument (found by this table, fixed since): kept as regression rows.
+def _npy_as_npz(d):
+    np.save(d / "array.npy", M)
+    (d / "array.npy").replace(d / "array_renamed.npz")
+    return specbasis.io.model.read_model(d / "array_renamed.npz")
+
+
+BUGS = [
+    ("condense-M-indefinite", lambda: condense(-M, K, [0, 1], W, method="guyan"),
+     MatrixPropertyError, r"M",
+     "condense() with omega and a mass matrix that is not positive definite raises "
+     "numpy.linalg.LinAlgError from scipy.linalg.eigh(K, M) in _count_modes_below "
+     "(condense.py _diagnose) instead of a SpecbasisError naming M", np.linalg.LinAlgError),
+    ("iterated-irs-max_iter-0",
+     lambda: condense(M, K, [0, 1], W, method="iterated-irs", max_iter=0),
+     SpecbasisError, r"max_iter",
+     "condense(method='iterated-irs', max_iter=0) raises IndexError (history[-1] of an "
+     "empty list, condense.py _iterated_irs); max_iter is never validated", IndexError),
+    ("kidder-frequency-nan",
+     lambda: condense(M, K, [0, 1], W, method="kidder", frequency=float("nan")),
+     SpecbasisError, r"frequency: expected a finite real number",
+     "condense(method='kidder', frequency=nan) is not validated: the NaN reaches the reduced "
+     "System and the error names 'M: holds 4 NaN' instead of 'frequency'", AssertionError),
+    ("read-model-npy-renamed", _npy_as_npz,
+     SpecbasisError, r"holds a single array, not a model archive",
+     "read_model() of a .npz path holding a plain .npy array raises TypeError ('numpy.ndarray' "
+     "object does not support the context manager protocol, io/model.py read_model: "
+     "np.load returns an ndarray, not an NpzFile)", TypeError),
+    ("identify-noise-str", lambda: identify_damping(DATA, M, K, noise="a"),
+     SpecbasisError, r"noise: expected a finite real number",
+     "identify_*(noise='a') raises TypeError from np.isfinite (identify.py _prepare); "
+     "spectral_basis(X, noise='a') likewise (basis.py)", TypeError),
+    ("condense-shift-str", lambda: condense(M, K, [0, 1], W, shift="a"),
+     SpecbasisError, r"shift: expected a finite real number",
+     "condense(shift='a') raises TypeError from np.isfinite (condense.py condense)", TypeError),
+]
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "match"),
+    [
+        pytest.param(*c[1:4])
+        for c in BUGS
+    ],
+    ids=[c[0] for c in BUGS],
+)
+@pytest.mark.filterwarnings("ignore::specbasis.NotPositiveDefiniteWarning")
+def test_bad_input_bug(call, error, match, files):
+    with pytest.raises(error, match=match):
+        if call.__code__.co_argcount == 1:
+            call(files)
+        else:
+            call()
+
+
+def test_table_size():
+    assert len(CASES) >= 30
+    assert len({c[0] for c in CASES}) == len(CASES)
+
+
+def test_redundant_sensor_is_named():
+    with pytest.raises(RedundantCoordinateError) as info:
+        identify_mass(_redundant_data(), K, C=C, noise=0)
+    assert info.value.coordinates == (2,)
