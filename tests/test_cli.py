@@ -167,3 +167,23 @@ def test_predict_command_reports_bad_arguments_with_exit_2(reduced_model, capsys
     assert main(base + ["--add-mass", "8:1", "--out", str(folder / "x.txt")]) == 2
     assert "--out" in capsys.readouterr().err
     assert not (folder / "x.txt").exists()
+
+
+def test_out_never_overwrites_an_input(beam_files, capsys):
+    folder, _ = beam_files
+    before = (folder / "K.npz").read_bytes()
+    code = main(["condense", "--mass", str(folder / "M.mtx"), "--stiffness",
+                 str(folder / "K.npz"), "--retain", "26,52", "--band", "1:30",
+                 "--out", str(folder / "K.npz")])
+    assert code == 2
+    assert "inputs are never overwritten" in capsys.readouterr().err
+    assert (folder / "K.npz").read_bytes() == before
+
+
+def test_debug_shows_the_traceback(beam_files):
+    from specbasis import SpecbasisError
+
+    folder, _ = beam_files
+    with pytest.raises(SpecbasisError, match="--retain"):
+        main(["--debug", "condense", "--mass", str(folder / "M.mtx"), "--stiffness",
+              str(folder / "K.npz"), "--retain", "x", "--band", "1:30"])

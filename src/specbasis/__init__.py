@@ -10,7 +10,11 @@ from .basis import SpectralBasis, estimate_noise_level, spectral_basis
 from .condense import condense
 from .data import ResponseData
 from .errors import (
+    CoordinateNotRetainedError,
     EmptyDataError,
+    FRFFileNotFoundError,
+    FRFReadWarning,
+    MatrixFileNotFoundError,
     MatrixPropertyError,
     NonFiniteError,
     NonUniqueWarning,
@@ -34,7 +38,11 @@ __version__ = "0.1.0"
 
 __all__ = [
     "BootstrapResult",
+    "CoordinateNotRetainedError",
     "EmptyDataError",
+    "FRFFileNotFoundError",
+    "FRFReadWarning",
+    "MatrixFileNotFoundError",
     "MatrixPropertyError",
     "Modification",
     "NonFiniteError",

@@ -61,6 +61,19 @@ def _cmd_demo(args) -> int:
     return 0
 
 
+def refuse_overwriting_inputs(outputs: dict, inputs: dict) -> None:
+    """Raise if an output path is one of the input files (``--out`` never overwrites an input)."""
+    for out_opt, out in outputs.items():
+        if out is None or not Path(out).exists():
+            continue
+        for in_opt, src in inputs.items():
+            if src is not None and Path(src).exists() and Path(out).samefile(src):
+                raise SpecbasisError(
+                    f"{out_opt}: {str(out)!r} is the {in_opt} input file; choose another output "
+                    "path (inputs are never overwritten)"
+                )
+
+
 def parse_indices(text: str, option: str = "--retain") -> list[int]:
     """``"3,5,10-12"`` -> ``[3, 5, 10, 11, 12]`` (zero-based coordinate indices)."""
     out: list[int] = []
@@ -97,6 +110,8 @@ def _cmd_condense(args) -> int:
     from .io import read_matrix
     from .io.model import write_model
 
+    refuse_overwriting_inputs({"--out": args.out},
+                              {"--mass": args.mass, "--stiffness": args.stiffness})
     retained = parse_indices(args.retain)
     lo, hi = parse_band(args.band)
     scale = 2 * np.pi if args.hz else 1.0
@@ -165,6 +180,11 @@ def _cmd_predict(args) -> int:
     for option, path in (("--out", args.out), ("--save-model", args.save_model)):
         if path is not None and path.suffix.lower() != ".npz":
             raise SpecbasisError(f"{option}: the file must end in .npz, got {str(path)!r}")
+    refuse_overwriting_inputs(
+        {"--out": args.out, "--save-model": args.save_model, "--report": args.report,
+         "--plot": args.plot},
+        {"--model": args.model},
+    )
     lo, hi = parse_band(args.band)
     if args.lines < 2:
         raise SpecbasisError(f"--lines: expected at least 2 frequency lines, got {args.lines}")
@@ -245,6 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
     parser.add_argument("--version", action="version", version=f"specbasis {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the full traceback of an error instead of one line")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     demo = sub.add_parser(
         "demo",
@@ -351,11 +373,19 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except SpecbasisError as exc:
+        if args.debug:
+            raise
         print(f"specbasis {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
+        if args.debug:
+            raise
         print(f"specbasis {args.command}: cannot write output: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        # Outputs are written atomically: an interrupted run leaves the previous files.
+        print(f"specbasis {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

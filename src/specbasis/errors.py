@@ -11,7 +11,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 __all__ = [
+    "CoordinateNotRetainedError",
     "EmptyDataError",
+    "FRFFileNotFoundError",
+    "FRFReadWarning",
+    "MatrixFileNotFoundError",
     "MatrixPropertyError",
     "NonFiniteError",
     "NonUniqueWarning",
@@ -96,3 +100,29 @@ class OvertruncationWarning(UserWarning):
 
 class NotPositiveDefiniteWarning(UserWarning):
     """An identified or reduced mass (or stiffness) matrix is not positive definite."""
+
+
+class CoordinateNotRetainedError(SpecbasisError):
+    """A modification or output coordinate is not kept by a condensed model.
+
+    Attributes
+    ----------
+    coordinates : tuple of int
+        The coordinates (numbering of the larger model) that are not retained.
+    """
+
+    def __init__(self, message: str, coordinates: Sequence[int] = ()):
+        super().__init__(message)
+        self.coordinates = tuple(int(c) for c in coordinates)
+
+
+class MatrixFileNotFoundError(SpecbasisError, FileNotFoundError):
+    """The matrix or model file does not exist (a SpecbasisError and a FileNotFoundError)."""
+
+
+class FRFFileNotFoundError(SpecbasisError, FileNotFoundError):
+    """The FRF file does not exist (both a SpecbasisError and a FileNotFoundError)."""
+
+
+class FRFReadWarning(UserWarning):
+    """A file's FRFs were read, but something was dropped, skipped or filled in."""

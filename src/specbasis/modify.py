@@ -73,7 +73,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ._validate import check_finite, system_matrix
-from .errors import MatrixPropertyError, NonFiniteError, ShapeError, SpecbasisError
+from .errors import (
+    CoordinateNotRetainedError,
+    MatrixPropertyError,
+    NonFiniteError,
+    ShapeError,
+    SpecbasisError,
+)
 from .system import System
 
 __all__ = [
@@ -103,20 +109,6 @@ _PD_RTOL = 1e-12
 # Largest sparse order densified when the LDL^T inertia cannot be read (SuperLU pivoted off
 # the diagonal): a dense eigvalsh of that size takes a few seconds.
 _MAX_DENSE_CHECK = 3000
-
-
-class CoordinateNotRetainedError(SpecbasisError):
-    """A modification or output coordinate is not kept by a condensed model.
-
-    Attributes
-    ----------
-    coordinates : tuple of int
-        The coordinates (numbering of the larger model) that are not retained.
-    """
-
-    def __init__(self, message: str, coordinates: Sequence[int] = ()):
-        super().__init__(message)
-        self.coordinates = tuple(int(c) for c in coordinates)
 
 
 # --------------------------------------------------------------------------- entries

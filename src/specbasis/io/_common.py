@@ -17,10 +17,6 @@ WRITE_NAME = "matrix"
 LABELS_KEY = "labels"
 
 
-class MatrixFileNotFoundError(SpecbasisError, FileNotFoundError):
-    """The matrix file does not exist (both a SpecbasisError and a FileNotFoundError)."""
-
-
 @dataclass(frozen=True)
 class MatrixFormat:
     """One file format: its suffix, what it can hold, and its reader and writer.

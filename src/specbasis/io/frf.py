@@ -20,7 +20,13 @@ import numpy as np
 from .._atomic import atomic_path
 from .._validate import finite_array
 from ..data import FRF_KINDS, ResponseData
-from ..errors import EmptyDataError, ShapeError, SpecbasisError
+from ..errors import (
+    EmptyDataError,
+    FRFFileNotFoundError,
+    FRFReadWarning,
+    ShapeError,
+    SpecbasisError,
+)
 from . import frf_npz, uff
 from ._common import quoted
 
@@ -37,14 +43,6 @@ FRF_FORMATS = MappingProxyType({s: _FORMATS[s].DESCRIPTION for s in sorted(_FORM
 _READ_ERRORS = (
     ValueError, TypeError, KeyError, IndexError, EOFError, OSError, zipfile.BadZipFile,
 )
-
-
-class FRFFileNotFoundError(SpecbasisError, FileNotFoundError):
-    """The FRF file does not exist (both a SpecbasisError and a FileNotFoundError)."""
-
-
-class FRFReadWarning(UserWarning):
-    """A file's FRFs were read, but something was dropped, skipped or filled in."""
 
 
 def _labels(what: str, labels, n: int) -> tuple[str, ...]:

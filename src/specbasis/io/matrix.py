@@ -15,9 +15,15 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._atomic import atomic_path
-from ..errors import EmptyDataError, NonFiniteError, ShapeError, SpecbasisError
+from ..errors import (
+    EmptyDataError,
+    MatrixFileNotFoundError,
+    NonFiniteError,
+    ShapeError,
+    SpecbasisError,
+)
 from . import csv, mat, mtx, npy
-from ._common import MatrixFileNotFoundError, MatrixFormat, quoted
+from ._common import MatrixFormat, quoted
 
 __all__ = ["DENSIFY_LIMIT", "MATRIX_FORMATS", "read_matrix", "read_matrix_labels", "write_matrix"]
 

@@ -15,9 +15,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._atomic import atomic_path
-from ..errors import SpecbasisError
+from ..errors import MatrixFileNotFoundError, SpecbasisError
 from ..system import System
-from ._common import MatrixFileNotFoundError, quoted
+from ._common import quoted
 
 __all__ = ["read_model", "write_model"]
 
