@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -85,3 +86,53 @@ def labels_from_strings(arr: np.ndarray, path, strip: bool = False) -> list[str]
             f"{arr.shape}; expected strings, one label per column"
         )
     return [s.rstrip() for s in labels] if strip else labels
+
+
+def _claimed_nbytes(fh) -> int | None:
+    """Bytes the .npy header at the file position claims (None if it is not a header)."""
+    fmt = np.lib.format
+    try:
+        major, _ = fmt.read_magic(fh)
+        read = fmt.read_array_header_1_0 if major == 1 else fmt.read_array_header_2_0
+        shape, _, dtype = read(fh)
+    except Exception:  # a damaged header: np.load reports it
+        return None
+    if dtype.hasobject:
+        return None  # refused by allow_pickle=False
+    return int(np.prod(shape, dtype=object)) * dtype.itemsize
+
+
+def check_npy_claims(path) -> None:
+    """Refuse an .npy file, or an .npz member, whose header claims more data than it holds.
+
+    np.load allocates what the header says before reading, so a damaged or hostile
+    header could ask for terabytes; this compares the claim with the stored size.
+    """
+    import zipfile
+
+    path = Path(path)
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        magic = fh.read(6)
+    if magic == b"\x93NUMPY":
+        with open(path, "rb") as fh:
+            claimed = _claimed_nbytes(fh)
+        members = [(path.name, claimed, size)]
+    elif magic[:4] == b"PK\x03\x04":
+        members = []
+        try:
+            with zipfile.ZipFile(path) as zf:
+                for info in zf.infolist():
+                    if info.filename.endswith(".npy"):
+                        with zf.open(info) as fh:
+                            members.append((info.filename, _claimed_nbytes(fh), info.file_size))
+        except Exception:  # a damaged archive: np.load reports it
+            return
+    else:
+        return
+    for name, claimed, stored in members:
+        if claimed is not None and claimed > stored:
+            raise SpecbasisError(
+                f"path: {quoted(path)}: array {name!r} claims {claimed:,} bytes of data but "
+                f"the file holds only {stored:,}; the file is damaged"
+            )

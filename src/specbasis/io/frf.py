@@ -10,7 +10,6 @@ makes every write atomic.
 from __future__ import annotations
 
 import warnings
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -39,10 +38,9 @@ _FORMATS = {s: m for m in (uff, frf_npz) for s in m.SUFFIXES}
 #: Supported suffixes (lower case, with the dot) and what each format holds.
 FRF_FORMATS = MappingProxyType({s: _FORMATS[s].DESCRIPTION for s in sorted(_FORMATS)})
 
-# What numpy raises on a damaged archive; pyuff raises bare Exceptions, handled in .uff.
-_READ_ERRORS = (
-    ValueError, TypeError, KeyError, IndexError, EOFError, OSError, zipfile.BadZipFile,
-)
+# Any exception from a format reader (numpy, zlib, pyuff raise many unrelated classes on a
+# damaged file) means the file cannot be read as that format.
+_READ_ERRORS = (Exception,)
 
 
 def _labels(what: str, labels, n: int) -> tuple[str, ...]:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import SpecbasisError
-from ._common import labels_from_strings, quoted
+from ._common import check_npy_claims, labels_from_strings, quoted
 
 SUFFIXES = (".npz",)
 DESCRIPTION = "NumPy archive of FRFs (H, omega, kind, responses, references)"
@@ -23,6 +23,7 @@ KEYS = ("H", "omega", "kind", "responses", "references")
 def read(path, reciprocity=False):
     """``(H, omega, kind, responses, references)`` as stored, unvalidated."""
     try:
+        check_npy_claims(path)
         archive = np.load(path, allow_pickle=False)
     except ValueError as exc:
         raise SpecbasisError(

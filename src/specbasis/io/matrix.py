@@ -7,7 +7,6 @@ format — and makes every write atomic.
 
 from __future__ import annotations
 
-import zipfile
 from pathlib import Path
 from types import MappingProxyType
 
@@ -38,11 +37,10 @@ MATRIX_FORMATS = MappingProxyType({s: _FORMATS[s].description for s in sorted(_F
 #: to be written to a dense-only format (.csv, .txt, .npy); larger ones are refused.
 DENSIFY_LIMIT = 1_000_000
 
-# What the readers of numpy and scipy raise on a damaged or foreign file.
-_READ_ERRORS = (
-    ValueError, TypeError, KeyError, IndexError, EOFError, OSError, NotImplementedError,
-    zipfile.BadZipFile,
-)
+# numpy, scipy and zlib raise a dozen unrelated classes on a damaged or foreign file
+# (ValueError, OverflowError, zlib.error, tokenize.TokenError, MatReadError, BadZipFile,
+# ...): any exception from a format reader means the file cannot be read as that format.
+_READ_ERRORS = (Exception,)
 
 
 def _format_of(path) -> tuple[Path, MatrixFormat]:

@@ -17,7 +17,7 @@ import scipy.sparse as sp
 from .._atomic import atomic_path
 from ..errors import MatrixFileNotFoundError, SpecbasisError
 from ..system import System
-from ._common import quoted
+from ._common import check_npy_claims, quoted
 
 __all__ = ["read_model", "write_model"]
 
@@ -75,6 +75,7 @@ def read_model(path, with_info: bool = False):
     if not path.is_file():
         raise MatrixFileNotFoundError(f"path: no such model file {quoted(path)}")
     try:
+        check_npy_claims(path)
         loaded = np.load(path, allow_pickle=False)
         if not isinstance(loaded, np.lib.npyio.NpzFile):
             raise SpecbasisError(
@@ -83,8 +84,12 @@ def read_model(path, with_info: bool = False):
             )
         with loaded as archive:
             arrays = {k: archive[k] for k in archive.files}
-    except (ValueError, OSError) as exc:
-        raise SpecbasisError(f"path: {quoted(path)} is not a readable .npz model ({exc})") from None
+    except SpecbasisError:
+        raise
+    except Exception as exc:  # numpy/zlib raise many classes on a damaged archive
+        raise SpecbasisError(
+            f"path: {quoted(path)} is not a readable .npz model ({type(exc).__name__}: {exc})"
+        ) from None
     missing = [k for k in ("M", "K") if k not in arrays]
     if missing:
         raise SpecbasisError(

@@ -14,9 +14,17 @@ functions here assume validated input and write to the path given, not atomicall
 
 from __future__ import annotations
 
+import os
+
 import scipy.io as sio
 
-from ._common import MatrixFormat
+from ..errors import SpecbasisError
+from ._common import MatrixFormat, quoted
+
+try:  # scipy's pure-Python Matrix Market reader (private, present in scipy 1.11-1.17)
+    from scipy.io._mmio import mmread as _mmread
+except ImportError:  # pragma: no cover - a future scipy without it
+    _mmread = sio.mmread
 
 
 def read_mtx(path, name=None):
@@ -29,7 +37,39 @@ def read_mtx(path, name=None):
     labels : None
     key : None
     """
-    return sio.mmread(str(path)), None, None
+    # scipy's fast C++ reader can crash the interpreter on a malformed body and allocates
+    # what the size line claims, and the pure-Python one loops forever on a file without a
+    # size line: check the header here, then read with the pure-Python reader, which raises.
+    layout, claimed = _header(path)
+    size = os.path.getsize(path)
+    if claimed > size // 2 + 1:
+        raise SpecbasisError(
+            f"path: {quoted(path)}: the size line claims {claimed:,} values but the file has "
+            f"only {size:,} bytes; the file is damaged"
+        )
+    return _mmread(str(path)), None, None
+
+
+def _header(path) -> tuple[str, int]:
+    """``(layout, number of stored values)`` from the banner and size line, or raise."""
+    with open(path, "rb") as fh:
+        banner = fh.readline().split()
+        if len(banner) < 5 or banner[0].lower() != b"%%matrixmarket":
+            raise SpecbasisError(f"path: {quoted(path)} has no Matrix Market banner line")
+        layout = banner[2].lower().decode("ascii", "replace")
+        for line in fh:
+            if line.strip() and not line.lstrip().startswith(b"%"):
+                break
+        else:
+            raise SpecbasisError(f"path: {quoted(path)} ends before its size line")
+    try:
+        sizes = [int(v) for v in line.split()]
+    except ValueError:
+        raise SpecbasisError(f"path: {quoted(path)}: bad size line {line[:80]!r}") from None
+    want = 3 if layout == "coordinate" else 2
+    if len(sizes) != want or min(sizes) < 0:
+        raise SpecbasisError(f"path: {quoted(path)}: bad size line {line[:80]!r}")
+    return layout, sizes[2] if layout == "coordinate" else sizes[0] * sizes[1]
 
 
 def read_mtx_labels(path):

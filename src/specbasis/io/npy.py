@@ -28,6 +28,7 @@ from ._common import (
     LABELS_KEY,
     WRITE_NAME,
     MatrixFormat,
+    check_npy_claims,
     labels_from_strings,
     quoted,
     select_name,
@@ -65,6 +66,7 @@ def _refusing_pickles(path):
 
 
 def _load(path):
+    check_npy_claims(path)
     with _refusing_pickles(path):
         return np.load(path, allow_pickle=False)
 

@@ -1,0 +1,497 @@
+"""Fuzzing every file reader with damaged copies of files the library writes itself.
+
+Property: a reader given a damaged, truncated, foreign or hostile file either
+returns a valid result (a 2-D finite numeric matrix, a System, an FRFData) or
+raises a SpecbasisError: never another exception class, never a hang, never a
+MemoryError from a header that claims a huge size, never an unpickling.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import pickle
+import signal
+import sys
+import tempfile
+import threading
+import warnings
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
+
+from specbasis import SpecbasisError, System, examples
+from specbasis.io import read_frf, read_matrix, write_frf, write_matrix
+from specbasis.io.frf import FRFData
+from specbasis.io.model import read_model, write_model
+
+#: Seconds one read may take before it counts as a hang.
+TIME_LIMIT = 5.0
+FUZZ = settings(
+    max_examples=30, deadline=None, database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+
+
+class _Hang(BaseException):
+    """Raised by the alarm; a BaseException so that no reader's ``except Exception`` eats it."""
+
+
+@contextlib.contextmanager
+def time_guard(seconds=TIME_LIMIT):
+    """Fail a call that takes longer than ``seconds`` (POSIX main thread; else unguarded)."""
+    usable = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+    if not usable:
+        yield
+        return
+
+    def alarm(signum, frame):
+        raise _Hang(f"read did not finish within {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+# ------------------------------------------------------------------ what a valid result is
+
+def valid_matrix(A):
+    assert sp.issparse(A) or isinstance(A, np.ndarray), type(A)
+    assert A.ndim == 2 and 0 not in A.shape
+    assert np.issubdtype(A.dtype, np.number)
+    assert np.isfinite(A.data if sp.issparse(A) else A).all()
+
+
+def valid_model(s):
+    assert isinstance(s, System)
+    for name in ("M", "K"):
+        valid_matrix(getattr(s, name))
+
+
+def valid_frf(f):
+    assert isinstance(f, FRFData)
+    assert f.H.ndim == 3 and np.isfinite(f.H).all() and np.isfinite(f.omega).all()
+
+
+READERS = {"matrix": (read_matrix, valid_matrix), "model": (read_model, valid_model),
+           "frf": (read_frf, valid_frf)}
+
+
+def check_read(kind, path):
+    """Read ``path``; assert the result is valid or the error a SpecbasisError.
+
+    ``.mtx`` files are read in a separate (spawned) worker process, since scipy's
+    C++ Matrix Market reader can kill the interpreter (SIGFPE, SIGSEGV) on a
+    damaged file.
+    """
+    if path.suffix == ".mtx":
+        return _check_read_in_worker(kind, path)
+    return _check_read(kind, path)
+
+
+def _worker_read(kind, path):
+    """Run in the worker: the outcome of one read as a (status, detail) pair."""
+    try:
+        _check_read(kind, path)
+    except BaseException as exc:  # pytest.fail's exception is a BaseException
+        return "fail", str(exc)
+    return "ok", ""
+
+
+_pool = []
+
+
+def _check_read_in_worker(kind, path):
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+    from multiprocessing import get_context
+
+    if not _pool:
+        _pool.append(ProcessPoolExecutor(1, mp_context=get_context("spawn")))
+    try:
+        status, detail = _pool[0].submit(_worker_read, kind, path).result(TIME_LIMIT + 60)
+    except BrokenProcessPool:
+        _pool.pop().shutdown(wait=False)
+        pytest.fail(f"read_matrix({path.name}) kills the interpreter (worker died): input "
+                    f"{path.read_bytes()[:300]!r}")
+    if status != "ok":
+        pytest.fail(f"{detail}; input {path.read_bytes()[:300]!r}")
+    return None
+
+
+def _check_read(kind, path):
+    reader, valid = READERS[kind]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            with time_guard():
+                result = reader(path)
+    except SpecbasisError:
+        return None
+    except _Hang as exc:
+        pytest.fail(f"{reader.__name__}({path.name}) hangs: {exc}")
+    except MemoryError as exc:
+        pytest.fail(f"{reader.__name__}({path.name}) allocates what a header claims: {exc!r}")
+    except Exception as exc:
+        pytest.fail(f"{reader.__name__}({path.name}) raised {type(exc).__module__}."
+                    f"{type(exc).__qualname__}, not a SpecbasisError: {exc}")
+    valid(result)
+    return result
+
+
+# ------------------------------------------------------------------ valid files to damage
+
+OMEGA = np.linspace(0.2, 3.0, 8)
+
+
+def _build(folder: Path) -> dict[str, tuple[str, str, bytes]]:
+    """name -> (reader kind, suffix, bytes of a valid file written by the library)."""
+    rng = np.random.default_rng(0)
+    dense = rng.standard_normal((4, 3))
+    sparse = sp.random_array((5, 4), density=0.5, random_state=1, format="csr")
+    labels3, labels4 = ["1X", "2X", "3X"], ["a", "b", "c", "d"]
+    system = examples.fabunmi_1988()
+    frf = FRFData(system.frf(OMEGA), OMEGA)
+    files = {
+        "mtx-dense": ("matrix", ".mtx", lambda p: write_matrix(p, dense)),
+        "mtx-sparse": ("matrix", ".mtx", lambda p: write_matrix(p, sparse)),
+        "npy": ("matrix", ".npy", lambda p: write_matrix(p, dense)),
+        "npz-dense": ("matrix", ".npz", lambda p: write_matrix(p, dense, labels=labels3)),
+        "npz-sparse": ("matrix", ".npz", lambda p: write_matrix(p, sparse, labels=labels4)),
+        "mat-dense": ("matrix", ".mat", lambda p: write_matrix(p, dense, labels=labels3)),
+        "mat-sparse": ("matrix", ".mat", lambda p: write_matrix(p, sparse)),
+        "csv": ("matrix", ".csv", lambda p: write_matrix(p, dense, labels=labels3)),
+        "model": ("model", ".npz", lambda p: write_model(
+            p, System(system.M, system.K, D=system.D, retained=[0, 1, 2]), info={"r": 3})),
+        "uff58": ("frf", ".uff", lambda p: write_frf(p, frf)),
+        "uff58b": ("frf", ".uff", lambda p: write_frf(p, frf, binary=True)),
+        "frf-npz": ("frf", ".npz", lambda p: write_frf(p, frf)),
+    }
+    out = {}
+    for name, (kind, suffix, write) in files.items():
+        path = folder / f"{name}{suffix}"
+        write(path)
+        check_read(kind, path)  # the undamaged file reads
+        out[name] = (kind, suffix, path.read_bytes())
+    return out
+
+
+@pytest.fixture(scope="module")
+def valid_files():
+    pytest.importorskip("pyuff")
+    with tempfile.TemporaryDirectory() as folder:
+        yield _Files(_build(Path(folder)))
+
+
+class _Files(dict):
+    """The valid files, with a short repr for hypothesis' failure reports."""
+
+    def __repr__(self):
+        return f"<valid files: {', '.join(self)}>"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _stop_worker():
+    yield
+    while _pool:
+        _pool.pop().shutdown()
+
+
+@pytest.fixture(scope="module")
+def scratch():
+    with tempfile.TemporaryDirectory() as folder:
+        yield Path(folder)
+
+
+# ------------------------------------------------------------------ damage
+
+#: Byte strings more likely than random ones to reach a parser's edge cases.
+NASTY = [b"999999999999", b"-1", b"0", b"nan", b"inf", b"1e308", b"\x00", b"\n", b"    -1\n",
+         b"%%MatrixMarket", b"\xff\xff\xff\x7f", b"PK\x03\x04", b"\x93NUMPY", b"'shape': (",
+         b"58b", b" ", b"-"]
+_chunk = st.one_of(st.binary(min_size=1, max_size=16), st.sampled_from(NASTY))
+_op = st.tuples(st.sampled_from(["truncate", "overwrite", "insert", "flip"]),
+                st.floats(0.0, 1.0), _chunk)
+
+
+def _first_zip_member_data(raw: bytes) -> int:
+    """Offset of the first member's data in a zip (after its 30-byte header, name, extra)."""
+    return 30 + int.from_bytes(raw[26:28], "little") + int.from_bytes(raw[28:30], "little")
+
+
+def damage(raw: bytes, ops) -> bytes:
+    for what, where, chunk in ops:
+        i = min(int(where * len(raw)), max(len(raw) - 1, 0))
+        if what == "deflate":  # garble the start of the first zip member's (deflate) data
+            start = _first_zip_member_data(raw)
+            raw = raw[:start] + b"\xff" * 8 + raw[start + 8:]
+        elif what == "zipmethod":  # an unknown compression method for the first zip member
+            at = raw.find(b"PK\x01\x02")  # its central directory entry
+            if at >= 0:
+                raw = raw[:at + 10] + b"\x63\x00" + raw[at + 12:]
+        elif what == "paren":  # leave a parenthesis of an .npy header open
+            raw = raw.replace(b")", b"(", 1)
+        elif what == "truncate":
+            raw = raw[:i]
+        elif what == "overwrite":
+            raw = raw[:i] + chunk + raw[i + len(chunk):]
+        elif what == "insert":
+            raw = raw[:i] + chunk + raw[i:]
+        elif raw:
+            raw = raw[:i] + bytes([raw[i] ^ (chunk[0] or 1)]) + raw[i + 1:]
+    return raw
+
+
+# Reader bugs the fuzzing found (fixed since; the @example inputs above keep them tested).
+_FIXED = ()
+_MTX_CRASH = _FIXED
+_MAT_ERRORS = _FIXED
+_ZLIB = _FIXED
+_TOKENIZE = _FIXED
+_FRF_NPZ_ERRORS = _FIXED
+_MODEL_ERRORS = _FIXED
+
+FUZZED = [pytest.param("mtx-dense", marks=_MTX_CRASH), pytest.param("mtx-sparse", marks=_MTX_CRASH),
+          pytest.param("npy", marks=_TOKENIZE), pytest.param("npz-dense", marks=_ZLIB),
+          pytest.param("npz-sparse", marks=_ZLIB), pytest.param("mat-dense", marks=_MAT_ERRORS),
+          pytest.param("mat-sparse", marks=_MAT_ERRORS), "csv",
+          pytest.param("model", marks=_MODEL_ERRORS), "uff58", "uff58b",
+          pytest.param("frf-npz", marks=_FRF_NPZ_ERRORS)]
+
+
+@pytest.mark.parametrize("name", FUZZED)
+@FUZZ
+@given(ops=st.lists(_op, min_size=1, max_size=3))
+@example(ops=[("truncate", 0.0, b"x")])  # an empty file
+@example(ops=[("overwrite", 1.0, b"\x00")])  # a NUL for the final newline
+@example(ops=[("deflate", 0.0, b"")])
+@example(ops=[("paren", 0.0, b"")])
+@example(ops=[("zipmethod", 0.0, b"")])
+def test_damaged_file_reads_or_raises_a_specbasis_error(valid_files, scratch, name, ops):
+    kind, suffix, raw = valid_files[name]
+    data = damage(raw, ops)
+    path = scratch / f"{name}{suffix}"
+    path.write_bytes(data)
+    check_read(kind, path)
+
+
+@pytest.mark.parametrize(
+    "name", [pytest.param("npz-dense", marks=_ZLIB), pytest.param("npz-sparse", marks=_ZLIB)])
+def test_compressed_npz_with_damaged_deflate_stream(valid_files, scratch, name):
+    """A damaged deflate stream (zlib.error inside numpy) is refused as a SpecbasisError."""
+    kind, suffix, raw = valid_files[name]
+    path = scratch / f"deflate-{name}{suffix}"
+    path.write_bytes(damage(raw, [("deflate", 0.0, b"")]))
+    check_read(kind, path)
+
+
+TRUNCATED = [pytest.param("mtx-dense", marks=_MTX_CRASH),
+             pytest.param("mtx-sparse", marks=_MTX_CRASH), "npy", "npz-dense", "npz-sparse",
+             pytest.param("mat-dense", marks=_MAT_ERRORS),
+             pytest.param("mat-sparse", marks=_MAT_ERRORS), "csv",
+             pytest.param("model", marks=_MODEL_ERRORS), "uff58", "uff58b", "frf-npz"]
+
+
+@pytest.mark.parametrize("name", TRUNCATED)
+@FUZZ
+@given(cut=st.one_of(st.floats(0.0, 1.0, exclude_max=True), st.just("exponent")))
+@example(cut=0.0)
+@example(cut="exponent")
+def test_truncated_file_reads_or_raises_a_specbasis_error(valid_files, scratch, name, cut):
+    kind, suffix, raw = valid_files[name]
+    # "exponent": cut just after the last exponent sign, a number cut short (crashes .mtx).
+    data = raw[: raw.rfind(b"E-") + 2 if cut == "exponent" else int(cut * len(raw))]
+    path = scratch / f"cut-{name}{suffix}"
+    path.write_bytes(data)
+    check_read(kind, path)
+
+
+# ------------------------------------------------------------------ headers claiming huge sizes
+
+def _npy_bytes(shape_text: bytes) -> bytes:
+    buffer = io.BytesIO()
+    np.save(buffer, np.zeros((2, 2)))
+    return buffer.getvalue().replace(b"(2, 2)", shape_text.ljust(6))
+
+
+def _zip_of(members: dict[str, bytes]) -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    return buffer.getvalue()
+
+
+def _uff_claiming(valid_files, name, n=b"999999999"):
+    raw = valid_files[name][2]
+    # Record 7: "         6         8 ..." (ordinate type, number of values, spacing, ...).
+    head, sep, rest = raw.partition(b"\n         6         8 ")
+    assert sep, "record 7 not found"
+    return head + b"\n         6 " + n.rjust(9) + b" " + rest
+
+
+_HUGE_MTX = _FIXED
+_HUGE_NPY = _FIXED
+
+HUGE = {
+    "mtx-coordinate": ("matrix", ".mtx", lambda v: (
+        b"%%MatrixMarket matrix coordinate real general\n"
+        b"999999999 999999999 999999999999\n1 1 1.0\n")),
+    "mtx-array": ("matrix", ".mtx", lambda v: (
+        b"%%MatrixMarket matrix array real general\n999999999 999999999\n1.0\n")),
+    "npy-shape": ("matrix", ".npy", lambda v: _npy_bytes(b"(99999999, 99999)")),
+    "npz-member-shape": ("matrix", ".npz", lambda v: _zip_of(
+        {"matrix.npy": _npy_bytes(b"(99999999, 99999)")})),
+    "model-member-shape": ("model", ".npz", lambda v: _zip_of(
+        {"M.npy": _npy_bytes(b"(99999999, 99999)"), "K.npy": _npy_bytes(b"(2, 2)")})),
+    "frf-npz-member-shape": ("frf", ".npz", lambda v: _zip_of(
+        {k + ".npy": _npy_bytes(b"(99999999, 99999)") for k in
+         ("H", "omega", "kind", "responses", "references")})),
+    "uff58-num-values": ("frf", ".uff", lambda v: _uff_claiming(v, "uff58")),
+    "uff58b-num-values": ("frf", ".uff", lambda v: _uff_claiming(v, "uff58b")),
+}
+HUGE_MARKS = {"mtx-coordinate": _HUGE_MTX, "mtx-array": _HUGE_MTX, "npy-shape": _HUGE_NPY,
+              "npz-member-shape": _HUGE_NPY, "model-member-shape": _HUGE_NPY,
+              "frf-npz-member-shape": _HUGE_NPY}
+
+
+@pytest.mark.parametrize(
+    "case", [pytest.param(c, marks=HUGE_MARKS.get(c, ())) for c in HUGE])
+def test_header_claiming_a_huge_size_is_refused_without_allocating_it(valid_files, scratch,
+                                                                      case):
+    kind, suffix, make = HUGE[case]
+    path = scratch / f"huge-{case}{suffix}"
+    path.write_bytes(make(valid_files))
+    assert check_read(kind, path) is None  # refused, not read
+
+
+# ------------------------------------------------------------------ wrong type of file
+
+WRONG = {
+    "text-as-npz": b"M, K\n1, 2\nthis is a text file, not a NumPy archive\n",
+    "zip-of-other-things": _zip_of({"readme.txt": b"hello", "data/x.bin": b"\x00" * 64}),
+    "empty": b"",
+    "npy-as-npz": _npy_bytes(b"(2, 2)"),
+}
+
+
+@pytest.mark.parametrize(
+    ("case", "kind"),
+    [pytest.param(c, k, marks=_MODEL_ERRORS if (c, k) == ("empty", "model") else ())
+     for c in WRONG for k in ("matrix", "model", "frf")],
+)
+def test_file_of_the_wrong_type_is_refused(scratch, case, kind):
+    path = scratch / f"wrong-{case}-{kind}.npz"
+    path.write_bytes(WRONG[case])
+    assert check_read(kind, path) is None
+
+
+@pytest.mark.parametrize("case", ["text-as-uff", "zip-as-uff", "npz-as-uff"])
+def test_foreign_file_with_uff_suffix_is_refused(valid_files, scratch, case):
+    data = {"text-as-uff": b"just some text\nwith lines\n",
+            "zip-as-uff": WRONG["zip-of-other-things"],
+            "npz-as-uff": valid_files["frf-npz"][2]}[case]
+    path = scratch / f"{case}.uff"
+    path.write_bytes(data)
+    assert check_read("frf", path) is None
+
+
+# ------------------------------------------------------------------ pickles are never unpickled
+
+_unpickled: list = []
+
+
+def _record_unpickling(*args):
+    _unpickled.append(args)
+    return 1.0
+
+
+class _Tripwire:
+    """Unpickling this appends to ``_unpickled``; the tests check that never happens."""
+
+    def __reduce__(self):
+        return (_record_unpickling, ("unpickled!",))
+
+
+def _object_npy() -> bytes:
+    buffer = io.BytesIO()
+    np.save(buffer, np.array([[_Tripwire(), 1.0]], dtype=object), allow_pickle=True)
+    return buffer.getvalue()
+
+
+PICKLES = {
+    "model-M-object": ("model", ".npz", lambda: _zip_of(
+        {"M.npy": _object_npy(), "K.npy": _npy_bytes(b"(2, 2)")})),
+    "model-raw-pickle": ("model", ".npz", lambda: pickle.dumps(_Tripwire())),
+    "frf-H-object": ("frf", ".npz", lambda: _zip_of(
+        {k + ".npy": _object_npy() for k in ("H", "omega", "kind", "responses", "references")})),
+    "frf-raw-pickle": ("frf", ".npz", lambda: pickle.dumps(_Tripwire())),
+    "matrix-labels-object": ("matrix", ".npz", lambda: _zip_of(
+        {"matrix.npy": _npy_bytes(b"(2, 2)"), "labels.npy": _object_npy()})),
+    "matrix-sparse-data-object": ("matrix", ".npz", lambda: _zip_of(
+        {"format.npy": _npy_bytes(b"(2, 2)"), "shape.npy": _npy_bytes(b"(2, 2)"),
+         "data.npy": _object_npy()})),
+}
+
+
+@pytest.mark.parametrize("case", list(PICKLES))
+def test_pickled_objects_are_refused_without_unpickling(scratch, case):
+    kind, suffix, make = PICKLES[case]
+    pickle.loads(pickle.dumps(_Tripwire()))  # the tripwire works ...
+    assert _unpickled
+    _unpickled.clear()
+    path = scratch / f"pickle-{case}{suffix}"
+    path.write_bytes(make())
+    assert check_read(kind, path) is None
+    assert _unpickled == []  # ... and was never touched
+
+
+# ------------------------------------------------------------------ .mtx inputs that crash scipy
+
+_MTX_HEAD = b"%%MatrixMarket matrix array real general\n"
+MTX_CRASHES = {
+    # Each in a fresh interpreter: the outcome must be a SpecbasisError, not a dead process.
+    "last-value-then-nul": (_MTX_HEAD + b"2 1\n1.0\n2.0\x00", "SIGSEGV"),
+    "last-value-cut-in-exponent": (_MTX_HEAD + b"2 1\n1.0\n2.0E-", "SIGSEGV"),
+    "last-value-with-garbage": (_MTX_HEAD + b"2 1\n1.0\n2.0x", "SIGSEGV"),
+    "zero-rows-with-values": (_MTX_HEAD + b"0 3\n1.0\n2.0\n", "SIGFPE"),
+    "size-overflowing-int64": (_MTX_HEAD + b"99999999999999999999 3\n1.0\n", "OverflowError"),
+}
+_CHILD = """
+import sys
+from specbasis import SpecbasisError
+from specbasis.io import read_matrix
+try:
+    read_matrix(sys.argv[1])
+except SpecbasisError:
+    sys.exit(0)
+except BaseException as exc:
+    print(type(exc).__name__, exc)
+    sys.exit(2)
+sys.exit(1)
+"""
+
+
+@pytest.mark.parametrize(
+    "case",
+    list(MTX_CRASHES),
+)
+def test_mtx_input_that_breaks_scipy_is_refused_in_a_fresh_process(scratch, case):
+    import subprocess
+
+    path = scratch / f"crash-{case}.mtx"
+    path.write_bytes(MTX_CRASHES[case][0])
+    run = subprocess.run([sys.executable, "-c", _CHILD, str(path)], capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0, (
+        f"read_matrix on {MTX_CRASHES[case][0]!r}: exit status {run.returncode} "
+        f"{run.stdout.strip()}")

@@ -1,0 +1,176 @@
+"""Nothing lost: an output write interrupted by SIGINT leaves the old file or the new one.
+
+A child process writes versions 1, 2, 3, ... of a large output over and over;
+the test sends it SIGINT at a random moment during a write and then checks that
+the target holds exactly one complete version (never a mix, never half a file)
+and that no temporary ``.{name}.*`` file is left beside it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.skipif(
+    sys.platform == "win32" or not hasattr(signal, "SIGINT"),
+    reason="needs POSIX SIGINT delivery to a subprocess",
+)
+
+TRIALS = 2
+#: Seconds a child may take to start (import numpy/scipy) or to die after SIGINT.
+PATIENCE = 60
+
+# The child prints "wrote <v>" after each complete write of version v.
+_CHILD = r"""
+import sys
+import numpy as np
+
+target, what, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+
+
+def write(v):
+    if what == "matrix":
+        from specbasis.io import write_matrix
+        write_matrix(target, np.full((n, n), float(v)))
+    elif what == "model":
+        from specbasis import System
+        from specbasis.io.model import write_model
+        eye = np.eye(n)
+        write_model(target, System(v * eye, 2 * v * eye), info={"version": v})
+    elif what == "json":
+        from specbasis.report import write_json
+        write_json(target, {"version": v, "data": [float(v)] * n})
+
+
+v = 0
+while True:
+    v += 1
+    write(v)
+    print("wrote", v, flush=True)
+"""
+
+
+def version_of(what, path) -> int:
+    """The single version a complete file holds; fails on a partial or mixed file."""
+    if what == "matrix":
+        from specbasis.io import read_matrix
+
+        A = read_matrix(path)
+        A = A.toarray() if hasattr(A, "toarray") else np.asarray(A)
+        v = A.flat[0]
+        assert np.all(A == v), "the file mixes versions"
+    elif what == "model":
+        from specbasis.io.model import read_model
+
+        system, info = read_model(path, with_info=True)
+        v = info["version"]
+        assert np.all(np.diag(system.M) == v) and np.all(np.diag(system.K) == 2 * v)
+    else:
+        content = json.loads(path.read_text(encoding="utf-8"))
+        v = content["version"]
+        assert all(x == v for x in content["data"])
+    assert v == int(v) and v >= 1
+    return int(v)
+
+
+def interrupt_writes(folder, name, what, n, rng):
+    """Start the writing child, SIGINT it during a write, return the last reported version."""
+    target = folder / name
+    child = subprocess.Popen(
+        [sys.executable, "-c", _CHILD, str(target), what, str(n)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        start = time.monotonic()
+        line = child.stdout.readline()  # the first complete write
+        assert line.startswith("wrote"), (line, child.stderr.read() if child.poll() else "")
+        took = time.monotonic() - start
+        line = child.stdout.readline()  # a second one, to time one write
+        assert line.startswith("wrote")
+        write_time = time.monotonic() - start - took
+        time.sleep(rng.uniform(0, write_time))
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=PATIENCE)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert "KeyboardInterrupt" in err or child.returncode in (-signal.SIGINT, 130), err
+    reported = [int(x.split()[1]) for x in out.split("\n") if x.startswith("wrote")]
+    return target, 2 + len(reported)
+
+
+CASES = [
+    ("K.npy", "matrix", 2000),
+    ("K.npz", "matrix", 1500),
+    ("K.csv", "matrix", 800),
+    ("K.mtx", "matrix", 800),
+    ("model.npz", "model", 1200),
+    ("report.json", "json", 300_000),
+]
+
+
+@pytest.mark.parametrize(("name", "what", "n"), CASES, ids=[c[0] for c in CASES])
+def test_interrupted_write_leaves_one_complete_version_and_no_temp_file(tmp_path, name, what,
+                                                                        n):
+    rng = random.Random(f"{name}-{os.getpid()}")
+    for trial in range(TRIALS):
+        folder = tmp_path / f"trial{trial}"
+        folder.mkdir()
+        target, last_reported = interrupt_writes(folder, name, what, n, rng)
+        left = sorted(p.name for p in folder.iterdir())
+        assert left == [name], f"files left after SIGINT: {left}"
+        v = version_of(what, target)
+        # The version reported last, or the one in progress when SIGINT came (renamed
+        # after the child's last print, or between the rename and the print).
+        assert last_reported <= v <= last_reported + 1, (v, last_reported)
+
+
+def test_interrupted_condense_command_leaves_the_old_or_the_new_model(tmp_path):
+    from specbasis import System
+    from specbasis.examples import clamped_beam
+    from specbasis.io import write_matrix
+    from specbasis.io.model import read_model, write_model
+
+    beam = clamped_beam(40, sparse=True)
+    write_matrix(tmp_path / "M.mtx", beam.M)
+    write_matrix(tmp_path / "K.npz", beam.K)
+    rng = random.Random(f"condense-{os.getpid()}")
+    outcomes = set()
+    for trial in range(4):
+        folder = tmp_path / f"trial{trial}"
+        folder.mkdir()
+        out = folder / "out.npz"
+        write_model(out, System(np.eye(3), 2 * np.eye(3)), info={"version": "old"})
+        child = subprocess.Popen(
+            [sys.executable, "-m", "specbasis.cli", "condense", "--mass", str(tmp_path / "M.mtx"),
+             "--stiffness", str(tmp_path / "K.npz"), "--retain", "26,52,78", "--band", "0.7:86",
+             "--lines", "300", "--out", str(out)],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )
+        try:
+            time.sleep(rng.uniform(0.1, 1.2))
+            child.send_signal(signal.SIGINT)
+            child.communicate(timeout=PATIENCE)
+        finally:
+            if child.poll() is None:
+                child.kill()
+                child.wait()
+        left = sorted(p.name for p in folder.iterdir())
+        assert left == ["out.npz"], f"files left after SIGINT: {left}"
+        model, info = read_model(out, with_info=True)
+        if info == {"version": "old"}:
+            outcomes.add("old")
+            np.testing.assert_array_equal(model.M, np.eye(3))
+        else:
+            outcomes.add("new")
+            assert model.retained == (26, 52, 78) and model.M.shape == (3, 3)
+    assert outcomes  # which ones depends on the timing; both are fine
