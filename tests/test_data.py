@@ -285,3 +285,10 @@ def test_load_case_must_be_one_integer_per_column(load_case):
 def test_load_case_counts_distinct_cases():
     data = ResponseData(np.ones((2, 6)), np.ones((2, 6)), np.ones(6), [0, 0, 3, 3, 7, 7])
     assert data.n_load_cases == 3
+
+
+@pytest.mark.parametrize("omega", [[1.0, 2.0, 2.0], [1.0, 3.0, 2.0]])
+def test_from_frf_refuses_repeated_or_unsorted_lines(omega):
+    H = np.ones((3, 1, 1), dtype=complex)
+    with pytest.raises(ShapeError, match="strictly increasing"):
+        ResponseData.from_frf(H, omega)

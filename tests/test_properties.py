@@ -80,8 +80,10 @@ def grids(draw):
         return np.linspace(lo, hi, n_freq)
     if spacing == "log":
         return np.geomspace(lo, hi, n_freq)
-    inner = draw(st.lists(st.floats(lo, hi), min_size=n_freq - 2, max_size=n_freq - 2))
-    return np.sort(np.concatenate([[lo, hi], inner]))
+    inner = draw(st.lists(st.floats(lo, hi), min_size=n_freq - 2, max_size=n_freq - 2,
+                          unique=True))
+    # Frequency lines are strictly increasing (from_frf refuses repeated lines).
+    return np.unique(np.concatenate([[lo, hi], inner]))
 
 
 def response_data(system, omega, loading: str, seed: int) -> ResponseData:

@@ -99,7 +99,7 @@ class ResponseData:
             Frequency response functions, frequency first: ``H[f, i, j]`` is
             the response at output ``i`` to a unit force at input ``j``.
         omega : array_like, shape (n_freq,)
-            Angular frequencies of the lines, rad/s.
+            Angular frequencies of the lines, rad/s, strictly increasing.
         inputs : sequence of int, length n_in, optional
             ``inputs[j]`` is the output index (coordinate) driven in load
             case ``j``. Default: ``H`` is square and input ``j`` drives
@@ -132,6 +132,12 @@ class ResponseData:
         H = finite_array("H", H, ndim=3)
         n_freq, n_out, n_in = H.shape
         w = frequencies("omega", omega, n=n_freq)
+        if n_freq > 1 and np.any(np.diff(w) <= 0):
+            f = int(np.flatnonzero(np.diff(w) <= 0)[0])
+            raise ShapeError(
+                f"omega: frequency lines must be strictly increasing (unique), but "
+                f"omega[{f + 1}] = {w[f + 1]:.6g} follows omega[{f}] = {w[f]:.6g} rad/s"
+            )
         if inputs is None:
             if n_out != n_in:
                 raise ShapeError(
