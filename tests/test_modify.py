@@ -271,3 +271,16 @@ def test_plot_prediction_draws_original_and_predicted():
                                                mod.apply(s).natural_frequencies()))
     assert len(fig.axes) == 2
     assert len(fig.axes[0].get_lines()) >= 4
+
+
+def test_system_modified_method_equals_the_function():
+    from specbasis import System, modified
+    from specbasis.examples import chain
+
+    s = chain([1.0, 2.0, 1.5], [10.0, 20.0, 15.0], viscous=[0.1, 0.2, 0.1])
+    a = s.modified(dM=[(2, 2, 0.4)], dK=[(0, 1, 3.0)])
+    b = modified(s, dM=[(2, 2, 0.4)], dK=[(0, 1, 3.0)])
+    assert isinstance(a, System)
+    np.testing.assert_array_equal(a.M, b.M)
+    np.testing.assert_array_equal(a.K, b.K)
+    assert a.M[2, 2] == s.M[2, 2] + 0.4 and a.K[0, 1] == s.K[0, 1] - 3.0

@@ -274,8 +274,11 @@ def test_bad_retained_is_refused(retained, match):
 
 
 def test_unknown_method_is_refused_naming_the_choices():
-    with pytest.raises(SpecbasisError, match="method: unknown FRF method 'modal'.*'auto', 'exact'"):
-        fabunmi_1988().frf(OMEGA, method="modal")
+    # "modal" became a method with the sweep engines (specbasis.sweep); use an unknown name.
+    with pytest.raises(
+        SpecbasisError, match="method: unknown FRF method 'lanczos'.*'auto', 'exact', 'modal'"
+    ):
+        fabunmi_1988().frf(OMEGA, method="lanczos")
 
 
 @pytest.mark.parametrize(

@@ -23,14 +23,15 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ._validate import frequencies, system_matrix
 from .errors import MatrixPropertyError, ShapeError, SpecbasisError
+from .sweep import SweepResult, check_method, run_sweep
 
 __all__ = ["System"]
 
-_FRF_METHODS = ("auto", "exact")
+# Largest sparse model whose FRF at all coordinates is formed (the result is dense).
+_MAX_FULL_SPARSE = 4096
 
 # Largest sparse order densified for the eigenproblem: a dense (2000, 2000) eigh takes about a
 # second and 64 MB; beyond that a band-limited sparse eigensolver is the right tool.
@@ -168,7 +169,13 @@ class System:
             Z += 1j * w[:, None, None] * self.C[None, :, :]
         return Z
 
-    def frf(self, omega, coordinates: Sequence[int] | None = None, method: str = "auto"):
+    def frf(
+        self,
+        omega,
+        coordinates: Sequence[int] | None = None,
+        method: str = "auto",
+        **options,
+    ) -> np.ndarray:
         """Receptance FRF ``H(omega) = Z(omega)^{-1}``, by solving the full system.
 
         Parameters
@@ -178,11 +185,20 @@ class System:
             static stiffness ``K + iD`` is nonsingular.
         coordinates : sequence of int, length R, optional
             Zero-based coordinates at which to return the FRF (responses and
-            unit forces both at these coordinates). Default: all ``n``.
-        method : {"auto", "exact"}
+            unit forces both at these coordinates). Default: all ``n`` (for
+            sparse models only up to n = 4096, as the result is dense).
+        method : {"auto", "exact", "modal"}
             ``"exact"`` solves the full impedance at every line (dense: one
-            batched LU solve; sparse: a sparse LU per line). ``"auto"`` picks
-            the best available method, currently ``"exact"``.
+            batched LU solve; sparse: a sparse LU per line, reusing the
+            sparsity pattern and the fill-reducing ordering). ``"modal"``
+            solves a Galerkin-reduced model (modes plus Krylov vectors) with
+            an error estimate below ``rtol``, falling back to exact with a
+            :class:`specbasis.sweep.SweepWarning` when it cannot.
+            ``"auto"``: exact for dense models, small sparse ones or few
+            lines, otherwise modal (rule: :data:`specbasis.sweep.AUTO_RULE`).
+        **options
+            Keyword options of :meth:`frf_sweep` (``rtol``, ``executor``,
+            ``progress``, ``chunk_size``, ``cutoff``, ``max_basis``).
 
         Returns
         -------
@@ -197,8 +213,10 @@ class System:
             ``omega`` is not a finite real 1-D array, or ``coordinates`` are
             out of range, duplicated or not integers.
         SpecbasisError
-            Unknown ``method``, or the impedance is singular at some
-            frequency (e.g. 0 rad/s for a model with rigid-body modes).
+            Unknown ``method`` or bad option, or the impedance is singular
+            (to working precision) at some frequency, e.g. 0 rad/s for a
+            model with rigid-body modes, or an undamped model exactly at a
+            natural frequency; the message names the line.
 
         Notes
         -----
@@ -207,66 +225,76 @@ class System:
         block of ``Z^{-1}``, the dynamically condensed receptance of the
         paper's Eqs. (25)-(32), obtained without forming ``Z_SS^{-1}``.
         """
-        if not isinstance(method, str) or method not in _FRF_METHODS:
-            raise SpecbasisError(
-                f"method: unknown FRF method {method!r}; expected one of "
-                + ", ".join(repr(m) for m in _FRF_METHODS)
-            )
+        return self.frf_sweep(omega, coordinates=coordinates, method=method, **options).H
+
+    def frf_sweep(
+        self,
+        omega,
+        coordinates: Sequence[int] | None = None,
+        method: str = "auto",
+        *,
+        rtol: float = 1e-6,
+        executor=None,
+        progress: bool | None = None,
+        chunk_size: int | None = None,
+        cutoff: float = 2.0,
+        max_basis: int | None = None,
+    ) -> SweepResult:
+        """Band FRF at chosen coordinates, with how it was computed.
+
+        Parameters
+        ----------
+        omega, coordinates, method
+            As :meth:`frf`.
+        rtol : float
+            ``"modal"``: largest acceptable estimated relative error of a
+            line, ``||H_f - H_f^exact||_F / ||H_f^exact||_F``, 0 < rtol < 1.
+        executor : None, concurrent.futures.Executor or dask.distributed.Client
+            Runs chunks of frequency lines (SuperLU and LAPACK release the
+            GIL, so a ``ThreadPoolExecutor`` runs them in parallel); None:
+            serially in this thread.
+        progress : bool or None
+            Progress line on stderr; None: only on a terminal and only for
+            sweeps taking more than about 2 s.
+        chunk_size : int, optional
+            Frequency lines per chunk.
+        cutoff : float
+            ``"modal"``: modes up to ``cutoff * max|omega|`` enter the basis.
+        max_basis : int, optional
+            ``"modal"``: largest basis before falling back to exact.
+
+        Returns
+        -------
+        SweepResult
+            ``.H``: complex receptance, shape ``(n_freq, R, R)`` (as
+            :meth:`frf`); ``.method``: the engine used (``"exact"`` or
+            ``"modal"``); ``.error_estimate``: modal, estimated max relative
+            error over the lines (None for exact); ``.line_errors``: the
+            same per line, shape ``(n_freq,)``; ``.n_modes``,
+            ``.basis_size``; ``.timings``: seconds per stage; ``.notes``.
+
+        Raises
+        ------
+        SpecbasisError
+            As :meth:`frf`.
+
+        See Also
+        --------
+        specbasis.sweep.run_sweep : the engines, the basis and the error estimate.
+        """
+        method = check_method(method)
         w = frequencies("omega", omega)
+        if coordinates is None and self.is_sparse and self.n > _MAX_FULL_SPARSE:
+            raise SpecbasisError(
+                f"coordinates: is required for a sparse model of order n = {self.n} > "
+                f"{_MAX_FULL_SPARSE}; the FRF at all coordinates would be a dense "
+                f"{self.n} x {self.n} matrix per line"
+            )
         coords = _coordinates(coordinates, self.n)
-        if self.is_sparse:
-            return self._frf_sparse(w, coords)
-        return self._frf_dense(w, coords)
-
-    def _frf_dense(self, w: np.ndarray, coords: np.ndarray) -> np.ndarray:
-        Z = self._dense_impedance(w)
-        E = np.zeros((self.n, coords.size), dtype=complex)
-        E[coords, np.arange(coords.size)] = 1.0
-        # LU without pivot-size checks silently returns garbage for a singular static
-        # stiffness (rounding makes the zero pivot tiny, not 0), so test the 0 rad/s lines,
-        # the only ones where a damped or undamped physical model is singular in practice.
-        for f in np.flatnonzero(w == 0):
-            if np.linalg.cond(Z[f]) > 1.0 / (self.n * np.finfo(float).eps):
-                raise _singular(w, f)
-        try:
-            X = np.linalg.solve(Z, np.broadcast_to(E, (w.size, *E.shape)))
-        except np.linalg.LinAlgError:
-            raise _singular(w, _first_singular(Z)) from None
-        bad = ~np.isfinite(X).all(axis=(1, 2))
-        if bad.any():
-            raise _singular(w, int(np.flatnonzero(bad)[0]))
-        return X[:, coords, :]
-
-    def _frf_sparse(self, w: np.ndarray, coords: np.ndarray) -> np.ndarray:
-        n, R = self.n, coords.size
-        E = np.zeros((n, R), dtype=complex)
-        E[coords, np.arange(R)] = 1.0
-        static = sp.csc_array(self.K, dtype=complex)
-        if self.D is not None:
-            static = static + 1j * self.D
-        M = sp.csc_array(self.M, dtype=complex)
-        C = None if self.C is None else sp.csc_array(self.C, dtype=complex)
-        H = np.empty((w.size, R, R), dtype=complex)
-        tiny = 1e3 * np.finfo(float).eps
-        for f, wf in enumerate(w):
-            Z = static - wf**2 * M
-            if C is not None:
-                Z = Z + 1j * wf * C
-            try:
-                lu = spla.splu(sp.csc_array(Z))
-            except RuntimeError:
-                raise _singular(w, f) from None
-            # At 0 rad/s a rigid-body mode makes the static stiffness singular, but rounding
-            # leaves a pivot of noise level that splu accepts; elsewhere a physical model is
-            # singular only exactly at an undamped resonance, which splu does report.
-            if wf == 0:
-                piv = np.abs(lu.U.diagonal())
-                if piv.min() <= tiny * piv.max():
-                    raise _singular(w, f)
-            H[f] = lu.solve(E)[coords, :]
-            if not np.isfinite(H[f]).all():
-                raise _singular(w, f)
-        return H
+        return run_sweep(
+            self, w, coords, method, rtol=rtol, executor=executor, progress=progress,
+            chunk_size=chunk_size, cutoff=cutoff, max_basis=max_basis,
+        )
 
     # ------------------------------------------------------------------ modes
 
@@ -346,6 +374,18 @@ class System:
         peak = psi[np.argmax(np.abs(psi), axis=0), np.arange(psi.shape[1])]
         return freqs, psi * np.where(peak < 0, -1.0, 1.0)
 
+    # ----------------------------------------------------------- modifications
+
+    def modified(self, dM=None, dK=None, dC=None, dD=None) -> System:
+        """This model with masses, springs and dampers added (see :func:`specbasis.modified`).
+
+        Modifications are (n, n) matrices or lists of ``(i, j, value)`` entries in this
+        model's own numbering 0..n-1; a sparse model stays sparse.
+        """
+        from .modify import modified  # modify imports this module
+
+        return modified(self, dM=dM, dK=dK, dC=dC, dD=dD)
+
 
 def _coordinates(coordinates, n: int) -> np.ndarray:
     if coordinates is None:
@@ -391,21 +431,3 @@ def _retained(retained, n: int) -> tuple[int, ...]:
     if np.unique(arr).size != arr.size:
         raise ShapeError("retained: holds repeated indices; each coordinate may be kept once")
     return tuple(int(i) for i in arr)
-
-
-def _first_singular(Z: np.ndarray) -> int:
-    # Error path only: find which line numpy's batched solve stopped at.
-    for f in range(Z.shape[0]):
-        try:
-            np.linalg.solve(Z[f], np.eye(Z.shape[1]))
-        except np.linalg.LinAlgError:
-            return f
-    return 0
-
-
-def _singular(w: np.ndarray, f: int) -> SpecbasisError:
-    return SpecbasisError(
-        f"omega: the impedance K + iD + i omega C - omega^2 M is singular at omega[{f}] = "
-        f"{w[f]:.6g} rad/s, so the receptance does not exist there; drop that frequency "
-        "line (at 0 rad/s: the model has rigid-body modes or no static stiffness)"
-    )
