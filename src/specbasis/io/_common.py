@@ -136,3 +136,23 @@ def check_npy_claims(path) -> None:
                 f"path: {quoted(path)}: array {name!r} claims {claimed:,} bytes of data but "
                 f"the file holds only {stored:,}; the file is damaged"
             )
+
+
+def format_of(path, formats: dict, what: str, suffixes) -> tuple[Path, object]:
+    """``(Path(path), formats[suffix])``, or a SpecbasisError naming the path and suffixes.
+
+    ``what`` names the kind of file in the message ("matrix", "FRF").
+    """
+    try:
+        path = Path(path)
+    except TypeError:
+        raise SpecbasisError(
+            f"path: expected a file path (str or os.PathLike), got {type(path).__name__}"
+        ) from None
+    fmt = formats.get(path.suffix.lower())
+    if fmt is None:
+        raise SpecbasisError(
+            f"path: {quoted(path)} has suffix {path.suffix!r}, which names no {what} format; "
+            f"expected one of {', '.join(suffixes)}"
+        )
+    return path, fmt

@@ -27,7 +27,7 @@ from ..errors import (
     SpecbasisError,
 )
 from . import frf_npz, uff
-from ._common import quoted
+from ._common import format_of, quoted
 
 __all__ = [
     "FRF_FORMATS", "FRFData", "FRFFileNotFoundError", "FRFReadWarning", "read_frf", "write_frf",
@@ -157,19 +157,7 @@ class FRFData:
 
 
 def _format_of(path):
-    try:
-        path = Path(path)
-    except TypeError:
-        raise SpecbasisError(
-            f"path: expected a file path (str or os.PathLike), got {type(path).__name__}"
-        ) from None
-    fmt = _FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise SpecbasisError(
-            f"path: {quoted(path)} has suffix {path.suffix!r}, which names no FRF format; "
-            f"expected one of {', '.join(FRF_FORMATS)}"
-        )
-    return path, fmt
+    return format_of(path, _FORMATS, "FRF", FRF_FORMATS)
 
 
 def _hz(w) -> str:

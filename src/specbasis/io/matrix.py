@@ -22,7 +22,7 @@ from ..errors import (
     SpecbasisError,
 )
 from . import csv, mat, mtx, npy
-from ._common import MatrixFormat, quoted
+from ._common import MatrixFormat, format_of, quoted
 
 __all__ = ["DENSIFY_LIMIT", "MATRIX_FORMATS", "read_matrix", "read_matrix_labels", "write_matrix"]
 
@@ -44,19 +44,7 @@ _READ_ERRORS = (Exception,)
 
 
 def _format_of(path) -> tuple[Path, MatrixFormat]:
-    try:
-        path = Path(path)
-    except TypeError:
-        raise SpecbasisError(
-            f"path: expected a file path (str or os.PathLike), got {type(path).__name__}"
-        ) from None
-    fmt = _FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise SpecbasisError(
-            f"path: {quoted(path)} has suffix {path.suffix!r}, which names no matrix format; "
-            f"expected one of {', '.join(MATRIX_FORMATS)}"
-        )
-    return path, fmt
+    return format_of(path, _FORMATS, "matrix", MATRIX_FORMATS)
 
 
 def _check_name(name, fmt: MatrixFormat) -> None:
