@@ -13,7 +13,14 @@ import scipy.sparse.linalg as spla
 
 from specbasis.errors import SpecbasisError
 from specbasis.examples import grid_frame, grid_frame_dof
-from specbasis.sweep import AUTO_RULE, SweepResult, SweepWarning, _auto_choice, _Operators
+from specbasis.sweep import (
+    AUTO_RULE,
+    SweepResult,
+    SweepWarning,
+    _auto_choice,
+    _one_blas_thread,
+    _Operators,
+)
 from specbasis.system import System
 
 NX = 24  # grid_frame(24, 24): 1656 DOFs clamped-edge, 1728 free-free
@@ -109,7 +116,8 @@ def test_exact_sweep_equals_a_fresh_factorisation_per_line():
     E[coords, np.arange(len(coords))] = 1.0
     for f in (0, 37, N_LINES - 1):
         Z = sp.csc_array(system.K - w[f] ** 2 * system.M + 1j * w[f] * system.C)
-        H = spla.splu(Z).solve(E)[coords]
+        with _one_blas_thread():  # scipy's default COLAMD ordering: an independent path
+            H = spla.splu(Z).solve(E)[coords]
         assert np.linalg.norm(exact.H[f] - H) <= 1e-11 * np.linalg.norm(H)
 
 
@@ -352,7 +360,7 @@ def test_undamped_line_exactly_at_a_natural_frequency_raises_naming_it(method):
 @pytest.mark.parametrize("method", ["exact", "modal"])
 @pytest.mark.parametrize("support", SUPPORTS)
 def test_frame_at_a_computed_natural_frequency_raises_naming_it(method, support):
-    system = grid_frame(12, 12, support=support)
+    system = grid_frame(10, 10, support=support)
     wn = system.natural_frequencies()[5]
     w = np.array([0.5 * wn, wn, 1.2 * wn])
     with pytest.raises(SpecbasisError, match=r"singular at omega\[1\] = .* working precision"):

@@ -13,6 +13,11 @@ of ``Z(omega)^{-1}``, ``Z = K + iD + i omega C - omega^2 M`` (paper, Eqs.
     array is refilled) and a fill-reducing ordering, taken from the first
     line's minimum-degree factorisation and applied by pre-permuting the
     pattern, so later lines skip the ordering step (``permc_spec="NATURAL"``).
+    Measured per line (factor + 20 solves) on the 1e5-DOF frame
+    (benchmarks/bench_factorisations.py): 1.65 s, against 1.72 s with the
+    minimum-degree ordering recomputed per line and 4.2 s with scipy's default
+    COLAMD (the previous implementation); MKL PARDISO on both cores took
+    1.23 s and UMFPACK 5.5 s, so SuperLU stays (no optional solver).
 ``"modal"``
     A Galerkin (Ritz) reduced model on a basis ``V`` of modes and
     Krylov vectors; per line only a small dense system is solved,
@@ -103,6 +108,8 @@ def _drop_tol(rtol: float) -> float:
 
 # Per-line changes below this are rounding, not truncation: they say nothing about the rate.
 _CHANGE_FLOOR = 1e-11
+# Dense models above this order keep BLAS' own threads (large LAPACK calls gain from them).
+_DENSE_THREADED_MIN = 1000
 # Sparse models up to this order use a dense symmetric eigensolver for the modes.
 _DENSE_EIG_MAX = 1500
 _MAX_LEVELS = 12
@@ -288,6 +295,20 @@ def run_sweep(
     if method == "auto":
         chosen, why = _auto_choice(ops, w.size, coords.size)
         notes.append(f"auto: {chosen} ({why})")
+    # One BLAS thread unless the model is large and dense. SuperLU gains nothing from more
+    # (see _one_blas_thread); the Lanczos and block operations of the modal sweep gain a
+    # little on an idle machine (eigsh for 57 modes of the 1e5-DOF frame: 7.3 s with two
+    # OpenBLAS threads, 8.6-9.3 s with one; whole modal sweep of a 4e4-DOF frame: 5.1-6.3 s
+    # against 5.6-5.8 s), but multithreaded BLAS collapses when other processes share the
+    # cores (a modal test case went from 1 s to 29 s), so robustness wins.
+    limit = ops.sparse or ops.n <= _DENSE_THREADED_MIN
+    with _one_blas_thread() if limit else contextlib.nullcontext():
+        return _run(ops, w, coords, method, chosen, rtol, cutoff, max_basis, run, chunk_size,
+                    bar, notes, t_start)
+
+
+def _run(ops, w, coords, method, chosen, rtol, cutoff, max_basis, run, chunk_size, bar, notes,
+         t_start) -> SweepResult:
     try:
         if chosen == "modal":
             budget = _AUTO_BUDGET if method == "auto" else None
@@ -300,7 +321,7 @@ def run_sweep(
                 )
                 # "auto" promised the better engine, not modal: no warning, just a note.
                 if method == "modal":
-                    warnings.warn(message, SweepWarning, stacklevel=3)
+                    warnings.warn(message, SweepWarning, stacklevel=4)
                 notes.append(message)
             else:
                 H, info = result
