@@ -238,3 +238,108 @@ def test_mixed_kinds_repeated_pairs_and_time_abscissa_are_refused(tmp_path):
     s["abscissa_spec_data_type"] = 17
     with pytest.raises(SpecbasisError, match=r"abscissa type 17 \(time\)"):
         read_frf(write_uff(tmp_path / "time_axis.uff", [s]))
+
+
+# --- FRFData.select, fold_directions, as_kind --------------------------------------------
+
+def labelled(receptance):
+    return FRFData(receptance.H, OMEGA, responses=["1:+Z", "2:-Z", "3:+Z"],
+                   references=["3:+Z", "1:+Z", "2:-Z"])
+
+
+def test_select_keeps_chosen_rows_columns_and_labels_in_the_given_order(receptance):
+    frf = labelled(receptance)
+    sub = frf.select(responses="2,0", references=["1:z", 2])
+    assert sub.responses == ("3:+Z", "1:+Z") and sub.references == ("1:+Z", "2:-Z")
+    np.testing.assert_array_equal(sub.H, frf.H[:, [2, 0]][:, :, [1, 2]])
+    assert sub.kind == frf.kind and np.array_equal(sub.omega, OMEGA)
+
+
+def test_select_band_is_inclusive_and_open_ended(receptance):
+    lo, hi = OMEGA[3], OMEGA[10]
+    sub = receptance.select(band=(lo, hi))
+    np.testing.assert_array_equal(sub.omega, OMEGA[3:11])
+    np.testing.assert_array_equal(sub.H, receptance.H[3:11])
+    assert receptance.select(band=(None, OMEGA[1])).omega.size == 2
+    assert receptance.select(band=(OMEGA[-1], None)).omega.size == 1
+
+
+def test_select_refuses_an_empty_band_giving_the_data_range(receptance):
+    with pytest.raises(SpecbasisError, match=r"band: \[10, 20\] rad/s holds no frequency line; "
+                       r"the data covers \[0\.1, 3\] rad/s"):
+        receptance.select(band=(10.0, 20.0))
+    with pytest.raises(SpecbasisError, match="low 2 exceeds high 1"):
+        receptance.select(band=(2.0, 1.0))
+    with pytest.raises(SpecbasisError, match=r"band: expected \(low, high\)"):
+        receptance.select(band=1.0)
+    with pytest.raises(SpecbasisError, match="real numbers"):
+        receptance.select(band=("a", 2.0))
+
+
+def test_select_refuses_bad_labels_naming_the_argument(receptance):
+    frf = labelled(receptance)
+    with pytest.raises(SpecbasisError, match=r"responses: label '9:\+Z' is not found"):
+        frf.select(responses="9:+Z")
+    with pytest.raises(SpecbasisError, match=r"references: label '2:\+Z' is the opposite "
+                       "direction"):
+        frf.select(references="2:+Z")
+
+
+def test_fold_directions_negates_rows_and_columns_of_negative_labels(receptance):
+    frf = labelled(receptance)
+    folded = frf.fold_directions()
+    assert folded.responses == ("1:+Z", "2:+Z", "3:+Z")
+    assert folded.references == ("3:+Z", "1:+Z", "2:+Z")
+    s = np.array([1, -1, 1])[None, :, None]
+    t = np.array([1, 1, -1])[None, None, :]
+    np.testing.assert_array_equal(folded.H, frf.H * s * t)
+    # H[2:-Z, 2:-Z] keeps its sign (two flips); the reference now matches its response.
+    np.testing.assert_array_equal(folded.H[:, 1, 2], frf.H[:, 1, 2])
+    opposite = FRFData(receptance.H, OMEGA, responses=["1:+Z", "2:+Z", "3:+Z"],
+                       references=["3:-Z", "1:+Z", "2:+Z"])
+    with pytest.raises(SpecbasisError, match=r"\['3:-Z'\] are not among"):
+        _ = opposite.inputs
+    assert opposite.fold_directions().inputs == [2, 0, 1]
+    np.testing.assert_array_equal(opposite.fold_directions().H[:, :, 0], -receptance.H[:, :, 0])
+
+
+def test_fold_directions_refuses_both_signs_of_one_axis(receptance):
+    frf = FRFData(receptance.H, OMEGA, responses=["3:+Z", "3:-Z", "4:+X"],
+                  references=["1", "2", "3"])
+    with pytest.raises(SpecbasisError, match=r"responses: '3:\+Z' and '3:-Z' both fold"):
+        frf.fold_directions()
+
+
+@pytest.mark.parametrize("source", ["receptance", "mobility", "accelerance"])
+@pytest.mark.parametrize("target", ["receptance", "mobility", "accelerance"])
+def test_as_kind_converts_between_all_kinds(receptance, source, target):
+    iw = 1j * OMEGA[:, None, None]
+    power = {"receptance": 0, "mobility": 1, "accelerance": 2}
+    src = FRFData(receptance.H * iw ** power[source], OMEGA, source)
+    out = src.as_kind(target)
+    assert out.kind == target and out.responses == src.responses
+    np.testing.assert_allclose(out.H, receptance.H * iw ** power[target], rtol=1e-13)
+
+
+def test_as_kind_accelerance_is_minus_omega_squared_receptance(receptance):
+    acc = receptance.as_kind("accelerance")
+    np.testing.assert_allclose(acc.H, accelerance_of(receptance).H, rtol=1e-15)
+    np.testing.assert_allclose(acc.as_kind("mobility").H, 1j * OMEGA[:, None, None]
+                               * receptance.H, rtol=1e-13)
+
+
+def test_as_kind_at_zero_frequency(receptance):
+    w = np.concatenate([[0.0], OMEGA])
+    H = np.concatenate([np.ones((1, 3, 3)), receptance.H])
+    rec = FRFData(H, w)
+    acc = rec.as_kind("accelerance")
+    assert np.all(acc.H[0] == 0)  # upward conversion multiplies: fine at 0 rad/s
+    assert np.all(rec.as_kind("mobility").as_kind("accelerance").H[0] == 0)
+    from specbasis import ZeroFrequencyError
+    with pytest.raises(ZeroFrequencyError, match=r"line 0 is 0 rad/s, where accelerance cannot "
+                       "be converted to receptance"):
+        acc.as_kind("receptance")
+    with pytest.raises(ZeroFrequencyError, match="accelerance cannot be converted to mobility"):
+        acc.as_kind("mobility")
+    with pytest.raises(SpecbasisError, match="kind: unknown value 'velocity'"):
+        rec.as_kind("velocity")

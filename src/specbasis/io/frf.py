@@ -17,14 +17,15 @@ from types import MappingProxyType
 import numpy as np
 
 from .._atomic import atomic_path
-from .._validate import finite_array
-from ..data import FRF_KINDS, ResponseData
+from .._validate import choice, finite_array
+from ..data import FRF_KINDS, ResponseData, to_receptance
 from ..errors import (
     EmptyDataError,
     FRFFileNotFoundError,
     FRFReadWarning,
     ShapeError,
     SpecbasisError,
+    ZeroFrequencyError,
 )
 from . import frf_npz, uff
 from ._common import format_of, quoted
@@ -37,6 +38,10 @@ _FORMATS = {s: m for m in (uff, frf_npz) for s in m.SUFFIXES}
 
 #: Supported suffixes (lower case, with the dot) and what each format holds.
 FRF_FORMATS = MappingProxyType({s: _FORMATS[s].DESCRIPTION for s in sorted(_FORMATS)})
+
+# Each kind is receptance times this power of i*omega (mobility i*omega, accelerance -omega**2).
+_POWER_OF_I_OMEGA = {"receptance": 0, "mobility": 1, "accelerance": 2}
+_KIND_OF_POWER = {p: k for k, p in _POWER_OF_I_OMEGA.items()}
 
 # Any exception from a format reader (numpy, zlib, pyuff raise many unrelated classes on a
 # damaged file) means the file cannot be read as that format.
@@ -147,6 +152,156 @@ class FRFData:
     def to_response_data(self) -> ResponseData:
         """The FRFs as receptance :class:`~specbasis.ResponseData` (via ``from_frf``)."""
         return ResponseData.from_frf(self.H, self.omega, inputs=self.inputs, kind=self.kind)
+
+    def select(self, responses=None, references=None, band=None) -> FRFData:
+        """A subset of the FRFs: some responses, some references, a frequency band.
+
+        Parameters
+        ----------
+        responses, references : str or sequence of (int or str), optional
+            Which rows / columns to keep, in the order given: zero-based
+            indices, inclusive index ranges or labels, as
+            :func:`specbasis.coordinates.resolve_coordinates` reads them
+            (``"0,2-3"``, ``"12:+Z,13:+Z"``, ``[0, "12:+Z"]``). Labels in the
+            opposite direction (``"3:-Z"`` for ``"3:+Z"``) are refused; see
+            :meth:`fold_directions`. Default: all.
+        band : (float or None, float or None), optional
+            ``(low, high)`` in rad/s: keep the lines with
+            ``low <= omega <= high``; None leaves that end open. Default:
+            all lines.
+
+        Returns
+        -------
+        FRFData
+            Same kind, labels of the kept responses and references.
+
+        Raises
+        ------
+        SpecbasisError
+            A bad coordinate specification (message names the option and
+            token); a malformed band or ``low > high``.
+        EmptyDataError
+            No frequency line lies in ``band`` (the message gives the data's
+            range).
+        """
+        # Imported here: coordinates imports io.uff, and this module is imported by io.
+        from ..coordinates import resolve_coordinates
+
+        rows = (
+            slice(None) if responses is None
+            else resolve_coordinates(responses, self.responses, "responses")
+        )
+        cols = (
+            slice(None) if references is None
+            else resolve_coordinates(references, self.references, "references")
+        )
+        lines = slice(None) if band is None else self._band_lines(band)
+        H = self.H[lines][:, rows][:, :, cols]
+        return FRFData(
+            H, self.omega[lines], self.kind,
+            np.asarray(self.responses, dtype=object)[rows].tolist(),
+            np.asarray(self.references, dtype=object)[cols].tolist(),
+        )
+
+    def _band_lines(self, band) -> np.ndarray:
+        """Boolean mask of the lines inside ``band`` (validated)."""
+        import numbers
+
+        if isinstance(band, str | bytes) or not hasattr(band, "__len__") or len(band) != 2:
+            raise SpecbasisError(f"band: expected (low, high) in rad/s, got {band!r}")
+        ends = []
+        for end, default in zip(band, (-np.inf, np.inf), strict=True):
+            if end is None:
+                ends.append(default)
+            elif (isinstance(end, bool) or not isinstance(end, numbers.Real)
+                  or np.isnan(end)):
+                raise SpecbasisError(f"band: ends must be real numbers (rad/s), got {band!r}")
+            else:
+                ends.append(float(end))
+        lo, hi = ends
+        if lo > hi:
+            raise SpecbasisError(f"band: low {lo:g} exceeds high {hi:g} rad/s")
+        keep = (self.omega >= lo) & (self.omega <= hi)
+        if not keep.any():
+            w = self.omega
+            raise EmptyDataError(
+                f"band: [{lo:g}, {hi:g}] rad/s holds no frequency line; the data covers "
+                f"[{w[0]:.6g}, {w[-1]:.6g}] rad/s ([{w[0] / (2 * np.pi):.6g}, "
+                f"{w[-1] / (2 * np.pi):.6g}] Hz) in {w.size} lines"
+            )
+        return keep
+
+    def fold_directions(self) -> FRFData:
+        """The FRFs with every negative direction folded onto the positive axis.
+
+        A response measured along ``-Z`` is minus the response along ``+Z``,
+        and a unit force along ``-Z`` is a force of -1 along ``+Z``; so the
+        rows of responses and the columns of references labelled ``"3:-Z"``
+        are negated and relabelled ``"3:+Z"``. UFF labels come back written
+        canonically (``"3:z"`` -> ``"3:+Z"``); other labels are unchanged.
+        After folding, a reference ``"3:-Z"`` matches a response ``"3:+Z"``
+        in :attr:`inputs`.
+
+        Returns
+        -------
+        FRFData
+            ``H[f, i, j] * s_i * t_j`` with the signs ``s`` of the responses
+            and ``t`` of the references; same kind and frequencies.
+
+        Raises
+        ------
+        SpecbasisError
+            Two responses (or two references) fold onto one label, as when
+            both ``"3:+Z"`` and ``"3:-Z"`` are present; the message names
+            them.
+        """
+        from ..coordinates import fold_directions
+
+        responses, s = fold_directions(self.responses, "responses")
+        references, t = fold_directions(self.references, "references")
+        H = self.H * s[None, :, None] * t[None, None, :]
+        return FRFData(H, self.omega, self.kind, responses, references)
+
+    def as_kind(self, kind: str) -> FRFData:
+        """The FRFs converted to receptance, mobility or accelerance.
+
+        Parameters
+        ----------
+        kind : {"receptance", "mobility", "accelerance"}
+            Target kind.
+
+        Returns
+        -------
+        FRFData
+            Same frequencies and labels. With ``R`` the receptance, mobility
+            is ``i omega R`` and accelerance ``-omega**2 R = (i omega)**2 R``,
+            so converting multiplies or divides by powers of ``i omega``.
+
+        Raises
+        ------
+        SpecbasisError
+            Unknown ``kind``.
+        ZeroFrequencyError
+            The conversion divides by omega (to receptance from mobility or
+            accelerance, to mobility from accelerance) and a line is 0 rad/s;
+            the message names the line. Drop it first (``select(band=...)``).
+        """
+        kind = choice("kind", kind, FRF_KINDS)
+        step = _POWER_OF_I_OMEGA[kind] - _POWER_OF_I_OMEGA[self.kind]
+        if step >= 0:
+            H = self.H * ((1j * self.omega) ** step)[:, None, None]
+        else:
+            # to_receptance divides by (i omega)**1 for "mobility" and **2 for "accelerance".
+            try:
+                H = to_receptance(self.H, self.omega, _KIND_OF_POWER[-step])
+            except ZeroFrequencyError:
+                f = int(np.flatnonzero(self.omega == 0)[0])
+                raise ZeroFrequencyError(
+                    f"omega: line {f} is 0 rad/s, where {self.kind} cannot be converted to "
+                    f"{kind} (division by omega); drop the 0 Hz line first, e.g. with "
+                    "select(band=(low, None)) and low > 0"
+                ) from None
+        return FRFData(H, self.omega, kind, self.responses, self.references)
 
     def __repr__(self) -> str:
         n_freq, n_out, n_in = self.H.shape
