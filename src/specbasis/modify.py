@@ -63,7 +63,6 @@ equivalent hysteretic term.
 
 from __future__ import annotations
 
-import html
 import numbers
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -735,34 +734,26 @@ def prediction_html(title: str, summary: Sequence[str], frequencies_table: Seque
     ----------
     title : str
     summary : sequence of str
-        Paragraph lines (plain text, escaped).
+        Bullet lines (plain text, escaped).
     frequencies_table : sequence of rows
         First row the header; cells are converted with ``str`` and escaped.
     png : bytes
         The figure as PNG.
-    """
-    import base64
 
-    esc = html.escape
+    Returns
+    -------
+    str
+        The page, built with :class:`specbasis.html_report.HtmlReport`.
+    """
+    from .html_report import HtmlReport
+
     head, *rows = frequencies_table
-    table = "<tr>" + "".join(f"<th>{esc(str(c))}</th>" for c in head) + "</tr>\n"
-    for row in rows:
-        table += "<tr>" + "".join(f"<td>{esc(str(c))}</td>" for c in row) + "</tr>\n"
-    items = "\n".join(f"<li>{esc(s)}</li>" for s in summary)
-    data = base64.b64encode(png).decode("ascii")
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{esc(title)}</title>
-<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}
-table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:.2em .6em;
-text-align:right}}img{{max-width:100%}}</style></head>
-<body><h1>{esc(title)}</h1>
-<ul>
-{items}
-</ul>
-<h2>Undamped natural frequencies</h2>
-<table>
-{table}</table>
-<h2>FRFs</h2>
-<img alt="original and predicted FRFs" src="data:image/png;base64,{data}">
-</body></html>
-"""
+    return (
+        HtmlReport(title)
+        .items(summary)
+        .heading("Undamped natural frequencies")
+        .table(rows, header=head)
+        .heading("FRFs")
+        .figure(png, alt="original and predicted FRFs")
+        .to_html()
+    )

@@ -1,4 +1,6 @@
-"""Figures: FRFs (the paper's Fig. 2) and spectral basis functions (Fig. 3).
+"""Figures: FRFs (the paper's Fig. 2), spectral basis functions (Fig. 3), the
+Gram–Schmidt residuals behind the dynamical rank, identified matrices as heat
+maps, and measured-against-model FRF overlays.
 
 Uses matplotlib's object API with the Agg canvas, never pyplot, so it works
 headless and importing specbasis does not import matplotlib.
@@ -11,8 +13,16 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_path
+from .errors import ShapeError, SpecbasisError
 
-__all__ = ["plot_basis", "plot_frfs", "save_figure"]
+__all__ = [
+    "plot_basis",
+    "plot_frf_overlay",
+    "plot_frfs",
+    "plot_matrix",
+    "plot_residuals",
+    "save_figure",
+]
 
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
@@ -32,18 +42,29 @@ def _mark_frequencies(ax, natural_frequencies, lo, hi):
             ax.axvline(wn, color="0.6", lw=0.8, ls="--", zorder=0)
 
 
-def plot_frfs(omega, Y, labels, natural_frequencies=None, title=None, quantity="receptance"):
+def _frequency_label(unit: str) -> str:
+    return "f (Hz)" if unit == "Hz" else f"ω ({unit})"
+
+
+def plot_frfs(omega, Y, labels, natural_frequencies=None, title=None, quantity="receptance",
+              unit="rad/s"):
     """Magnitude (log scale) and phase of FRFs against frequency (cf. Fig. 2).
 
     Parameters
     ----------
     omega : ndarray, shape (n_freq,)
-        Angular frequency, rad/s.
+        Frequency, in ``unit`` (rad/s by default).
     Y : ndarray, complex, shape (n_frf, n_freq)
         One FRF per row.
     labels : sequence of str, length n_frf
     natural_frequencies : ndarray, optional
         Drawn as dashed vertical lines where they fall in the band.
+    title : str, optional
+    quantity : str
+        Name of the FRF quantity, for the magnitude axis label.
+    unit : str
+        Unit of ``omega`` and ``natural_frequencies``, for the axis label
+        (only drawn; no conversion).
 
     Returns
     -------
@@ -62,12 +83,12 @@ def plot_frfs(omega, Y, labels, natural_frequencies=None, title=None, quantity="
     ax_mag.legend(ncol=3, fontsize=8)
     ax_ph.set_ylabel("phase (deg)")
     ax_ph.set_yticks([-180, -90, 0, 90, 180])
-    ax_ph.set_xlabel("ω (rad/s)")
+    ax_ph.set_xlabel(_frequency_label(unit))
     ax_mag.set_title(title or "Frequency response functions")
     return fig
 
 
-def plot_basis(omega, basis, labels=None, natural_frequencies=None, title=None):
+def plot_basis(omega, basis, labels=None, natural_frequencies=None, title=None, unit="rad/s"):
     """The orthonormal spectral basis functions against frequency (cf. Fig. 3).
 
     One panel per row of ``basis.phi``: magnitude, real and imaginary part.
@@ -77,10 +98,15 @@ def plot_basis(omega, basis, labels=None, natural_frequencies=None, title=None):
     Parameters
     ----------
     omega : ndarray, shape (N,)
-        Frequency of each column of the basis, rad/s (one load case).
+        Frequency of each column of the basis, in ``unit`` (one load case).
     basis : SpectralBasis
     labels : sequence of str, optional
         Coordinate names (the row of X each basis function starts from).
+    natural_frequencies : ndarray, optional
+        Drawn as dashed vertical lines where they fall in the band.
+    title : str, optional
+    unit : str
+        Unit of ``omega``, for the axis label (only drawn).
 
     Returns
     -------
@@ -112,8 +138,12 @@ def plot_basis(omega, basis, labels=None, natural_frequencies=None, title=None):
         ax.grid(True, alpha=0.3)
         if i == 0:
             ax.legend(fontsize=7, loc="upper right")
-    for ax in axes[-ncols:]:
-        ax.set_xlabel("ω (rad/s)")
+    # The lowest visible panel of each column carries the axis: with an odd R
+    # the bottom-right panel is hidden and sharex has hidden the labels above it.
+    for col in range(ncols):
+        lowest = axes[max(i for i in range(col, R, ncols))]
+        lowest.xaxis.set_tick_params(labelbottom=True)
+        lowest.set_xlabel(_frequency_label(unit))
     fig.suptitle(
         title
         or (
@@ -123,6 +153,259 @@ def plot_basis(omega, basis, labels=None, natural_frequencies=None, title=None):
         fontsize=10,
     )
     return fig
+
+
+def plot_residuals(basis, labels=None, title=None):
+    """Bar chart of the Gram–Schmidt residuals that decide the dynamical rank.
+
+    One bar per basis function, in coordinate order: coloured when the
+    function is dynamical (residual above ``basis.threshold``), grey when it
+    is at the noise level; the threshold is drawn as a labelled horizontal
+    line. The y axis is logarithmic.
+
+    Parameters
+    ----------
+    basis : SpectralBasis
+        Uses ``residuals`` (R,), ``dynamical`` (R,), ``threshold``,
+        ``noise`` and ``rank``.
+    labels : sequence of str, length R, optional
+        Coordinate names (the row of X each basis function starts from);
+        default 1..R.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes; its bar heights are the residuals (dimensionless, 0–1),
+        except that a residual of exactly 0 (a row that is a combination of
+        earlier rows) is drawn at a floor a decade below the smallest
+        positive value, since a log axis cannot show 0.
+    """
+    residuals = np.asarray(basis.residuals, dtype=float)
+    dynamical = np.asarray(basis.dynamical, dtype=bool)
+    R = residuals.size
+    names = _labels("labels", labels, R)
+    threshold = float(basis.threshold)
+    positive = residuals[residuals > 0]
+    floor = 0.1 * min(positive.min() if positive.size else threshold, threshold)
+    heights = np.maximum(residuals, floor)
+    fig = _figure(figsize=(min(14.0, max(6.5, 0.45 * R + 2.5)), 4.0), layout="constrained")
+    ax = fig.subplots()
+    x = np.arange(1, R + 1)
+    colors = np.where(dynamical, "tab:blue", "0.65")
+    ax.bar(x, heights, color=colors, edgecolor="0.25", linewidth=0.5)
+    ax.set_yscale("log")
+    ax.set_axisbelow(True)  # grid lines behind the bars
+    ax.axhline(threshold, color="tab:red", ls="--", lw=1.0,
+               label=f"threshold {threshold:.3g} (dynamical above)")
+    ax.set_ylim(floor / 2, max(1.0, heights.max()) * 1.6)
+    # Every tick labelled up to 40 bars; beyond, every step-th so they stay legible.
+    step = -(-R // 40)
+    long_names = max(map(len, names)) > 3
+    ax.set_xticks(x[::step], names[::step], rotation=45 if long_names else 0,
+                  ha="right" if long_names else "center", fontsize=8)
+    ax.set_xlim(0.4, R + 0.6)
+    ax.set_xlabel("coordinate (row of X the basis function starts from)")
+    ax.set_ylabel("Gram–Schmidt residual |A_ii| / ||x_i||")
+    ax.grid(True, axis="y", which="both", alpha=0.3)
+    from matplotlib.patches import Patch
+
+    handles = [Patch(color="tab:blue", label="dynamical"), Patch(color="0.65", label="noise level"),
+               *ax.get_legend_handles_labels()[0]]
+    ax.legend(handles=handles, fontsize=8, loc="best")
+    estimated = " (estimated)" if getattr(basis, "noise_estimated", False) else ""
+    ax.set_title(
+        title
+        or f"Gram–Schmidt residuals: dynamical rank {basis.rank} of {R}, "
+        f"noise {basis.noise:.3g}{estimated}",
+        fontsize=9,
+    )
+    return fig
+
+
+def plot_matrix(A, labels=None, title=None, quantity=None):
+    """Heat map of an identified matrix (mass, stiffness or damping).
+
+    A diverging colour map centred at 0 with symmetric limits, so that the
+    sign pattern and the coupling structure stand out; a complex matrix
+    (``K + iD``) gets two panels, real and imaginary part, each on its own
+    scale. Cell values are written in the cells when R ≤ 8.
+
+    Parameters
+    ----------
+    A : array_like, real or complex, shape (R, R)
+        Dense matrix (a ``scipy.sparse`` matrix is converted).
+    labels : sequence of str, length R, optional
+        Coordinate names for the rows and columns; default 1..R.
+    title : str, optional
+    quantity : str, optional
+        What the values are (e.g. ``"stiffness (N/m)"``), for the colour bar.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel (real A) or two (complex A); each panel's image array is
+        the (real or imaginary part of the) matrix.
+
+    Raises
+    ------
+    ShapeError
+        ``A`` not square, or ``labels`` of the wrong length.
+    """
+    if hasattr(A, "toarray"):
+        A = A.toarray()
+    A = np.asarray(A)
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        raise ShapeError(f"A: expected a non-empty square matrix (R, R), got shape {A.shape}")
+    R = A.shape[0]
+    names = _labels("labels", labels, R)
+    parts = [("Re", A.real), ("Im", A.imag)] if np.iscomplexobj(A) else [(None, A)]
+    side = min(7.0, max(3.2, 0.5 * R + 2.0))
+    fig = _figure(figsize=(side * len(parts) + 0.8 * len(parts), side), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(parts), squeeze=False)).ravel()
+    ticks = np.arange(R)
+    # Label every tick while they fit; beyond, let matplotlib pick.
+    show_ticks = R <= 40
+    for ax, (part, values) in zip(axes, parts, strict=True):
+        values = np.asarray(values, dtype=float)
+        vmax = float(np.max(np.abs(values)))
+        vmax = vmax if vmax > 0 else 1.0  # an all-zero matrix: any symmetric scale
+        im = ax.imshow(values, cmap="RdBu_r", vmin=-vmax, vmax=vmax, interpolation="nearest")
+        label = " ".join(s for s in (part, quantity) if s)
+        fig.colorbar(im, ax=ax, shrink=0.85, label=label or None)
+        if show_ticks:
+            ax.set_xticks(ticks, names, rotation=90 if max(map(len, names)) > 2 else 0,
+                          fontsize=8)
+            ax.set_yticks(ticks, names, fontsize=8)
+        if R <= 8:
+            for (i, j), v in np.ndenumerate(values):
+                ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=8,
+                        color="white" if abs(v) > 0.6 * vmax else "black")
+        if part is not None:
+            ax.set_title(f"{part} part", fontsize=9)
+    fig.suptitle(title or f"Matrix ({R} × {R})", fontsize=10)
+    return fig
+
+
+def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="receptance",
+                     errors=None, title=None, max_panels=12):
+    """Measured against model FRFs, one panel per FRF.
+
+    Each panel has the magnitude (log scale) on top and a thin phase strip
+    below; the measured FRF is drawn as dark grey dots joined by a thin line,
+    the model as a coloured line.
+
+    Parameters
+    ----------
+    omega : array_like, shape (n_freq,)
+        Frequencies, in ``unit`` (only drawn).
+    measured : array_like, complex, shape (n_frf, n_freq)
+        Measured FRFs, one per row (a 1-D array is one FRF).
+    model : array_like, complex, shape (n_frf, n_freq), or None
+        FRFs of the identified model; ``None`` draws the measured ones only.
+    labels : sequence of str, length n_frf
+        Panel titles, e.g. ``"1:+Z / 1:+Z"``.
+    unit : str
+        Unit of ``omega``, for the axis label.
+    quantity : str
+        Name of the FRF quantity, for the magnitude axis label.
+    errors : sequence of float, length n_frf, optional
+        Relative error of the model per FRF (0.023 for 2.3 %), shown in the
+        panel titles.
+    title : str, optional
+    max_panels : int
+        At most this many FRFs (the first ones) are drawn; the figure title
+        says so when some are left out.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Axes in pairs (magnitude, phase) per shown FRF, in FRF order, then
+        any hidden spare axes of the grid.
+
+    Raises
+    ------
+    ShapeError
+        Inconsistent shapes of ``omega``, ``measured``, ``model``,
+        ``labels`` or ``errors``.
+    """
+    omega = np.asarray(omega, dtype=float)
+    measured = np.atleast_2d(np.asarray(measured))
+    if measured.ndim != 2 or omega.shape != (measured.shape[1],):
+        raise ShapeError(
+            f"measured: expected shape (n_frf, {omega.size}) to match omega, got {measured.shape}"
+        )
+    n_frf = measured.shape[0]
+    if model is not None:
+        model = np.atleast_2d(np.asarray(model))
+        if model.shape != measured.shape:
+            raise ShapeError(f"model: expected shape {measured.shape} like measured, "
+                             f"got {model.shape}")
+    names = _labels("labels", labels, n_frf)
+    if errors is not None:
+        errors = [float(e) for e in errors]
+        if len(errors) != n_frf:
+            raise ShapeError(f"errors: expected {n_frf} values (one per FRF), got {len(errors)}")
+    if int(max_panels) < 1:
+        raise SpecbasisError(f"max_panels: must be at least 1, got {max_panels}")
+    shown = min(n_frf, int(max_panels))
+    ncols = 1 if shown == 1 else 2 if shown <= 4 else 3
+    nrows = -(-shown // ncols)
+    fig = _figure(figsize=(4.2 * ncols + 0.6, 3.1 * nrows + 0.9), layout="constrained")
+    grid = fig.subplots(2 * nrows, ncols, sharex=True, squeeze=False,
+                        height_ratios=[3, 1] * nrows)
+    measured_style = dict(color="0.25", lw=0.6, marker=".", ms=2.5, label="measured")
+    handles = None
+    for k in range(nrows * ncols):
+        row, col = divmod(k, ncols)
+        ax_mag, ax_ph = grid[2 * row, col], grid[2 * row + 1, col]
+        if k >= shown:
+            ax_mag.set_visible(False)
+            ax_ph.set_visible(False)
+            continue
+        ax_mag.semilogy(omega, np.abs(measured[k]), **measured_style)
+        ax_ph.plot(omega, np.degrees(np.angle(measured[k])), ls="none", marker=".",
+                   ms=1.5, color="0.25")
+        if model is not None:
+            color = _COLORS[k % len(_COLORS)]
+            ax_mag.semilogy(omega, np.abs(model[k]), color=color, lw=1.4, label="model")
+            ax_ph.plot(omega, np.degrees(np.angle(model[k])), color=color, lw=1.0)
+        name = names[k]
+        if errors is not None:
+            name = f"{name}  err {100 * errors[k]:.1f} %"
+        ax_mag.set_title(name, fontsize=9)
+        ax_ph.set_ylim(-200, 200)
+        ax_ph.set_yticks([-180, 0, 180])
+        for ax in (ax_mag, ax_ph):
+            ax.grid(True, which="both", alpha=0.3)
+            ax.tick_params(labelsize=7)
+        if col == 0:
+            ax_mag.set_ylabel(f"|{quantity}|", fontsize=8)
+            ax_ph.set_ylabel("phase (°)", fontsize=8)
+        if handles is None:
+            handles = ax_mag.get_legend_handles_labels()
+    # Bottom visible phase strip of each column carries the frequency axis.
+    for col in range(min(ncols, shown)):
+        last = max(k for k in range(col, shown, ncols)) // ncols
+        ax = grid[2 * last + 1, col]
+        ax.xaxis.set_tick_params(labelbottom=True)
+        ax.set_xlabel(_frequency_label(unit), fontsize=8)
+    fig.legend(*handles, loc="outside upper right", ncol=2, fontsize=8)
+    heading = title or ("Measured and model FRFs" if model is not None else "Measured FRFs")
+    if shown < n_frf:
+        heading += f" (first {shown} of {n_frf} FRFs shown)"
+    fig.suptitle(heading, fontsize=10)
+    return fig
+
+
+def _labels(name: str, labels, n: int) -> list[str]:
+    """``labels`` as n strings (default 1..n), checked for length."""
+    if labels is None:
+        return [str(i + 1) for i in range(n)]
+    names = [str(s) for s in labels]
+    if len(names) != n:
+        raise ShapeError(f"{name}: expected {n} labels, got {len(names)}")
+    return names
 
 
 def save_figure(fig, path, dpi: int = 130) -> Path:
