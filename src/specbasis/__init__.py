@@ -8,6 +8,7 @@ from . import examples
 from .baselines import impedance_inversion, mck_least_squares
 from .basis import SpectralBasis, estimate_noise_level, spectral_basis
 from .condense import condense
+from .coordinates import fold_directions, resolve_coordinates
 from .data import ResponseData
 from .errors import (
     CoordinateNotRetainedError,
@@ -33,6 +34,7 @@ from .selection import RankEstimate, estimate_rank, select_coordinates
 from .system import System
 from .uncertainty import BootstrapResult, bootstrap, bootstrap_identify
 from .uniqueness import UniquenessResult, uniqueness_study
+from .validate import Validation, validate
 
 __version__ = "0.1.0"
 
@@ -58,6 +60,7 @@ __all__ = [
     "SpectralBasis",
     "System",
     "UniquenessResult",
+    "Validation",
     "ZeroFrequencyError",
     "add_noise",
     "bootstrap",
@@ -66,6 +69,7 @@ __all__ = [
     "estimate_noise_level",
     "estimate_rank",
     "examples",
+    "fold_directions",
     "identify_complex_stiffness",
     "identify_damping",
     "identify_mass",
@@ -73,7 +77,9 @@ __all__ = [
     "mck_least_squares",
     "modified",
     "predict_modification",
+    "resolve_coordinates",
     "select_coordinates",
     "spectral_basis",
     "uniqueness_study",
+    "validate",
 ]

@@ -9,24 +9,35 @@ import numpy as np
 
 from ._atomic import write_text
 
-__all__ = ["paper_example_markdown", "write_json", "write_paper_example"]
+__all__ = ["jsonable", "paper_example_markdown", "write_json", "write_paper_example"]
 
 
-def _jsonable(obj):
+def jsonable(obj):
+    """``obj`` with NumPy values, tuples and paths made JSON types.
+
+    Complex numbers become ``{"real": x, "imag": y}``; NaN and infinities
+    ``None`` (JSON has neither).
+    """
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
+        return jsonable(obj.tolist())
     if isinstance(obj, np.generic):
-        return obj.item()
+        return jsonable(obj.item())
+    if isinstance(obj, complex):
+        return {"real": jsonable(obj.real), "imag": jsonable(obj.imag)}
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    if isinstance(obj, Path):
+        return str(obj)
     return obj
 
 
 def write_json(path, obj) -> Path:
     """Write ``obj`` (dicts, lists, numbers, NumPy values) as indented JSON, atomically."""
-    return write_text(path, json.dumps(_jsonable(obj), indent=2) + "\n")
+    return write_text(path, json.dumps(jsonable(obj), indent=2) + "\n")
 
 
 def _fmt(values, digits=3):

@@ -24,7 +24,10 @@ from ..errors import (
 from . import csv, mat, mtx, npy
 from ._common import MatrixFormat, format_of, quoted
 
-__all__ = ["DENSIFY_LIMIT", "MATRIX_FORMATS", "read_matrix", "read_matrix_labels", "write_matrix"]
+__all__ = [
+    "DENSIFY_LIMIT", "MATRIX_FORMATS", "carries_labels", "read_matrix", "read_matrix_labels",
+    "write_matrix",
+]
 
 _FORMATS: dict[str, MatrixFormat] = {
     f.suffix: f for module in (csv, mat, mtx, npy) for f in module.FORMATS
@@ -227,6 +230,17 @@ def read_matrix_labels(path):
     """
     path, fmt = _format_of(path)
     return _reading(path, fmt, fmt.read_labels)
+
+
+def carries_labels(path) -> bool:
+    """Whether the format of ``path`` (from its suffix) stores coordinate labels.
+
+    Raises
+    ------
+    SpecbasisError
+        The suffix is not a matrix format.
+    """
+    return bool(_format_of(path)[1].labels)
 
 
 def write_matrix(path, A, name=None, labels=None):

@@ -1,0 +1,213 @@
+"""``specbasis basis``: dynamical rank, residuals and redundant sensors of measured FRFs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .common import (
+    Output,
+    add_output_options,
+    catching_warnings,
+    frf_matrix,
+    load_frf,
+    refuse_overwriting_inputs,
+)
+
+HELP = "spectral basis of measured FRFs: dynamical rank, residuals, redundant sensors"
+
+DESCRIPTION = """\
+Decompose the FRFs of a file into the orthonormal spectral basis X = A phi (paper
+Eq. 7), rows in the file's response order, and tell how many degrees of freedom the
+data support over the band (the dynamical rank: basis functions whose Gram-Schmidt
+residual exceeds 3 x the relative noise level, estimated from the data unless
+--noise is given), which sensors add nothing above the noise (redundant), the
+condition of A and the Moore-Penrose check of the pseudoinverse."""
+
+EPILOG = """\
+examples:
+  specbasis basis test.uff
+  specbasis basis test.uff --band 40:160 --hz --plot basis.png --report basis.html
+  specbasis basis test.uff --coordinates 1:+Z,4:+Z,7:+Z --noise 0.02 --json
+
+FRF files: UFF 58/58b (.uff, .unv), .npz. Coordinates: zero-based indices, ranges
+(0-3) or labels (12:+Z; 12:-Z is folded to 12:+Z with the sign changed)."""
+
+
+def add_parser(sub):
+    p = sub.add_parser("basis", help=HELP, description=DESCRIPTION, epilog=EPILOG,
+                       formatter_class=_formatter())
+    p.add_argument("frf", type=Path, metavar="FRF_FILE", help="measured FRFs (.uff, .unv, .npz)")
+    add_frf_options(p)
+    p.add_argument("--kind", choices=("receptance", "mobility", "accelerance", "file"),
+                   default="receptance",
+                   help="quantity whose basis is formed (default: receptance, the paper's "
+                   "X; 'file': as measured). The rank does not depend on it, the residuals "
+                   "do: each weights the band differently")
+    p.add_argument("--noise", type=float, default=None, metavar="EPS",
+                   help="relative rms noise of one value (0.02 for 2 %%); default: estimated")
+    p.add_argument("--plot", type=Path, default=None, metavar="BASIS.png",
+                   help="plot of the basis functions (as the paper's Fig. 3)")
+    p.add_argument("--residual-plot", type=Path, default=None, metavar="RESIDUALS.png",
+                   help="bar chart of the residuals against the threshold")
+    add_output_options(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def _formatter():
+    import argparse
+
+    return argparse.RawDescriptionHelpFormatter
+
+
+def add_frf_options(p) -> None:
+    """``--band``, ``--hz``, ``--coordinates``, ``--reciprocity``: which FRFs are used."""
+    p.add_argument("--band", default=None, metavar="LO:HI",
+                   help="frequency band kept (rad/s, or Hz with --hz); default: all lines")
+    p.add_argument("--hz", action="store_true", help="--band is in Hz")
+    p.add_argument("--coordinates", default=None, metavar="SPEC",
+                   help="responses kept, in this order: indices, ranges or labels, "
+                   "e.g. 0,3-5 or 12:+Z,13:+Z (default: all, in the file's order)")
+    p.add_argument("--reciprocity", action="store_true",
+                   help="fill FRF pairs missing from a UFF file by H_ij = H_ji")
+
+
+def _hz(w) -> float:
+    return float(w) / (2 * np.pi)
+
+
+def run(args) -> int:
+    from ..basis import spectral_basis
+
+    if args.noise is not None and not args.noise >= 0:
+        from ..errors import SpecbasisError
+
+        raise SpecbasisError(f"--noise: expected a fraction >= 0, got {args.noise}")
+    refuse_overwriting_inputs(
+        {"--plot": args.plot, "--residual-plot": args.residual_plot, "--report": args.report},
+        {"FRF_FILE": args.frf},
+    )
+    out = Output(args)
+    frf = load_frf(args, out)
+    kind = frf.kind if args.kind == "file" else args.kind
+    X, load_case = frf_matrix(frf, kind)
+    R, N = X.shape
+    out.stage(f"spectral basis of X ({R} x {N})")
+    with catching_warnings() as caught:
+        basis = spectral_basis(X, noise=args.noise, load_case=load_case)
+        # A sensor that is a combination of others (A singular) is a finding here, not an
+        # error: X has no unique pseudoinverse, and the output says which sensor it is.
+        mp = basis.moore_penrose_errors() if not basis.singular else None
+    labels = list(frf.responses)
+    cond = float(np.linalg.cond(basis.A)) if not basis.singular else float("inf")
+    result = {
+        "file": str(args.frf),
+        "kind": kind,
+        "file_kind": frf.kind,
+        "n_lines": int(frf.omega.size),
+        "band_rad_s": [float(frf.omega[0]), float(frf.omega[-1])],
+        "band_hz": [_hz(frf.omega[0]), _hz(frf.omega[-1])],
+        "responses": labels,
+        "references": list(frf.references),
+        "dynamic_rank": int(basis.rank),
+        "numerical_rank": int(np.linalg.matrix_rank(basis.A)),
+        "residuals": basis.residuals,
+        "dynamical": basis.dynamical,
+        "noise_level": float(basis.noise),
+        "noise_estimated": bool(basis.noise_estimated),
+        "threshold": float(basis.threshold),
+        "redundant": [labels[i] for i in basis.redundant],
+        "singular": [labels[i] for i in basis.singular],
+        "cond_A": cond,
+        "moore_penrose_max_error": None if mp is None else float(np.max(mp)),
+    }
+    _print(out, result)
+    result["warnings"] = out.warn(caught)
+    files = _write_outputs(args, out, frf, basis, result)
+    result["files"] = files
+    for path in files.values():
+        out.say(f"wrote {path}")
+    out.result(result)
+    return 0
+
+
+def _print(out: Output, r: dict) -> None:
+    lo, hi = r["band_hz"]
+    out.say(
+        f"{r['file']}: {len(r['responses'])} responses x {len(r['references'])} references, "
+        f"{r['n_lines']} lines in {lo:.6g}-{hi:.6g} Hz ({r['file_kind']}; basis of the "
+        f"{r['kind']})",
+        f"  noise level ({'estimated' if r['noise_estimated'] else 'given'}): "
+        f"{r['noise_level']:.3g} -> threshold {r['threshold']:.3g}",
+        f"  dynamical rank : {r['dynamic_rank']} of {len(r['responses'])} "
+        f"(numerical rank {r['numerical_rank']})",
+        f"  {'basis':>5}  {'starts at':<12}  {'residual':>10}  verdict",
+    )
+    for i, (label, res, dyn) in enumerate(
+        zip(r["responses"], r["residuals"], r["dynamical"], strict=True)
+    ):
+        verdict = "dynamical" if dyn else "noise level: redundant sensor"
+        out.say(f"  {i + 1:>5}  {label:<12}  {res:10.3g}  {verdict}")
+    red = ", ".join(r["redundant"]) or "none"
+    out.say(f"  redundant sensors: {red}")
+    if r["singular"]:
+        out.say(f"  A is singular: {', '.join(r['singular'])} are combinations of earlier "
+                "sensors to working precision, so X has no unique pseudoinverse")
+    else:
+        out.say(f"  cond(A) = {r['cond_A']:.3g}; Moore-Penrose conditions hold to "
+                f"{r['moore_penrose_max_error']:.2g}")
+
+
+def _write_outputs(args, out: Output, frf, basis, result) -> dict:
+    from ..plots import plot_basis, plot_residuals, save_figure
+
+    files = {}
+    omega = frf.omega
+    labels = list(frf.responses)
+    need_basis = args.plot is not None or args.report is not None
+    need_res = args.residual_plot is not None or args.report is not None
+    title = f"{Path(args.frf).name}: {result['kind']}"
+    # The basis functions of the first load case carry the frequency axis.
+    n_freq = omega.size
+    if need_basis:
+        first = _FirstLoadCase(basis, n_freq)
+        fig_basis = plot_basis(omega / (2 * np.pi), first, labels, unit="Hz")
+        if args.plot is not None:
+            files["plot"] = str(save_figure(fig_basis, args.plot))
+    if need_res:
+        fig_res = plot_residuals(basis, labels, title=f"Gram-Schmidt residuals — {title}")
+        if args.residual_plot is not None:
+            files["residual_plot"] = str(save_figure(fig_res, args.residual_plot))
+    if args.report is not None:
+        from .reports import basis_report
+
+        fig_frf = _frf_figure(frf, result)
+        page = basis_report(result, fig_frf, fig_basis, fig_res, basis)
+        files["report"] = str(page.write(args.report))
+    return files
+
+
+def _frf_figure(frf, result):
+    from ..plots import plot_frfs
+
+    H = frf.H
+    n_freq, R, n_in = H.shape
+    pairs = [(i, j) for j in range(n_in) for i in range(R)][:12]
+    Y = np.array([H[:, i, j] for i, j in pairs])
+    labels = [f"{frf.responses[i]} / {frf.references[j]}" for i, j in pairs]
+    return plot_frfs(frf.omega / (2 * np.pi), Y, labels, quantity=frf.kind, unit="Hz",
+                     title=f"Measured FRFs ({frf.kind}; first {len(pairs)} shown)"
+                     if len(pairs) < R * n_in else f"Measured FRFs ({frf.kind})")
+
+
+class _FirstLoadCase:
+    """A view of a basis with ``phi`` cut to the first load case's columns (for plots)."""
+
+    def __init__(self, basis, n_freq):
+        self._basis = basis
+        self.phi = basis.phi[:, :n_freq]
+
+    def __getattr__(self, name):
+        return getattr(self._basis, name)

@@ -1,0 +1,245 @@
+"""What every subcommand shares: argument parsing, output modes, loading FRF and matrix files."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SpecbasisError
+
+__all__ = [
+    "Output", "add_output_options", "frf_matrix", "load_frf", "load_matrices", "parse_band",
+    "parse_indices", "refuse_overwriting_inputs", "resolve",
+]
+
+
+class Output:
+    """Where a command's words go.
+
+    Text mode prints the summary on stdout as the work proceeds; ``--json``
+    prints nothing but one JSON object at the end (so stdout can be piped to
+    ``jq``); ``--quiet`` prints nothing on stdout. Stage lines ("reading ...")
+    (on a terminal) and warnings go to stderr unless ``--quiet``; errors always do.
+    """
+
+    def __init__(self, args):
+        self.json = bool(getattr(args, "json", False))
+        self.quiet = bool(getattr(args, "quiet", False))
+        self._t0 = time.perf_counter()
+
+    @property
+    def text(self) -> bool:
+        return not (self.json or self.quiet)
+
+    def say(self, *lines: str) -> None:
+        if self.text:
+            for line in lines:
+                print(line)
+
+    def stage(self, what: str) -> None:
+        """A progress line on stderr, ``[ 1.2 s] what``, when stderr is a terminal."""
+        # Only for a person watching: logs and pipes get the summary and errors alone.
+        if not self.quiet and sys.stderr.isatty():
+            print(f"[{time.perf_counter() - self._t0:5.1f} s] {what}", file=sys.stderr,
+                  flush=True)
+
+    def warn(self, caught) -> list[str]:
+        """Print caught warnings on stderr; return them as ``"Category: message"`` strings."""
+        out = [f"{w.category.__name__}: {w.message}" for w in caught]
+        if not self.quiet:
+            for line in out:
+                print(f"  warning ({line})", file=sys.stderr)
+        return out
+
+    def result(self, obj: dict) -> None:
+        """In ``--json`` mode print ``obj`` as one JSON document on stdout."""
+        if self.json:
+            from ..report import jsonable
+
+            json.dump(jsonable(obj), sys.stdout, indent=2)
+            print()
+
+    def silenced(self):
+        """A context in which stderr is swallowed under ``--quiet`` (progress lines of sweeps)."""
+        if not self.quiet:
+            return contextlib.nullcontext()
+        import io
+
+        return contextlib.redirect_stderr(io.StringIO())
+
+
+def add_output_options(parser, report: bool = True) -> None:
+    """``--json``, ``--quiet`` and (optionally) ``--report`` on a subcommand."""
+    parser.add_argument("--json", action="store_true",
+                        help="print the results as one JSON object on stdout (no text)")
+    parser.add_argument("--quiet", "-q", action="store_true",
+                        help="print nothing but errors (files are still written)")
+    if report:
+        parser.add_argument("--report", type=Path, default=None, metavar="OUT.html",
+                            help="write one self-contained HTML page of the inputs, "
+                            "diagnostics, matrices and plots")
+
+
+@contextlib.contextmanager
+def catching_warnings():
+    """Collect every warning raised inside (to print them once, after the summary)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield caught
+
+
+def refuse_overwriting_inputs(outputs: dict, inputs: dict) -> None:
+    """Raise if an output path is one of the input files (outputs never overwrite an input)."""
+    for out_opt, out in outputs.items():
+        if out is None or not Path(out).exists():
+            continue
+        for in_opt, src in inputs.items():
+            if src is not None and Path(src).exists() and Path(out).samefile(src):
+                raise SpecbasisError(
+                    f"{out_opt}: {str(out)!r} is the {in_opt} input file; choose another output "
+                    "path (inputs are never overwritten)"
+                )
+
+
+def parse_indices(text: str, option: str = "--retain") -> list[int]:
+    """``"3,5,10-12"`` -> ``[3, 5, 10, 11, 12]`` (zero-based coordinate indices)."""
+    out: list[int] = []
+    for part in filter(None, (p.strip() for p in text.split(","))):
+        lo, sep, hi = part.partition("-")
+        try:
+            out.extend(range(int(lo), int(hi) + 1) if sep else [int(lo)])
+        except ValueError:
+            raise SpecbasisError(
+                f"{option}: {part!r} is not an index or a range like 10-14"
+            ) from None
+    if not out:
+        raise SpecbasisError(f"{option}: give at least one coordinate index")
+    return out
+
+
+def resolve(spec: str, labels, n: int, option: str) -> list[int]:
+    """Coordinates typed as zero-based indices, ranges or labels (``12:+Z``) -> indices."""
+    from ..coordinates import resolve_coordinates
+
+    return list(resolve_coordinates(spec, labels, option, n=n))
+
+
+def parse_band(text: str, option: str = "--band", positive: bool = True) -> tuple[float, float]:
+    """``"W1:WF"`` -> ``(W1, WF)`` with 0 < W1 < WF (0 <= W1 unless ``positive``)."""
+    try:
+        lo, hi = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise SpecbasisError(f"{option}: expected W1:WF (two numbers), got {text!r}") from None
+    if not (0 < lo < hi if positive else 0 <= lo < hi):
+        bound = "0 <" if positive else "0 <="
+        raise SpecbasisError(f"{option}: expected {bound} W1 < WF, got {lo:g}:{hi:g}")
+    return lo, hi
+
+
+def band_rad_s(args) -> tuple[float, float] | None:
+    """``--band`` of ``args`` in rad/s (converted from Hz with ``--hz``), or None."""
+    if args.band is None:
+        return None
+    lo, hi = parse_band(args.band, positive=False)
+    scale = 2 * np.pi if args.hz else 1.0
+    return lo * scale, hi * scale
+
+
+def load_frf(args, out: Output, *, need_inputs: bool = False):
+    """Read ``args.frf``; fold negative directions; keep ``--coordinates`` and ``--band``.
+
+    Returns the :class:`~specbasis.io.FRFData` the command works on. With
+    ``need_inputs`` (identification: the forces must have rows in ``X``) the
+    references not among the kept responses are dropped, with a note.
+    """
+    from ..io import read_frf
+
+    out.stage(f"reading {args.frf}")
+    with catching_warnings() as caught:
+        frf = read_frf(args.frf, reciprocity=getattr(args, "reciprocity", False))
+    out.warn(caught)
+    # Labels in one standard form, negative directions folded with their sign, so that
+    # "3:-Z" in the file and "3:+Z" in a matrix file are the same coordinate.
+    frf = frf.fold_directions()
+    band = band_rad_s(args)
+    responses = None
+    if getattr(args, "coordinates", None):
+        responses = resolve(args.coordinates, frf.responses, len(frf.responses),
+                            "--coordinates")
+    frf = frf.select(responses=responses, band=band)
+    if need_inputs:
+        kept = [j for j, r in enumerate(frf.references) if r in frf.responses]
+        if not kept:
+            raise SpecbasisError(
+                f"{args.frf}: none of the references {list(frf.references)} is among the "
+                f"responses {list(frf.responses)}, so no force has a row in X; identification "
+                "needs the driving-point responses (or --reciprocity)"
+            )
+        if len(kept) < len(frf.references):
+            dropped = [r for j, r in enumerate(frf.references) if j not in kept]
+            out.stage(f"references {dropped} are not among the responses: dropped")
+            frf = frf.select(references=kept)
+    return frf
+
+
+def frf_matrix(frf, kind: str = "receptance"):
+    """The forced-response matrix ``X`` (R, N) of ``frf`` with its load cases.
+
+    Columns are grouped by reference (load case): ``X[:, j*n_freq + f] =
+    H[f, :, j]``, converted to ``kind``.
+    """
+    data = frf if kind in (None, frf.kind) else frf.as_kind(kind)
+    H = data.H
+    n_freq, R, n_in = H.shape
+    X = np.moveaxis(H, 0, -1).reshape(R, n_in * n_freq)
+    load_case = np.repeat(np.arange(n_in), n_freq)
+    return X, load_case
+
+
+def _aligned(path: Path, A, labels, frf_labels, option: str):
+    """``A`` reordered to the FRF responses when the file carries labels."""
+    R = len(frf_labels)
+    if labels is not None:
+        from ..coordinates import fold_directions
+
+        canon, signs = fold_directions(labels)
+        index = {label: k for k, label in enumerate(canon)}
+        missing = [s for s in frf_labels if s not in index]
+        if missing:
+            raise SpecbasisError(
+                f"{option}: {path} has no coordinate(s) {missing[:10]} of the FRF file "
+                f"(its labels: {canon[:10]}{' ...' if len(canon) > 10 else ''})"
+            )
+        take = np.array([index[s] for s in frf_labels])
+        s = signs[take]
+        A = np.asarray(A.todense() if hasattr(A, "todense") else A)[np.ix_(take, take)]
+        return A * s[:, None] * s[None, :]
+    if A.shape != (R, R):
+        raise SpecbasisError(
+            f"{option}: {path} is {A.shape[0]} x {A.shape[1]} but the FRFs have {R} "
+            f"coordinates ({', '.join(frf_labels[:8])}{' ...' if R > 8 else ''}) and the file "
+            "carries no coordinate labels to pick them by; give the matrix at the measured "
+            "coordinates, or a file with labels (.npz, .mat, .csv)"
+        )
+    return np.asarray(A.todense() if hasattr(A, "todense") else A)
+
+
+def load_matrices(args, frf, out: Output, options: dict[str, str]) -> dict:
+    """Read the matrix files named by ``options`` (attr -> option) aligned to ``frf``."""
+    from ..io import read_matrix
+
+    got = {}
+    for attr, option in options.items():
+        path = getattr(args, attr, None)
+        if path is None:
+            continue
+        out.stage(f"reading {option} {path}")
+        A, labels = read_matrix(path, with_labels=True)
+        got[attr] = _aligned(Path(path), A, labels, list(frf.responses), option)
+    return got

@@ -1,0 +1,135 @@
+"""``specbasis condense``: reduce a large FE model to retained coordinates over a band."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from ..errors import SpecbasisError
+from .common import (
+    Output,
+    add_output_options,
+    catching_warnings,
+    parse_band,
+    refuse_overwriting_inputs,
+    resolve,
+)
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from ..condense import condense
+    from ..io import read_matrix
+    from ..io.model import write_model
+
+    refuse_overwriting_inputs({"--out": args.out, "--report": args.report},
+                              {"--mass": args.mass, "--stiffness": args.stiffness})
+    lo, hi = parse_band(args.band)
+    if args.lines < 2:
+        raise SpecbasisError(f"--lines: expected at least 2 frequency lines, got {args.lines}")
+    scale = 2 * np.pi if args.hz else 1.0
+    omega = np.linspace(lo, hi, args.lines) * scale
+    out = Output(args)
+    t0 = time.perf_counter()
+    out.stage(f"reading {args.mass} and {args.stiffness}")
+    M = read_matrix(args.mass)
+    K, labels = read_matrix(args.stiffness, with_labels=True)
+    retained = resolve(args.retain, labels, K.shape[0], "--retain")
+    kind = "sparse" if hasattr(K, "tocsr") else "dense"
+    out.say(f"full model: L = {K.shape[0]} coordinates ({kind}), "
+            f"read in {time.perf_counter() - t0:.1f} s")
+    out.stage(f"condensing to {len(retained)} coordinates by {args.method!r}")
+    with catching_warnings() as caught, out.silenced():
+        reduced, info = condense(
+            M, K, retained, omega, method=args.method, load_cases=args.load_cases,
+            weighting=args.weighting, n_modes=args.n_modes, frequency=args.frequency,
+            shift=args.shift, return_info=True,
+        )
+    unit = "Hz" if args.hz else "rad/s"
+    out.say(f"condensed to R = {info['R']} coordinates by {args.method!r} over "
+            f"{lo:g}-{hi:g} {unit}, {args.lines} lines ({time.perf_counter() - t0:.1f} s)")
+    if "dynamic_rank" in info:
+        res = ", ".join(f"{v:.3g}" for v in info["basis_residuals"])
+        out.say(f"  spectral basis of X_R: dynamical rank {info['dynamic_rank']}, "
+                f"residuals {res}")
+    out.say(f"  modes of the full model at or below the band top: "
+            f"{info['modes_below_band_top']}")
+    full = np.asarray(info["full_natural_frequencies"]) / scale
+    red = np.asarray(info["reduced_natural_frequencies"]) / scale
+    out.say(f"  {'mode':>4}  {'full (' + unit + ')':>14}  {'reduced':>14}  {'error':>9}")
+    for k in range(max(full.size, min(red.size, full.size + 2))):
+        f = f"{full[k]:14.6g}" if k < full.size else " " * 14
+        r = f"{red[k]:14.6g}" if k < red.size else " " * 14
+        both = k < min(full.size, red.size) and full[k]
+        e = f"{(red[k] - full[k]) / full[k]:9.2e}" if both else ""
+        out.say(f"  {k + 1:>4}  {f}  {r}  {e}")
+    warned = out.warn(caught)
+    files = {"out": str(write_model(args.out, reduced, info=info))}
+    retained_labels = [labels[i] for i in retained] if labels is not None else None
+    result = {
+        "mass": str(args.mass), "stiffness": str(args.stiffness), "L": int(K.shape[0]),
+        "sparse": kind == "sparse", "method": args.method, "retained": retained,
+        "retained_labels": retained_labels, "band": [lo, hi], "band_unit": unit,
+        "n_lines": args.lines, **info, "M_R": reduced.M, "K_R": reduced.K,
+        "warnings": warned,
+    }
+    if args.report is not None:
+        from ..system import System
+        from .reports import condense_report
+
+        # The overlay needs the full model's FRFs; a few hundred lines show the band.
+        w = omega[:: max(1, omega.size // 300)]
+        out.stage(f"full and reduced FRFs at {w.size} lines for the report")
+        with catching_warnings() as more, out.silenced():
+            result["full_frf"] = System(M, K).frf(w, coordinates=retained)
+            result["reduced_frf"] = reduced.frf(w)
+        result["warnings"] += out.warn(more)
+        page = condense_report(result, reduced, w / scale, unit)
+        del result["full_frf"], result["reduced_frf"]
+        files["report"] = str(page.write(args.report))
+    result["files"] = files
+    for path in files.values():
+        out.say(f"wrote {path}")
+    out.result(result)
+    return 0
+
+
+def add_parser(sub):
+    from ..condense import LOAD_CASES, METHODS
+    from ..identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
+
+    cond = sub.add_parser(
+        "condense",
+        help="reduce a large FE model to retained coordinates over a band",
+        description="Reduce the mass and stiffness matrices of a large model to the retained "
+        "coordinates so that the reduced model matches the response there over a band "
+        "(paper, Eqs. 25-32), or by a baseline method. Prints the spectral-basis diagnostics "
+        "and the reduced natural frequencies beside the full model's in the band.",
+        epilog="example:\n  specbasis condense --mass M.mtx --stiffness K.mtx --retain 0,6,12 "
+        "--band 1:300 --lines 400 --out reduced.npz\n\nMatrices: .npz .npy .mtx .mat .csv; "
+        "indices are zero-based.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    cond.add_argument("--mass", required=True, type=Path, help="mass matrix file (M_L)")
+    cond.add_argument("--stiffness", required=True, type=Path, help="stiffness matrix file (K_L)")
+    cond.add_argument("--retain", required=True,
+                      help="retained coordinates: zero-based indices and ranges (3,5,10-14), "
+                      "or labels the stiffness file carries (12:+Z)")
+    cond.add_argument("--band", required=True, help="band W1:WF (rad/s, or Hz with --hz)")
+    cond.add_argument("--hz", action="store_true", help="--band is in Hz")
+    cond.add_argument("--lines", type=int, default=400, help="frequency lines (default 400)")
+    cond.add_argument("--method", choices=METHODS, default="spectral")
+    cond.add_argument("--load-cases", choices=LOAD_CASES, default="per-coordinate")
+    cond.add_argument("--weighting", choices=WEIGHTINGS, default="none")
+    cond.add_argument("--n-modes", type=int, default=None, help="SEREP: number of modes")
+    cond.add_argument("--frequency", type=float, default=None,
+                      help="Kidder: frequency of exactness, rad/s")
+    cond.add_argument("--shift", type=float, default=0.0,
+                      help="static reductions use K + shift*M (free-free models)")
+    cond.add_argument("--out", type=Path, default=Path("reduced.npz"),
+                      help="reduced model file (.npz or .mat; default %(default)s)")
+    add_output_options(cond)
+    cond.set_defaults(func=run)
+    return cond

@@ -1,0 +1,236 @@
+"""``specbasis identify damping|stiffness|mass``: one matrix from FRFs and the known ones."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SpecbasisError
+from .basis import add_frf_options
+from .common import (
+    Output,
+    add_output_options,
+    catching_warnings,
+    load_frf,
+    load_matrices,
+    refuse_overwriting_inputs,
+)
+
+HELP = "identify the damping, complex stiffness or mass matrix from FRFs (Eqs. 20-24)"
+
+DESCRIPTION = """\
+Identify one matrix of the structure from measured FRFs and the matrices already
+known, at the measured coordinates (paper Eqs. 20-24):
+
+  damping    C (viscous, Eq. 20) or D (hysteretic, Eq. 21), given M and K
+  stiffness  K + iD (Eq. 22), given M: K to --out, D to --out-damping
+  mass       M (Eqs. 23-24), given K and optionally C or D
+
+The FRFs are converted to receptance; every reference must also be a response (its
+driving-point FRF measured). Matrix files with coordinate labels are matched to the
+FRF responses by label, others must be at the measured coordinates in the file's
+order. The identified matrix is unique to the structure only when the dynamical
+rank of the data equals the number of coordinates; otherwise a warning says so."""
+
+EPILOG = """\
+examples:
+  specbasis identify damping test.uff --mass M.mtx --stiffness K.mtx --out C.mtx
+  specbasis identify damping test.uff --mass M.mtx --stiffness K.mtx \\
+      --model hysteretic --out D.npy --band 20:400 --hz --report damping.html
+  specbasis identify stiffness test.uff --mass M.mtx --out K.mtx --out-damping D.mtx
+  specbasis identify mass test.uff --stiffness K.mtx --damping C.mtx --out M.mtx --json"""
+
+QUANTITIES = ("damping", "stiffness", "mass")
+
+
+def add_parser(sub):
+    from ..identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
+
+    p = sub.add_parser("identify", help=HELP, description=DESCRIPTION, epilog=EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("quantity", choices=QUANTITIES, help="the matrix to identify")
+    p.add_argument("frf", type=Path, metavar="FRF_FILE", help="measured FRFs (.uff, .unv, .npz)")
+    p.add_argument("--mass", type=Path, default=None, help="mass matrix file M")
+    p.add_argument("--stiffness", type=Path, default=None, help="stiffness matrix file K")
+    p.add_argument("--damping", type=Path, default=None,
+                   help="viscous damping matrix file C (identify mass)")
+    p.add_argument("--hysteretic", type=Path, default=None,
+                   help="hysteretic damping matrix file D (identify mass)")
+    p.add_argument("--model", choices=("viscous", "hysteretic"), default="viscous",
+                   help="damping model of identify damping (default: %(default)s)")
+    p.add_argument("--out", type=Path, required=True,
+                   help="identified matrix file (.mtx .npy .npz .mat .csv)")
+    p.add_argument("--out-damping", type=Path, default=None,
+                   help="identify stiffness: the hysteretic damping D = Im(K + iD)")
+    p.add_argument("--weighting", choices=WEIGHTINGS, default="auto",
+                   help="estimator (default: auto; 'none' is the paper's exactly)")
+    p.add_argument("--noise", type=float, default=None, metavar="EPS",
+                   help="relative rms noise for the rank check (default: estimated)")
+    add_frf_options(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+    return p
+
+
+_NEEDS = {
+    "damping": {"mass": "--mass", "stiffness": "--stiffness"},
+    "stiffness": {"mass": "--mass"},
+    "mass": {"stiffness": "--stiffness"},
+}
+
+
+def _check_options(args) -> None:
+    for attr, option in _NEEDS[args.quantity].items():
+        if getattr(args, attr) is None:
+            raise SpecbasisError(f"identify {args.quantity}: {option} is required")
+    unused = {
+        "damping": ("damping", "hysteretic", "out_damping"),
+        "stiffness": ("stiffness", "damping", "hysteretic"),
+        "mass": ("mass", "out_damping"),
+    }[args.quantity]
+    given = [f"--{a.replace('_', '-')}" for a in unused if getattr(args, a) is not None]
+    if given:
+        raise SpecbasisError(
+            f"identify {args.quantity}: {', '.join(given)} not used here (see --help)"
+        )
+    if args.quantity == "mass" and args.damping is not None and args.hysteretic is not None:
+        raise SpecbasisError("identify mass: give --damping (viscous) or --hysteretic, not both")
+    if args.noise is not None and not args.noise >= 0:
+        raise SpecbasisError(f"--noise: expected a fraction >= 0, got {args.noise}")
+
+
+def fit_error(data, M, K, C=None, D=None) -> float:
+    """Relative residual ``||(K + iD + iωC − ω²M) X − F||_F / ||F||_F`` over the data."""
+    X, F, w = data.X, data.forces, data.omega
+    Z = (K + 1j * D) @ X if D is not None else K @ X
+    Z = Z - (M @ X) * w**2
+    if C is not None:
+        Z = Z + 1j * (C @ X) * w
+    return float(np.linalg.norm(Z - F) / np.linalg.norm(F))
+
+
+def run(args) -> int:
+    from ..basis import spectral_basis
+    from ..identify import identify_complex_stiffness, identify_damping, identify_mass
+    from ..io import write_matrix
+    from ..io.matrix import carries_labels
+
+    _check_options(args)
+    inputs = {f"--{a}": getattr(args, a)
+              for a in ("mass", "stiffness", "damping", "hysteretic")}
+    inputs["FRF_FILE"] = args.frf
+    refuse_overwriting_inputs(
+        {"--out": args.out, "--out-damping": args.out_damping, "--report": args.report}, inputs
+    )
+    out = Output(args)
+    frf = load_frf(args, out, need_inputs=True)
+    mats = load_matrices(args, frf, out, {"mass": "--mass", "stiffness": "--stiffness",
+                                          "damping": "--damping",
+                                          "hysteretic": "--hysteretic"})
+    data = frf.to_response_data()
+    R = data.R
+    labels = list(frf.responses)
+    q = args.quantity
+    out.stage(f"identify {q} at {R} coordinates from {data.N} columns")
+    with catching_warnings() as caught:
+        basis = spectral_basis(data.X, noise=args.noise, load_case=data.load_case)
+        M, K = mats.get("mass"), mats.get("stiffness")
+        C, D = mats.get("damping"), mats.get("hysteretic")
+        extra = {}
+        if q == "damping":
+            A = identify_damping(data, M, K, model=args.model, weighting=args.weighting,
+                                 noise=args.noise)
+            what = "C (viscous, Eq. 20)" if args.model == "viscous" else "D (hysteretic, Eq. 21)"
+            C, D = (A, None) if args.model == "viscous" else (None, A)
+        elif q == "stiffness":
+            Kc = identify_complex_stiffness(data, M, weighting=args.weighting, noise=args.noise)
+            A, D = Kc.real.copy(), Kc.imag.copy()
+            K = A
+            extra["D"] = D
+            what = "K = Re(K + iD) (Eq. 22)"
+        else:
+            A = identify_mass(data, K, C=C, D=D, weighting=args.weighting, noise=args.noise)
+            M = A
+            what = "M (Eqs. 23-24)"
+        residual = fit_error(data, M, K, C, D)
+    model = args.model if q == "damping" else ("hysteretic" if q == "stiffness" else
+                                              "hysteretic" if D is not None else
+                                              "viscous" if C is not None else "undamped")
+    def write(path, matrix):
+        # Labels go with the matrix wherever the format can hold them.
+        return str(write_matrix(path, matrix, labels=labels if carries_labels(path) else None))
+
+    written = {"out": write(args.out, A)}
+    if args.out_damping is not None:
+        written["out_damping"] = write(args.out_damping, D)
+    eig = np.linalg.eigvalsh((A + A.T) / 2)
+    result = {
+        "file": str(args.frf),
+        "quantity": q,
+        "identified": what,
+        "model": model,
+        "matrix": A,
+        "labels": labels,
+        "R": R,
+        "n_lines": int(frf.omega.size),
+        "band_rad_s": [float(frf.omega[0]), float(frf.omega[-1])],
+        "references": list(frf.references),
+        "dynamic_rank": int(basis.rank),
+        "residuals": basis.residuals,
+        "noise_level": float(basis.noise),
+        "threshold": float(basis.threshold),
+        "redundant": [labels[i] for i in basis.redundant],
+        "unique": bool(basis.rank == R),
+        "cond_A": float(np.linalg.cond(basis.A)),
+        "eigenvalues": eig,
+        "fit_error": residual,
+        "weighting": args.weighting,
+        "out": written["out"],
+    }
+    if "D" in extra:
+        result["damping_matrix"] = extra["D"]
+    _print(out, result, A, extra.get("D"))
+    result["warnings"] = out.warn(caught)
+    if args.report is not None:
+        from .reports import identify_report
+
+        page = identify_report(result, frf, basis, A, extra.get("D"), M, K, C, D)
+        written["report"] = str(page.write(args.report))
+    result["files"] = written
+    for path in written.values():
+        out.say(f"wrote {path}")
+    out.result(result)
+    return 0
+
+
+def _matrix_lines(A, labels, digits=4) -> list[str]:
+    w = max(10, digits + 7)
+    head = " " * 12 + "".join(f"{s[:w]:>{w}}" for s in labels)
+    rows = [head]
+    for label, row in zip(labels, A, strict=True):
+        rows.append(f"  {label[:10]:<10}" + "".join(f"{v:>{w}.{digits}g}" for v in row))
+    return rows
+
+
+def _print(out: Output, r: dict, A, D) -> None:
+    lo, hi = r["band_rad_s"]
+    out.say(
+        f"{r['file']}: {r['R']} coordinates, {len(r['references'])} load cases, "
+        f"{r['n_lines']} lines in {lo / (2 * np.pi):.6g}-{hi / (2 * np.pi):.6g} Hz",
+        f"  dynamical rank {r['dynamic_rank']} of R = {r['R']}: "
+        + ("unique to the structure" if r["unique"] else
+           "NOT unique (the data support fewer degrees of freedom than coordinates)"),
+        f"  identified {r['identified']}, estimator {r['weighting']!r}:",
+    )
+    if r["R"] <= 12:
+        out.say(*_matrix_lines(A, r["labels"]))
+        if D is not None:
+            out.say("  D = Im(K + iD):", *_matrix_lines(D, r["labels"]))
+    ev = r["eigenvalues"]
+    out.say(
+        f"  eigenvalues {ev.min():.4g} .. {ev.max():.4g}"
+        + ("" if ev.min() > 0 else "  (not positive definite)"),
+        f"  equation-of-motion residual ||Z X - F|| / ||F|| = {r['fit_error']:.3g}",
+    )

@@ -1,0 +1,169 @@
+"""``specbasis predict``: FRFs of a model after adding masses, springs or dampers."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import SpecbasisError
+from .common import (
+    Output,
+    add_output_options,
+    catching_warnings,
+    parse_band,
+    parse_indices,
+    refuse_overwriting_inputs,
+)
+
+# Largest model whose every coordinate is plotted by default; larger ones plot the
+# coordinates the modification touches.
+_PREDICT_ALL_UP_TO = 6
+
+
+def run(args) -> int:
+    import io
+
+    import numpy as np
+
+    from .._atomic import atomic_path, write_text
+    from ..io.model import read_model, write_model
+    from ..modify import Modification, plot_prediction, predict_modification, prediction_html
+    from ..plots import save_figure
+
+    mod = Modification.from_cli(
+        add_mass=args.add_mass, add_spring=args.add_spring, ground_spring=args.ground_spring,
+        add_damper=args.add_damper, ground_damper=args.ground_damper,
+    )
+    if mod.is_empty:
+        raise SpecbasisError(
+            "predict: no modification given; use --add-mass, --add-spring, --ground-spring, "
+            "--add-damper or --ground-damper"
+        )
+    for option, path in (("--out", args.out), ("--save-model", args.save_model)):
+        if path is not None and path.suffix.lower() != ".npz":
+            raise SpecbasisError(f"{option}: the file must end in .npz, got {str(path)!r}")
+    refuse_overwriting_inputs(
+        {"--out": args.out, "--save-model": args.save_model, "--report": args.report,
+         "--plot": args.plot},
+        {"--model": args.model},
+    )
+    lo, hi = parse_band(args.band)
+    if args.lines < 2:
+        raise SpecbasisError(f"--lines: expected at least 2 frequency lines, got {args.lines}")
+    scale = 2 * np.pi if args.hz else 1.0
+    unit = "Hz" if args.hz else "rad/s"
+    omega = np.linspace(lo, hi, args.lines) * scale
+    out = Output(args)
+    model = read_model(args.model)
+    if args.coordinates is not None:
+        coords = parse_indices(args.coordinates, "--coordinates")
+    elif model.n <= _PREDICT_ALL_UP_TO:
+        coords = list(model.retained) if model.retained is not None else list(range(model.n))
+    else:
+        coords = list(mod.coordinates)
+    kind = "condensed" if model.retained is not None else "full"
+    out.say(f"model {args.model}: {model!r}")
+    for line in mod.describe():
+        out.say(f"  + {line}")
+    with catching_warnings() as caught, out.silenced():
+        H1, new = predict_modification(model, mod, omega, coordinates=coords,
+                                       return_model=True)
+        H0 = predict_modification(model, Modification(), omega, coordinates=coords)
+        before = model.natural_frequencies() / scale
+        after = new.natural_frequencies() / scale
+    out.say(f"  {'mode':>4}  {'before (' + unit + ')':>16}  {'after':>14}  {'change':>9}")
+    rows = [["mode", f"before ({unit})", f"after ({unit})", "change"]]
+    for k in range(model.n):
+        change = f"{(after[k] - before[k]) / before[k]:+9.2%}" if before[k] else ""
+        mark = " *" if lo <= before[k] <= hi or lo <= after[k] <= hi else ""
+        out.say(f"  {k + 1:>4}  {before[k]:16.6g}  {after[k]:14.6g}  {change:>9}{mark}")
+        rows.append([k + 1, f"{before[k]:.6g}", f"{after[k]:.6g}", change.strip()])
+    out.say(f"  (* in the band {lo:g}-{hi:g} {unit})")
+    warned = out.warn(caught)
+
+    written = []
+    if args.plot is not None or args.report is not None:
+        shown = list(range(min(len(coords), _PREDICT_ALL_UP_TO)))
+        labels = [f"H[{coords[k]},{coords[k]}]" for k in shown]
+        fig = plot_prediction(
+            omega / scale, H0[:, shown, shown].T, H1[:, shown, shown].T, labels,
+            natural_frequencies=(before, after), unit=unit,
+            title=f"Predicted effect of the modification ({kind} model, n = {model.n})",
+        )
+        if args.plot is not None:
+            written.append(save_figure(fig, args.plot))
+        if args.report is not None:
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=130)
+            summary = [f"model: {args.model} ({kind}, n = {model.n})",
+                       *(f"modification: {line}" for line in mod.describe()),
+                       f"band {lo:g}-{hi:g} {unit}, {args.lines} lines; driving-point "
+                       "receptances, original dashed, modified solid"]
+            page = prediction_html("specbasis predict", summary, rows, buf.getvalue())
+            written.append(write_text(args.report, page))
+    if args.out is not None:
+        with atomic_path(args.out, suffix=".npz") as tmp:
+            np.savez(tmp, omega=omega, coordinates=np.asarray(coords, dtype=np.int64),
+                     H_original=H0, H_predicted=H1, natural_frequencies_before=before * scale,
+                     natural_frequencies_after=after * scale)
+        written.append(args.out)
+    if args.save_model is not None:
+        info = {"modification": mod.describe(), "source_model": str(args.model)}
+        written.append(write_model(args.save_model, new, info=info))
+    for path in written:
+        out.say(f"wrote {path}")
+    out.result({
+        "model": str(args.model), "n": model.n, "condensed": model.retained is not None,
+        "modification": mod.describe(), "band": [lo, hi], "band_unit": unit,
+        "coordinates": coords, "natural_frequencies_before": before,
+        "natural_frequencies_after": after, "warnings": warned,
+        "files": [str(p) for p in written],
+    })
+    return 0
+
+
+
+def add_parser(sub):
+    pred = sub.add_parser(
+        "predict",
+        help="predict the FRFs of a model after adding masses, springs or dampers",
+        description="Apply a structural modification (point masses, springs, viscous "
+        "dampers) to a model file (identified, condensed or full) and predict the "
+        "receptances of the modified structure over a band. Prints the undamped natural "
+        "frequencies before and after; writes overlay plots of the original and predicted "
+        "FRFs. For a condensed model (one with retained coordinates) the coordinates are "
+        "those of the full model and must be retained.",
+        epilog="example:\n  specbasis predict --model reduced.npz --add-mass 78:0.1 "
+        "--ground-spring 38:300 --band 1:150 --lines 400 --report out.html\n\n"
+        "Entries: --add-mass I:M, --add-spring I-J:K (or I:K to ground), --ground-spring "
+        "I:K, --add-damper I-J:C (or I:C), --ground-damper I:C; repeat an option or give "
+        "several entries separated by commas. Coordinates are zero-based; negative spring "
+        "or damper values soften or remove (refused if the model would become indefinite).",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    pred.add_argument("--model", required=True, type=Path,
+                      help="model file (.npz from condense or specbasis.io.model)")
+    pred.add_argument("--add-mass", action="append", default=[], metavar="I:M",
+                      help="point mass M at coordinate I")
+    pred.add_argument("--add-spring", action="append", default=[], metavar="I-J:K",
+                      help="spring K between coordinates I and J (I:K: to the ground)")
+    pred.add_argument("--ground-spring", action="append", default=[], metavar="I:K",
+                      help="spring K from coordinate I to the ground")
+    pred.add_argument("--add-damper", action="append", default=[], metavar="I-J:C",
+                      help="viscous damper C between I and J (I:C: to the ground)")
+    pred.add_argument("--ground-damper", action="append", default=[], metavar="I:C",
+                      help="viscous damper C from coordinate I to the ground")
+    pred.add_argument("--band", required=True, help="band W1:WF (rad/s, or Hz with --hz)")
+    pred.add_argument("--hz", action="store_true", help="--band is in Hz")
+    pred.add_argument("--lines", type=int, default=400, help="frequency lines (default 400)")
+    pred.add_argument("--coordinates", default=None,
+                      help="FRF coordinates, e.g. 3,5,10-12 (default: all of a model of up "
+                      f"to {_PREDICT_ALL_UP_TO}, else the modified ones)")
+    pred.add_argument("--plot", type=Path, default=None, help="overlay plot (.png, .pdf, .svg)")
+    pred.add_argument("--out", type=Path, default=None,
+                      help="predicted FRFs (.npz: omega, coordinates, H_original, H_predicted)")
+    pred.add_argument("--save-model", type=Path, default=None,
+                      help="the modified model (.npz model file)")
+    add_output_options(pred)
+    pred.set_defaults(func=run)
+    return pred

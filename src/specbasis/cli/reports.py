@@ -1,0 +1,284 @@
+"""The HTML pages of ``--report``: inputs, diagnostics, matrices and FRF overlays, one page each."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..html_report import HtmlReport
+
+_MAX_TABLE_ROWS = 60
+
+
+def _hz(w) -> str:
+    return f"{float(w) / (2 * np.pi):.6g}"
+
+
+def _diagnostics(page: HtmlReport, r: dict, labels) -> None:
+    """Rank, noise, threshold, redundant sensors: the spectral-basis verdict."""
+    R = len(labels)
+    page.key_values({
+        "dynamical rank": f"{r['dynamic_rank']} of {R} coordinates",
+        "noise level": f"{r['noise_level']:.3g}"
+        + (" (estimated from the data)" if r.get("noise_estimated", True) else " (given)"),
+        "threshold (3 × noise)": f"{r['threshold']:.3g}",
+        "redundant sensors": ", ".join(r["redundant"]) or "none",
+        "condition of A": f"{r['cond_A']:.3g}" if np.isfinite(r["cond_A"]) else
+                          "singular: " + ", ".join(r.get("singular", ())) + " are combinations "
+                          "of earlier sensors",
+        **({"Moore–Penrose conditions hold to": f"{r['moore_penrose_max_error']:.2g}"}
+           if r.get("moore_penrose_max_error") is not None else {}),
+    })
+    if r["dynamic_rank"] < R:
+        page.note(
+            f"The data support {r['dynamic_rank']} degrees of freedom over this band but "
+            f"there are {R} coordinates: a model of order {R} fitted to them is not unique "
+            "to the structure. Sensors at the noise level add no independent information "
+            "here; drop them, widen the band or add load cases.",
+            level="warning",
+        )
+
+
+def _matrix(page: HtmlReport, A, labels, caption: str) -> None:
+    """A matrix as a table and a heat map (the builder shows large ones as a map alone)."""
+    from ..html_report import MATRIX_TABLE_MAX
+    from ..plots import plot_matrix
+
+    page.matrix(A, labels=labels, caption=caption)
+    if A.shape[0] <= MATRIX_TABLE_MAX:
+        page.figure(plot_matrix(A, labels, title=caption))
+
+
+def _warnings(page: HtmlReport, warned) -> None:
+    for w in warned or ():
+        page.note(w, level="warning")
+
+
+def _residual_table(page: HtmlReport, r: dict, labels) -> None:
+    rows = [[i + 1, label, f"{res:.3g}", "dynamical" if dyn else "noise level"]
+            for i, (label, res, dyn) in enumerate(
+                zip(labels, r["residuals"], r["dynamical"], strict=True))]
+    page.table(rows[:_MAX_TABLE_ROWS], header=["basis", "starts at", "residual", "verdict"],
+               caption="Gram–Schmidt residual |A_ii| / ||x_i|| of each coordinate in turn")
+
+
+def basis_report(r: dict, fig_frf, fig_basis, fig_res, basis) -> HtmlReport:
+    """The page of ``specbasis basis``."""
+    labels = r["responses"]
+    page = HtmlReport(f"Spectral basis of {r['file']}",
+                      subtitle="specbasis basis — Fabunmi (1988), Eqs. (7)–(19)")
+    page.heading("Inputs")
+    page.key_values({
+        "FRF file": r["file"],
+        "quantity in the file": r["file_kind"],
+        "basis formed from": r["kind"],
+        "band": f"{r['band_hz'][0]:.6g} – {r['band_hz'][1]:.6g} Hz, {r['n_lines']} lines",
+        "responses": ", ".join(labels),
+        "references (load cases)": ", ".join(r["references"]),
+    })
+    page.heading("Diagnostics")
+    _diagnostics(page, r, labels)
+    _warnings(page, r.get("warnings"))
+    page.figure(fig_res, caption="Residual of each basis function against the threshold; "
+                "grey bars are at the noise level.")
+    _residual_table(page, r, labels)
+    page.heading("Basis functions")
+    page.figure(fig_basis, caption="Orthonormal basis functions φ (first load case), as the "
+                "paper's Fig. 3.")
+    page.heading("Transformation matrix A (X = A φ)")
+    page.matrix(basis.A, labels=labels, caption="lower triangular; |A_ii| is the new "
+                "information coordinate i adds")
+    page.heading("Measured FRFs")
+    page.figure(fig_frf)
+    return page
+
+
+def _model_overlay(page: HtmlReport, frf, system, caption: str, name: str):
+    """Measured against model FRFs, with the per-FRF error table."""
+    from ..validate import validate
+    from .validate import overlay_figure
+
+    v = validate(system, frf)
+    page.figure(overlay_figure(v, 12, name), caption=caption)
+    rows = v.rows()
+    page.table(rows[1:1 + _MAX_TABLE_ROWS], header=rows[0],
+               caption=f"per-FRF error; overall relative error {v.overall_error:.3g}")
+    return v
+
+
+def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
+    """The page of ``specbasis identify``."""
+    from ..plots import plot_residuals
+    from ..system import System
+
+    labels = r["labels"]
+    page = HtmlReport(f"Identified {r['quantity']} matrix — {r['file']}",
+                      subtitle=f"specbasis identify {r['quantity']}: {r['identified']}")
+    page.heading("Inputs")
+    page.key_values({
+        "FRF file": r["file"],
+        "band": f"{_hz(r['band_rad_s'][0])} – {_hz(r['band_rad_s'][1])} Hz, "
+                f"{r['n_lines']} lines",
+        "coordinates": ", ".join(labels),
+        "load cases": ", ".join(r["references"]),
+        "estimator": r["weighting"],
+        "output": r["out"],
+    })
+    page.heading("Diagnostics")
+    _diagnostics(page, r, labels)
+    _warnings(page, r.get("warnings"))
+    page.figure(plot_residuals(basis, labels, title="Gram–Schmidt residuals of X"))
+    page.key_values({
+        "equation-of-motion residual ||Z X − F|| / ||F||": f"{r['fit_error']:.3g}",
+        "eigenvalues of the identified matrix":
+            f"{np.min(r['eigenvalues']):.4g} … {np.max(r['eigenvalues']):.4g}",
+    })
+    page.heading("Identified matrix")
+    _matrix(page, A, labels, r["identified"])
+    if D_extra is not None:
+        _matrix(page, D_extra, labels, "D = Im(K + iD)")
+    page.heading("Known matrices")
+    for name, mat in (("M", M), ("K", K), ("C", C), ("D", D)):
+        if mat is not None and mat is not A and mat is not D_extra:
+            page.matrix(mat, labels=labels, caption=f"{name} (input)")
+    page.heading("Measured and model FRFs")
+    _model_overlay(page, frf, System(M, K, C=C, D=D),
+                   "The identified model's FRFs over the measured ones (worst first).",
+                   Path(r["file"]).name)
+    return page
+
+
+def validate_report(r: dict, v, fig, args) -> HtmlReport:
+    """The page of ``specbasis validate``."""
+    page = HtmlReport(f"Validation against {r['file']}", subtitle="specbasis validate")
+    page.heading("Inputs")
+    src = r["model_source"]
+    page.key_values({
+        "FRF file": r["file"],
+        "quantity": v.kind,
+        "band": f"{_hz(v.omega[0])} – {_hz(v.omega[-1])} Hz, {len(v.omega)} lines",
+        "model": src if isinstance(src, str) else ", ".join(f"{k}: {p}" for k, p in src.items()),
+    })
+    _warnings(page, r.get("warnings"))
+    page.heading("Errors")
+    rows = v.rows()
+    page.table(rows[1:1 + _MAX_TABLE_ROWS], header=rows[0],
+               caption=f"overall relative error {v.overall_error:.3g}")
+    page.heading("Overlays")
+    page.figure(fig, caption="measured (grey) and model FRFs, worst first")
+    return page
+
+
+def condense_report(r: dict, reduced, omega_unit, unit: str) -> HtmlReport:
+    """The page of ``specbasis condense``: frequencies, reduced matrices, reduced vs full FRFs."""
+
+    labels = r["retained_labels"] or [str(i) for i in r["retained"]]
+    page = HtmlReport(f"Condensed model: {r['method']}, R = {r['R']}",
+                      subtitle="specbasis condense — Fabunmi (1988), Eqs. (25)–(32)")
+    page.heading("Inputs")
+    page.key_values({
+        "mass": r["mass"], "stiffness": r["stiffness"],
+        "full model": f"L = {r['L']} coordinates ({'sparse' if r['sparse'] else 'dense'})",
+        "retained": ", ".join(labels),
+        "band": f"{r['band'][0]:g} – {r['band'][1]:g} {unit}, {r['n_lines']} lines",
+        "method": r["method"],
+    })
+    page.heading("Diagnostics")
+    kv = {"modes of the full model at or below the band top": r["modes_below_band_top"]}
+    if "dynamic_rank" in r:
+        kv["dynamical rank of X_R"] = f"{r['dynamic_rank']} of {r['R']}"
+        kv["basis residuals"] = ", ".join(f"{v:.3g}" for v in r["basis_residuals"])
+    page.key_values(kv)
+    _warnings(page, r.get("warnings"))
+    scale = 2 * np.pi if unit == "Hz" else 1.0
+    full = np.asarray(r["full_natural_frequencies"]) / scale
+    red = np.asarray(r["reduced_natural_frequencies"]) / scale
+    rows = []
+    for k in range(min(max(full.size, red.size), _MAX_TABLE_ROWS)):
+        f = f"{full[k]:.6g}" if k < full.size else ""
+        g = f"{red[k]:.6g}" if k < red.size else ""
+        e = (f"{(red[k] - full[k]) / full[k]:.2e}"
+             if k < min(full.size, red.size) and full[k] else "")
+        rows.append([k + 1, f, g, e])
+    page.table(rows, header=["mode", f"full ({unit})", f"reduced ({unit})", "error"],
+               caption="undamped natural frequencies")
+    page.heading("Reduced matrices")
+    for name, mat in (("M_R", reduced.M), ("K_R", reduced.K)):
+        _matrix(page, mat, labels, name)
+    if "full_frf" in r:
+        from ..plots import plot_frf_overlay
+
+        Hf, Hr = r["full_frf"], r["reduced_frf"]
+        R = Hr.shape[1]
+        pairs = [(i, j) for i in range(R) for j in range(i, R)][:12]
+        meas = np.array([Hf[:, i, j] for i, j in pairs])
+        mod = np.array([Hr[:, i, j] for i, j in pairs])
+        errs = [float(np.linalg.norm(m - f) / np.linalg.norm(f)) for m, f in zip(mod, meas,
+                                                                                 strict=True)]
+        page.heading("Full and reduced FRFs at the retained coordinates")
+        page.figure(plot_frf_overlay(omega_unit, meas, mod,
+                                     [f"{labels[i]} / {labels[j]}" for i, j in pairs],
+                                     unit=unit, errors=errs,
+                                     title="full model (grey) and reduced model"))
+    return page
+
+
+def demo_report(example, r: dict) -> HtmlReport:
+    """The page of ``specbasis demo``: the paper's statements beside what was computed."""
+    from ..plots import plot_basis, plot_frf_overlay, plot_frfs, plot_matrix, plot_residuals
+
+    page = HtmlReport("Fabunmi (1988), numerical example — reproduced by specbasis",
+                      subtitle="AIAA Journal 26(1): spectral basis theory")
+    page.heading("Inputs")
+    page.key_values({
+        "system": "3 masses on hysteretically damped springs (the paper's Fig. 1)",
+        "band": f"{r['band_rad_s'][0]} – {r['band_rad_s'][1]} rad/s, "
+                f"{r['n_frequency_lines']} lines",
+        "measurement errors": f"up to {100 * r['noise_level']:.0f} % (seed {r['seed']}); "
+                              + r["noise_model"],
+        "mobilities": ", ".join(r["mobilities"]),
+        "natural frequencies": ", ".join(f"{v:.4g}" for v in r["natural_frequencies_rad_s"])
+        + f" rad/s ({r['resonances_in_band']} in the band)",
+    })
+    page.heading("The paper's statements and what was computed")
+    pb = r["identification"]["paper_band"]
+    page.table([
+        ["only the first two basis arrays are dynamical (Fig. 3)",
+         "dynamical: " + ", ".join(map(str, r["dynamical_basis_functions"]))],
+        ["the dynamical rank will be two", str(r["dynamic_rank"])],
+        ["the numerical rank may be as high as the number of locations",
+         str(r["numerical_rank"])],
+        ["X⁺ = φᴴ A⁻¹ satisfies all four Moore–Penrose conditions",
+         ", ".join(f"{e:.2g}" for e in r["moore_penrose_errors"])],
+        ["a 3-DOF model may not be unique to the structure",
+         f"K + iD by Eq. (22): rank {pb['dynamic_rank']} < R = {pb['model_order_R']}; "
+         f"D error {100 * pb['damping_relative_error']:.0f} %"],
+    ], header=["the paper says", "specbasis computed"])
+    page.heading("Diagnostics")
+    b = example.basis
+    labels = list(example.labels)
+    page.key_values({
+        "dynamical rank": f"{b.rank} of {b.R}",
+        "noise level (estimated)": f"{b.noise:.3g} (true rms {r['noise_true_rms']:.3g})",
+        "threshold": f"{b.threshold:.3g}",
+        "redundant mobilities": ", ".join(labels[i] for i in b.redundant) or "none",
+        "condition of A": f"{np.linalg.cond(b.A):.3g}",
+    })
+    page.figure(plot_residuals(b, labels, title="Gram–Schmidt residuals of the six mobilities"))
+    page.heading("Fig. 2 and Fig. 3")
+    wn = example.natural_frequencies
+    page.figure(plot_frfs(example.omega, example.Y, labels, wn,
+                          title="Fig. 2: mobilities with random error"))
+    page.figure(plot_basis(example.omega, b, labels, wn))
+    page.heading("Measured and exact mobilities")
+    errs = np.linalg.norm(example.Y - example.Y_exact, axis=1) / np.linalg.norm(
+        example.Y_exact, axis=1)
+    page.figure(plot_frf_overlay(example.omega, example.Y, example.Y_exact, labels,
+                                 errors=list(errs), title="noisy (grey) and exact mobilities"))
+    page.heading("The system's matrices")
+    s = example.system
+    for name, mat in (("M", s.M), ("K", s.K), ("D", s.D)):
+        page.matrix(mat, labels=["1", "2", "3"], caption=name)
+    page.figure(plot_matrix(s.K + 1j * s.D, ["1", "2", "3"], title="K + iD"))
+    return page

@@ -1,0 +1,156 @@
+"""``specbasis validate``: a model's FRFs against measured ones."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SpecbasisError
+from .basis import add_frf_options
+from .common import (
+    Output,
+    add_output_options,
+    catching_warnings,
+    load_frf,
+    load_matrices,
+    refuse_overwriting_inputs,
+)
+
+HELP = "compare a model's FRFs with measured ones: per-FRF error, FRAC, overlay plots"
+
+DESCRIPTION = """\
+Compute the model's FRFs at the measured lines and coordinates, in the file's
+quantity (receptance, mobility or accelerance), and compare them FRF by FRF: the
+relative error ||H_model - H_measured|| / ||H_measured|| over the band, the frequency
+response assurance criterion (FRAC: 1 for identical shapes, scale-blind) and the rms
+error of the magnitude in dB. The model is a model file (from condense, predict
+--save-model or the Python API) or matrix files at the measured coordinates."""
+
+EPILOG = """\
+examples:
+  specbasis validate test.uff --mass M.mtx --stiffness K.mtx --damping C.mtx \\
+      --plot overlay.png
+  specbasis validate test.uff --model reduced.npz --band 10:300 --hz --json
+  specbasis validate test.uff --mass M.mtx --stiffness K.mtx --hysteretic D.mtx \\
+      --report validation.html"""
+
+
+def add_parser(sub):
+    p = sub.add_parser("validate", help=HELP, description=DESCRIPTION, epilog=EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("frf", type=Path, metavar="FRF_FILE", help="measured FRFs (.uff, .unv, .npz)")
+    p.add_argument("--model", type=Path, default=None,
+                   help="model file (.npz, as written by condense or predict --save-model)")
+    p.add_argument("--mass", type=Path, default=None, help="mass matrix file M")
+    p.add_argument("--stiffness", type=Path, default=None, help="stiffness matrix file K")
+    p.add_argument("--damping", type=Path, default=None, help="viscous damping file C")
+    p.add_argument("--hysteretic", type=Path, default=None, help="hysteretic damping file D")
+    p.add_argument("--plot", type=Path, default=None, metavar="OVERLAY.png",
+                   help="measured-vs-model FRF overlays (.png, .pdf, .svg)")
+    p.add_argument("--max-plots", type=int, default=12,
+                   help="FRFs drawn in the overlay, worst first (default: %(default)s)")
+    add_frf_options(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def _model(args, frf, out):
+    from ..system import System
+
+    if args.model is not None:
+        given = [o for o in ("mass", "stiffness", "damping", "hysteretic")
+                 if getattr(args, o) is not None]
+        if given:
+            raise SpecbasisError(
+                f"validate: --model and --{given[0]} exclude each other; give a model file or "
+                "matrix files"
+            )
+        from ..io.model import read_model
+
+        out.stage(f"reading model {args.model}")
+        return read_model(args.model), None
+    if args.mass is None or args.stiffness is None:
+        raise SpecbasisError("validate: give --model, or --mass and --stiffness")
+    mats = load_matrices(args, frf, out, {"mass": "--mass", "stiffness": "--stiffness",
+                                          "damping": "--damping",
+                                          "hysteretic": "--hysteretic"})
+    return System(mats["mass"], mats["stiffness"], C=mats.get("damping"),
+                  D=mats.get("hysteretic")), list(frf.responses)
+
+
+def run(args) -> int:
+    from ..validate import validate
+
+    if args.max_plots < 1:
+        raise SpecbasisError(f"--max-plots: expected at least 1, got {args.max_plots}")
+    inputs = {f"--{a}": getattr(args, a)
+              for a in ("model", "mass", "stiffness", "damping", "hysteretic")}
+    inputs["FRF_FILE"] = args.frf
+    refuse_overwriting_inputs({"--plot": args.plot, "--report": args.report}, inputs)
+    out = Output(args)
+    frf = load_frf(args, out)
+    model, _ = _model(args, frf, out)
+    out.stage(f"model FRFs at {frf.omega.size} lines, {len(frf.responses)} coordinates")
+    with catching_warnings() as caught:
+        v = validate(model, frf)
+    result = {"file": str(args.frf), **v.to_dict()}
+    n_in = len(v.references)
+    result["per_frf"] = [
+        {"response": v.responses[k // n_in], "reference": v.references[k % n_in],
+         "relative_error": result["relative_error"][k], "frac": result["frac"][k],
+         "db_rms": result["db_rms"][k]}
+        for k in range(v.n_frf)
+    ]
+    result["model_source"] = str(args.model) if args.model is not None else {
+        k: str(getattr(args, k)) for k in ("mass", "stiffness", "damping", "hysteretic")
+        if getattr(args, k) is not None}
+    _print(out, v, args)
+    result["warnings"] = out.warn(caught)
+    files = {}
+    fig = None
+    if args.plot is not None or args.report is not None:
+        fig = overlay_figure(v, args.max_plots, Path(args.frf).name)
+        if args.plot is not None:
+            from ..plots import save_figure
+
+            files["plot"] = str(save_figure(fig, args.plot))
+    if args.report is not None:
+        from .reports import validate_report
+
+        files["report"] = str(validate_report(result, v, fig, args).write(args.report))
+    result["files"] = files
+    for path in files.values():
+        out.say(f"wrote {path}")
+    out.result(result)
+    return 0
+
+
+def overlay_figure(v, max_plots: int, name: str):
+    """Overlay of the worst ``max_plots`` FRFs of a :class:`~specbasis.validate.Validation`."""
+    from ..plots import plot_frf_overlay
+
+    order = np.argsort(-np.asarray(v.relative_error), kind="stable")[:max_plots]
+    return plot_frf_overlay(
+        np.asarray(v.omega) / (2 * np.pi), np.asarray(v.measured)[order],
+        np.asarray(v.model)[order], [v.labels[k] for k in order], unit="Hz",
+        quantity=v.kind, errors=[float(v.relative_error[k]) for k in order],
+        title=f"{name}: measured (grey) and model FRFs, worst first",
+    )
+
+
+def _print(out: Output, v, args) -> None:
+    lo, hi = v.omega[0] / (2 * np.pi), v.omega[-1] / (2 * np.pi)
+    out.say(
+        f"{args.frf}: {len(v.labels)} FRFs ({v.kind}), {len(v.omega)} lines in "
+        f"{lo:.6g}-{hi:.6g} Hz",
+        f"  overall relative error: {v.overall_error:.3g}",
+    )
+    rows = v.rows()
+    widths = [max(len(str(row[c])) for row in rows) for c in range(len(rows[0]))]
+    for row in rows[: 1 + 40]:
+        out.say("  " + "  ".join(f"{str(c):>{w}}" for c, w in zip(row, widths, strict=True)))
+    if len(rows) > 41:
+        out.say(f"  ... {len(rows) - 41} more (see --json or --report)")

@@ -1,0 +1,350 @@
+"""``specbasis basis``, ``identify``, ``validate`` and the shared options, run as a user would.
+
+Each command reads files written from a system whose matrices the test built, so
+what it prints can be checked against the truth: the rank of noise-free data, the
+damping matrix it was made with, a zero validation error for the true model.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from specbasis import ResponseData, spectral_basis
+from specbasis.cli import main
+from specbasis.examples import chain
+from specbasis.io import FRFData, read_frf, read_matrix, write_frf, write_matrix
+
+LABELS = ["1:+Z", "2:+Z", "3:+Z", "4:+Z"]
+
+
+def _viscous():
+    return chain([1.0, 0.8, 0.6, 0.5], [900.0, 700.0, 500.0, 300.0],
+                 viscous=[0.4, 0.3, 0.6, 0.2])
+
+
+def _hysteretic():
+    return chain([1.0, 0.8, 0.6, 0.5], [900.0, 700.0, 500.0, 300.0],
+                 hysteretic=[18.0, 21.0, 10.0, 12.0])
+
+
+def _accelerance(system, omega):
+    return -(omega**2)[:, None, None] * system.frf(omega)
+
+
+# 2-300 rad/s holds all four modes (about 10-55 rad/s) and the mass line above them;
+# 1,200 lines put >= 5 lines in every half-power bandwidth.
+OMEGA = np.linspace(2.0, 300.0, 1200)
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cli")
+    vis, hys = _viscous(), _hysteretic()
+    rng = np.random.default_rng(5)
+    from specbasis import add_noise
+
+    out = {"dir": d, "viscous": vis, "hysteretic": hys}
+    for name, system in (("vis", vis), ("hys", hys)):
+        H = _accelerance(system, OMEGA)
+        exact = FRFData(H, OMEGA, "accelerance", LABELS, LABELS)
+        out[f"{name}_exact"] = write_frf(d / f"{name}_exact.uff", exact, binary=True)
+        noisy = FRFData(add_noise(H, 0.01, rng), OMEGA, "accelerance", LABELS, LABELS)
+        out[f"{name}_noisy"] = write_frf(d / f"{name}.uff", noisy)
+    for name, A in (("M", vis.M), ("K", vis.K), ("C", vis.C), ("D", hys.D)):
+        out[name] = write_matrix(d / f"{name}.mtx", A)
+    # The same K with labels, coordinates in another order: matched by label.
+    perm = [2, 0, 3, 1]
+    out["K_labelled"] = write_matrix(d / "K_labelled.npz", vis.K[np.ix_(perm, perm)],
+                                     labels=[LABELS[i] for i in perm])
+    return out
+
+
+def run(capsys, *argv):
+    rc = main([str(a) for a in argv])
+    cap = capsys.readouterr()
+    return rc, cap.out, cap.err
+
+
+def run_json(capsys, *argv):
+    rc, out, err = run(capsys, *argv, "--json")
+    assert rc == 0, err
+    return json.loads(out)
+
+
+# -- basis ---------------------------------------------------------------------------------
+
+
+def test_basis_json_matches_the_api_on_the_same_file(files, capsys):
+    r = run_json(capsys, "basis", files["vis_noisy"])
+    frf = read_frf(files["vis_noisy"])
+    data = ResponseData.from_frf(frf.H, frf.omega, kind="accelerance")
+    b = spectral_basis(data.X, load_case=data.load_case)
+    assert r["dynamic_rank"] == b.rank == 4
+    np.testing.assert_allclose(r["residuals"], b.residuals, rtol=1e-12)
+    assert r["responses"] == LABELS and r["references"] == LABELS
+    assert r["redundant"] == [] and r["n_lines"] == OMEGA.size
+    # The estimate sees the 1 % uniform noise (rms 0.82 %) within a factor 2.
+    assert 0.004 < r["noise_level"] < 0.016
+    assert r["moore_penrose_max_error"] < 1e-10
+
+
+def test_basis_names_a_sensor_that_is_a_combination_of_others(files, capsys):
+    frf = read_frf(files["vis_exact"])
+    H = frf.H
+    # A fifth response: the mean of sensors 1 and 3, so it adds nothing new.
+    extra = (H[:, 0, :] + H[:, 2, :]) / 2
+    H5 = np.concatenate([H, extra[:, None, :]], axis=1)
+    path = write_frf(files["dir"] / "five.uff",
+                     FRFData(H5, frf.omega, frf.kind, [*LABELS, "5:+Z"], LABELS), binary=True)
+    r = run_json(capsys, "basis", path, "--noise", "1e-6")
+    assert r["dynamic_rank"] == 4
+    assert r["redundant"] == ["5:+Z"]
+    assert r["residuals"][4] < 1e-9
+    rc, out, _ = run(capsys, "basis", path, "--noise", "1e-6")
+    assert rc == 0 and "redundant sensors: 5:+Z" in out
+
+
+def test_basis_band_and_coordinates_by_label_and_index(files, capsys):
+    r = run_json(capsys, "basis", files["vis_noisy"], "--band", "0:4", "--hz",
+                 "--coordinates", "4:+Z,1")
+    assert r["responses"] == ["4:+Z", "2:+Z"]
+    assert r["band_hz"][1] <= 4.0 and r["n_lines"] < OMEGA.size
+    # Below 4 Hz (25 rad/s) only the first two modes resonate.
+    frf = read_frf(files["vis_noisy"]).select(responses=[3, 1], band=(0, 8 * np.pi))
+    assert r["n_lines"] == frf.omega.size
+
+
+def test_basis_of_the_file_quantity_differs_in_residuals_not_rank(files, capsys):
+    a = run_json(capsys, "basis", files["vis_noisy"])
+    b = run_json(capsys, "basis", files["vis_noisy"], "--kind", "file")
+    assert a["kind"] == "receptance" and b["kind"] == "accelerance"
+    assert a["dynamic_rank"] == b["dynamic_rank"] == 4
+    assert not np.allclose(a["residuals"], b["residuals"])
+
+
+def test_negative_direction_is_folded_with_its_sign(files, capsys):
+    frf = read_frf(files["vis_exact"])
+    H = frf.H.copy()
+    H[:, 2, :] *= -1  # response 3 measured in -Z
+    H[:, :, 2] *= -1  # and the force at 3 applied in -Z
+    labels = ["1:+Z", "2:+Z", "3:-Z", "4:+Z"]
+    path = write_frf(files["dir"] / "minus.uff",
+                     FRFData(H, frf.omega, frf.kind, labels, labels), binary=True)
+    rc, out, err = run(capsys, "identify", "damping", path, "--mass", files["M"],
+                       "--stiffness", files["K"], "--out", files["dir"] / "C_minus.npy")
+    assert rc == 0, err
+    C = read_matrix(files["dir"] / "C_minus.npy")
+    np.testing.assert_allclose(C, files["viscous"].C, rtol=0, atol=1e-7 * np.abs(C).max())
+
+
+# -- identify -------------------------------------------------------------------------------
+
+
+def test_identify_damping_recovers_the_true_C(files, capsys):
+    out = files["dir"] / "C_id.mtx"
+    r = run_json(capsys, "identify", "damping", files["vis_exact"], "--mass", files["M"],
+                 "--stiffness", files["K"], "--out", out, "--weighting", "none")
+    C_true = files["viscous"].C
+    C = read_matrix(out)
+    C = C.toarray() if hasattr(C, "toarray") else C
+    # Noise-free 58b data: only rounding stands between Eq. (20) and the truth.
+    np.testing.assert_allclose(C, C_true, atol=1e-8 * np.abs(C_true).max())
+    np.testing.assert_allclose(r["matrix"], C_true, atol=1e-8 * np.abs(C_true).max())
+    assert r["unique"] and r["dynamic_rank"] == 4 and r["fit_error"] < 1e-10
+    assert r["labels"] == LABELS
+
+
+def test_identify_matches_matrices_by_label(files, capsys):
+    a = run_json(capsys, "identify", "damping", files["vis_exact"], "--mass", files["M"],
+                 "--stiffness", files["K"], "--out", files["dir"] / "C1.npy")
+    b = run_json(capsys, "identify", "damping", files["vis_exact"], "--mass", files["M"],
+                 "--stiffness", files["K_labelled"], "--out", files["dir"] / "C2.npy")
+    np.testing.assert_allclose(a["matrix"], b["matrix"], rtol=1e-12, atol=1e-14)
+
+
+def test_identify_damping_from_noisy_data_is_close_and_says_unique(files, capsys):
+    rc, out, err = run(capsys, "identify", "damping", files["vis_noisy"], "--mass", files["M"],
+                       "--stiffness", files["K"], "--out", files["dir"] / "C_noisy.csv")
+    assert rc == 0, err
+    assert "unique to the structure" in out
+    C = read_matrix(files["dir"] / "C_noisy.csv")
+    C_true = files["viscous"].C
+    # 1 % noise on 4,800 columns: the estimate is well within 20 % of the truth.
+    assert np.linalg.norm(C - C_true) / np.linalg.norm(C_true) < 0.2
+
+
+def test_identify_stiffness_writes_K_and_D(files, capsys):
+    K_out, D_out = files["dir"] / "K_id.npy", files["dir"] / "D_id.npy"
+    r = run_json(capsys, "identify", "stiffness", files["hys_exact"], "--mass", files["M"],
+                 "--out", K_out, "--out-damping", D_out, "--weighting", "none")
+    hys = files["hysteretic"]
+    np.testing.assert_allclose(read_matrix(K_out), hys.K, atol=1e-8 * np.abs(hys.K).max())
+    np.testing.assert_allclose(read_matrix(D_out), hys.D, atol=1e-8 * np.abs(hys.K).max())
+    assert r["quantity"] == "stiffness" and "damping_matrix" in r
+
+
+def test_identify_mass_given_K_and_D(files, capsys):
+    r = run_json(capsys, "identify", "mass", files["hys_exact"], "--stiffness", files["K"],
+                 "--hysteretic", files["D"], "--out", files["dir"] / "M_id.npy",
+                 "--weighting", "none")
+    M = files["hysteretic"].M
+    np.testing.assert_allclose(r["matrix"], M, atol=1e-8)
+    assert r["model"] == "hysteretic"
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["identify", "damping", "{vis}", "--mass", "{M}", "--out", "{d}/x.npy"],
+     "--stiffness is required"),
+    (["identify", "mass", "{vis}", "--stiffness", "{K}", "--damping", "{C}",
+      "--hysteretic", "{D}", "--out", "{d}/x.npy"], "not both"),
+    (["identify", "stiffness", "{vis}", "--mass", "{M}", "--stiffness", "{K}",
+      "--out", "{d}/x.npy"], "--stiffness not used"),
+    (["identify", "damping", "{vis}", "--mass", "{d}/M3.npy", "--stiffness", "{K}",
+      "--out", "{d}/x.npy"], "carries no coordinate labels"),
+    (["identify", "damping", "{vis}", "--mass", "{M}", "--stiffness", "{K}",
+      "--out", "{M}"], "inputs are never overwritten"),
+    (["validate", "{vis}", "--model", "{d}/m.npz", "--mass", "{M}"], "exclude each other"),
+    (["validate", "{vis}", "--mass", "{M}"], "--mass and --stiffness"),
+    (["basis", "{vis}", "--coordinates", "9:+Z"], "9:+Z"),
+    (["basis", "{vis}", "--band", "500:600", "--hz"], "band"),
+])
+def test_bad_usage_exits_2_with_one_line(files, capsys, argv, message):
+    write_matrix(files["dir"] / "M3.npy", np.eye(3))
+    fill = {"vis": files["vis_noisy"], "M": files["M"], "K": files["K"], "C": files["C"],
+            "D": files["D"], "d": files["dir"]}
+    rc, out, err = run(capsys, *(a.format(**fill) for a in argv))
+    assert rc == 2
+    assert message in err and err.count("\n") == 1, err
+
+
+# -- validate -------------------------------------------------------------------------------
+
+
+def test_validate_true_model_has_no_error_and_a_scaled_one_has_its_own(files, capsys):
+    d = files["dir"]
+    r = run_json(capsys, "validate", files["vis_exact"], "--mass", files["M"],
+                 "--stiffness", files["K"], "--damping", files["C"], "--plot", d / "v.png")
+    assert r["overall_error"] < 1e-9
+    assert len(r["per_frf"]) == 16
+    assert all(abs(f["frac"] - 1) < 1e-9 for f in r["per_frf"])
+    assert (d / "v.png").stat().st_size > 10_000
+    # Twice the mass everywhere: H(ω) of the model is H_true(ω/√2)/2, computed here directly.
+    vis = files["viscous"]
+    write_matrix(d / "M2.npy", 2 * vis.M)
+    r2 = run_json(capsys, "validate", files["vis_exact"], "--mass", d / "M2.npy",
+                  "--stiffness", files["K"], "--damping", files["C"])
+    from specbasis import System
+
+    Ha = _accelerance(vis, OMEGA)
+    Hm = _accelerance(System(2 * vis.M, vis.K, C=vis.C), OMEGA)
+    expect = np.linalg.norm(Hm - Ha) / np.linalg.norm(Ha)
+    assert r2["overall_error"] == pytest.approx(expect, rel=1e-6)
+
+
+def test_validate_text_table_and_model_file(files, capsys):
+    from specbasis import System
+    from specbasis.io.model import write_model
+
+    vis = files["viscous"]
+    path = write_model(files["dir"] / "model.npz", System(vis.M, vis.K, C=vis.C))
+    rc, out, err = run(capsys, "validate", files["vis_noisy"], "--model", path)
+    assert rc == 0, err
+    assert "overall relative error" in out and "1:+Z" in out and out.count("\n") > 16
+
+
+# -- output modes and reports ------------------------------------------------------------
+
+
+def test_quiet_prints_nothing_but_writes_files(files, capsys):
+    out = files["dir"] / "C_quiet.npy"
+    rc, stdout, err = run(capsys, "identify", "damping", files["vis_noisy"], "--mass",
+                          files["M"], "--stiffness", files["K"], "--out", out, "--quiet")
+    assert rc == 0 and stdout == "" and err == ""
+    assert read_matrix(out).shape == (4, 4)
+
+
+def _self_contained(html: str) -> None:
+    assert html.startswith("<!DOCTYPE html>")
+    assert "data:image/png;base64," in html
+    for bad in ("http://", "https://", "<script src"):
+        assert bad not in html
+
+
+def test_reports_of_basis_identify_validate(files, capsys):
+    d = files["dir"]
+    cases = {
+        "basis": ["basis", files["vis_noisy"]],
+        "identify": ["identify", "damping", files["vis_noisy"], "--mass", files["M"],
+                     "--stiffness", files["K"], "--out", d / "C_r.npy"],
+        "validate": ["validate", files["vis_noisy"], "--mass", files["M"], "--stiffness",
+                     files["K"], "--damping", files["C"]],
+    }
+    for name, argv in cases.items():
+        page = d / f"{name}.html"
+        rc, _, err = run(capsys, *argv, "--report", page)
+        assert rc == 0, err
+        html = page.read_text()
+        _self_contained(html)
+        assert "1:+Z" in html
+    assert "dynamical rank" in (d / "basis.html").read_text()
+    ident = (d / "identify.html").read_text()
+    assert "Identified matrix" in ident and "Measured and model FRFs" in ident
+
+
+def test_condense_with_labelled_retained_coordinates_and_report(tmp_path, capsys):
+    from specbasis.examples import beam_translations, clamped_beam
+
+    beam = clamped_beam(12)
+    n = beam.K.shape[0]
+    labels = [f"{k // 2 + 1}:{'+Z' if k % 2 == 0 else '+RY'}" for k in range(n)]
+    write_matrix(tmp_path / "M.npz", beam.M, labels=labels)
+    write_matrix(tmp_path / "K.npz", beam.K, labels=labels)
+    tips = beam_translations(12)[[5, 11]]
+    spec = ",".join(labels[i] for i in tips)
+    r = run_json(capsys, "condense", "--mass", tmp_path / "M.npz", "--stiffness",
+                 tmp_path / "K.npz", "--retain", spec, "--band", "0.5:40", "--lines", "200",
+                 "--out", tmp_path / "r.npz", "--report", tmp_path / "c.html")
+    assert r["retained"] == [int(i) for i in tips]
+    assert r["retained_labels"] == [labels[i] for i in tips]
+    html = (tmp_path / "c.html").read_text()
+    _self_contained(html)
+    assert "Full and reduced FRFs" in html
+
+
+def test_demo_json_and_report(tmp_path, capsys):
+    r = run_json(capsys, "demo", "--out", tmp_path / "demo", "--report", tmp_path / "d.html")
+    assert r["dynamic_rank"] == 2
+    html = (tmp_path / "d.html").read_text()
+    _self_contained(html)
+    assert html.count("data:image/png;base64,") >= 4
+
+
+class _Terminal:
+    """A stderr that says it is a terminal and keeps what is written to it."""
+
+    def __init__(self):
+        self.text = ""
+
+    def isatty(self):
+        return True
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_progress_lines_on_a_terminal_unless_quiet(files, monkeypatch, capsys, quiet):
+    term = _Terminal()
+    monkeypatch.setattr("sys.stderr", term)
+    argv = ["basis", str(files["vis_noisy"])] + (["--quiet"] if quiet else [])
+    assert main(argv) == 0
+    if quiet:
+        assert term.text == ""
+    else:
+        assert "reading" in term.text and "spectral basis of X (4 x 4800)" in term.text
