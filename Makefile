@@ -27,7 +27,7 @@ browser:
 	else echo "chromium not found (install Debian's chromium): the render test will be skipped"; fi
 
 test: $(STAMP) browser
-	$(PY) -m ruff check src tests benchmarks
+	$(PY) -m ruff check src tests benchmarks examples
 	$(PY) -m pytest -m "not slow"
 
 bench: $(STAMP)

@@ -348,3 +348,16 @@ def test_progress_lines_on_a_terminal_unless_quiet(files, monkeypatch, capsys, q
         assert term.text == ""
     else:
         assert "reading" in term.text and "spectral basis of X (4 x 4800)" in term.text
+
+
+def test_json_has_every_warning_and_the_estimator_used(files, capsys):
+    """A 0 Hz line dropped on reading is a warning of the run, and "auto" is named."""
+    vis = files["viscous"]
+    w = np.concatenate([[0.0], OMEGA])
+    H = _accelerance(vis, w)
+    path = write_frf(files["dir"] / "zero.uff", FRFData(H, w, "accelerance", LABELS, LABELS))
+    r = run_json(capsys, "identify", "damping", path, "--mass", files["M"], "--stiffness",
+                 files["K"], "--out", files["dir"] / "C0.npy")
+    assert any(w.startswith("FRFReadWarning") and "0 Hz" in w for w in r["warnings"])
+    assert r["weighting"] == "auto" and r["estimator"] == "column-norm"
+    assert r["n_lines"] == OMEGA.size

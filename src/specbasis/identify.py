@@ -21,6 +21,7 @@ __all__ = [
     "identify_complex_stiffness",
     "identify_damping",
     "identify_mass",
+    "resolve_weighting",
 ]
 
 #: Estimators accepted by ``weighting=`` of the identify functions; the
@@ -181,7 +182,17 @@ def _lag_instrument(X, omega, load_case):
     return order, X, (X[:, prev] + X[:, nxt]) * 0.5
 
 
-def _resolve(weighting, n_repeats: int) -> str:
+def resolve_weighting(weighting, n_repeats: int = 1) -> str:
+    """The estimator a ``weighting`` option stands for with ``n_repeats`` measurements.
+
+    ``"auto"`` is ``"iv"`` with two or more repeats and ``"column-norm"``
+    with one; every other name stands for itself.
+
+    Raises
+    ------
+    SpecbasisError
+        Unknown ``weighting``.
+    """
     if not isinstance(weighting, str) or weighting not in WEIGHTINGS:
         raise SpecbasisError(f"weighting: {weighting!r} is not one of {WEIGHTINGS}")
     if weighting == "auto":
@@ -196,7 +207,7 @@ def _prepare(reps, weighting: str, noise: float | None):
     ``columns.X`` (Eq. 9); with ``iv`` True it is ``(B G⁺)(X G⁺)⁻¹`` with
     ``basis`` that of the instrument ``G``.
     """
-    scheme = _resolve(weighting, len(reps))
+    scheme = resolve_weighting(weighting, len(reps))
     instrument, column_norm = _SCHEMES[scheme]
     if noise is not None:
         noise = real_number("noise", noise, minimum=0.0)

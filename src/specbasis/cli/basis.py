@@ -124,7 +124,8 @@ def run(args) -> int:
         "moore_penrose_max_error": None if mp is None else float(np.max(mp)),
     }
     _print(out, result)
-    result["warnings"] = out.warn(caught)
+    out.warn(caught)
+    result["warnings"] = out.warnings
     files = _write_outputs(args, out, frf, basis, result)
     result["files"] = files
     for path in files.values():

@@ -32,6 +32,8 @@ class Output:
         self.json = bool(getattr(args, "json", False))
         self.quiet = bool(getattr(args, "quiet", False))
         self._t0 = time.perf_counter()
+        #: Every warning of the run, as "Category: message" (for --json and reports).
+        self.warnings: list[str] = []
 
     @property
     def text(self) -> bool:
@@ -50,8 +52,9 @@ class Output:
                   flush=True)
 
     def warn(self, caught) -> list[str]:
-        """Print caught warnings on stderr; return them as ``"Category: message"`` strings."""
+        """Print caught warnings on stderr and keep them in :attr:`warnings`; return them."""
         out = [f"{w.category.__name__}: {w.message}" for w in caught]
+        self.warnings.extend(out)
         if not self.quiet:
             for line in out:
                 print(f"  warning ({line})", file=sys.stderr)

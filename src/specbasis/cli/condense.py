@@ -65,7 +65,7 @@ def run(args) -> int:
         both = k < min(full.size, red.size) and full[k]
         e = f"{(red[k] - full[k]) / full[k]:9.2e}" if both else ""
         out.say(f"  {k + 1:>4}  {f}  {r}  {e}")
-    warned = out.warn(caught)
+    out.warn(caught)
     files = {"out": str(write_model(args.out, reduced, info=info))}
     retained_labels = [labels[i] for i in retained] if labels is not None else None
     result = {
@@ -73,7 +73,7 @@ def run(args) -> int:
         "sparse": kind == "sparse", "method": args.method, "retained": retained,
         "retained_labels": retained_labels, "band": [lo, hi], "band_unit": unit,
         "n_lines": args.lines, **info, "M_R": reduced.M, "K_R": reduced.K,
-        "warnings": warned,
+        "warnings": out.warnings,
     }
     if args.report is not None:
         from ..system import System
@@ -85,7 +85,7 @@ def run(args) -> int:
         with catching_warnings() as more, out.silenced():
             result["full_frf"] = System(M, K).frf(w, coordinates=retained)
             result["reduced_frf"] = reduced.frf(w)
-        result["warnings"] += out.warn(more)
+        out.warn(more)
         page = condense_report(result, reduced, w / scale, unit)
         del result["full_frf"], result["reduced_frf"]
         files["report"] = str(page.write(args.report))

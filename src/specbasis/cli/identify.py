@@ -113,7 +113,12 @@ def fit_error(data, M, K, C=None, D=None) -> float:
 
 def run(args) -> int:
     from ..basis import spectral_basis
-    from ..identify import identify_complex_stiffness, identify_damping, identify_mass
+    from ..identify import (
+        identify_complex_stiffness,
+        identify_damping,
+        identify_mass,
+        resolve_weighting,
+    )
     from ..io import write_matrix
     from ..io.matrix import carries_labels
 
@@ -187,12 +192,14 @@ def run(args) -> int:
         "eigenvalues": eig,
         "fit_error": residual,
         "weighting": args.weighting,
+        "estimator": resolve_weighting(args.weighting),
         "out": written["out"],
     }
     if "D" in extra:
         result["damping_matrix"] = extra["D"]
     _print(out, result, A, extra.get("D"))
-    result["warnings"] = out.warn(caught)
+    out.warn(caught)
+    result["warnings"] = out.warnings
     if args.report is not None:
         from .reports import identify_report
 
@@ -222,7 +229,8 @@ def _print(out: Output, r: dict, A, D) -> None:
         f"  dynamical rank {r['dynamic_rank']} of R = {r['R']}: "
         + ("unique to the structure" if r["unique"] else
            "NOT unique (the data support fewer degrees of freedom than coordinates)"),
-        f"  identified {r['identified']}, estimator {r['weighting']!r}:",
+        f"  identified {r['identified']}, estimator {r['estimator']!r}"
+        + (" (auto)" if r["weighting"] == "auto" else "") + ":",
     )
     if r["R"] <= 12:
         out.say(*_matrix_lines(A, r["labels"]))

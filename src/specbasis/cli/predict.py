@@ -79,7 +79,7 @@ def run(args) -> int:
         out.say(f"  {k + 1:>4}  {before[k]:16.6g}  {after[k]:14.6g}  {change:>9}{mark}")
         rows.append([k + 1, f"{before[k]:.6g}", f"{after[k]:.6g}", change.strip()])
     out.say(f"  (* in the band {lo:g}-{hi:g} {unit})")
-    warned = out.warn(caught)
+    out.warn(caught)
 
     written = []
     if args.plot is not None or args.report is not None:
@@ -116,7 +116,7 @@ def run(args) -> int:
         "model": str(args.model), "n": model.n, "condensed": model.retained is not None,
         "modification": mod.describe(), "band": [lo, hi], "band_unit": unit,
         "coordinates": coords, "natural_frequencies_before": before,
-        "natural_frequencies_after": after, "warnings": warned,
+        "natural_frequencies_after": after, "warnings": out.warnings,
         "files": [str(p) for p in written],
     })
     return 0

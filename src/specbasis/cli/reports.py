@@ -122,7 +122,7 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
                 f"{r['n_lines']} lines",
         "coordinates": ", ".join(labels),
         "load cases": ", ".join(r["references"]),
-        "estimator": r["weighting"],
+        "estimator": r["estimator"] + (" (auto)" if r["weighting"] == "auto" else ""),
         "output": r["out"],
     })
     page.heading("Diagnostics")

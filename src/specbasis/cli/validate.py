@@ -108,7 +108,8 @@ def run(args) -> int:
         k: str(getattr(args, k)) for k in ("mass", "stiffness", "damping", "hysteretic")
         if getattr(args, k) is not None}
     _print(out, v, args)
-    result["warnings"] = out.warn(caught)
+    out.warn(caught)
+    result["warnings"] = out.warnings
     files = {}
     fig = None
     if args.plot is not None or args.report is not None:

@@ -1,0 +1,207 @@
+"""The worked examples in examples/, run as a user would, checked against independent truths.
+
+Each example drives the specbasis command line; these tests run its ``main()`` into a
+temporary folder and check the numbers it returns against facts computed here from the
+inputs alone (the model matrices it wrote, the raw measured text files).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+import specbasis as sb
+from specbasis.io import read_matrix
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+DATA = Path(__file__).resolve().parents[1] / "data" / "beam-accelerance"
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(f"worked_example_{name}", EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _dense(A) -> np.ndarray:
+    return A.toarray() if sp.issparse(A) else np.asarray(A)
+
+
+# ----------------------------------------------------------------- (a) simulated beam test
+
+NOISE = 0.01  # the example's default noise bound: each value times (1 + e_r) + i e_i, |e| <= 1 %
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("simulated")
+    result = _load("simulated_beam_test").main(["--out", str(out), "--noise", str(NOISE)])
+    return out, result
+
+
+def test_simulated_beam_example_writes_every_file(simulated):
+    out, _ = simulated
+    for name in ("beam_test.uff", "M.mtx", "K.mtx", "C_true.mtx", "C_identified.mtx",
+                 "basis.png", "residuals.png", "overlay.png", "basis.html", "identify.html",
+                 "validate.html", "summary.json"):
+        assert (out / name).stat().st_size > 0, name
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["dynamic_rank"] == 5
+
+
+def test_simulated_beam_dynamical_rank_equals_the_modes_in_the_band(simulated):
+    # Truth from the written FE matrices alone: R coordinates, and the natural
+    # frequencies of (M, K) that lie inside the tested band. Eq. (19) with N1 = R.
+    out, result = simulated
+    M, K = _dense(read_matrix(out / "M.mtx")), _dense(read_matrix(out / "K.mtx"))
+    f_n = np.sqrt(sla.eigh(K, M, eigvals_only=True)) / (2 * np.pi)
+    lo, hi = 10.0, 700.0
+    n_modes_in_band = int(((f_n > lo) & (f_n < hi)).sum())
+    assert M.shape == (result["R"], result["R"]) == (5, 5)
+    assert n_modes_in_band == result["R"]
+    assert result["dynamic_rank"] == result["R"]
+    assert result["redundant"] == []
+
+
+def test_simulated_beam_noise_estimate_matches_the_added_noise(simulated):
+    # add_noise with bound b has rms b * sqrt(2/3); the difference estimator reads uniform
+    # noise 3-26 % high (estimate_noise_level Notes), so 30 % either side is its spread.
+    _, result = simulated
+    rms = NOISE * np.sqrt(2 / 3)
+    assert result["noise_estimate"] == pytest.approx(rms, rel=0.3)
+
+
+def test_simulated_beam_identified_damping_is_within_the_noise_of_the_truth(simulated):
+    # Relative error of C is of the order of the noise bound: damping forces are a few
+    # per cent of the elastic ones except near the resonances, so C rests on the few lines
+    # near the peaks. Over 30 noise seeds of this test the error was 0.3 to 3.1 times the
+    # bound (median 0.95), hence 5 x the bound.
+    out, result = simulated
+    C_true = _dense(read_matrix(out / "C_true.mtx"))
+    C_id = _dense(read_matrix(out / "C_identified.mtx"))
+    error = np.linalg.norm(C_id - C_true) / np.linalg.norm(C_true)
+    assert error == pytest.approx(result["C_relative_error"], rel=1e-9)
+    assert error < 5 * NOISE
+    assert np.allclose(C_id, C_id.T)
+    assert result["identify_unique"] is True
+    # The localised dashpot (5 N s/m) is found to the same accuracy as C as a whole.
+    assert result["dashpot_identified"] == pytest.approx(5.0, rel=10 * NOISE)
+    # Modal damping ratios, 1-2.3 %, each within 5 x the noise bound, relatively.
+    np.testing.assert_allclose(
+        result["modal_damping_identified"], result["modal_damping_true"], rtol=5 * NOISE
+    )
+
+
+def test_simulated_beam_validation_reproduces_the_measured_frfs(simulated):
+    # The model (M, C_identified, K) against the noisy FRFs: what is left is the noise
+    # (rms 0.82 % of each value) plus the small damping error near the peaks.
+    _, result = simulated
+    rel = np.asarray(result["validate_relative_errors"])
+    assert rel.shape == (25,)
+    assert np.all(rel < 3 * NOISE)
+    assert np.all(np.asarray(result["validate_frac"]) > 0.999)
+    assert result["validate_overall_error"] < 3 * NOISE
+
+
+def test_simulated_beam_without_noise_identifies_the_damping_exactly(tmp_path):
+    # Eq. (20) is exact on consistent data: what is left is round-off and the 12
+    # significant digits of the ASCII UFF file (measured: 3e-13).
+    result = _load("simulated_beam_test").main(
+        ["--out", str(tmp_path), "--noise", "0", "--no-figures"]
+    )
+    assert result["dynamic_rank"] == 5
+    assert result["C_relative_error"] < 1e-8
+    assert result["validate_overall_error"] < 1e-8
+
+
+# ------------------------------------------------------------ (b) measured beam, by bands
+
+
+@pytest.fixture(scope="module")
+def measured(tmp_path_factory):
+    out = tmp_path_factory.mktemp("measured")
+    result = _load("measured_beam_bands").main(["--out", str(out)])
+    return out, result
+
+
+def _raw_receptance(lo_hz: float, hi_hz: float) -> np.ndarray:
+    """X (3, N) straight from the text files: responses 1-3 to a force at node 1."""
+    H = np.stack([np.genfromtxt(DATA / f"meas_point_{j}.txt", dtype=complex) for j in (1, 2, 3)])
+    f = np.arange(H.shape[1], dtype=float)
+    keep = (f >= lo_hz) & (f <= hi_hz) & (f > 0)
+    return -H[:, keep] / (2 * np.pi * f[keep]) ** 2
+
+
+def _band(result, name):
+    return next(row for row in result["bands"] if row["band"] == name)
+
+
+def test_measured_beam_example_writes_every_file(measured):
+    out, result = measured
+    for name in ("beam_accelerance.uff", "bands.md", "bands.json", "bands_overview.png",
+                 "basis_all.png", "residuals_all.png", "basis_all.html",
+                 "basis_mode1.png", "residuals_mode1.png"):
+        assert (out / name).stat().st_size > 0, name
+    table = (out / "bands.md").read_text()
+    assert all(row["band"] in table for row in result["bands"])
+    assert len(json.loads((out / "bands.json").read_text())["bands"]) == len(result["bands"])
+
+
+def test_measured_beam_command_line_agrees_with_the_raw_files(measured):
+    # The whole chain text files -> UFF 58 -> specbasis basis changes nothing that matters:
+    # same lines per band, same Gram-Schmidt residuals as the Python API on the raw data.
+    _, result = measured
+    for row in result["bands"]:
+        X = _raw_receptance(*row["band_hz"])
+        assert row["n_lines"] == X.shape[1], row["band"]
+        basis = sb.spectral_basis(X)
+        np.testing.assert_allclose(row["residuals"], basis.residuals, rtol=1e-6, atol=1e-9)
+        assert row["rank"] == basis.rank, row["band"]
+
+
+def test_measured_beam_rank_never_exceeds_the_coordinates(measured):
+    _, result = measured
+    for row in result["bands"]:
+        assert 1 <= row["rank"] <= 3
+        assert row["numerical_rank"] == 3  # measured data: no row is exactly dependent
+
+
+def test_measured_beam_one_isolated_resonance_supports_one_dof(measured):
+    # Around the first resonance, alone in 40-65 Hz, the three sensors see one function of
+    # frequency: nodes 2 and 3 add nothing above the noise (residuals far below 3 eps).
+    _, result = measured
+    row = _band(result, "mode 1")
+    assert row["N1"] == 1
+    assert row["rank"] == 1 and row["robust"]
+    assert max(row["margins"][1:]) < 0.5
+    assert row["redundant"] == ["2:+X", "3:+X"]
+
+
+def test_measured_beam_whole_range_supports_every_coordinate(measured):
+    # Six resonances in 5-1000 Hz and only three sensors: every basis function is dynamical
+    # (rank = R = 3 < N1 = 6, so a 3-DOF model of the whole range is over-truncated).
+    _, result = measured
+    row = _band(result, "whole range")
+    assert row["N1"] == 6
+    assert row["rank"] == 3 and row["robust"]
+    assert min(row["margins"][1:]) > 2
+
+
+def test_measured_beam_script_runs_from_the_shell_into_its_default_folder(tmp_path):
+    # As a user runs it: `python examples/measured_beam_bands.py` from any folder.
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / "measured_beam_bands.py")],
+        cwd=tmp_path, capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "$ specbasis basis" in proc.stdout and "| whole range |" in proc.stdout
+    assert (tmp_path / "measured-beam-output" / "bands.md").stat().st_size > 0
