@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/specbasis demo --out demo-output
+	$(VENV)/bin/specbasis demo --out demo-output --report demo-output/report.html
 
 # The HTML report test renders a page in headless Chromium (Debian package `chromium`).
 # Run as root with apt-get (CI), `make test` installs it; elsewhere, or with
