@@ -126,3 +126,30 @@ def test_rendered_dom_has_the_title_and_decoded_images(chromium, report_path, tm
     (widths,) = re.findall(r'data-widths="([^"]*)"', dom)
     # One image (the residual figure, 6.5 in at 110 dpi) with its pixel width.
     assert widths == "715", widths
+
+
+def test_the_demo_command_report_renders_with_every_figure(chromium, tmp_path):
+    """The page ``specbasis demo --report`` writes, not just a hand-built one."""
+    from specbasis.cli import main
+
+    page = tmp_path / "demo.html"
+    assert main(["demo", "--out", str(tmp_path / "demo"), "--report", str(page),
+                 "--quiet"]) == 0
+    html = page.read_text(encoding="utf-8")
+    n_images = html.count("data:image/png;base64,")
+    probe = tmp_path / "probe.html"
+    script = ("<script>window.addEventListener('load', function () {"
+              "document.body.setAttribute('data-widths', Array.from(document.images)"
+              ".map(function (i) { return i.naturalWidth; }).join(','));});</script>")
+    probe.write_text(html.replace("</body>", script + "</body>"), encoding="utf-8")
+    done = run_chromium(chromium, tmp_path / "profile", "--dump-dom",
+                        "--virtual-time-budget=10000", probe.resolve().as_uri())
+    (widths,) = re.findall(r'data-widths="([^"]*)"', done.stdout)
+    widths = [int(w) for w in widths.split(",")]
+    # Every embedded figure decoded to a real picture (a broken one has width 0).
+    assert len(widths) == n_images >= 5 and min(widths) > 300, widths
+    shot = tmp_path / "shot.png"
+    run_chromium(chromium, tmp_path / "profile2", f"--screenshot={shot}",
+                 page.resolve().as_uri())
+    rgb = imread(shot)[..., :3]
+    assert np.mean(rgb.min(axis=-1) < 0.95) > 0.03
