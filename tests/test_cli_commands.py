@@ -361,3 +361,62 @@ def test_json_has_every_warning_and_the_estimator_used(files, capsys):
     assert any(w.startswith("FRFReadWarning") and "0 Hz" in w for w in r["warnings"])
     assert r["weighting"] == "auto" and r["estimator"] == "column-norm"
     assert r["n_lines"] == OMEGA.size
+
+
+def test_validate_a_full_fe_model_at_measured_coordinates(tmp_path, capsys):
+    """A sparse 24-DOF beam validated against FRFs at three of its translations."""
+    from specbasis import System
+    from specbasis.examples import beam_translations, clamped_beam
+
+    beam = clamped_beam(12, sparse=True)
+    n = beam.K.shape[0]
+    D = 0.02 * beam.K  # hysteretic damping, loss factor 0.02
+    coords = beam_translations(12)[[3, 7, 11]]
+    w = np.linspace(0.5, 60.0, 500)
+    H = System(beam.M, beam.K, D=D).frf(w, coordinates=coords)
+    labels = [f"{k + 1}:+Z" for k in range(3)]
+    path = write_frf(tmp_path / "t.uff", FRFData(H, w, "receptance", labels, labels),
+                     binary=True)
+    write_matrix(tmp_path / "M.mtx", beam.M)
+    write_matrix(tmp_path / "K.mtx", beam.K)
+    write_matrix(tmp_path / "D.mtx", D)
+    argv = ["validate", path, "--mass", tmp_path / "M.mtx", "--stiffness", tmp_path / "K.mtx",
+            "--hysteretic", tmp_path / "D.mtx"]
+    rc, _, err = run(capsys, *argv)
+    assert rc == 2 and "--model-coordinates" in err
+    spec = ",".join(str(int(c)) for c in coords)
+    r = run_json(capsys, *argv, "--model-coordinates", spec)
+    assert r["overall_error"] < 1e-9 and r["coordinates"] == [int(c) for c in coords]
+    # The same by label: a labelled stiffness file names the coordinates.
+    fe_labels = [f"fe{k}" for k in range(n)]
+    for k, c in enumerate(coords):
+        fe_labels[c] = labels[k]
+    write_matrix(tmp_path / "K.npz", beam.K.toarray(), labels=fe_labels)
+    argv[5] = tmp_path / "K.npz"
+    r = run_json(capsys, *argv)
+    assert r["overall_error"] < 1e-9 and r["coordinates"] == [int(c) for c in coords]
+
+
+def test_identify_from_repeated_measurements_uses_instrumental_variables(files, capsys):
+    """Two noisy repeats: "auto" is "iv", whose estimate is close to the true C."""
+    from specbasis import add_noise
+
+    vis, d = files["viscous"], files["dir"]
+    H = _accelerance(vis, OMEGA)
+    paths = [write_frf(d / f"rep{k}.uff", FRFData(add_noise(H, 0.01, 10 + k), OMEGA,
+                                                  "accelerance", LABELS, LABELS))
+             for k in range(2)]
+    r = run_json(capsys, "identify", "damping", *paths, "--mass", files["M"], "--stiffness",
+                 files["K"], "--out", d / "C_iv.npy")
+    assert r["repeats"] == 2 and r["estimator"] == "iv"
+    C = np.asarray(r["matrix"])
+    assert np.linalg.norm(C - vis.C) / np.linalg.norm(vis.C) < 0.1
+    # One file cannot be its own instrument; a file of other lines is not a repeat.
+    rc, _, err = run(capsys, "identify", "damping", paths[0], "--mass", files["M"],
+                     "--stiffness", files["K"], "--out", d / "x.npy", "--weighting", "iv")
+    assert rc == 2 and "iv" in err
+    other = write_frf(d / "other.uff", FRFData(H[:-1], OMEGA[:-1], "accelerance", LABELS,
+                                               LABELS))
+    rc, _, err = run(capsys, "identify", "damping", paths[0], other, "--mass", files["M"],
+                     "--stiffness", files["K"], "--out", d / "x.npy")
+    assert rc == 2 and "is not a repeat" in err

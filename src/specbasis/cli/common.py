@@ -154,8 +154,8 @@ def band_rad_s(args) -> tuple[float, float] | None:
     return lo * scale, hi * scale
 
 
-def load_frf(args, out: Output, *, need_inputs: bool = False):
-    """Read ``args.frf``; fold negative directions; keep ``--coordinates`` and ``--band``.
+def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
+    """Read ``path`` (default ``args.frf``); fold directions; keep ``--coordinates``, ``--band``.
 
     Returns the :class:`~specbasis.io.FRFData` the command works on. With
     ``need_inputs`` (identification: the forces must have rows in ``X``) the
@@ -163,9 +163,10 @@ def load_frf(args, out: Output, *, need_inputs: bool = False):
     """
     from ..io import read_frf
 
-    out.stage(f"reading {args.frf}")
+    path = args.frf if path is None else path
+    out.stage(f"reading {path}")
     with catching_warnings() as caught:
-        frf = read_frf(args.frf, reciprocity=getattr(args, "reciprocity", False))
+        frf = read_frf(path, reciprocity=getattr(args, "reciprocity", False))
     out.warn(caught)
     # Labels in one standard form, negative directions folded with their sign, so that
     # "3:-Z" in the file and "3:+Z" in a matrix file are the same coordinate.
@@ -180,7 +181,7 @@ def load_frf(args, out: Output, *, need_inputs: bool = False):
         kept = [j for j, r in enumerate(frf.references) if r in frf.responses]
         if not kept:
             raise SpecbasisError(
-                f"{args.frf}: none of the references {list(frf.references)} is among the "
+                f"{path}: none of the references {list(frf.references)} is among the "
                 f"responses {list(frf.responses)}, so no force has a row in X; identification "
                 "needs the driving-point responses (or --reciprocity)"
             )

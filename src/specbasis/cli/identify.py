@@ -46,12 +46,14 @@ QUANTITIES = ("damping", "stiffness", "mass")
 
 
 def add_parser(sub):
-    from ..identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
+    from ..identify import WEIGHTINGS
 
     p = sub.add_parser("identify", help=HELP, description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("quantity", choices=QUANTITIES, help="the matrix to identify")
-    p.add_argument("frf", type=Path, metavar="FRF_FILE", help="measured FRFs (.uff, .unv, .npz)")
+    p.add_argument("frf", type=Path, nargs="+", metavar="FRF_FILE",
+                   help="measured FRFs (.uff, .unv, .npz); several files are repeated "
+                   "measurements of the same test (same lines and coordinates)")
     p.add_argument("--mass", type=Path, default=None, help="mass matrix file M")
     p.add_argument("--stiffness", type=Path, default=None, help="stiffness matrix file K")
     p.add_argument("--damping", type=Path, default=None,
@@ -65,7 +67,8 @@ def add_parser(sub):
     p.add_argument("--out-damping", type=Path, default=None,
                    help="identify stiffness: the hysteretic damping D = Im(K + iD)")
     p.add_argument("--weighting", choices=WEIGHTINGS, default="auto",
-                   help="estimator (default: auto; 'none' is the paper's exactly)")
+                   help="estimator (default: auto = 'iv' with repeated measurements, "
+                   "'column-norm' with one; 'none' is the paper's exactly)")
     p.add_argument("--noise", type=float, default=None, metavar="EPS",
                    help="relative rms noise for the rank check (default: estimated)")
     add_frf_options(p)
@@ -125,44 +128,50 @@ def run(args) -> int:
     _check_options(args)
     inputs = {f"--{a}": getattr(args, a)
               for a in ("mass", "stiffness", "damping", "hysteretic")}
-    inputs["FRF_FILE"] = args.frf
+    inputs.update({f"FRF_FILE {p}": p for p in args.frf})
     refuse_overwriting_inputs(
         {"--out": args.out, "--out-damping": args.out_damping, "--report": args.report}, inputs
     )
     out = Output(args)
-    frf = load_frf(args, out, need_inputs=True)
+    frfs = [load_frf(args, out, path=p, need_inputs=True) for p in args.frf]
+    frf = _mean(frfs, args.frf)
     mats = load_matrices(args, frf, out, {"mass": "--mass", "stiffness": "--stiffness",
                                           "damping": "--damping",
                                           "hysteretic": "--hysteretic"})
-    data = frf.to_response_data()
+    data = frf.to_response_data()  # the mean of the repeats
+    given = data if len(frfs) == 1 else [f.to_response_data() for f in frfs]
+    noise = args.noise
     R = data.R
     labels = list(frf.responses)
     q = args.quantity
     out.stage(f"identify {q} at {R} coordinates from {data.N} columns")
     with catching_warnings() as caught:
-        basis = spectral_basis(data.X, noise=args.noise, load_case=data.load_case)
+        # The rank of the mean of p repeats, whose noise is 1/sqrt(p) of one's.
+        basis = spectral_basis(data.X, load_case=data.load_case,
+                               noise=None if noise is None else noise / np.sqrt(len(frfs)))
         M, K = mats.get("mass"), mats.get("stiffness")
         C, D = mats.get("damping"), mats.get("hysteretic")
         extra = {}
         if q == "damping":
-            A = identify_damping(data, M, K, model=args.model, weighting=args.weighting,
-                                 noise=args.noise)
+            A = identify_damping(given, M, K, model=args.model, weighting=args.weighting,
+                                 noise=noise)
             what = "C (viscous, Eq. 20)" if args.model == "viscous" else "D (hysteretic, Eq. 21)"
             C, D = (A, None) if args.model == "viscous" else (None, A)
         elif q == "stiffness":
-            Kc = identify_complex_stiffness(data, M, weighting=args.weighting, noise=args.noise)
+            Kc = identify_complex_stiffness(given, M, weighting=args.weighting, noise=noise)
             A, D = Kc.real.copy(), Kc.imag.copy()
             K = A
             extra["D"] = D
             what = "K = Re(K + iD) (Eq. 22)"
         else:
-            A = identify_mass(data, K, C=C, D=D, weighting=args.weighting, noise=args.noise)
+            A = identify_mass(given, K, C=C, D=D, weighting=args.weighting, noise=noise)
             M = A
             what = "M (Eqs. 23-24)"
         residual = fit_error(data, M, K, C, D)
     model = args.model if q == "damping" else ("hysteretic" if q == "stiffness" else
                                               "hysteretic" if D is not None else
                                               "viscous" if C is not None else "undamped")
+
     def write(path, matrix):
         # Labels go with the matrix wherever the format can hold them.
         return str(write_matrix(path, matrix, labels=labels if carries_labels(path) else None))
@@ -172,7 +181,9 @@ def run(args) -> int:
         written["out_damping"] = write(args.out_damping, D)
     eig = np.linalg.eigvalsh((A + A.T) / 2)
     result = {
-        "file": str(args.frf),
+        "file": ", ".join(str(p) for p in args.frf),
+        "name": Path(args.frf[0]).name
+        + (f" and {len(frfs) - 1} repeat(s)" if len(frfs) > 1 else ""),
         "quantity": q,
         "identified": what,
         "model": model,
@@ -192,7 +203,8 @@ def run(args) -> int:
         "eigenvalues": eig,
         "fit_error": residual,
         "weighting": args.weighting,
-        "estimator": resolve_weighting(args.weighting),
+        "estimator": resolve_weighting(args.weighting, len(frfs)),
+        "repeats": len(frfs),
         "out": written["out"],
     }
     if "D" in extra:
@@ -212,6 +224,27 @@ def run(args) -> int:
     return 0
 
 
+def _mean(frfs, paths):
+    """The mean of repeated measurements, which must share lines and coordinates."""
+    from ..io import FRFData
+
+    first = frfs[0]
+    for other, path in zip(frfs[1:], paths[1:], strict=True):
+        same = (other.responses == first.responses and other.references == first.references
+                and other.kind == first.kind and other.omega.shape == first.omega.shape
+                and np.allclose(other.omega, first.omega, rtol=1e-9, atol=0))
+        if not same:
+            raise SpecbasisError(
+                f"{path}: is not a repeat of {paths[0]}: repeated measurements need the same "
+                f"kind, frequency lines, responses and references ({other!r} against "
+                f"{first!r})"
+            )
+    if len(frfs) == 1:
+        return first
+    H = np.mean([f.H for f in frfs], axis=0)
+    return FRFData(H, first.omega, first.kind, first.responses, first.references)
+
+
 def _matrix_lines(A, labels, digits=4) -> list[str]:
     w = max(10, digits + 7)
     head = " " * 12 + "".join(f"{s[:w]:>{w}}" for s in labels)
@@ -225,6 +258,7 @@ def _print(out: Output, r: dict, A, D) -> None:
     lo, hi = r["band_rad_s"]
     out.say(
         f"{r['file']}: {r['R']} coordinates, {len(r['references'])} load cases, "
+        + (f"{r['repeats']} repeats, " if r["repeats"] > 1 else "") +
         f"{r['n_lines']} lines in {lo / (2 * np.pi):.6g}-{hi / (2 * np.pi):.6g} Hz",
         f"  dynamical rank {r['dynamic_rank']} of R = {r['R']}: "
         + ("unique to the structure" if r["unique"] else

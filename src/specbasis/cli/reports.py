@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from ..html_report import HtmlReport
@@ -122,6 +120,7 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
                 f"{r['n_lines']} lines",
         "coordinates": ", ".join(labels),
         "load cases": ", ".join(r["references"]),
+        "repeated measurements": r["repeats"],
         "estimator": r["estimator"] + (" (auto)" if r["weighting"] == "auto" else ""),
         "output": r["out"],
     })
@@ -145,7 +144,7 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
     page.heading("Measured and model FRFs")
     _model_overlay(page, frf, System(M, K, C=C, D=D),
                    "The identified model's FRFs over the measured ones (worst first).",
-                   Path(r["file"]).name)
+                   r["name"])
     return page
 
 

@@ -14,7 +14,6 @@ from .common import (
     add_output_options,
     catching_warnings,
     load_frf,
-    load_matrices,
     refuse_overwriting_inputs,
 )
 
@@ -26,13 +25,17 @@ quantity (receptance, mobility or accelerance), and compare them FRF by FRF: the
 relative error ||H_model - H_measured|| / ||H_measured|| over the band, the frequency
 response assurance criterion (FRAC: 1 for identical shapes, scale-blind) and the rms
 error of the magnitude in dB. The model is a model file (from condense, predict
---save-model or the Python API) or matrix files at the measured coordinates."""
+--save-model or the Python API) or matrix files: at the measured coordinates, or a
+full FE model (sparse files stay sparse) whose coordinates the FRF responses are
+matched to by label or by --model-coordinates."""
 
 EPILOG = """\
 examples:
   specbasis validate test.uff --mass M.mtx --stiffness K.mtx --damping C.mtx \\
       --plot overlay.png
   specbasis validate test.uff --model reduced.npz --band 10:300 --hz --json
+  specbasis validate test.uff --mass M_fe.mtx --stiffness K_fe.mtx \\
+      --model-coordinates 120,244,368,492 --plot overlay.png
   specbasis validate test.uff --mass M.mtx --stiffness K.mtx --hysteretic D.mtx \\
       --report validation.html"""
 
@@ -47,6 +50,10 @@ def add_parser(sub):
     p.add_argument("--stiffness", type=Path, default=None, help="stiffness matrix file K")
     p.add_argument("--damping", type=Path, default=None, help="viscous damping file C")
     p.add_argument("--hysteretic", type=Path, default=None, help="hysteretic damping file D")
+    p.add_argument("--model-coordinates", default=None, metavar="SPEC",
+                   help="model coordinate of each FRF response, in order (indices, ranges "
+                   "or the model's labels); default: by label when the matrix files carry "
+                   "labels, else the responses are the model's coordinates in order")
     p.add_argument("--plot", type=Path, default=None, metavar="OVERLAY.png",
                    help="measured-vs-model FRF overlays (.png, .pdf, .svg)")
     p.add_argument("--max-plots", type=int, default=12,
@@ -58,6 +65,8 @@ def add_parser(sub):
 
 
 def _model(args, frf, out):
+    """The model, and the labels of its coordinates when its files carry them."""
+    from ..io import read_matrix
     from ..system import System
 
     if args.model is not None:
@@ -74,11 +83,59 @@ def _model(args, frf, out):
         return read_model(args.model), None
     if args.mass is None or args.stiffness is None:
         raise SpecbasisError("validate: give --model, or --mass and --stiffness")
-    mats = load_matrices(args, frf, out, {"mass": "--mass", "stiffness": "--stiffness",
-                                          "damping": "--damping",
-                                          "hysteretic": "--hysteretic"})
-    return System(mats["mass"], mats["stiffness"], C=mats.get("damping"),
-                  D=mats.get("hysteretic")), list(frf.responses)
+    # The model may be a large sparse FE model with the measured coordinates among
+    # many: matrices are used as read (sparse stays sparse), coordinates mapped below.
+    mats, labels = {}, None
+    for attr in ("mass", "stiffness", "damping", "hysteretic"):
+        path = getattr(args, attr)
+        if path is not None:
+            out.stage(f"reading --{attr} {path}")
+            mats[attr], file_labels = read_matrix(path, with_labels=True)
+            if attr == "stiffness" or labels is None:
+                labels = file_labels or labels
+    model = System(mats["mass"], mats["stiffness"], C=mats.get("damping"),
+                   D=mats.get("hysteretic"))
+    return model, labels
+
+
+def _coordinates(args, model, frf, labels):
+    """Model coordinate of each FRF response: given, by label, or the responses in order."""
+    from ..coordinates import label_index
+    from .common import resolve
+
+    n_out = len(frf.responses)
+    if args.model_coordinates is not None:
+        coords = resolve(args.model_coordinates, labels, model.n if model.retained is None
+                         else max(model.retained) + 1, "--model-coordinates")
+        if len(coords) != n_out:
+            raise SpecbasisError(
+                f"--model-coordinates: gives {len(coords)} coordinates for the {n_out} FRF "
+                f"responses ({', '.join(frf.responses[:8])}{' ...' if n_out > 8 else ''}); "
+                "give one per response, in order"
+            )
+        return coords
+    if labels is not None:
+        index = label_index(labels)
+        coords, missing = [], []
+        for name in frf.responses:
+            hit = index.find(name)
+            if hit is None or hit[1] < 0:
+                missing.append(name)
+            else:
+                coords.append(hit[0])
+        if missing:
+            raise SpecbasisError(
+                f"--stiffness: the model's labels have no coordinate {missing[:8]} of the FRF "
+                "file (in the same direction); map them with --model-coordinates"
+            )
+        return coords
+    if model.n != n_out:
+        raise SpecbasisError(
+            f"validate: the model has {model.n} coordinates, the FRFs {n_out} responses, and "
+            "no labels say which is which; give --model-coordinates (one model coordinate "
+            "per response, e.g. 10,20,30-33)"
+        )
+    return None
 
 
 def run(args) -> int:
@@ -92,10 +149,11 @@ def run(args) -> int:
     refuse_overwriting_inputs({"--plot": args.plot, "--report": args.report}, inputs)
     out = Output(args)
     frf = load_frf(args, out)
-    model, _ = _model(args, frf, out)
+    model, labels = _model(args, frf, out)
+    coords = _coordinates(args, model, frf, labels)
     out.stage(f"model FRFs at {frf.omega.size} lines, {len(frf.responses)} coordinates")
-    with catching_warnings() as caught:
-        v = validate(model, frf)
+    with catching_warnings() as caught, out.silenced():
+        v = validate(model, frf, coordinates=coords)
     result = {"file": str(args.frf), **v.to_dict()}
     n_in = len(v.references)
     result["per_frf"] = [
