@@ -39,6 +39,8 @@ examples:
   specbasis identify damping test.uff --mass M.mtx --stiffness K.mtx --out C.mtx
   specbasis identify damping test.uff --mass M.mtx --stiffness K.mtx \\
       --model hysteretic --out D.npy --band 20:400 --hz --report damping.html
+  specbasis identify damping run1.uff run2.uff run3.uff --mass M.mtx --stiffness K.mtx \\
+      --out C.mtx                      # repeats: instrumental variables, less noise bias
   specbasis identify stiffness test.uff --mass M.mtx --out K.mtx --out-damping D.mtx
   specbasis identify mass test.uff --stiffness K.mtx --damping C.mtx --out M.mtx --json"""
 
@@ -54,17 +56,19 @@ def add_parser(sub):
     p.add_argument("frf", type=Path, nargs="+", metavar="FRF_FILE",
                    help="measured FRFs (.uff, .unv, .npz); several files are repeated "
                    "measurements of the same test (same lines and coordinates)")
-    p.add_argument("--mass", type=Path, default=None, help="mass matrix file M")
-    p.add_argument("--stiffness", type=Path, default=None, help="stiffness matrix file K")
-    p.add_argument("--damping", type=Path, default=None,
+    p.add_argument("--mass", type=Path, default=None, metavar="M_FILE",
+                   help="mass matrix file M")
+    p.add_argument("--stiffness", type=Path, default=None, metavar="K_FILE",
+                   help="stiffness matrix file K")
+    p.add_argument("--damping", type=Path, default=None, metavar="C_FILE",
                    help="viscous damping matrix file C (identify mass)")
-    p.add_argument("--hysteretic", type=Path, default=None,
+    p.add_argument("--hysteretic", type=Path, default=None, metavar="D_FILE",
                    help="hysteretic damping matrix file D (identify mass)")
     p.add_argument("--model", choices=("viscous", "hysteretic"), default="viscous",
                    help="damping model of identify damping (default: %(default)s)")
-    p.add_argument("--out", type=Path, required=True,
+    p.add_argument("--out", type=Path, required=True, metavar="OUT_FILE",
                    help="identified matrix file (.mtx .npy .npz .mat .csv)")
-    p.add_argument("--out-damping", type=Path, default=None,
+    p.add_argument("--out-damping", type=Path, default=None, metavar="D_OUT_FILE",
                    help="identify stiffness: the hysteretic damping D = Im(K + iD)")
     p.add_argument("--weighting", choices=WEIGHTINGS, default="auto",
                    help="estimator (default: auto = 'iv' with repeated measurements, "

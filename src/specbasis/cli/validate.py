@@ -44,12 +44,16 @@ def add_parser(sub):
     p = sub.add_parser("validate", help=HELP, description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("frf", type=Path, metavar="FRF_FILE", help="measured FRFs (.uff, .unv, .npz)")
-    p.add_argument("--model", type=Path, default=None,
+    p.add_argument("--model", type=Path, default=None, metavar="MODEL.npz",
                    help="model file (.npz, as written by condense or predict --save-model)")
-    p.add_argument("--mass", type=Path, default=None, help="mass matrix file M")
-    p.add_argument("--stiffness", type=Path, default=None, help="stiffness matrix file K")
-    p.add_argument("--damping", type=Path, default=None, help="viscous damping file C")
-    p.add_argument("--hysteretic", type=Path, default=None, help="hysteretic damping file D")
+    p.add_argument("--mass", type=Path, default=None, metavar="M_FILE",
+                   help="mass matrix file M")
+    p.add_argument("--stiffness", type=Path, default=None, metavar="K_FILE",
+                   help="stiffness matrix file K")
+    p.add_argument("--damping", type=Path, default=None, metavar="C_FILE",
+                   help="viscous damping file C")
+    p.add_argument("--hysteretic", type=Path, default=None, metavar="D_FILE",
+                   help="hysteretic damping file D")
     p.add_argument("--model-coordinates", default=None, metavar="SPEC",
                    help="model coordinate of each FRF response, in order (indices, ranges "
                    "or the model's labels); default: by label when the matrix files carry "
