@@ -351,9 +351,23 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
     shown = min(n_frf, int(max_panels))
     ncols = 1 if shown == 1 else 2 if shown <= 4 else 3
     nrows = -(-shown // ncols)
-    fig = _figure(figsize=(4.2 * ncols + 0.6, 3.1 * nrows + 0.9), layout="constrained")
-    grid = fig.subplots(2 * nrows, ncols, sharex=True, squeeze=False,
-                        height_ratios=[3, 1] * nrows)
+    width, height = 4.2 * ncols + 0.6, 3.1 * nrows + 0.9
+    fig = _figure(figsize=(width, height))
+    # Fixed margins, not constrained layout: that costs seconds on a grid of 24 axes
+    # (half the time of a report) for the same look on this regular grid.
+    outer = fig.add_gridspec(nrows, ncols, left=0.95 / width, right=1 - 0.15 / width,
+                             bottom=0.5 / height, top=1 - 0.75 / height, wspace=0.25,
+                             hspace=0.35)
+    grid = np.empty((2 * nrows, ncols), dtype=object)
+    first = None
+    for row in range(nrows):
+        for col in range(ncols):
+            inner = outer[row, col].subgridspec(2, 1, height_ratios=(3, 1), hspace=0.06)
+            grid[2 * row, col] = fig.add_subplot(inner[0], sharex=first)
+            first = first or grid[2 * row, col]
+            grid[2 * row + 1, col] = fig.add_subplot(inner[1], sharex=first)
+            grid[2 * row, col].xaxis.set_tick_params(labelbottom=False)
+            grid[2 * row + 1, col].xaxis.set_tick_params(labelbottom=False)
     measured_style = dict(color="0.25", lw=0.6, marker=".", ms=2.5, label="measured")
     handles = None
     for k in range(nrows * ncols):
@@ -378,7 +392,7 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
         ax_ph.set_yticks([-180, 0, 180])
         for ax in (ax_mag, ax_ph):
             ax.grid(True, which="both", alpha=0.3)
-            ax.tick_params(labelsize=7)
+            ax.tick_params(which="both", labelsize=7)
         if col == 0:
             ax_mag.set_ylabel(f"|{quantity}|", fontsize=8)
             ax_ph.set_ylabel("phase (°)", fontsize=8)
@@ -390,7 +404,8 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
         ax = grid[2 * last + 1, col]
         ax.xaxis.set_tick_params(labelbottom=True)
         ax.set_xlabel(_frequency_label(unit), fontsize=8)
-    fig.legend(*handles, loc="outside upper right", ncol=2, fontsize=8)
+    fig.legend(*handles, loc="upper right", ncol=2, fontsize=8,
+               bbox_to_anchor=(1 - 0.15 / width, 1 - 0.05 / height))
     heading = title or ("Measured and model FRFs" if model is not None else "Measured FRFs")
     if shown < n_frf:
         heading += f" (first {shown} of {n_frf} FRFs shown)"
