@@ -206,6 +206,8 @@ def test_identify_mass_given_K_and_D(files, capsys):
       "--out", "{d}/x.npy"], "carries no coordinate labels"),
     (["identify", "damping", "{vis}", "--mass", "{M}", "--stiffness", "{K}",
       "--out", "{M}"], "inputs are never overwritten"),
+    (["identify", "damping", "{vis}", "--mass", "{M}", "--stiffness", "{d}/K5.npz",
+      "--out", "{d}/x.npy"], "must be at the measured coordinates"),
     (["validate", "{vis}", "--model", "{d}/m.npz", "--mass", "{M}"], "exclude each other"),
     (["validate", "{vis}", "--mass", "{M}"], "--mass and --stiffness"),
     (["basis", "{vis}", "--coordinates", "9:+Z"], "9:+Z"),
@@ -213,6 +215,7 @@ def test_identify_mass_given_K_and_D(files, capsys):
 ])
 def test_bad_usage_exits_2_with_one_line(files, capsys, argv, message):
     write_matrix(files["dir"] / "M3.npy", np.eye(3))
+    write_matrix(files["dir"] / "K5.npz", np.eye(5), labels=[*LABELS, "5:+Z"])
     fill = {"vis": files["vis_noisy"], "M": files["M"], "K": files["K"], "C": files["C"],
             "D": files["D"], "d": files["dir"]}
     rc, out, err = run(capsys, *(a.format(**fill) for a in argv))
@@ -420,3 +423,27 @@ def test_identify_from_repeated_measurements_uses_instrumental_variables(files, 
     rc, _, err = run(capsys, "identify", "damping", paths[0], other, "--mass", files["M"],
                      "--stiffness", files["K"], "--out", d / "x.npy")
     assert rc == 2 and "is not a repeat" in err
+
+
+def test_validate_with_a_force_where_no_response_was_measured(tmp_path, capsys):
+    """A labelled FE model gives the reference its own coordinate."""
+    from specbasis import System
+    from specbasis.examples import beam_translations, clamped_beam
+
+    beam = clamped_beam(10)
+    D = 0.02 * beam.K
+    t = beam_translations(10)
+    responses, force = t[[4, 9]], t[[6]]
+    w = np.linspace(0.5, 60.0, 300)
+    model = System(beam.M, beam.K, D=D)
+    H = model.frf(w, coordinates=[*responses, *force])[:, :2, 2:]  # (n_freq, 2, 1)
+    fe_labels = [f"{k // 2 + 1}:{'+Z' if k % 2 == 0 else '+RY'}" for k in range(beam.n)]
+    path = write_frf(tmp_path / "t.uff", FRFData(
+        H, w, "receptance", [fe_labels[i] for i in responses], [fe_labels[force[0]]]),
+        binary=True)
+    for name, A in (("M", beam.M), ("K", beam.K), ("D", D)):
+        write_matrix(tmp_path / f"{name}.npz", A, labels=fe_labels)
+    r = run_json(capsys, "validate", path, "--mass", tmp_path / "M.npz", "--stiffness",
+                 tmp_path / "K.npz", "--hysteretic", tmp_path / "D.npz")
+    assert r["overall_error"] < 1e-9
+    assert r["reference_coordinates"] == [int(force[0])]

@@ -213,6 +213,14 @@ def _aligned(path: Path, A, labels, frf_labels, option: str):
         from ..coordinates import fold_directions
 
         canon, signs = fold_directions(labels)
+        if len(canon) != R:
+            # A submatrix of a larger model's M or K is not the model at the measured
+            # coordinates (that is its condensation): refuse rather than pick rows.
+            raise SpecbasisError(
+                f"{option}: {path} has {len(canon)} coordinates but the FRFs have {R}; the "
+                "matrices must be at the measured coordinates (labels only reorder them). "
+                "Reduce a larger model to them first with 'specbasis condense'"
+            )
         index = {label: k for k, label in enumerate(canon)}
         missing = [s for s in frf_labels if s not in index]
         if missing:
@@ -222,7 +230,7 @@ def _aligned(path: Path, A, labels, frf_labels, option: str):
             )
         take = np.array([index[s] for s in frf_labels])
         s = signs[take]
-        A = np.asarray(A.todense() if hasattr(A, "todense") else A)[np.ix_(take, take)]
+        A = (A.toarray() if hasattr(A, "toarray") else np.asarray(A))[np.ix_(take, take)]
         return A * s[:, None] * s[None, :]
     if A.shape != (R, R):
         raise SpecbasisError(
@@ -231,7 +239,7 @@ def _aligned(path: Path, A, labels, frf_labels, option: str):
             "carries no coordinate labels to pick them by; give the matrix at the measured "
             "coordinates, or a file with labels (.npz, .mat, .csv)"
         )
-    return np.asarray(A.todense() if hasattr(A, "todense") else A)
+    return A.toarray() if hasattr(A, "toarray") else np.asarray(A)
 
 
 def load_matrices(args, frf, out: Output, options: dict[str, str]) -> dict:

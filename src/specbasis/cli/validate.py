@@ -103,7 +103,11 @@ def _model(args, frf, out):
 
 
 def _coordinates(args, model, frf, labels):
-    """Model coordinate of each FRF response: given, by label, or the responses in order."""
+    """Model coordinates of the FRF responses (given, by label, or in order) and references.
+
+    The references' are None (each is the response of the same label) unless the
+    model's labels name them.
+    """
     from ..coordinates import label_index
     from .common import resolve
 
@@ -117,29 +121,35 @@ def _coordinates(args, model, frf, labels):
                 f"responses ({', '.join(frf.responses[:8])}{' ...' if n_out > 8 else ''}); "
                 "give one per response, in order"
             )
-        return coords
+        return coords, None
     if labels is not None:
         index = label_index(labels)
-        coords, missing = [], []
-        for name in frf.responses:
-            hit = index.find(name)
-            if hit is None or hit[1] < 0:
-                missing.append(name)
-            else:
-                coords.append(hit[0])
-        if missing:
-            raise SpecbasisError(
-                f"--stiffness: the model's labels have no coordinate {missing[:8]} of the FRF "
-                "file (in the same direction); map them with --model-coordinates"
-            )
-        return coords
+
+        def lookup(names):
+            found, missing = [], []
+            for name in names:
+                hit = index.find(name)
+                if hit is None or hit[1] < 0:
+                    missing.append(name)
+                else:
+                    found.append(hit[0])
+            if missing:
+                raise SpecbasisError(
+                    f"--stiffness: the model's labels have no coordinate {missing[:8]} of the "
+                    "FRF file (in the same direction); map them with --model-coordinates"
+                )
+            return found
+
+        # References by label too: a force where no response was measured still has its
+        # coordinate in a labelled FE model.
+        return lookup(frf.responses), lookup(frf.references)
     if model.n != n_out:
         raise SpecbasisError(
             f"validate: the model has {model.n} coordinates, the FRFs {n_out} responses, and "
             "no labels say which is which; give --model-coordinates (one model coordinate "
             "per response, e.g. 10,20,30-33)"
         )
-    return None
+    return None, None
 
 
 def run(args) -> int:
@@ -154,10 +164,10 @@ def run(args) -> int:
     out = Output(args)
     frf = load_frf(args, out)
     model, labels = _model(args, frf, out)
-    coords = _coordinates(args, model, frf, labels)
+    coords, ref_coords = _coordinates(args, model, frf, labels)
     out.stage(f"model FRFs at {frf.omega.size} lines, {len(frf.responses)} coordinates")
     with catching_warnings() as caught, out.silenced():
-        v = validate(model, frf, coordinates=coords)
+        v = validate(model, frf, coordinates=coords, reference_coordinates=ref_coords)
     result = {"file": str(args.frf), **v.to_dict()}
     n_in = len(v.references)
     result["per_frf"] = [
