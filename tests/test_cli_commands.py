@@ -103,8 +103,13 @@ def test_basis_names_a_sensor_that_is_a_combination_of_others(files, capsys):
     assert r["dynamic_rank"] == 4
     assert r["redundant"] == ["5:+Z"]
     assert r["residuals"][4] < 1e-9
+    # The suggested set of 4 is independent: its own basis has full rank.
+    keep = r["suggested_indices"]
+    assert len(keep) == 4 and r["suggested"] == [([*LABELS, "5:+Z"])[i] for i in keep]
+    X5 = np.moveaxis(H5, 0, -1).reshape(5, -1)
+    assert spectral_basis(X5[keep], noise=1e-6).rank == 4
     rc, out, _ = run(capsys, "basis", path, "--noise", "1e-6")
-    assert rc == 0 and "redundant sensors: 5:+Z" in out
+    assert rc == 0 and "redundant sensors: 5:+Z" in out and "keep 4:" in out
 
 
 def test_basis_band_and_coordinates_by_label_and_index(files, capsys):

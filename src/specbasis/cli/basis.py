@@ -80,6 +80,7 @@ def _hz(w) -> float:
 
 def run(args) -> int:
     from ..basis import spectral_basis
+    from ..selection import select_coordinates
 
     if args.noise is not None and not args.noise >= 0:
         from ..errors import SpecbasisError
@@ -102,6 +103,10 @@ def run(args) -> int:
         mp = basis.moore_penrose_errors() if not basis.singular else None
     labels = list(frf.responses)
     cond = float(np.linalg.cond(basis.A)) if not basis.singular else float("inf")
+    # Which sensors to keep is not the file order's question: the most independent set of
+    # rank-many, chosen by pivoted QR of the dominant subspace, in file order.
+    chosen = (np.sort(select_coordinates(X, R=basis.rank)) if basis.rank >= 1
+              else np.array([], dtype=int))
     result = {
         "file": str(args.frf),
         "kind": kind,
@@ -119,6 +124,9 @@ def run(args) -> int:
         "noise_estimated": bool(basis.noise_estimated),
         "threshold": float(basis.threshold),
         "redundant": [labels[i] for i in basis.redundant],
+        "redundant_indices": list(basis.redundant),
+        "suggested": [labels[i] for i in chosen],
+        "suggested_indices": chosen,
         "singular": [labels[i] for i in basis.singular],
         "cond_A": cond,
         "moore_penrose_max_error": None if mp is None else float(np.max(mp)),
@@ -153,6 +161,9 @@ def _print(out: Output, r: dict) -> None:
         out.say(f"  {i + 1:>5}  {label:<12}  {res:10.3g}  {verdict}")
     red = ", ".join(r["redundant"]) or "none"
     out.say(f"  redundant sensors: {red}")
+    if r["dynamic_rank"] < len(r["responses"]) and r["suggested"]:
+        out.say(f"  for a model unique over this band keep {r['dynamic_rank']}: "
+                + ", ".join(r["suggested"]) + " (the most independent set)")
     if r["singular"]:
         out.say(f"  A is singular: {', '.join(r['singular'])} are combinations of earlier "
                 "sensors to working precision, so X has no unique pseudoinverse")

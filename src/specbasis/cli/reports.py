@@ -22,6 +22,8 @@ def _diagnostics(page: HtmlReport, r: dict, labels) -> None:
         + (" (estimated from the data)" if r.get("noise_estimated", True) else " (given)"),
         "threshold (3 × noise)": f"{r['threshold']:.3g}",
         "redundant sensors": ", ".join(r["redundant"]) or "none",
+        **({"most independent set of that size": ", ".join(r["suggested"])}
+           if r.get("suggested") and r["dynamic_rank"] < R else {}),
         "condition of A": f"{r['cond_A']:.3g}" if np.isfinite(r["cond_A"]) else
                           "singular: " + ", ".join(r.get("singular", ())) + " are combinations "
                           "of earlier sensors",
