@@ -452,3 +452,88 @@ def test_validate_with_a_force_where_no_response_was_measured(tmp_path, capsys):
                  tmp_path / "K.npz", "--hysteretic", tmp_path / "D.npz")
     assert r["overall_error"] < 1e-9
     assert r["reference_coordinates"] == [int(force[0])]
+
+
+def test_validate_reference_coordinates_for_an_unlabelled_fe_model(tmp_path, capsys):
+    from specbasis import System
+    from specbasis.examples import beam_translations, clamped_beam
+
+    beam = clamped_beam(8)
+    D = 0.02 * beam.K
+    t = beam_translations(8)
+    w = np.linspace(0.5, 60.0, 200)
+    H = System(beam.M, beam.K, D=D).frf(w, coordinates=[t[3], t[7], t[5]])[:, :2, 2:]
+    path = write_frf(tmp_path / "t.uff", FRFData(H, w, "receptance", ["4:+Z", "8:+Z"],
+                                                  ["6:+Z"]), binary=True)
+    for name, A in (("M", beam.M), ("K", beam.K), ("D", D)):
+        write_matrix(tmp_path / f"{name}.npy", A)
+    argv = ["validate", path, "--mass", tmp_path / "M.npy", "--stiffness",
+            tmp_path / "K.npy", "--hysteretic", tmp_path / "D.npy",
+            "--model-coordinates", f"{t[3]},{t[7]}"]
+    rc, _, err = run(capsys, *argv)
+    assert rc == 2 and "6:+Z" in err  # the force has no response of its label
+    r = run_json(capsys, *argv, "--reference-coordinates", str(t[5]))
+    assert r["overall_error"] < 1e-9
+
+
+def test_a_files_own_negative_label_selects_and_the_folding_is_reported(files, capsys):
+    frf = read_frf(files["vis_exact"])
+    H = frf.H.copy()
+    H[:, 1, :] *= -1
+    H[:, :, 1] *= -1
+    labels = ["1:+Z", "2:-Z", "3:+Z", "4:+Z"]
+    path = write_frf(files["dir"] / "minus2.uff",
+                     FRFData(H, frf.omega, frf.kind, labels, labels), binary=True)
+    r = run_json(capsys, "basis", path, "--coordinates", "2:-Z,3:+Z")
+    assert r["responses"] == ["2:+Z", "3:+Z"]
+    assert any(w.startswith("FoldedDirections") and "2:-Z" in w for w in r["warnings"])
+    # The folded data are the original's: same residuals as selecting the +Z file.
+    ref = run_json(capsys, "basis", files["vis_exact"], "--coordinates", "1,2")
+    np.testing.assert_allclose(r["residuals"], ref["residuals"], rtol=1e-10)
+
+
+def test_repeats_must_differ_and_inputs_must_be_physical(files, capsys):
+    d = files["dir"]
+    rc, _, err = run(capsys, "identify", "damping", files["vis_noisy"], files["vis_noisy"],
+                     "--mass", files["M"], "--stiffness", files["K"], "--out", d / "x.npy")
+    assert rc == 2 and "same values" in err
+    write_matrix(d / "K_bad.npy", files["viscous"].K - 3e4 * np.eye(4))
+    r = run_json(capsys, "identify", "damping", files["vis_exact"], "--mass", files["M"],
+                 "--stiffness", d / "K_bad.npy", "--out", d / "x.npy")
+    assert any(w.startswith("NotPositiveDefiniteWarning: --stiffness") for w in r["warnings"])
+
+
+def test_a_band_beyond_the_data_is_clipped_with_a_note(files, capsys):
+    r = run_json(capsys, "basis", files["vis_noisy"], "--band", "20:1000", "--hz")
+    assert any(w.startswith("BandClipped") for w in r["warnings"])
+    assert r["band_hz"][1] == pytest.approx(OMEGA[-1] / (2 * np.pi), rel=1e-5)  # ASCII 58
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["basis", "{vis}", "--plot", "{d}/a.png", "--residual-plot", "{d}/a.png"],
+     "--residual-plot: '{d}/a.png' is also the --plot output"),
+    (["basis", "{vis}", "--plot", "{d}/a.xyz"], "'.xyz' is not a suffix of a figure"),
+    (["basis", "{vis}", "--report", "{d}"], "is a folder"),
+    (["basis", "{vis}", "--report", "{M}/r.html"], "is a file, so"),
+    (["basis", "{vis}", "--report", "{d}/r.txt"], "an HTML page"),
+    (["identify", "damping", "{vis}", "--mass", "{M}", "--stiffness", "{K}",
+      "--out", "{d}/C.txt2"], "a matrix file"),
+    (["condense", "--mass", "{M}", "--stiffness", "{K}", "--retain", "0,1", "--band", "1:9",
+      "--out", "{d}/r.mat"], "a model file; use .npz"),
+    (["condense", "--mass", "{M}", "--stiffness", "{K}", "--retain", "0,1", "--band", "1:9",
+      "--n-modes", "2", "--out", "{d}/r.npz"], "--n-modes: only used by --method serep"),
+    (["condense", "--mass", "{M}", "--stiffness", "{K}", "--retain", "0,1", "--band", "1:9",
+      "--method", "serep", "--n-modes", "1", "--out", "{d}/r.npz"], "R = 2 (fewer give"),
+])
+def test_outputs_and_options_are_checked_before_any_work(files, capsys, argv, message):
+    fill = {"vis": files["vis_noisy"], "M": files["M"], "K": files["K"], "d": files["dir"]}
+    rc, out, err = run(capsys, *(a.format(**fill) for a in argv))
+    assert rc == 2 and out == ""
+    assert message.format(**fill) in err and err.count("\n") == 1, err
+
+
+def test_debug_after_the_subcommand_shows_the_traceback(files):
+    from specbasis.errors import SpecbasisError
+
+    with pytest.raises(SpecbasisError, match="--coordinates"):
+        main(["basis", str(files["vis_noisy"]), "--coordinates", "9", "--debug"])

@@ -174,3 +174,13 @@ def test_interrupted_condense_command_leaves_the_old_or_the_new_model(tmp_path):
             outcomes.add("new")
             assert model.retained == (26, 52, 78) and model.M.shape == (3, 3)
     assert outcomes  # which ones depends on the timing; both are fine
+
+
+def test_a_failed_write_names_the_target_not_the_temporary_file(tmp_path):
+    from specbasis._atomic import write_text
+
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(OSError) as info:
+        write_text(blocker / "inside.txt", "text")  # a file where a folder is needed
+    assert info.value.filename == str(blocker / "inside.txt")

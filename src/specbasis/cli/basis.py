@@ -10,9 +10,9 @@ from .common import (
     Output,
     add_output_options,
     catching_warnings,
+    check_outputs,
     frf_matrix,
     load_frf,
-    refuse_overwriting_inputs,
 )
 
 HELP = "spectral basis of measured FRFs: dynamical rank, residuals, redundant sensors"
@@ -86,8 +86,9 @@ def run(args) -> int:
         from ..errors import SpecbasisError
 
         raise SpecbasisError(f"--noise: expected a fraction >= 0, got {args.noise}")
-    refuse_overwriting_inputs(
-        {"--plot": args.plot, "--residual-plot": args.residual_plot, "--report": args.report},
+    check_outputs(
+        {"--plot": (args.plot, "figure"), "--residual-plot": (args.residual_plot, "figure"),
+         "--report": (args.report, "html")},
         {"FRF_FILE": args.frf},
     )
     out = Output(args)
@@ -133,6 +134,12 @@ def run(args) -> int:
     }
     _print(out, result)
     out.warn(caught)
+    if basis.rank == 0:
+        out.note(
+            f"NoDynamicsWarning: no basis function is above the threshold "
+            f"{basis.threshold:.3g}; is the noise level {basis.noise:.3g} right (--noise is a "
+            "fraction: 0.02 for 2 %)?"
+        )
     result["warnings"] = out.warnings
     files = _write_outputs(args, out, frf, basis, result)
     result["files"] = files

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import json
 import sys
@@ -11,10 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SpecbasisError
+from ..errors import EmptyDataError, SpecbasisError
 
 __all__ = [
-    "Output", "add_output_options", "frf_matrix", "load_frf", "load_matrices", "parse_band",
+    "Output", "add_output_options", "check_outputs", "frf_matrix", "load_frf", "load_matrices",
+    "parse_band",
     "parse_indices", "refuse_overwriting_inputs", "resolve",
 ]
 
@@ -60,6 +62,12 @@ class Output:
                 print(f"  warning ({line})", file=sys.stderr)
         return out
 
+    def note(self, line: str) -> None:
+        """A warning of the command itself (``"Category: message"``), kept and printed."""
+        self.warnings.append(line)
+        if not self.quiet:
+            print(f"  warning ({line})", file=sys.stderr)
+
     def result(self, obj: dict) -> None:
         """In ``--json`` mode print ``obj`` as one JSON document on stdout."""
         if self.json:
@@ -78,7 +86,10 @@ class Output:
 
 
 def add_output_options(parser, report: bool = True) -> None:
-    """``--json``, ``--quiet`` and (optionally) ``--report`` on a subcommand."""
+    """``--json``, ``--quiet``, ``--debug`` and (optionally) ``--report`` on a subcommand."""
+    # SUPPRESS: given here it sets args.debug; not given, the top-level value stays.
+    parser.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show the full traceback of an error instead of one line")
     parser.add_argument("--json", action="store_true",
                         help="print the results as one JSON object on stdout (no text)")
     parser.add_argument("--quiet", "-q", action="store_true",
@@ -95,6 +106,86 @@ def catching_warnings():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         yield caught
+
+
+#: What each kind of output file may be called.
+_OUTPUT_KINDS = {
+    "figure": "a figure",
+    "html": "an HTML page",
+    "matrix": "a matrix file",
+    "model": "a model file",
+    "frf": "an FRF result file",
+}
+
+
+def _figure_suffixes() -> tuple[str, ...]:
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return tuple(sorted(f".{s}" for s in FigureCanvasBase.get_supported_filetypes()))
+
+
+def _check_suffix(option: str, path: Path, kind: str) -> None:
+    suffix = path.suffix.lower()
+    if kind == "figure":
+        allowed = _figure_suffixes()
+    elif kind == "html":
+        allowed = (".html", ".htm")
+    elif kind == "matrix":
+        from ..io import MATRIX_FORMATS
+
+        allowed = tuple(MATRIX_FORMATS)
+    else:  # "model" and "frf" are NumPy archives
+        allowed = (".npz",)
+    if suffix not in allowed:
+        shown = ", ".join(a for a in allowed if a in (".png", ".pdf", ".svg")) \
+            if kind == "figure" else ", ".join(allowed)
+        what = f"{suffix!r} is not a suffix of" if suffix else "no suffix names"
+        raise SpecbasisError(
+            f"{option}: {str(path)!r}: {what} {_OUTPUT_KINDS[kind]}; use {shown}"
+            + (" (or another format matplotlib writes)" if kind == "figure" else "")
+        )
+
+
+def check_outputs(outputs: dict, inputs: dict) -> None:
+    """Refuse, before any work, output paths that cannot be what they are asked to be.
+
+    Parameters
+    ----------
+    outputs : dict
+        ``option -> (path or None, kind)`` with ``kind`` one of ``"figure"``,
+        ``"html"``, ``"matrix"``, ``"model"``, ``"frf"``: the suffix must suit
+        it.
+    inputs : dict
+        ``option -> path or None``: no output may be one of these files.
+
+    Raises
+    ------
+    SpecbasisError
+        An output that is an input, two outputs on one path, an output that
+        is a folder or inside a file, or a suffix that does not fit.
+    """
+    seen: dict = {}
+    for option, (path, kind) in outputs.items():
+        if path is None:
+            continue
+        path = Path(path)
+        if path.is_dir():
+            raise SpecbasisError(f"{option}: {str(path)!r} is a folder; give a file name")
+        parent = next((p for p in path.parents if p.exists()), None)
+        if parent is not None and not parent.is_dir():
+            raise SpecbasisError(
+                f"{option}: {str(parent)!r} is a file, so {str(path)!r} cannot be made "
+                "inside it"
+            )
+        _check_suffix(option, path, kind)
+        key = path.resolve()
+        if key in seen:
+            raise SpecbasisError(
+                f"{option}: {str(path)!r} is also the {seen[key]} output; give each output "
+                "its own file"
+            )
+        seen[key] = option
+    refuse_overwriting_inputs({o: p for o, (p, _) in outputs.items()}, inputs)
 
 
 def refuse_overwriting_inputs(outputs: dict, inputs: dict) -> None:
@@ -168,15 +259,39 @@ def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
     with catching_warnings() as caught:
         frf = read_frf(path, reciprocity=getattr(args, "reciprocity", False))
     out.warn(caught)
-    # Labels in one standard form, negative directions folded with their sign, so that
-    # "3:-Z" in the file and "3:+Z" in a matrix file are the same coordinate.
-    frf = frf.fold_directions()
     band = band_rad_s(args)
+    clipped = band is not None and (band[0] < frf.omega[0] or band[1] > frf.omega[-1])
+    span = (f"{frf.omega[0] / (2 * np.pi):.6g}-{frf.omega[-1] / (2 * np.pi):.6g} Hz, "
+            f"{frf.omega.size} lines")
     responses = None
     if getattr(args, "coordinates", None):
-        responses = resolve(args.coordinates, frf.responses, len(frf.responses),
-                            "--coordinates")
-    frf = frf.select(responses=responses, band=band)
+        from ..coordinates import resolve_coordinates
+
+        # The file's own labels first ("2:-Z" as written), or either direction of them.
+        responses, _ = resolve_coordinates(args.coordinates, frf.responses, "--coordinates",
+                                           n=len(frf.responses), signs=True)
+    try:
+        frf = frf.select(responses=responses, band=band)
+    except EmptyDataError:
+        raise SpecbasisError(
+            f"--band {args.band}{' Hz' if args.hz else ' rad/s'}: holds no line of {path} "
+            f"({span})"
+        ) from None
+    if clipped:
+        out.note(
+            f"BandClipped: --band {args.band}{' Hz' if args.hz else ' rad/s'} reaches beyond "
+            f"the file's lines ({span}); the {frf.omega.size} lines inside it are used"
+        )
+    # Labels in one standard form, negative directions folded with their sign, so that
+    # "3:-Z" in the file and "3:+Z" in a matrix file are the same coordinate.
+    negative = sorted({s for s in (*frf.responses, *frf.references) if ":-" in s})
+    frf = frf.fold_directions()
+    if negative:
+        out.note(
+            f"FoldedDirections: {', '.join(negative)} measured in the negative direction: "
+            "their FRF rows (responses) and columns (references) are negated and labelled "
+            "in the positive direction"
+        )
     if need_inputs:
         kept = [j for j, r in enumerate(frf.references) if r in frf.responses]
         if not kept:

@@ -11,10 +11,20 @@ from .common import (
     Output,
     add_output_options,
     catching_warnings,
+    check_outputs,
     parse_band,
-    refuse_overwriting_inputs,
     resolve,
 )
+
+
+def _check_method_options(args) -> None:
+    """Options of one method are refused with another (a silent no-op misleads)."""
+    for option, value, method in (("--n-modes", args.n_modes, "serep"),
+                                  ("--frequency", args.frequency, "kidder")):
+        if value is not None and args.method != method:
+            raise SpecbasisError(
+                f"{option}: only used by --method {method}, not {args.method!r}"
+            )
 
 
 def run(args) -> int:
@@ -24,8 +34,9 @@ def run(args) -> int:
     from ..io import read_matrix
     from ..io.model import write_model
 
-    refuse_overwriting_inputs({"--out": args.out, "--report": args.report},
-                              {"--mass": args.mass, "--stiffness": args.stiffness})
+    check_outputs({"--out": (args.out, "model"), "--report": (args.report, "html")},
+                  {"--mass": args.mass, "--stiffness": args.stiffness})
+    _check_method_options(args)
     lo, hi = parse_band(args.band)
     if args.lines < 2:
         raise SpecbasisError(f"--lines: expected at least 2 frequency lines, got {args.lines}")
@@ -37,6 +48,13 @@ def run(args) -> int:
     M = read_matrix(args.mass)
     K, labels = read_matrix(args.stiffness, with_labels=True)
     retained = resolve(args.retain, labels, K.shape[0], "--retain")
+    if args.n_modes is not None and args.n_modes != len(retained):
+        # Fewer modes than coordinates make T of rank n_modes: M_R and K_R singular, no
+        # model to predict FRFs with; more cannot be fitted by R coordinates.
+        raise SpecbasisError(
+            f"--n-modes: SEREP here keeps as many modes as retained coordinates, R = "
+            f"{len(retained)} (fewer give singular reduced matrices), got {args.n_modes}"
+        )
     kind = "sparse" if hasattr(K, "tocsr") else "dense"
     out.say(f"full model: L = {K.shape[0]} coordinates ({kind}), "
             f"read in {time.perf_counter() - t0:.1f} s")
@@ -44,7 +62,8 @@ def run(args) -> int:
     with catching_warnings() as caught, out.silenced():
         reduced, info = condense(
             M, K, retained, omega, method=args.method, load_cases=args.load_cases,
-            weighting=args.weighting, n_modes=args.n_modes, frequency=args.frequency,
+            weighting=args.weighting, n_modes=args.n_modes,
+            frequency=None if args.frequency is None else args.frequency * scale,
             shift=args.shift, return_info=True,
         )
     unit = "Hz" if args.hz else "rad/s"
@@ -123,13 +142,16 @@ def add_parser(sub):
     cond.add_argument("--method", choices=METHODS, default="spectral")
     cond.add_argument("--load-cases", choices=LOAD_CASES, default="per-coordinate")
     cond.add_argument("--weighting", choices=WEIGHTINGS, default="none")
-    cond.add_argument("--n-modes", type=int, default=None, help="SEREP: number of modes")
+    cond.add_argument("--n-modes", type=int, default=None,
+                      help="SEREP: number of modes kept; must be R, the default (fewer "
+                      "give singular reduced matrices)")
     cond.add_argument("--frequency", type=float, default=None,
-                      help="Kidder: frequency of exactness, rad/s")
+                      help="Kidder: frequency of exactness (rad/s, or Hz with --hz; "
+                      "default: the median of the band)")
     cond.add_argument("--shift", type=float, default=0.0,
                       help="static reductions use K + shift*M (free-free models)")
     cond.add_argument("--out", type=Path, default=Path("reduced.npz"),
-                      help="reduced model file (.npz or .mat; default %(default)s)")
+                      help="reduced model file (.npz; default %(default)s)")
     add_output_options(cond)
     cond.set_defaults(func=run)
     return cond

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from ..errors import SpecbasisError
-from .common import Output, add_output_options
+from .common import Output, add_output_options, check_outputs
 
 
 def run(args) -> int:
@@ -16,6 +16,9 @@ def run(args) -> int:
 
     if not args.noise >= 0:
         raise SpecbasisError(f"--noise: must be a fraction >= 0 (0.05 for 5 %), got {args.noise}")
+    if args.out.exists() and not args.out.is_dir():
+        raise SpecbasisError(f"--out: {str(args.out)!r} is a file; --out names a folder")
+    check_outputs({"--report": (args.report, "html")}, {})
     out = Output(args)
     t0 = time.perf_counter()
     out.stage("running the paper's example")
@@ -61,7 +64,7 @@ def add_parser(sub):
         "demo",
         help="reproduce the paper's numerical example (Figs. 2 and 3)",
         description="Reproduce the paper's numerical example: the six mobilities of the "
-        "3-mass system with 5 %% noise, their spectral basis and dynamical rank. Writes "
+        "3-mass system with 5 % noise, their spectral basis and dynamical rank. Writes "
         "fig2_mobilities.png, fig3_basis.png, results.json and report.md.",
         epilog="example:\n  specbasis demo --out results --seed 7",
         formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -13,9 +13,9 @@ from .common import (
     Output,
     add_output_options,
     catching_warnings,
+    check_outputs,
     load_frf,
     load_matrices,
-    refuse_overwriting_inputs,
 )
 
 HELP = "identify the damping, complex stiffness or mass matrix from FRFs (Eqs. 20-24)"
@@ -133,8 +133,9 @@ def run(args) -> int:
     inputs = {f"--{a}": getattr(args, a)
               for a in ("mass", "stiffness", "damping", "hysteretic")}
     inputs.update({f"FRF_FILE {p}": p for p in args.frf})
-    refuse_overwriting_inputs(
-        {"--out": args.out, "--out-damping": args.out_damping, "--report": args.report}, inputs
+    check_outputs(
+        {"--out": (args.out, "matrix"), "--out-damping": (args.out_damping, "matrix"),
+         "--report": (args.report, "html")}, inputs
     )
     out = Output(args)
     frfs = [load_frf(args, out, path=p, need_inputs=True) for p in args.frf]
@@ -142,6 +143,7 @@ def run(args) -> int:
     mats = load_matrices(args, frf, out, {"mass": "--mass", "stiffness": "--stiffness",
                                           "damping": "--damping",
                                           "hysteretic": "--hysteretic"})
+    _check_definite(out, mats)
     data = frf.to_response_data()  # the mean of the repeats
     given = data if len(frfs) == 1 else [f.to_response_data() for f in frfs]
     noise = args.noise
@@ -228,6 +230,23 @@ def run(args) -> int:
     return 0
 
 
+def _check_definite(out: Output, mats: dict) -> None:
+    """Warn about given matrices no structure has: M not positive definite, K indefinite."""
+    for attr, option, strict in (("mass", "--mass", True), ("stiffness", "--stiffness", False)):
+        A = mats.get(attr)
+        if A is None:
+            continue
+        ev = np.linalg.eigvalsh((A + A.T) / 2)
+        # K may be singular (free-free), not negative; M must be positive.
+        bad = ev[0] <= 0 if strict else ev[0] < -1e-10 * np.abs(ev).max()
+        if bad:
+            out.note(
+                f"NotPositiveDefiniteWarning: {option} has eigenvalues {ev[0]:.4g} .. "
+                f"{ev[-1]:.4g}: not a physical {attr} matrix, so what is identified from it "
+                "is not either"
+            )
+
+
 def _mean(frfs, paths):
     """The mean of repeated measurements, which must share lines and coordinates."""
     from ..io import FRFData
@@ -243,6 +262,14 @@ def _mean(frfs, paths):
                 f"kind, frequency lines, responses and references ({other!r} against "
                 f"{first!r})"
             )
+    for k in range(1, len(frfs)):
+        for m in range(k):
+            if np.array_equal(frfs[k].H, frfs[m].H):
+                # Identical noise is no repeat: instrumental variables would be biased.
+                raise SpecbasisError(
+                    f"{paths[k]}: holds the same values as {paths[m]}; repeated measurements "
+                    "must be independent runs of the test"
+                )
     if len(frfs) == 1:
         return first
     H = np.mean([f.H for f in frfs], axis=0)

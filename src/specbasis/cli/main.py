@@ -63,10 +63,18 @@ def main(argv=None) -> int:
             raise
         print(f"specbasis {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader of stdout went away (``specbasis ... --json | head``): not our failure
+        # to report; point stdout at nothing so the interpreter's final flush is silent.
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as exc:
         if args.debug:
             raise
-        print(f"specbasis {args.command}: cannot write output: {exc}", file=sys.stderr)
+        what = f"{exc.strerror}: {exc.filename!r}" if exc.filename and exc.strerror else exc
+        print(f"specbasis {args.command}: cannot write output: {what}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         # Outputs are written atomically: an interrupted run leaves the previous files.

@@ -10,9 +10,9 @@ from .common import (
     Output,
     add_output_options,
     catching_warnings,
+    check_outputs,
     parse_band,
     parse_indices,
-    refuse_overwriting_inputs,
 )
 
 # Largest model whose every coordinate is plotted by default; larger ones plot the
@@ -39,12 +39,9 @@ def run(args) -> int:
             "predict: no modification given; use --add-mass, --add-spring, --ground-spring, "
             "--add-damper or --ground-damper"
         )
-    for option, path in (("--out", args.out), ("--save-model", args.save_model)):
-        if path is not None and path.suffix.lower() != ".npz":
-            raise SpecbasisError(f"{option}: the file must end in .npz, got {str(path)!r}")
-    refuse_overwriting_inputs(
-        {"--out": args.out, "--save-model": args.save_model, "--report": args.report,
-         "--plot": args.plot},
+    check_outputs(
+        {"--out": (args.out, "frf"), "--save-model": (args.save_model, "model"),
+         "--report": (args.report, "html"), "--plot": (args.plot, "figure")},
         {"--model": args.model},
     )
     lo, hi = parse_band(args.band)

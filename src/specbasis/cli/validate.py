@@ -13,8 +13,8 @@ from .common import (
     Output,
     add_output_options,
     catching_warnings,
+    check_outputs,
     load_frf,
-    refuse_overwriting_inputs,
 )
 
 HELP = "compare a model's FRFs with measured ones: per-FRF error, FRAC, overlay plots"
@@ -58,6 +58,9 @@ def add_parser(sub):
                    help="model coordinate of each FRF response, in order (indices, ranges "
                    "or the model's labels); default: by label when the matrix files carry "
                    "labels, else the responses are the model's coordinates in order")
+    p.add_argument("--reference-coordinates", default=None, metavar="SPEC",
+                   help="model coordinate of each FRF reference (force), in order; "
+                   "default: by label, or the response of the same label")
     p.add_argument("--plot", type=Path, default=None, metavar="OVERLAY.png",
                    help="measured-vs-model FRF overlays (.png, .pdf, .svg)")
     p.add_argument("--max-plots", type=int, default=12,
@@ -102,6 +105,23 @@ def _model(args, frf, out):
     return model, labels
 
 
+def _given(spec, option, model, labels, names):
+    """Model coordinates typed for ``names`` (the FRF responses or references), one each."""
+    from .common import resolve
+
+    # A condensed model is addressed in the numbering of the model it was reduced from.
+    n = model.n if model.retained is None else max(model.retained) + 1
+    coords = resolve(spec, labels, n, option)
+    if len(coords) != len(names):
+        raise SpecbasisError(
+            f"{option}: gives {len(coords)} coordinates for the {len(names)} FRF "
+            f"{'responses' if option == '--model-coordinates' else 'references'} "
+            f"({', '.join(names[:8])}{' ...' if len(names) > 8 else ''}); give one each, "
+            "in order"
+        )
+    return coords
+
+
 def _coordinates(args, model, frf, labels):
     """Model coordinates of the FRF responses (given, by label, or in order) and references.
 
@@ -109,19 +129,11 @@ def _coordinates(args, model, frf, labels):
     model's labels name them.
     """
     from ..coordinates import label_index
-    from .common import resolve
 
     n_out = len(frf.responses)
     if args.model_coordinates is not None:
-        coords = resolve(args.model_coordinates, labels, model.n if model.retained is None
-                         else max(model.retained) + 1, "--model-coordinates")
-        if len(coords) != n_out:
-            raise SpecbasisError(
-                f"--model-coordinates: gives {len(coords)} coordinates for the {n_out} FRF "
-                f"responses ({', '.join(frf.responses[:8])}{' ...' if n_out > 8 else ''}); "
-                "give one per response, in order"
-            )
-        return coords, None
+        return _given(args.model_coordinates, "--model-coordinates", model, labels,
+                      frf.responses), None
     if labels is not None:
         index = label_index(labels)
 
@@ -160,11 +172,14 @@ def run(args) -> int:
     inputs = {f"--{a}": getattr(args, a)
               for a in ("model", "mass", "stiffness", "damping", "hysteretic")}
     inputs["FRF_FILE"] = args.frf
-    refuse_overwriting_inputs({"--plot": args.plot, "--report": args.report}, inputs)
+    check_outputs({"--plot": (args.plot, "figure"), "--report": (args.report, "html")}, inputs)
     out = Output(args)
     frf = load_frf(args, out)
     model, labels = _model(args, frf, out)
     coords, ref_coords = _coordinates(args, model, frf, labels)
+    if args.reference_coordinates is not None:
+        ref_coords = _given(args.reference_coordinates, "--reference-coordinates", model,
+                            labels, frf.references)
     out.stage(f"model FRFs at {frf.omega.size} lines, {len(frf.responses)} coordinates")
     with catching_warnings() as caught, out.silenced():
         v = validate(model, frf, coordinates=coords, reference_coordinates=ref_coords)
