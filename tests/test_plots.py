@@ -330,3 +330,10 @@ def test_plot_residuals_of_many_coordinates_stays_legible():
     assert fig.get_figwidth() <= 14.0
     ticks = [t.get_text() for t in ax.get_xticklabels()]
     assert 30 <= len(ticks) <= 40 and ticks[:2] == ["1", "4"]
+
+
+def test_plot_frf_overlay_legend_names(omega, noisy):
+    fig = plot_frf_overlay(omega, noisy[:2], noisy[:2], PAIR_LABELS[:2],
+                           legend=("full model", "reduced model"))
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["full model",
+                                                                  "reduced model"]

@@ -212,13 +212,15 @@ def plot_residuals(basis, labels=None, title=None):
 
     handles = [Patch(color="tab:blue", label="dynamical"), Patch(color="0.65", label="noise level"),
                *ax.get_legend_handles_labels()[0]]
-    ax.legend(handles=handles, fontsize=8, loc="best")
+    # Above the axes: inside, "best" can still cover the tallest bars.
+    ax.legend(handles=handles, fontsize=8, loc="lower left", bbox_to_anchor=(0, 1.01),
+              ncol=3, frameon=False)
     estimated = " (estimated)" if getattr(basis, "noise_estimated", False) else ""
     ax.set_title(
         title
         or f"Gram–Schmidt residuals: dynamical rank {basis.rank} of {R}, "
         f"noise {basis.noise:.3g}{estimated}",
-        fontsize=9,
+        fontsize=9, pad=22,
     )
     return fig
 
@@ -288,7 +290,7 @@ def plot_matrix(A, labels=None, title=None, quantity=None):
 
 
 def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="receptance",
-                     errors=None, title=None, max_panels=12):
+                     errors=None, title=None, max_panels=12, legend=("measured", "model")):
     """Measured against model FRFs, one panel per FRF.
 
     Each panel has the magnitude (log scale) on top and a thin phase strip
@@ -316,6 +318,8 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
     max_panels : int
         At most this many FRFs (the first ones) are drawn; the figure title
         says so when some are left out.
+    legend : (str, str)
+        Legend names of the two, e.g. ``("full model", "reduced model")``.
 
     Returns
     -------
@@ -368,7 +372,7 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
             grid[2 * row + 1, col] = fig.add_subplot(inner[1], sharex=first)
             grid[2 * row, col].xaxis.set_tick_params(labelbottom=False)
             grid[2 * row + 1, col].xaxis.set_tick_params(labelbottom=False)
-    measured_style = dict(color="0.25", lw=0.6, marker=".", ms=2.5, label="measured")
+    measured_style = dict(color="0.25", lw=0.6, marker=".", ms=2.5, label=legend[0])
     handles = None
     for k in range(nrows * ncols):
         row, col = divmod(k, ncols)
@@ -382,7 +386,7 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
                    ms=1.5, color="0.25")
         if model is not None:
             color = _COLORS[k % len(_COLORS)]
-            ax_mag.semilogy(omega, np.abs(model[k]), color=color, lw=1.4, label="model")
+            ax_mag.semilogy(omega, np.abs(model[k]), color=color, lw=1.4, label=legend[1])
             ax_ph.plot(omega, np.degrees(np.angle(model[k])), color=color, lw=1.0)
         name = names[k]
         if errors is not None:

@@ -149,10 +149,15 @@ def run(args) -> int:
     return 0
 
 
+def _count(items, noun: str) -> str:
+    return f"{len(items)} {noun}{'s' if len(items) != 1 else ''}"
+
+
 def _print(out: Output, r: dict) -> None:
     lo, hi = r["band_hz"]
     out.say(
-        f"{r['file']}: {len(r['responses'])} responses x {len(r['references'])} references, "
+        f"{r['file']}: {_count(r['responses'], 'response')} x "
+        f"{_count(r['references'], 'reference')}, "
         f"{r['n_lines']} lines in {lo:.6g}-{hi:.6g} Hz ({r['file_kind']}; basis of the "
         f"{r['kind']})",
         f"  noise level ({'estimated' if r['noise_estimated'] else 'given'}): "
@@ -167,13 +172,15 @@ def _print(out: Output, r: dict) -> None:
         verdict = "dynamical" if dyn else "noise level: redundant sensor"
         out.say(f"  {i + 1:>5}  {label:<12}  {res:10.3g}  {verdict}")
     red = ", ".join(r["redundant"]) or "none"
-    out.say(f"  redundant sensors: {red}")
+    out.say(f"  redundant sensors (each given the ones before it): {red}")
     if r["dynamic_rank"] < len(r["responses"]) and r["suggested"]:
         out.say(f"  for a model unique over this band keep {r['dynamic_rank']}: "
-                + ", ".join(r["suggested"]) + " (the most independent set)")
+                + ", ".join(r["suggested"]) + " (the most independent set, any order)")
     if r["singular"]:
-        out.say(f"  A is singular: {', '.join(r['singular'])} are combinations of earlier "
-                "sensors to working precision, so X has no unique pseudoinverse")
+        many = len(r["singular"]) > 1
+        out.say(f"  A is singular: {', '.join(r['singular'])} {'are' if many else 'is'} "
+                f"{'combinations' if many else 'a combination'} of earlier sensors to "
+                "working precision, so X has no unique pseudoinverse")
     else:
         out.say(f"  cond(A) = {r['cond_A']:.3g}; Moore-Penrose conditions hold to "
                 f"{r['moore_penrose_max_error']:.2g}")

@@ -288,7 +288,8 @@ def _matrix_lines(A, labels, digits=4) -> list[str]:
 def _print(out: Output, r: dict, A, D) -> None:
     lo, hi = r["band_rad_s"]
     out.say(
-        f"{r['file']}: {r['R']} coordinates, {len(r['references'])} load cases, "
+        f"{r['file']}: {r['R']} coordinates, {len(r['references'])} load "
+        f"case{'s' if len(r['references']) != 1 else ''}, "
         + (f"{r['repeats']} repeats, " if r["repeats"] > 1 else "") +
         f"{r['n_lines']} lines in {lo / (2 * np.pi):.6g}-{hi / (2 * np.pi):.6g} Hz",
         f"  dynamical rank {r['dynamic_rank']} of R = {r['R']}: "
@@ -302,8 +303,9 @@ def _print(out: Output, r: dict, A, D) -> None:
         if D is not None:
             out.say("  D = Im(K + iD):", *_matrix_lines(D, r["labels"]))
     ev = r["eigenvalues"]
+    name = r["identified"].split(" ")[0]
     out.say(
-        f"  eigenvalues {ev.min():.4g} .. {ev.max():.4g}"
+        f"  eigenvalues of {name}: {ev.min():.4g} .. {ev.max():.4g}"
         + ("" if ev.min() > 0 else "  (not positive definite)"),
         f"  equation-of-motion residual ||Z X - F|| / ||F|| = {r['fit_error']:.3g}",
     )

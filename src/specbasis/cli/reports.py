@@ -20,7 +20,8 @@ def _diagnostics(page: HtmlReport, r: dict, labels) -> None:
         "dynamical rank": f"{r['dynamic_rank']} of {R} coordinates",
         "noise level": f"{r['noise_level']:.3g}"
         + (" (estimated from the data)" if r.get("noise_estimated", True) else " (given)"),
-        "threshold (3 × noise)": f"{r['threshold']:.3g}",
+        "threshold": f"{r['threshold']:.3g} (3 × noise, or the round-off floor of "
+                     "noise-free data)",
         "redundant sensors": ", ".join(r["redundant"]) or "none",
         **({"most independent set of that size": ", ".join(r["suggested"])}
            if r.get("suggested") and r["dynamic_rank"] < R else {}),
@@ -167,7 +168,8 @@ def validate_report(r: dict, v, fig, args) -> HtmlReport:
     page.table(rows[1:1 + _MAX_TABLE_ROWS], header=rows[0],
                caption=f"overall relative error {v.overall_error:.3g}")
     page.heading("Overlays")
-    page.figure(fig, caption="measured (grey) and model FRFs, worst first")
+    page.figure(fig, caption="measured (dark dots) and model (coloured lines) FRFs, worst "
+                "first")
     return page
 
 
@@ -221,7 +223,9 @@ def condense_report(r: dict, reduced, omega_unit, unit: str) -> HtmlReport:
         page.figure(plot_frf_overlay(omega_unit, meas, mod,
                                      [f"{labels[i]} / {labels[j]}" for i, j in pairs],
                                      unit=unit, errors=errs,
-                                     title="full model (grey) and reduced model"))
+                                     legend=("full model", "reduced model"),
+                                     title="full model (dark dots) and reduced model "
+                                     "(lines) at the retained coordinates"))
     return page
 
 
@@ -276,7 +280,8 @@ def demo_report(example, r: dict) -> HtmlReport:
     errs = np.linalg.norm(example.Y - example.Y_exact, axis=1) / np.linalg.norm(
         example.Y_exact, axis=1)
     page.figure(plot_frf_overlay(example.omega, example.Y, example.Y_exact, labels,
-                                 errors=list(errs), title="noisy (grey) and exact mobilities"))
+                                 errors=list(errs), legend=("with noise", "exact"),
+                                 title="mobilities with noise (dots) and exact (lines)"))
     page.heading("The system's matrices")
     s = example.system
     for name, mat in (("M", s.M), ("K", s.K), ("D", s.D)):

@@ -225,7 +225,7 @@ def overlay_figure(v, max_plots: int, name: str):
         np.asarray(v.omega) / (2 * np.pi), np.asarray(v.measured)[order],
         np.asarray(v.model)[order], [v.labels[k] for k in order], unit="Hz",
         quantity=v.kind, errors=[float(v.relative_error[k]) for k in order],
-        title=f"{name}: measured (grey) and model FRFs, worst first",
+        title=f"{name}: measured (dots) and model (lines) FRFs, worst first",
     )
 
 
