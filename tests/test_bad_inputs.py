@@ -246,7 +246,7 @@ CASES = [
     ("cli-missing-matrix",
      Cli("condense", "--mass", "{d}/nothing.mtx", "--stiffness", "{d}/K.npy",
          "--retain", "0,1", "--band", "1:10"),
-     CliFailed, r"specbasis condense: error: path: no matrix file there"),
+     CliFailed, r"specbasis condense: error: --mass: no matrix file there"),
     ("cli-retain-range", Cli(*_cond("--retain", "0,7", "--band", "1:10", "--lines", "20")),
      CliFailed, r"index 7 is out of range"),
     ("cli-demo-noise", Cli("demo", "--noise", "-0.1", "--out", "{d}/demo"),

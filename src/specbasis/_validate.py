@@ -105,7 +105,8 @@ def frequencies(name: str, value, n: int | None = None, nonzero: bool = False) -
         idx = np.flatnonzero(w == 0)
         raise ZeroFrequencyError(
             f"{name}: is 0 rad/s at {idx.size} column(s) (first: {int(idx[0])}), but this "
-            "equation divides by omega; drop the 0 Hz line first"
+            "equation divides by omega; drop the 0 Hz line first (command line: start --band "
+            "above 0)"
         )
     return w
 

@@ -116,7 +116,8 @@ def estimate_noise_level(
     if starts.size < 8:
         raise EmptyDataError(
             f"X: only {starts.size} windows of {order + 1} consecutive frequency lines; "
-            "too few to estimate the noise level, pass noise=... explicitly"
+            "too few to estimate the noise level, pass noise=... explicitly (command line: "
+            "--noise, or a wider --band)"
         )
     # A few hundred thousand windows fix the median to well under 1 %; taking
     # evenly spaced ones keeps the cost independent of the size of X.

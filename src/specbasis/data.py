@@ -195,7 +195,8 @@ def to_receptance(H: np.ndarray, omega: np.ndarray, kind: str) -> np.ndarray:
     if np.any(omega == 0):
         raise ZeroFrequencyError(
             f"omega: line {int(np.flatnonzero(omega == 0)[0])} is 0 rad/s, where {kind} "
-            "cannot be converted to receptance (division by omega); drop the 0 Hz line"
+            "cannot be converted to receptance (division by omega); drop the 0 Hz line "
+            "(command line: start --band above 0)"
         )
     factor = 1j * omega if kind == "mobility" else -(omega**2)
     return H / factor.reshape((-1,) + (1,) * (H.ndim - 1))
@@ -208,5 +209,5 @@ def require_nonzero_omega(data: ResponseData, equation: str) -> None:
         raise ZeroFrequencyError(
             f"data.omega: {int(zero.sum())} column(s) at 0 rad/s (first: "
             f"{int(np.flatnonzero(zero)[0])}), but {equation} divides by omega; "
-            "drop the 0 Hz line"
+            "drop the 0 Hz line (command line: start --band above 0)"
         )

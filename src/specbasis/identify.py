@@ -237,8 +237,8 @@ def _prepare(reps, weighting: str, noise: float | None):
         if p < 2:
             raise SpecbasisError(
                 f"data: weighting={weighting!r} needs at least 2 independent repeated "
-                f"measurements (a sequence of ResponseData), got {p}; with a single "
-                "measurement use 'column-norm' or 'lag-iv'"
+                f"measurements (a sequence of ResponseData; command line: several FRF "
+                f"files), got {p}; with a single measurement use 'column-norm' or 'lag-iv'"
             )
         # Leave-one-out pairs: the mean of the other repeats against repeat k.
         if p == 2:

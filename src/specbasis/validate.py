@@ -449,7 +449,7 @@ def _reference_coordinates(model, frf, responses, resp_coords, reference_coordin
                 f"references: {missing} are not among the compared responses "
                 f"{list(responses)}, so their model coordinates are unknown; give "
                 "reference_coordinates=[...] (one model coordinate per reference) or "
-                "{label: coordinate}"
+                "{label: coordinate} (command line: --reference-coordinates)"
             )
         return coords, signs
     if isinstance(reference_coordinates, Mapping):

@@ -101,6 +101,16 @@ def add_output_options(parser, report: bool = True) -> None:
 
 
 @contextlib.contextmanager
+def reading(option: str):
+    """Errors about a file read inside name the option it was given with (``--mass: ...``)."""
+    try:
+        yield
+    except SpecbasisError as exc:
+        message = str(exc).removeprefix("path: ")
+        raise SpecbasisError(f"{option}: {message}") from exc
+
+
+@contextlib.contextmanager
 def catching_warnings():
     """Collect every warning raised inside (to print them once, after the summary)."""
     with warnings.catch_warnings(record=True) as caught:
@@ -256,7 +266,7 @@ def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
 
     path = args.frf if path is None else path
     out.stage(f"reading {path}")
-    with catching_warnings() as caught:
+    with catching_warnings() as caught, reading("FRF_FILE"):
         frf = read_frf(path, reciprocity=getattr(args, "reciprocity", False))
     out.warn(caught)
     band = band_rad_s(args)
@@ -367,6 +377,7 @@ def load_matrices(args, frf, out: Output, options: dict[str, str]) -> dict:
         if path is None:
             continue
         out.stage(f"reading {option} {path}")
-        A, labels = read_matrix(path, with_labels=True)
+        with reading(option):
+            A, labels = read_matrix(path, with_labels=True)
         got[attr] = _aligned(Path(path), A, labels, list(frf.responses), option)
     return got

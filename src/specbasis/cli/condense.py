@@ -13,6 +13,7 @@ from .common import (
     catching_warnings,
     check_outputs,
     parse_band,
+    reading,
     resolve,
 )
 
@@ -45,8 +46,10 @@ def run(args) -> int:
     out = Output(args)
     t0 = time.perf_counter()
     out.stage(f"reading {args.mass} and {args.stiffness}")
-    M = read_matrix(args.mass)
-    K, labels = read_matrix(args.stiffness, with_labels=True)
+    with reading("--mass"):
+        M = read_matrix(args.mass)
+    with reading("--stiffness"):
+        K, labels = read_matrix(args.stiffness, with_labels=True)
     retained = resolve(args.retain, labels, K.shape[0], "--retain")
     if args.n_modes is not None and args.n_modes != len(retained):
         # Fewer modes than coordinates make T of rank n_modes: M_R and K_R singular, no

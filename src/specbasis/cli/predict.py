@@ -13,6 +13,7 @@ from .common import (
     check_outputs,
     parse_band,
     parse_indices,
+    reading,
 )
 
 # Largest model whose every coordinate is plotted by default; larger ones plot the
@@ -51,7 +52,8 @@ def run(args) -> int:
     unit = "Hz" if args.hz else "rad/s"
     omega = np.linspace(lo, hi, args.lines) * scale
     out = Output(args)
-    model = read_model(args.model)
+    with reading("--model"):
+        model = read_model(args.model)
     if args.coordinates is not None:
         coords = parse_indices(args.coordinates, "--coordinates")
     elif model.n <= _PREDICT_ALL_UP_TO:

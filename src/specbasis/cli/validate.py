@@ -15,6 +15,7 @@ from .common import (
     catching_warnings,
     check_outputs,
     load_frf,
+    reading,
 )
 
 HELP = "compare a model's FRFs with measured ones: per-FRF error, FRAC, overlay plots"
@@ -87,7 +88,8 @@ def _model(args, frf, out):
         from ..io.model import read_model
 
         out.stage(f"reading model {args.model}")
-        return read_model(args.model), None
+        with reading("--model"):
+            return read_model(args.model), None
     if args.mass is None or args.stiffness is None:
         raise SpecbasisError("validate: give --model, or --mass and --stiffness")
     # The model may be a large sparse FE model with the measured coordinates among
@@ -97,7 +99,8 @@ def _model(args, frf, out):
         path = getattr(args, attr)
         if path is not None:
             out.stage(f"reading --{attr} {path}")
-            mats[attr], file_labels = read_matrix(path, with_labels=True)
+            with reading(f"--{attr}"):
+                mats[attr], file_labels = read_matrix(path, with_labels=True)
             if attr == "stiffness" or labels is None:
                 labels = file_labels or labels
     model = System(mats["mass"], mats["stiffness"], C=mats.get("damping"),

@@ -258,7 +258,9 @@ def read(path, reciprocity=False):
             )
         missing = [p for p in missing if p not in filled]
     if missing:
-        hint = "" if reciprocity else "; reciprocity=True fills those whose transpose exists"
+        hint = "" if reciprocity else (
+            "; reciprocity=True (command line: --reciprocity) fills those whose transpose "
+            "exists")
         raise SpecbasisError(
             f"path: {quoted(path)} has no FRF for {len(missing)} (response, reference) "
             f"pair(s) of its {len(responses)} responses x {len(references)} references: "
