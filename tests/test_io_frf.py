@@ -1,5 +1,6 @@
 """Reading and writing FRFs: UFF dataset 58/58b and .npz, labels, refusals."""
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -343,3 +344,21 @@ def test_as_kind_at_zero_frequency(receptance):
         acc.as_kind("mobility")
     with pytest.raises(SpecbasisError, match="kind: unknown value 'velocity'"):
         rec.as_kind("velocity")
+
+
+def test_ascii_uff_warns_when_its_six_digit_axis_moves_the_lines(tmp_path):
+    from specbasis.errors import FRFWriteWarning
+
+    H = np.ones((50, 1, 1), dtype=complex)
+    exact = 2 * np.pi * (10.0 + 0.25 * np.arange(50))  # 10, 10.25, ... Hz: 6 digits hold it
+    inexact = np.linspace(2.0, 300.0, 50)  # rad/s: a step of 0.9676... Hz does not fit
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FRFWriteWarning)
+        write_frf(tmp_path / "exact.uff", FRFData(H, exact))
+        write_frf(tmp_path / "binary.uff", FRFData(H, inexact), binary=True)
+    with pytest.warns(FRFWriteWarning, match="binary=True") as record:
+        write_frf(tmp_path / "inexact.uff", FRFData(H, inexact))
+    # The warning's bound holds for what is read back.
+    moved = float(str(record[0].message).split("up to ")[1].split(" ")[0])
+    back = read_frf(tmp_path / "inexact.uff").omega
+    assert np.max(np.abs(back - inexact)) / inexact[-1] <= 1.05 * moved

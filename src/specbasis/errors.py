@@ -15,6 +15,7 @@ __all__ = [
     "EmptyDataError",
     "FRFFileNotFoundError",
     "FRFReadWarning",
+    "FRFWriteWarning",
     "MatrixFileNotFoundError",
     "MatrixPropertyError",
     "NonFiniteError",
@@ -126,3 +127,7 @@ class FRFFileNotFoundError(SpecbasisError, FileNotFoundError):
 
 class FRFReadWarning(UserWarning):
     """A file's FRFs were read, but something was dropped, skipped or filled in."""
+
+
+class FRFWriteWarning(UserWarning):
+    """A file's format cannot hold the FRFs exactly (e.g. ASCII UFF frequencies, 6 digits)."""

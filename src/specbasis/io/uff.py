@@ -39,7 +39,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import SpecbasisError
+from ..errors import FRFWriteWarning, SpecbasisError
 from ._common import quoted
 
 SUFFIXES = (".uff", ".unv")
@@ -301,6 +301,25 @@ def _kind(where, codes) -> str:
     return KIND_OF_ORDINATE[ordinate]
 
 
+def _e5(x):
+    """``x`` as ASCII dataset 58 stores it: %13.5e, six significant digits."""
+    return np.array([float(f"{v:.5e}") for v in np.atleast_1d(x)])
+
+
+def _warn_ascii_abscissa(f, step, even) -> None:
+    stored = _e5(f[0]) + _e5(step[0]) * np.arange(f.size) if even else _e5(f)
+    moved = float(np.max(np.abs(stored - f)) / f[-1])
+    # Below 1e-9 of the band the shift is far below any FRF's resolution.
+    if moved > 1e-9:
+        warnings.warn(
+            f"frf: ASCII UFF 58 stores the frequency axis to 6 significant digits, so lines "
+            f"move by up to {moved:.2g} of the top frequency ({moved * f[-1]:.3g} Hz); near a "
+            "sharp resonance that changes the FRF more than its 12-digit values do. Write "
+            "dataset 58b (binary=True) to keep them exact",
+            FRFWriteWarning, stacklevel=4,
+        )
+
+
 def write(path, frf, binary=False):
     """One dataset-58 record per (response, reference) pair of ``frf``, to ``path`` as given."""
     pyuff = _pyuff()
@@ -313,6 +332,8 @@ def write(path, frf, binary=False):
     even = not binary and f.size > 1 and np.allclose(step, step[0], rtol=1e-9, atol=0)
     if f.size < 2:
         raise SpecbasisError("frf: UFF dataset 58 needs at least 2 frequency lines")
+    if not binary:
+        _warn_ascii_abscissa(f, step, even)
     sets = []
     for i, (rn, rd) in enumerate(rsp):
         for j, (fn, fd) in enumerate(ref):
