@@ -15,9 +15,9 @@ import numpy as np
 from ..errors import EmptyDataError, SpecbasisError
 
 __all__ = [
-    "Output", "add_output_options", "check_outputs", "frf_matrix", "load_frf", "load_matrices",
-    "parse_band",
-    "parse_indices", "refuse_overwriting_inputs", "resolve",
+    "Output", "add_output_options", "catching_warnings", "check_outputs", "frf_matrix",
+    "load_frf", "load_matrices", "parse_band", "parse_indices", "reading",
+    "refuse_overwriting_inputs", "resolve",
 ]
 
 
@@ -26,8 +26,9 @@ class Output:
 
     Text mode prints the summary on stdout as the work proceeds; ``--json``
     prints nothing but one JSON object at the end (so stdout can be piped to
-    ``jq``); ``--quiet`` prints nothing on stdout. Stage lines ("reading ...")
-    (on a terminal) and warnings go to stderr unless ``--quiet``; errors always do.
+    ``jq``); ``--quiet`` prints nothing on stdout. Stage lines ("reading ...",
+    on a terminal only) and warnings go to stderr unless ``--quiet``; errors
+    always do.
     """
 
     def __init__(self, args):
@@ -56,10 +57,8 @@ class Output:
     def warn(self, caught) -> list[str]:
         """Print caught warnings on stderr and keep them in :attr:`warnings`; return them."""
         out = [f"{w.category.__name__}: {w.message}" for w in caught]
-        self.warnings.extend(out)
-        if not self.quiet:
-            for line in out:
-                print(f"  warning ({line})", file=sys.stderr)
+        for line in out:
+            self.note(line)
         return out
 
     def note(self, line: str) -> None:
