@@ -541,3 +541,33 @@ def test_debug_after_the_subcommand_shows_the_traceback(files):
 
     with pytest.raises(SpecbasisError, match="--coordinates"):
         main(["basis", str(files["vis_noisy"]), "--coordinates", "9", "--debug"])
+
+
+def test_predict_addresses_a_labelled_condensed_model_by_label(tmp_path, capsys):
+    """condense keeps the labels of labelled matrices; predict takes them for I and J."""
+    from specbasis.examples import beam_translations, clamped_beam
+
+    beam = clamped_beam(12)
+    n = beam.K.shape[0]
+    labels = [f"{k // 2 + 1}:{'+Z' if k % 2 == 0 else '+RY'}" for k in range(n)]
+    write_matrix(tmp_path / "M.npz", beam.M, labels=labels)
+    write_matrix(tmp_path / "K.npz", beam.K, labels=labels)
+    tips = beam_translations(12)[[3, 7, 11]]
+    names = [labels[i] for i in tips]
+    assert main(["condense", "--mass", str(tmp_path / "M.npz"), "--stiffness",
+                 str(tmp_path / "K.npz"), "--retain", ",".join(names), "--band", "0.5:40",
+                 "--lines", "200", "--method", "guyan", "--out", str(tmp_path / "r.npz"),
+                 "--quiet"]) == 0
+    by_label = run_json(capsys, "predict", "--model", tmp_path / "r.npz", "--add-mass",
+                        f"{names[2]}:0.05", "--add-spring", f"{names[0]}-{names[1]}:3.0",
+                        "--coordinates", names[2], "--band", "1:40")
+    by_index = run_json(capsys, "predict", "--model", tmp_path / "r.npz", "--add-mass",
+                        f"{tips[2]}:0.05", "--add-spring", f"{tips[0]}-{tips[1]}:3.0",
+                        "--coordinates", str(tips[2]), "--band", "1:40")
+    assert by_label["coordinates"] == [int(tips[2])]
+    np.testing.assert_allclose(by_label["natural_frequencies_after"],
+                               by_index["natural_frequencies_after"], rtol=1e-12)
+    assert by_label["natural_frequencies_after"] != by_label["natural_frequencies_before"]
+    rc, _, err = run(capsys, "predict", "--model", tmp_path / "r.npz", "--add-mass",
+                     "99:+Z:0.1", "--band", "1:40")
+    assert rc == 2 and "99:+Z" in err

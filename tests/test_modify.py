@@ -284,3 +284,22 @@ def test_system_modified_method_equals_the_function():
     np.testing.assert_array_equal(a.M, b.M)
     np.testing.assert_array_equal(a.K, b.K)
     assert a.M[2, 2] == s.M[2, 2] + 0.4 and a.K[0, 1] == s.K[0, 1] - 3.0
+
+
+def test_parse_entry_with_labels_splits_at_the_joining_dash_and_the_last_colon():
+    from specbasis.modify import parse_entry
+
+    table = {"12:+Z": 0, "12:-Z": 1, "13:-Z": 2, "=7": 3}
+
+    def coordinate(token):
+        if token.isdigit():
+            return int(token)
+        return table[token]
+
+    assert parse_entry("12:+Z:0.4", "--add-mass", "mass", coordinate) == [(0, 0, 0.4)]
+    assert parse_entry("12:-Z-13:-Z:-3e4", "--add-spring", "either", coordinate) == [
+        (1, 2, -3e4)]
+    assert parse_entry("=7-5:2,4:1", "--add-spring", "either", coordinate) == [
+        (3, 5, 2.0), (4, 4, 1.0)]
+    # Without a callback, indices only, as before.
+    assert parse_entry("2-4:3.0") == [(2, 4, 3.0)]

@@ -64,6 +64,7 @@ equivalent hysteretic term.
 from __future__ import annotations
 
 import numbers
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -387,8 +388,18 @@ def modified(system: System, dM=None, dK=None, dC=None, dD=None) -> System:
 # --------------------------------------------------------------------------- Modification
 
 
-def _pairs(text: str, option: str, kind: str) -> tuple[int, int, float]:
-    coords, sep, value = text.partition(":")
+# "I-J": the dash that joins two coordinates is followed by a node number (or "=" of a
+# "=label"); the one in a direction ("12:-Z") is not.
+_JOIN = re.compile(r"^(.+?)-(?=[0-9=])(.+)$")
+
+
+def _index_token(token: str) -> int:
+    return int(token)
+
+
+def _pairs(text: str, option: str, kind: str, coordinate=None) -> tuple[int, int, float]:
+    # The value follows the last colon, so labels such as "12:+Z" may stand for I and J.
+    coords, sep, value = text.rpartition(":")
     forms = {
         "mass": "I:MASS with MASS >= 0 (e.g. 3:0.4)",
         "ground": "I:VALUE (e.g. 3:2.5)",
@@ -397,10 +408,12 @@ def _pairs(text: str, option: str, kind: str) -> tuple[int, int, float]:
     }[kind]
     if not sep:
         raise SpecbasisError(f"{option}: {text!r} lacks ':VALUE'; expected {forms}")
-    lo, dash, hi = coords.partition("-")
+    joined = _JOIN.match(coords.strip())
+    lo, dash, hi = (joined.group(1), "-", joined.group(2)) if joined else (coords, "", "")
+    resolve = _index_token if coordinate is None else coordinate
     try:
-        i = int(lo)
-        j = int(hi) if dash else i
+        i = resolve(lo.strip())
+        j = resolve(hi.strip()) if dash else i
     except ValueError:
         raise SpecbasisError(
             f"{option}: {text!r} does not start with zero-based coordinate(s); expected {forms}"
@@ -427,7 +440,8 @@ def _pairs(text: str, option: str, kind: str) -> tuple[int, int, float]:
     return i, j, v
 
 
-def parse_entry(text: str, option: str = "modification", kind: str = "either"):
+def parse_entry(text: str, option: str = "modification", kind: str = "either",
+                coordinate=None):
     """Parse the command-line syntax of one or more entries.
 
     Parameters
@@ -442,6 +456,12 @@ def parse_entry(text: str, option: str = "modification", kind: str = "either"):
         Which forms are accepted: both, ``I:VALUE`` only (``"mass"`` for
         point masses, which must be >= 0; ``"ground"`` for grounded elements)
         or ``I-J:VALUE`` only.
+    coordinate : callable, optional
+        ``coordinate(token) -> int`` for each of ``I`` and ``J``, e.g. to
+        accept labels (``"12:+Z:0.4"``, ``"12:+Z-13:+Z:3e4"``: the value
+        follows the last colon); it raises ``ValueError`` or
+        :class:`SpecbasisError` for a token it does not know. Default:
+        ``int``.
 
     Returns
     -------
@@ -458,7 +478,7 @@ def parse_entry(text: str, option: str = "modification", kind: str = "either"):
     parts = [p.strip() for p in str(text).split(",") if p.strip()]
     if not parts:
         raise SpecbasisError(f"{option}: is empty; expected entries such as 3:0.4 or 2-4:3.0")
-    return [_pairs(p, option, kind) for p in parts]
+    return [_pairs(p, option, kind, coordinate) for p in parts]
 
 
 @dataclass(frozen=True)
@@ -503,13 +523,15 @@ class Modification:
         ground_spring: Iterable[str] = (),
         add_damper: Iterable[str] = (),
         ground_damper: Iterable[str] = (),
+        coordinate=None,
     ) -> Modification:
         """Build a modification from the command-line options' strings.
 
         ``add_mass`` ``"I:M"``; ``add_spring`` / ``add_damper`` ``"I-J:V"``
         (connecting) or ``"I:V"`` (grounded); ``ground_spring`` /
         ``ground_damper`` ``"I:V"``. Each string may hold several entries
-        separated by commas. Dampers are viscous (``dC``).
+        separated by commas. Dampers are viscous (``dC``). ``coordinate``:
+        as in :func:`parse_entry` (labels for ``I`` and ``J``).
         """
         dM, dK, dC = [], [], []
         for texts, option, kind, out in (
@@ -520,7 +542,7 @@ class Modification:
             (ground_damper, "--ground-damper", "ground", dC),
         ):
             for text in texts or ():
-                out.extend(parse_entry(text, option, kind))
+                out.extend(parse_entry(text, option, kind, coordinate))
         return cls(dM=tuple(dM), dK=tuple(dK), dC=tuple(dC))
 
     @property

@@ -88,8 +88,8 @@ def run(args) -> int:
         e = f"{(red[k] - full[k]) / full[k]:9.2e}" if both else ""
         out.say(f"  {k + 1:>4}  {f}  {r}  {e}")
     out.warn(caught)
-    files = {"out": str(write_model(args.out, reduced, info=info))}
     retained_labels = [labels[i] for i in retained] if labels is not None else None
+    files = {"out": str(write_model(args.out, reduced, info=info, labels=retained_labels))}
     result = {
         "mass": str(args.mass), "stiffness": str(args.stiffness), "L": int(K.shape[0]),
         "sparse": kind == "sparse", "method": args.method, "retained": retained,

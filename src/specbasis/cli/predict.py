@@ -21,30 +21,64 @@ from .common import (
 _PREDICT_ALL_UP_TO = 6
 
 
+def _is_range(token: str) -> bool:
+    lo, dash, hi = token.strip().partition("-")
+    return lo.isdigit() and (not dash or hi.isdigit())
+
+
+def _coordinate_of(model, labels):
+    """``coordinate(token)``: an index of the (full) model as typed, or a label's index.
+
+    Indices are in the numbering of the model a condensed one was reduced from (its
+    ``retained`` coordinates), as before; a label (``12:+Z``, ``=12``) names one of the
+    model's own coordinates and is mapped through ``retained``.
+    """
+    from ..coordinates import resolve_coordinates
+
+    def coordinate(token: str, option: str = "modification") -> int:
+        token = token.strip()
+        if token.isdigit():
+            return int(token)
+        if labels is None:
+            raise SpecbasisError(
+                f"{option}: {token!r} is not a coordinate index, and the model file carries "
+                "no labels (models written by 'specbasis condense' from labelled matrix "
+                "files do)"
+            )
+        (k,) = resolve_coordinates(token, labels, option, n=model.n)
+        return int(model.retained[k]) if model.retained is not None else int(k)
+
+    return coordinate
+
+
 def run(args) -> int:
     import io
 
     import numpy as np
 
     from .._atomic import atomic_path, write_text
-    from ..io.model import read_model, write_model
+    from ..io.model import read_model, read_model_labels, write_model
     from ..modify import Modification, plot_prediction, predict_modification, prediction_html
     from ..plots import save_figure
 
+    check_outputs(
+        {"--out": (args.out, "frf"), "--save-model": (args.save_model, "model"),
+         "--report": (args.report, "html"), "--plot": (args.plot, "figure")},
+        {"--model": args.model},
+    )
+    with reading("--model"):
+        model = read_model(args.model)
+        labels = read_model_labels(args.model)
+    coordinate = _coordinate_of(model, labels)
     mod = Modification.from_cli(
         add_mass=args.add_mass, add_spring=args.add_spring, ground_spring=args.ground_spring,
-        add_damper=args.add_damper, ground_damper=args.ground_damper,
+        add_damper=args.add_damper, ground_damper=args.ground_damper, coordinate=coordinate,
     )
     if mod.is_empty:
         raise SpecbasisError(
             "predict: no modification given; use --add-mass, --add-spring, --ground-spring, "
             "--add-damper or --ground-damper"
         )
-    check_outputs(
-        {"--out": (args.out, "frf"), "--save-model": (args.save_model, "model"),
-         "--report": (args.report, "html"), "--plot": (args.plot, "figure")},
-        {"--model": args.model},
-    )
     lo, hi = parse_band(args.band)
     if args.lines < 2:
         raise SpecbasisError(f"--lines: expected at least 2 frequency lines, got {args.lines}")
@@ -52,10 +86,13 @@ def run(args) -> int:
     unit = "Hz" if args.hz else "rad/s"
     omega = np.linspace(lo, hi, args.lines) * scale
     out = Output(args)
-    with reading("--model"):
-        model = read_model(args.model)
     if args.coordinates is not None:
-        coords = parse_indices(args.coordinates, "--coordinates")
+        coords = []
+        for token in filter(None, (t.strip() for t in args.coordinates.split(","))):
+            coords += (parse_indices(token, "--coordinates") if _is_range(token)
+                       else [coordinate(token, "--coordinates")])
+        if not coords:
+            raise SpecbasisError("--coordinates: give at least one coordinate")
     elif model.n <= _PREDICT_ALL_UP_TO:
         coords = list(model.retained) if model.retained is not None else list(range(model.n))
     else:
@@ -132,12 +169,16 @@ def add_parser(sub):
         "frequencies before and after; writes overlay plots of the original and predicted "
         "FRFs. For a condensed model (one with retained coordinates) the coordinates are "
         "those of the full model and must be retained.",
-        epilog="example:\n  specbasis predict --model reduced.npz --add-mass 78:0.1 "
-        "--ground-spring 38:300 --band 1:150 --lines 400 --report out.html\n\n"
+        epilog="examples:\n  specbasis predict --model reduced.npz --add-mass 78:0.1 "
+        "--ground-spring 38:300 --band 1:150 --lines 400 --report out.html\n"
+        "  specbasis predict --model reduced.npz --add-mass 40:+Z:0.1 --band 1:150\n\n"
         "Entries: --add-mass I:M, --add-spring I-J:K (or I:K to ground), --ground-spring "
         "I:K, --add-damper I-J:C (or I:C), --ground-damper I:C; repeat an option or give "
-        "several entries separated by commas. Coordinates are zero-based; negative spring "
-        "or damper values soften or remove (refused if the model would become indefinite).",
+        "several entries separated by commas. Coordinates are zero-based indices (of the "
+        "full model), or labels the model file carries (condense writes those of labelled "
+        "matrices): --add-mass 40:+Z:0.1, --add-spring 40:+Z-20:+Z:3e4 (the value follows "
+        "the last colon). Negative spring or damper values soften or remove (refused if the "
+        "model would become indefinite).",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     pred.add_argument("--model", required=True, type=Path,

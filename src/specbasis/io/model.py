@@ -2,7 +2,8 @@
 
 Layout: arrays ``M``, ``K`` and, when present, ``C``, ``D`` (dense, real),
 ``retained`` (int, the coordinates of a larger model a condensed model
-keeps) and ``info`` (a JSON string of diagnostics). No pickles: everything is
+keeps), ``labels`` (str, one per coordinate) and ``info`` (a JSON string of
+diagnostics). No pickles: everything is
 a plain NumPy array, read with ``allow_pickle=False``.
 """
 
@@ -19,12 +20,12 @@ from ..errors import MatrixFileNotFoundError, SpecbasisError
 from ..system import System
 from ._common import check_npy_claims, quoted
 
-__all__ = ["read_model", "write_model"]
+__all__ = ["read_model", "read_model_labels", "write_model"]
 
 _MATRICES = ("M", "K", "C", "D")
 
 
-def write_model(path, system: System, info: dict | None = None) -> Path:
+def write_model(path, system: System, info: dict | None = None, labels=None) -> Path:
     """Write ``system`` to a ``.npz`` model file, atomically.
 
     Parameters
@@ -36,6 +37,9 @@ def write_model(path, system: System, info: dict | None = None) -> Path:
         written matrix by matrix with :func:`specbasis.io.write_matrix`.
     info : dict, optional
         JSON-serialisable diagnostics stored beside the matrices.
+    labels : sequence of str, optional
+        One label per coordinate of ``system`` (``"12:+Z"``), read back by
+        :func:`read_model_labels`.
 
     Returns
     -------
@@ -59,6 +63,14 @@ def write_model(path, system: System, info: dict | None = None) -> Path:
         arrays["retained"] = np.asarray(system.retained, dtype=np.int64)
     if info is not None:
         arrays["info"] = np.array(json.dumps(info, default=_jsonable))
+    if labels is not None:
+        labels = [str(x) for x in labels]
+        if len(labels) != system.n or len(set(labels)) != len(labels):
+            raise SpecbasisError(
+                f"labels: expected {system.n} distinct labels, one per coordinate, got "
+                f"{len(labels)} ({len(set(labels))} distinct)"
+            )
+        arrays["labels"] = np.array(labels, dtype=np.str_)
     with atomic_path(path) as tmp:
         np.savez(tmp, **arrays)
     return path
@@ -105,6 +117,24 @@ def read_model(path, with_info: bool = False):
         return system
     info = json.loads(str(arrays["info"])) if "info" in arrays else None
     return system, info
+
+
+def read_model_labels(path) -> list[str] | None:
+    """The coordinate labels a model file carries (None when it has none).
+
+    Raises
+    ------
+    SpecbasisError
+        As :func:`read_model`.
+    """
+    read_model(path)  # the same checks of the file
+    with np.load(Path(path), allow_pickle=False) as archive:
+        if "labels" not in archive.files:
+            return None
+        labels = archive["labels"]
+    if labels.dtype.kind != "U" or labels.ndim != 1:
+        raise SpecbasisError(f"path: {quoted(Path(path))} has labels that are not strings")
+    return labels.tolist()
 
 
 def _jsonable(obj):
