@@ -17,9 +17,6 @@ from specbasis.cli import main
 from specbasis.examples import chain
 from specbasis.io import FRFData, read_frf, read_matrix, write_frf, write_matrix
 
-# The ASCII files here keep OMEGA to 6 digits on purpose (read as a user's file would be).
-pytestmark = pytest.mark.filterwarnings("ignore::specbasis.FRFWriteWarning")
-
 LABELS = ["1:+Z", "2:+Z", "3:+Z", "4:+Z"]
 
 
