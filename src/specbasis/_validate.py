@@ -132,3 +132,25 @@ def real_number(name: str, value, minimum: float | None = None, strict: bool = F
         op = ">" if strict else ">="
         raise SpecbasisError(f"{name}: must be {op} {minimum:g}, got {value:g}")
     return value
+
+
+def str_sequence(name: str, labels) -> tuple[str, ...]:
+    """``labels`` as a tuple of str: refuses a single string, a non-sequence, other entries."""
+    if isinstance(labels, str | bytes):
+        raise SpecbasisError(
+            f"{name}: expected a sequence of str (labels must be one per entry), got a single "
+            "string"
+        )
+    try:
+        labels = tuple(labels)
+    except TypeError:
+        raise SpecbasisError(
+            f"{name}: expected a sequence of str, got {type(labels).__name__}"
+        ) from None
+    bad = [x for x in labels if not isinstance(x, str)]
+    if bad:
+        raise SpecbasisError(
+            f"{name}: expected str entries (labels must be str), got "
+            f"{type(bad[0]).__name__} {bad[0]!r}"
+        )
+    return labels

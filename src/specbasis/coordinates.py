@@ -21,6 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ._validate import str_sequence
 from .errors import SpecbasisError
 from .io.uff import label as _uff_label
 from .io.uff import node_direction as _node_direction
@@ -115,22 +116,7 @@ def label_index(labels: Sequence[str]) -> LabelIndex:
     LabelIndex
         ``.find(text)`` gives ``(index, sign)`` or None.
     """
-    return LabelIndex(_label_list("labels", labels))
-
-
-def _label_list(option: str, labels) -> tuple[str, ...]:
-    if isinstance(labels, str | bytes):
-        raise SpecbasisError(f"{option}: labels must be a sequence of str, got a single string")
-    try:
-        labels = tuple(labels)
-    except TypeError:
-        raise SpecbasisError(
-            f"{option}: labels must be a sequence of str, got {type(labels).__name__}"
-        ) from None
-    bad = [x for x in labels if not isinstance(x, str)]
-    if bad:
-        raise SpecbasisError(f"{option}: labels must be str, got {bad[0]!r}")
-    return labels
+    return LabelIndex(str_sequence("labels", labels))
 
 
 def _tokens(option: str, spec) -> list:
@@ -246,7 +232,7 @@ def resolve_coordinates(
     ([1], array([-1.]))
     """
     if labels is not None:
-        labels = _label_list(option, labels)
+        labels = str_sequence(option, labels)
         if n is not None and n != len(labels):
             raise SpecbasisError(
                 f"{option}: n = {n} but {len(labels)} labels were given; expected one label "
@@ -368,7 +354,7 @@ def fold_directions(labels: Sequence[str], name: str = "labels") -> tuple[list[s
     >>> fold_directions(["3:-Z", "4:+X", "12"])
     (['3:+Z', '4:+X', '12'], array([-1.,  1.,  1.]))
     """
-    labels = _label_list(name, labels)
+    labels = str_sequence(name, labels)
     folded, signs = [], np.ones(len(labels))
     for i, text in enumerate(labels):
         key = _key(text)

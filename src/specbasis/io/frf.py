@@ -17,7 +17,7 @@ from types import MappingProxyType
 import numpy as np
 
 from .._atomic import atomic_path
-from .._validate import choice, finite_array
+from .._validate import choice, finite_array, str_sequence
 from ..data import FRF_KINDS, ResponseData, to_receptance
 from ..errors import (
     EmptyDataError,
@@ -49,17 +49,7 @@ _READ_ERRORS = (Exception,)
 
 
 def _labels(what: str, labels, n: int) -> tuple[str, ...]:
-    if isinstance(labels, str | bytes):
-        raise SpecbasisError(f"{what}: expected a sequence of str, one per index, got a string")
-    try:
-        labels = tuple(labels)
-    except TypeError:
-        raise SpecbasisError(
-            f"{what}: expected a sequence of str, got {type(labels).__name__}"
-        ) from None
-    bad = [x for x in labels if not isinstance(x, str)]
-    if bad:
-        raise SpecbasisError(f"{what}: expected str entries, got {bad[0]!r}")
+    labels = str_sequence(what, labels)
     if len(labels) != n:
         raise ShapeError(f"{what}: got {len(labels)} labels for {n} entries; expected one each")
     seen = set()

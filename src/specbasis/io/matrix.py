@@ -14,6 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._atomic import atomic_path
+from .._validate import str_sequence
 from ..errors import (
     EmptyDataError,
     MatrixFileNotFoundError,
@@ -122,27 +123,13 @@ def _checked_matrix(what: str, A):
 def _checked_labels(labels, n_columns: int) -> list[str] | None:
     if labels is None:
         return None
-    if isinstance(labels, str | bytes):
-        raise SpecbasisError(
-            "labels: expected a sequence of str, one per column, got a single string"
-        )
-    try:
-        labels = list(labels)
-    except TypeError:
-        raise SpecbasisError(
-            f"labels: expected a sequence of str, got {type(labels).__name__}"
-        ) from None
-    for label in labels:
-        if not isinstance(label, str):
-            raise SpecbasisError(
-                f"labels: expected str entries, got {type(label).__name__} {label!r}"
-            )
+    labels = str_sequence("labels", labels)
     if len(labels) != n_columns:
         raise ShapeError(
             f"labels: got {len(labels)} labels for a matrix with {n_columns} columns; "
             "expected one per column (coordinate)"
         )
-    return [str(label) for label in labels]
+    return list(labels)
 
 
 def read_matrix(path, name=None, *, with_labels=False):
