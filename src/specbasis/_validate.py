@@ -154,3 +154,23 @@ def str_sequence(name: str, labels) -> tuple[str, ...]:
             f"{type(bad[0]).__name__} {bad[0]!r}"
         )
     return labels
+
+
+def dense_square(name: str, A) -> np.ndarray:
+    """``A`` (dense or ``scipy.sparse``) as a dense non-empty square array, for display."""
+    if hasattr(A, "toarray"):
+        A = A.toarray()
+    A = np.asarray(A)
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        raise ShapeError(f"{name}: expected a non-empty square matrix (R, R), got shape {A.shape}")
+    return A
+
+
+def coordinate_names(name: str, labels, n: int) -> list[str]:
+    """``labels`` as ``n`` strings (default ``"1" .. "n"``), checked for length."""
+    if labels is None:
+        return [str(i + 1) for i in range(n)]
+    names = [str(s) for s in labels]
+    if len(names) != n:
+        raise ShapeError(f"{name}: expected {n} labels, got {len(names)}")
+    return names

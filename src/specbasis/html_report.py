@@ -30,7 +30,8 @@ from datetime import UTC, datetime
 import numpy as np
 
 from ._atomic import write_text
-from .errors import ShapeError, SpecbasisError
+from ._validate import coordinate_names, dense_square
+from .errors import SpecbasisError
 
 __all__ = ["HtmlReport"]
 
@@ -251,15 +252,9 @@ class HtmlReport:
             Significant digits of each value; complex values are written
             ``a+bi``.
         """
-        if hasattr(A, "toarray"):
-            A = A.toarray()
-        A = np.asarray(A)
-        if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
-            raise ShapeError(f"A: expected a non-empty square matrix (R, R), got shape {A.shape}")
+        A = dense_square("A", A)
         R = A.shape[0]
-        names = [str(i + 1) for i in range(R)] if labels is None else [str(s) for s in labels]
-        if len(names) != R:
-            raise ShapeError(f"labels: expected {R} labels, got {len(names)}")
+        names = coordinate_names("labels", labels, R)
         if R > MATRIX_TABLE_MAX:
             from .plots import plot_matrix
 

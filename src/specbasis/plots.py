@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_path
+from ._validate import coordinate_names, dense_square
 from .errors import ShapeError, SpecbasisError
 
 __all__ = [
@@ -184,7 +185,7 @@ def plot_residuals(basis, labels=None, title=None):
     residuals = np.asarray(basis.residuals, dtype=float)
     dynamical = np.asarray(basis.dynamical, dtype=bool)
     R = residuals.size
-    names = _labels("labels", labels, R)
+    names = coordinate_names("labels", labels, R)
     threshold = float(basis.threshold)
     positive = residuals[residuals > 0]
     floor = 0.1 * min(positive.min() if positive.size else threshold, threshold)
@@ -254,13 +255,9 @@ def plot_matrix(A, labels=None, title=None, quantity=None):
     ShapeError
         ``A`` not square, or ``labels`` of the wrong length.
     """
-    if hasattr(A, "toarray"):
-        A = A.toarray()
-    A = np.asarray(A)
-    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
-        raise ShapeError(f"A: expected a non-empty square matrix (R, R), got shape {A.shape}")
+    A = dense_square("A", A)
     R = A.shape[0]
-    names = _labels("labels", labels, R)
+    names = coordinate_names("labels", labels, R)
     parts = [("Re", A.real), ("Im", A.imag)] if np.iscomplexobj(A) else [(None, A)]
     side = min(7.0, max(3.2, 0.5 * R + 2.0))
     fig = _figure(figsize=(side * len(parts) + 0.8 * len(parts), side), layout="constrained")
@@ -345,7 +342,7 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
         if model.shape != measured.shape:
             raise ShapeError(f"model: expected shape {measured.shape} like measured, "
                              f"got {model.shape}")
-    names = _labels("labels", labels, n_frf)
+    names = coordinate_names("labels", labels, n_frf)
     if errors is not None:
         errors = [float(e) for e in errors]
         if len(errors) != n_frf:
@@ -415,16 +412,6 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
         heading += f" (first {shown} of {n_frf} FRFs shown)"
     fig.suptitle(heading, fontsize=10)
     return fig
-
-
-def _labels(name: str, labels, n: int) -> list[str]:
-    """``labels`` as n strings (default 1..n), checked for length."""
-    if labels is None:
-        return [str(i + 1) for i in range(n)]
-    names = [str(s) for s in labels]
-    if len(names) != n:
-        raise ShapeError(f"{name}: expected {n} labels, got {len(names)}")
-    return names
 
 
 def save_figure(fig, path, dpi: int = 130) -> Path:
