@@ -111,11 +111,14 @@ def frequencies(name: str, value, n: int | None = None, nonzero: bool = False) -
     return w
 
 
-def choice(name: str, value, options: tuple[str, ...]) -> str:
-    """Return ``value`` if it is one of the string ``options``, else raise naming ``name``."""
+def choice(name: str, value, options, what: str = "value") -> str:
+    """Return ``value`` if it is one of the string ``options``, else raise naming ``name``.
+
+    ``what`` says what the value is in the message (``"FRF method"``).
+    """
     if not isinstance(value, str) or value not in options:
         raise SpecbasisError(
-            f"{name}: unknown value {value!r}; expected one of "
+            f"{name}: unknown {what} {value!r}; expected one of "
             + ", ".join(repr(o) for o in options)
         )
     return value

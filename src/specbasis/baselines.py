@@ -32,7 +32,7 @@ import warnings
 
 import numpy as np
 
-from ._validate import finite_array, frequencies
+from ._validate import choice, finite_array, frequencies
 from .data import FRF_KINDS, ResponseData, to_receptance
 from .errors import NonUniqueWarning, ShapeError, SpecbasisError
 
@@ -47,12 +47,7 @@ _QR_BLOCK_ROWS = 2**16
 
 
 def _model(model) -> str:
-    if not isinstance(model, str) or model not in MODELS:
-        raise SpecbasisError(
-            f"model: unknown damping model {model!r}; expected one of "
-            + ", ".join(repr(m) for m in MODELS)
-        )
-    return model
+    return choice("model", model, MODELS, "damping model")
 
 
 def _symmetric(A: np.ndarray) -> np.ndarray:

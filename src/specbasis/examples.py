@@ -245,7 +245,7 @@ def random_system(
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise SpecbasisError(f"n: expected a positive integer model order, got {n!r}")
-    if damping not in _DAMPING_KINDS:
+    if damping not in _DAMPING_KINDS:  # None is one of them, so not _choice
         raise SpecbasisError(
             f"damping: unknown kind {damping!r}; expected one of "
             + ", ".join(repr(d) for d in _DAMPING_KINDS)
@@ -646,12 +646,8 @@ def grid_frame_dof(nx: int, ny: int, i: int, j: int, component: str, support: st
     first = 1 if support == "clamped-edge" else 0
     i = _index("i", i, first, nx, "clamped-edge nodes i = 0 are removed" if first else None)
     j = _index("j", j, 0, ny)
-    c = _GRID_COMPONENTS.get(component) if isinstance(component, str) else None
-    if c is None:
-        raise SpecbasisError(
-            f"component: unknown DOF component {component!r}; expected one of "
-            + ", ".join(repr(k) for k in _GRID_COMPONENTS)
-        )
+    c = _GRID_COMPONENTS[_choice("component", component, tuple(_GRID_COMPONENTS),
+                                 "DOF component")]
     return 3 * ((i - first) * ny + j) + c
 
 

@@ -56,6 +56,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ._validate import choice
 from .errors import SpecbasisError
 
 __all__ = ["AUTO_RULE", "METHODS", "SweepResult", "SweepWarning", "run_sweep"]
@@ -353,12 +354,7 @@ def _auto_choice(ops, n_freq: int, R: int) -> tuple[str, str]:
 
 def check_method(method) -> str:
     """Return ``method`` if it names an FRF engine, else raise naming the choices."""
-    if not isinstance(method, str) or method not in METHODS:
-        raise SpecbasisError(
-            f"method: unknown FRF method {method!r}; expected one of "
-            + ", ".join(repr(m) for m in METHODS)
-        )
-    return method
+    return choice("method", method, METHODS, "FRF method")
 
 
 def _check_rtol(rtol) -> float:
