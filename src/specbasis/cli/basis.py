@@ -142,11 +142,7 @@ def run(args) -> int:
         )
     result["warnings"] = out.warnings
     files = _write_outputs(args, out, frf, basis, result)
-    result["files"] = files
-    for path in files.values():
-        out.say(f"wrote {path}")
-    out.result(result)
-    return 0
+    return out.finish(result, files)
 
 
 def _count(items, noun: str) -> str:

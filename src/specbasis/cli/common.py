@@ -15,9 +15,9 @@ import numpy as np
 from ..errors import EmptyDataError, SpecbasisError
 
 __all__ = [
-    "Output", "add_output_options", "catching_warnings", "check_outputs", "frf_matrix",
-    "load_frf", "load_matrices", "parse_band", "parse_indices", "reading",
-    "refuse_overwriting_inputs", "resolve",
+    "MATRIX_OPTIONS", "Output", "add_matrix_options", "add_output_options", "catching_warnings",
+    "check_outputs", "frf_matrix", "load_frf", "load_matrices", "matrix_inputs", "parse_band",
+    "parse_indices", "reading", "refuse_overwriting_inputs", "resolve",
 ]
 
 
@@ -75,6 +75,14 @@ class Output:
             json.dump(jsonable(obj), sys.stdout, indent=2)
             print()
 
+    def finish(self, result: dict, files: dict) -> int:
+        """The end of every command: list the files written, print the JSON; exit code 0."""
+        result["files"] = files
+        for path in files.values():
+            self.say(f"wrote {path}")
+        self.result(result)
+        return 0
+
     def silenced(self):
         """A context in which stderr is swallowed under ``--quiet`` (progress lines of sweeps)."""
         if not self.quiet:
@@ -97,6 +105,28 @@ def add_output_options(parser, report: bool = True) -> None:
         parser.add_argument("--report", type=Path, default=None, metavar="OUT.html",
                             help="write one self-contained HTML page of the inputs, "
                             "diagnostics, matrices and plots")
+
+
+#: The matrix-file options of identify and validate: attribute -> (metavar, what it holds).
+MATRIX_OPTIONS = {
+    "mass": ("M_FILE", "mass matrix file M"),
+    "stiffness": ("K_FILE", "stiffness matrix file K"),
+    "damping": ("C_FILE", "viscous damping matrix file C"),
+    "hysteretic": ("D_FILE", "hysteretic damping matrix file D"),
+}
+
+
+def add_matrix_options(parser, damping_note: str = "") -> None:
+    """``--mass``, ``--stiffness``, ``--damping``, ``--hysteretic`` (matrix files)."""
+    for attr, (metavar, what) in MATRIX_OPTIONS.items():
+        note = damping_note if attr in ("damping", "hysteretic") else ""
+        parser.add_argument(f"--{attr}", type=Path, default=None, metavar=metavar,
+                            help=what + note)
+
+
+def matrix_inputs(args) -> dict:
+    """The matrix files given, ``{"--mass": path, ...}`` (None for those not given)."""
+    return {f"--{attr}": getattr(args, attr) for attr in MATRIX_OPTIONS}
 
 
 @contextlib.contextmanager
@@ -366,12 +396,13 @@ def _aligned(path: Path, A, labels, frf_labels, option: str):
     return A.toarray() if hasattr(A, "toarray") else np.asarray(A)
 
 
-def load_matrices(args, frf, out: Output, options: dict[str, str]) -> dict:
-    """Read the matrix files named by ``options`` (attr -> option) aligned to ``frf``."""
+def load_matrices(args, frf, out: Output) -> dict:
+    """Read the matrix files given (:data:`MATRIX_OPTIONS`), aligned to ``frf``'s responses."""
     from ..io import read_matrix
 
     got = {}
-    for attr, option in options.items():
+    for attr in MATRIX_OPTIONS:
+        option = f"--{attr}"
         path = getattr(args, attr, None)
         if path is None:
             continue

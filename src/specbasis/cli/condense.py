@@ -111,11 +111,7 @@ def run(args) -> int:
         page = condense_report(result, reduced, w / scale, unit)
         del result["full_frf"], result["reduced_frf"]
         files["report"] = str(page.write(args.report))
-    result["files"] = files
-    for path in files.values():
-        out.say(f"wrote {path}")
-    out.result(result)
-    return 0
+    return out.finish(result, files)
 
 
 def add_parser(sub):

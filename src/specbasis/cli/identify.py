@@ -11,11 +11,13 @@ from ..errors import SpecbasisError
 from .basis import add_frf_options
 from .common import (
     Output,
+    add_matrix_options,
     add_output_options,
     catching_warnings,
     check_outputs,
     load_frf,
     load_matrices,
+    matrix_inputs,
 )
 
 HELP = "identify the damping, complex stiffness or mass matrix from FRFs (Eqs. 20-24)"
@@ -56,14 +58,7 @@ def add_parser(sub):
     p.add_argument("frf", type=Path, nargs="+", metavar="FRF_FILE",
                    help="measured FRFs (.uff, .unv, .npz); several files are repeated "
                    "measurements of the same test (same lines and coordinates)")
-    p.add_argument("--mass", type=Path, default=None, metavar="M_FILE",
-                   help="mass matrix file M")
-    p.add_argument("--stiffness", type=Path, default=None, metavar="K_FILE",
-                   help="stiffness matrix file K")
-    p.add_argument("--damping", type=Path, default=None, metavar="C_FILE",
-                   help="viscous damping matrix file C (identify mass)")
-    p.add_argument("--hysteretic", type=Path, default=None, metavar="D_FILE",
-                   help="hysteretic damping matrix file D (identify mass)")
+    add_matrix_options(p, damping_note=" (identify mass)")
     p.add_argument("--model", choices=("viscous", "hysteretic"), default="viscous",
                    help="damping model of identify damping (default: %(default)s)")
     p.add_argument("--out", type=Path, required=True, metavar="OUT_FILE",
@@ -130,8 +125,7 @@ def run(args) -> int:
     from ..io.matrix import carries_labels
 
     _check_options(args)
-    inputs = {f"--{a}": getattr(args, a)
-              for a in ("mass", "stiffness", "damping", "hysteretic")}
+    inputs = matrix_inputs(args)
     inputs.update({f"FRF_FILE {p}": p for p in args.frf})
     check_outputs(
         {"--out": (args.out, "matrix"), "--out-damping": (args.out_damping, "matrix"),
@@ -140,9 +134,7 @@ def run(args) -> int:
     out = Output(args)
     frfs = [load_frf(args, out, path=p, need_inputs=True) for p in args.frf]
     frf = _mean(frfs, args.frf)
-    mats = load_matrices(args, frf, out, {"mass": "--mass", "stiffness": "--stiffness",
-                                          "damping": "--damping",
-                                          "hysteretic": "--hysteretic"})
+    mats = load_matrices(args, frf, out)
     _check_definite(out, mats)
     data = frf.to_response_data()  # the mean of the repeats
     given = data if len(frfs) == 1 else [f.to_response_data() for f in frfs]
@@ -223,11 +215,7 @@ def run(args) -> int:
 
         page = identify_report(result, frf, basis, A, extra.get("D"), M, K, C, D)
         written["report"] = str(page.write(args.report))
-    result["files"] = written
-    for path in written.values():
-        out.say(f"wrote {path}")
-    out.result(result)
-    return 0
+    return out.finish(result, written)
 
 
 def _check_definite(out: Output, mats: dict) -> None:

@@ -10,11 +10,14 @@ import numpy as np
 from ..errors import SpecbasisError
 from .basis import add_frf_options
 from .common import (
+    MATRIX_OPTIONS,
     Output,
+    add_matrix_options,
     add_output_options,
     catching_warnings,
     check_outputs,
     load_frf,
+    matrix_inputs,
     reading,
 )
 
@@ -47,14 +50,7 @@ def add_parser(sub):
     p.add_argument("frf", type=Path, metavar="FRF_FILE", help="measured FRFs (.uff, .unv, .npz)")
     p.add_argument("--model", type=Path, default=None, metavar="MODEL.npz",
                    help="model file (.npz, as written by condense or predict --save-model)")
-    p.add_argument("--mass", type=Path, default=None, metavar="M_FILE",
-                   help="mass matrix file M")
-    p.add_argument("--stiffness", type=Path, default=None, metavar="K_FILE",
-                   help="stiffness matrix file K")
-    p.add_argument("--damping", type=Path, default=None, metavar="C_FILE",
-                   help="viscous damping file C")
-    p.add_argument("--hysteretic", type=Path, default=None, metavar="D_FILE",
-                   help="hysteretic damping file D")
+    add_matrix_options(p)
     p.add_argument("--model-coordinates", default=None, metavar="SPEC",
                    help="model coordinate of each FRF response, in order (indices, ranges "
                    "or the model's labels); default: by label when the matrix files carry "
@@ -78,8 +74,7 @@ def _model(args, frf, out):
     from ..system import System
 
     if args.model is not None:
-        given = [o for o in ("mass", "stiffness", "damping", "hysteretic")
-                 if getattr(args, o) is not None]
+        given = [o for o in MATRIX_OPTIONS if getattr(args, o) is not None]
         if given:
             raise SpecbasisError(
                 f"validate: --model and --{given[0]} exclude each other; give a model file or "
@@ -95,7 +90,7 @@ def _model(args, frf, out):
     # The model may be a large sparse FE model with the measured coordinates among
     # many: matrices are used as read (sparse stays sparse), coordinates mapped below.
     mats, labels = {}, None
-    for attr in ("mass", "stiffness", "damping", "hysteretic"):
+    for attr in MATRIX_OPTIONS:
         path = getattr(args, attr)
         if path is not None:
             out.stage(f"reading --{attr} {path}")
@@ -172,9 +167,7 @@ def run(args) -> int:
 
     if args.max_plots < 1:
         raise SpecbasisError(f"--max-plots: expected at least 1, got {args.max_plots}")
-    inputs = {f"--{a}": getattr(args, a)
-              for a in ("model", "mass", "stiffness", "damping", "hysteretic")}
-    inputs["FRF_FILE"] = args.frf
+    inputs = {"--model": args.model, **matrix_inputs(args), "FRF_FILE": args.frf}
     check_outputs({"--plot": (args.plot, "figure"), "--report": (args.report, "html")}, inputs)
     out = Output(args)
     frf = load_frf(args, out)
@@ -195,8 +188,7 @@ def run(args) -> int:
         for k in range(v.n_frf)
     ]
     result["model_source"] = str(args.model) if args.model is not None else {
-        k: str(getattr(args, k)) for k in ("mass", "stiffness", "damping", "hysteretic")
-        if getattr(args, k) is not None}
+        k: str(getattr(args, k)) for k in MATRIX_OPTIONS if getattr(args, k) is not None}
     _print(out, v, args)
     out.warn(caught)
     result["warnings"] = out.warnings
@@ -212,11 +204,7 @@ def run(args) -> int:
         from .reports import validate_report
 
         files["report"] = str(validate_report(result, v, fig, args).write(args.report))
-    result["files"] = files
-    for path in files.values():
-        out.say(f"wrote {path}")
-    out.result(result)
-    return 0
+    return out.finish(result, files)
 
 
 def overlay_figure(v, max_plots: int, name: str):
