@@ -39,3 +39,18 @@ def test_model_file_errors_name_the_problem(tmp_path):
     np.savez(tmp_path / "only_m.npz", M=s.M)
     with pytest.raises(SpecbasisError, match=r"lacks \['K'\]"):
         read_model(tmp_path / "only_m.npz")
+
+
+def test_model_labels_round_trip_and_are_checked(tmp_path):
+    from specbasis.io.model import read_model_labels
+
+    system = System(np.diag([1.0, 2.0]), np.array([[3.0, -1.0], [-1.0, 2.0]]))
+    path = write_model(tmp_path / "m.npz", system, labels=["1:+Z", "7:+Y"])
+    assert read_model_labels(path) == ["1:+Z", "7:+Y"]
+    assert read_model(path).n == 2
+    assert read_model_labels(write_model(tmp_path / "n.npz", system)) is None
+    with pytest.raises(SpecbasisError, match="expected 2 distinct labels"):
+        write_model(tmp_path / "x.npz", system, labels=["1:+Z", "1:+Z"])
+    np.savez(tmp_path / "bad.npz", M=system.M, K=system.K, labels=np.arange(2))
+    with pytest.raises(SpecbasisError, match="not strings"):
+        read_model_labels(tmp_path / "bad.npz")

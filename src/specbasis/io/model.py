@@ -76,12 +76,11 @@ def write_model(path, system: System, info: dict | None = None, labels=None) -> 
     return path
 
 
-def read_model(path, with_info: bool = False):
-    """Read a model file written by :func:`write_model`.
+def _arrays(path, keys=None) -> dict:
+    """The arrays of a model file (only ``keys`` of them, if given), after its checks.
 
-    Returns
-    -------
-    System, or (System, dict or None) with ``with_info=True``.
+    An ``.npz`` is read lazily, array by array, so asking for a few keys does not
+    read the matrices.
     """
     path = Path(path)
     if not path.is_file():
@@ -95,19 +94,30 @@ def read_model(path, with_info: bool = False):
                 "M and K)"
             )
         with loaded as archive:
-            arrays = {k: archive[k] for k in archive.files}
+            missing = [k for k in ("M", "K") if k not in archive.files]
+            if missing:
+                raise SpecbasisError(
+                    f"path: {quoted(path)} lacks {missing}; a model file holds at least M and "
+                    f"K (it holds {sorted(archive.files)})"
+                )
+            wanted = archive.files if keys is None else [k for k in keys if k in archive.files]
+            return {k: archive[k] for k in wanted}
     except SpecbasisError:
         raise
     except Exception as exc:  # numpy/zlib raise many classes on a damaged archive
         raise SpecbasisError(
             f"path: {quoted(path)} is not a readable .npz model ({type(exc).__name__}: {exc})"
         ) from None
-    missing = [k for k in ("M", "K") if k not in arrays]
-    if missing:
-        raise SpecbasisError(
-            f"path: {quoted(path)} lacks {missing}; a model file holds at least M and K "
-            f"(it holds {sorted(arrays)})"
-        )
+
+
+def read_model(path, with_info: bool = False):
+    """Read a model file written by :func:`write_model`.
+
+    Returns
+    -------
+    System, or (System, dict or None) with ``with_info=True``.
+    """
+    arrays = _arrays(path)
     retained = arrays.get("retained")
     system = System(
         arrays["M"], arrays["K"], C=arrays.get("C"), D=arrays.get("D"),
@@ -122,16 +132,16 @@ def read_model(path, with_info: bool = False):
 def read_model_labels(path) -> list[str] | None:
     """The coordinate labels a model file carries (None when it has none).
 
+    Reads only the labels, not the matrices.
+
     Raises
     ------
     SpecbasisError
-        As :func:`read_model`.
+        As :func:`read_model`, for the file.
     """
-    read_model(path)  # the same checks of the file
-    with np.load(Path(path), allow_pickle=False) as archive:
-        if "labels" not in archive.files:
-            return None
-        labels = archive["labels"]
+    labels = _arrays(path, ("labels",)).get("labels")
+    if labels is None:
+        return None
     if labels.dtype.kind != "U" or labels.ndim != 1:
         raise SpecbasisError(f"path: {quoted(Path(path))} has labels that are not strings")
     return labels.tolist()
