@@ -565,6 +565,13 @@ def test_predict_addresses_a_labelled_condensed_model_by_label(tmp_path, capsys)
     np.testing.assert_allclose(by_label["natural_frequencies_after"],
                                by_index["natural_frequencies_after"], rtol=1e-12)
     assert by_label["natural_frequencies_after"] != by_label["natural_frequencies_before"]
+    # The modified model keeps the labels, so it can be modified again by label.
+    from specbasis.io.model import read_model_labels
+
+    assert main(["predict", "--model", str(tmp_path / "r.npz"), "--add-mass",
+                 f"{names[0]}:0.01", "--band", "1:40", "--save-model",
+                 str(tmp_path / "r2.npz"), "--quiet"]) == 0
+    assert read_model_labels(tmp_path / "r2.npz") == names
     rc, _, err = run(capsys, "predict", "--model", tmp_path / "r.npz", "--add-mass",
                      "99:+Z:0.1", "--band", "1:40")
     assert rc == 2 and "99:+Z" in err

@@ -145,7 +145,7 @@ def run(args) -> int:
         written.append(args.out)
     if args.save_model is not None:
         info = {"modification": mod.describe(), "source_model": str(args.model)}
-        written.append(write_model(args.save_model, new, info=info))
+        written.append(write_model(args.save_model, new, info=info, labels=labels))
     for path in written:
         out.say(f"wrote {path}")
     out.result({
