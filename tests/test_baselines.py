@@ -18,6 +18,7 @@ import warnings
 import numpy as np
 import pytest
 
+from helpers import rel
 from specbasis import ResponseData, add_noise
 from specbasis.baselines import _QR_BLOCK_ROWS, impedance_inversion, mck_least_squares
 from specbasis.errors import (
@@ -32,9 +33,6 @@ from specbasis.examples import chain, fabunmi_1988, random_system
 
 TOL = 1e-8
 
-
-def rel(a, b):
-    return np.linalg.norm(a - b) / np.linalg.norm(b)
 
 
 def damping_of(system, model):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from helpers import rel
 from specbasis import add_noise, estimate_noise_level, spectral_basis
 from specbasis.basis import RANK_THRESHOLD
 from specbasis.errors import (
@@ -26,9 +27,6 @@ EPS = np.finfo(float).eps
 def complex_normal(rng, shape):
     return rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
 
-
-def rel(a, b):
-    return np.linalg.norm(a - b) / np.linalg.norm(b)
 
 
 @pytest.fixture(scope="module")

@@ -9,6 +9,7 @@ import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from helpers import rel
 from specbasis import (
     NonUniqueWarning,
     OvertruncationWarning,
@@ -20,10 +21,6 @@ from specbasis import (
 )
 from specbasis.condense import METHODS
 from specbasis.examples import chain, fabunmi_1988, random_system
-
-
-def rel(a, b):
-    return np.linalg.norm(a - b) / np.linalg.norm(b)
 
 
 @pytest.fixture(scope="module")

@@ -15,6 +15,7 @@ import warnings
 import numpy as np
 import pytest
 
+from helpers import OMEGA, frf_data, rel
 from specbasis import (
     EmptyDataError,
     NonUniqueWarning,
@@ -30,20 +31,10 @@ from specbasis.examples import chain, fabunmi_1988, fabunmi_1988_omega, random_s
 from specbasis.identify import DEFAULT_WEIGHTING, REPEAT_WEIGHTINGS, WEIGHTINGS
 
 EXACT = 1e-9
-OMEGA = np.linspace(0.2, 7.0, 400)  # random_system's natural frequencies lie in (0.5, 5)
 
 ESTIMATORS = ("none", "column-norm", "iv", "lag-iv", "auto")
 
 
-def rel(a, b):
-    return np.linalg.norm(a - b) / np.linalg.norm(b)
-
-
-def frf_data(system, omega=OMEGA, inputs=None):
-    H = system.frf(omega)
-    if inputs is None:
-        return ResponseData.from_frf(H, omega)
-    return ResponseData.from_frf(H[:, :, inputs], omega, inputs=inputs)
 
 
 def scaled(data, factor):

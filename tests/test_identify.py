@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
+from helpers import OMEGA, frf_data, rel
 from specbasis import (
     ResponseData,
     add_noise,
@@ -41,19 +42,8 @@ from specbasis.examples import fabunmi_1988, fabunmi_1988_omega, random_system
 
 EXACT = 1e-9
 # random_system puts the natural frequencies in (0.5, 5) rad/s; 0.2-7 rad/s holds them all.
-OMEGA = np.linspace(0.2, 7.0, 400)
 
 
-def rel(a, b):
-    return np.linalg.norm(a - b) / np.linalg.norm(b)
-
-
-def frf_data(system, omega=OMEGA, inputs=None):
-    """ResponseData of the receptance, all inputs (square FRF) or the given ones."""
-    H = system.frf(omega)
-    if inputs is None:
-        return ResponseData.from_frf(H, omega)
-    return ResponseData.from_frf(H[:, :, inputs], omega, inputs=inputs)
 
 
 def real_symmetric_part(A):

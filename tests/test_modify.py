@@ -7,6 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 import specbasis as sb
+from helpers import rel
 from specbasis.errors import MatrixPropertyError, NonFiniteError, ShapeError, SpecbasisError
 from specbasis.examples import beam_translations, chain, clamped_beam, fabunmi_1988
 from specbasis.modify import (
@@ -23,9 +24,6 @@ W = np.linspace(0.5, 8.0, 120)
 def chain4(**damping) -> sb.System:
     return chain([1.0, 0.8, 1.2, 0.6], [10.0, 8.0, 12.0, 6.0], **damping)
 
-
-def rel(a, b) -> float:
-    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
 # --------------------------------------------------------------------------- exactness

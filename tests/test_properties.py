@@ -37,6 +37,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from helpers import rel
 from specbasis import (
     NonUniqueWarning,
     OvertruncationWarning,
@@ -58,9 +59,6 @@ SETTINGS = settings(
 
 EXACT = 1e-8
 
-
-def rel(A, B) -> float:
-    return float(np.linalg.norm(A - B) / np.linalg.norm(B))
 
 
 # --------------------------------------------------------------------------- strategies
