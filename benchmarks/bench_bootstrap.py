@@ -26,22 +26,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
 
 import specbasis as sb
+from _timing import best_time
 from specbasis.examples import random_system
 from specbasis.uncertainty import bootstrap, bootstrap_identify
-
-
-def best_time(fn, repeat):
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def main(argv=None):

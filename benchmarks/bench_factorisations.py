@@ -41,24 +41,16 @@ import argparse
 import contextlib
 import ctypes
 import os
-import time
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from _timing import best_time
 from specbasis.examples import grid_frame
 
 SYM = {"diag_pivot_thresh": 0.1, "options": {"SymmetricMode": True}}
 
-
-def best(fn, repeat):
-    out, t_best = None, np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        t_best = min(t_best, time.perf_counter() - t0)
-    return t_best, out
 
 
 def residual(A, X, B):
@@ -75,7 +67,7 @@ def one_blas_thread():
 
 def superlu_variants(Z, E, repeat):
     rows = {}
-    rows["SuperLU COLAMD, default BLAS threads (previous)"] = best(
+    rows["SuperLU COLAMD, default BLAS threads (previous)"] = best_time(
         lambda: spla.splu(Z).solve(E), repeat)
     with one_blas_thread():
         rows.update(superlu_one_thread(Z, E, repeat))
@@ -84,8 +76,8 @@ def superlu_variants(Z, E, repeat):
 
 def superlu_one_thread(Z, E, repeat):
     rows = {}
-    rows["SuperLU COLAMD"] = best(lambda: spla.splu(Z).solve(E), repeat)
-    rows["SuperLU MMD(A^T+A), symmetric mode"] = best(
+    rows["SuperLU COLAMD"] = best_time(lambda: spla.splu(Z).solve(E), repeat)
+    rows["SuperLU MMD(A^T+A), symmetric mode"] = best_time(
         lambda: spla.splu(Z, permc_spec="MMD_AT_PLUS_A", **SYM).solve(E), repeat)
     lu = spla.splu(Z, permc_spec="MMD_AT_PLUS_A", **SYM)
     q = np.argsort(lu.perm_c)
@@ -94,7 +86,7 @@ def superlu_one_thread(Z, E, repeat):
     Ep = E[q]
     qinv = np.empty_like(q)
     qinv[q] = np.arange(q.size)
-    t, Xp = best(lambda: spla.splu(Zp, permc_spec="NATURAL", **SYM).solve(Ep), repeat)
+    t, Xp = best_time(lambda: spla.splu(Zp, permc_spec="NATURAL", **SYM).solve(Ep), repeat)
     rows["SuperLU pre-permuted, NATURAL (exact engine)"] = (t, Xp[qinv])
     return rows
 
@@ -112,7 +104,7 @@ def umfpack_variant(Z, E, repeat):
         ctx.numeric(Z)
         return np.column_stack([ctx.solve(um.UMFPACK_A, Z, E[:, j]) for j in range(E.shape[1])])
 
-    return {"UMFPACK, symbolic once (scikits.umfpack)": best(line, repeat)}
+    return {"UMFPACK, symbolic once (scikits.umfpack)": best_time(line, repeat)}
 
 
 class Pardiso:
@@ -176,10 +168,10 @@ def pardiso_variants(Z, E, S, repeat):
         solver.call(22, upper)
         return solver.call(33, upper, E)
 
-    rows["PARDISO complex symmetric, analysis once"] = best(line, repeat)
+    rows["PARDISO complex symmetric, analysis once"] = best_time(line, repeat)
     solver.release(upper)
     real = {}
-    real["pypardiso.spsolve (real, analysis + factor + solve)"] = best(
+    real["pypardiso.spsolve (real, analysis + factor + solve)"] = best_time(
         lambda: pypardiso.spsolve(sp.csr_array(S), np.ascontiguousarray(E.real)), repeat)
     return rows, real
 
@@ -224,7 +216,7 @@ def main(argv=None):
 
     Er = np.ascontiguousarray(E.real)
     with one_blas_thread():
-        real = {"SuperLU MMD(A^T+A), symmetric mode (modal engine)": best(
+        real = {"SuperLU MMD(A^T+A), symmetric mode (modal engine)": best_time(
             lambda: spla.splu(S, permc_spec="MMD_AT_PLUS_A", **SYM).solve(Er), args.repeat)}
     real.update(real_pard)
     real.update({f"{k} (real)": v for k, v in umfpack_variant(S, Er, args.repeat).items()})

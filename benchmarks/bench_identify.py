@@ -19,22 +19,13 @@ Run: ``python benchmarks/bench_identify.py [--R 200] [--N 50000] [--load-cases 1
 from __future__ import annotations
 
 import argparse
-import time
 import tracemalloc
 
 import numpy as np
 
 import specbasis as sb
+from _timing import best_time
 from specbasis.examples import random_system
-
-
-def best_time(fn, repeat):
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def peak_bytes(fn):
