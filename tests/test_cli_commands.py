@@ -291,16 +291,23 @@ def test_reports_of_basis_identify_validate(files, capsys):
         "validate": ["validate", files["vis_noisy"], "--mass", files["M"], "--stiffness",
                      files["K"], "--damping", files["C"]],
     }
+    results = {}
     for name, argv in cases.items():
         page = d / f"{name}.html"
-        rc, _, err = run(capsys, *argv, "--report", page)
-        assert rc == 0, err
+        results[name] = run_json(capsys, *argv, "--report", page)
         html = page.read_text()
         _self_contained(html)
         assert "1:+Z" in html
-    assert "dynamical rank" in (d / "basis.html").read_text()
+    # The pages carry the numbers the command computed, not just their headings.
+    basis_page = (d / "basis.html").read_text()
+    assert f"{results['basis']['dynamic_rank']} of 4 coordinates" in basis_page
+    assert f"{results['basis']['threshold']:.3g}" in basis_page
     ident = (d / "identify.html").read_text()
     assert "Identified matrix" in ident and "Measured and model FRFs" in ident
+    C = np.asarray(results["identify"]["matrix"])
+    assert f"{C[0, 0]:.4g}" in ident and f"{C[1, 2]:.4g}" in ident
+    overall = f"overall relative error {results['validate']['overall_error']:.3g}"
+    assert overall in (d / "validate.html").read_text()
 
 
 def test_condense_with_labelled_retained_coordinates_and_report(tmp_path, capsys):
