@@ -529,3 +529,19 @@ def test_column_norm_weighting_cuts_the_noise_bias_on_the_papers_system():
             errors[weighting].append(rel(D, system.D))
     assert np.median(errors["none"]) > 0.1
     assert np.median(errors["column-norm"]) < np.median(errors["none"]) / 3
+
+
+def test_return_basis_gives_the_uniqueness_check_of_the_data():
+    """The basis returned is that of the unweighted X, as spectral_basis computes it."""
+    from specbasis import spectral_basis
+
+    system = random_system(4, rng=7, damping="viscous")
+    data = frf_data(system)
+    C, basis = identify_damping(data, system.M, system.K, return_basis=True, noise=1e-9)
+    np.testing.assert_array_equal(C, identify_damping(data, system.M, system.K, noise=1e-9))
+    own = spectral_basis(data.X, noise=1e-9, load_case=data.load_case)
+    np.testing.assert_allclose(basis.residuals, own.residuals, rtol=1e-12)
+    assert basis.rank == own.rank == 4
+    Kc, b2 = identify_complex_stiffness(data, system.M, return_basis=True, noise=1e-9)
+    M, b3 = identify_mass(data, system.K, C=system.C, return_basis=True, noise=1e-9)
+    assert rel(M, system.M) < 1e-8 and b2.rank == b3.rank == 4

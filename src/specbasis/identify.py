@@ -200,8 +200,9 @@ def resolve_weighting(weighting, n_repeats: int = 1) -> str:
     return weighting
 
 
-def _prepare(reps, weighting: str, noise: float | None):
-    """Check uniqueness on the data; return the regression columns, the basis and the kind.
+def _prepare(reps, weighting: str, noise: float | None, keep_check: bool = False):
+    """Check uniqueness on the data; return the regression columns, the basis, the kind
+    and (with ``keep_check``, else None) the basis of the uniqueness check.
 
     With ``iv`` False the estimate is ``B X⁺`` with ``basis`` that of
     ``columns.X`` (Eq. 9); with ``iv`` True it is ``(B G⁺)(X G⁺)⁻¹`` with
@@ -229,8 +230,9 @@ def _prepare(reps, weighting: str, noise: float | None):
     if check.rank < first.R:
         _warn_non_unique(check, first.R)
     if scheme == "none":
-        return _Columns(Xm, Fm, w, lc), check, False
-    del check  # its copy of X is not needed by the other estimators
+        return _Columns(Xm, Fm, w, lc), check, False, check if keep_check else None
+    if not keep_check:
+        del check  # its copy of X is not needed by the other estimators
 
     G = None
     if instrument == "repeats":
@@ -267,7 +269,11 @@ def _prepare(reps, weighting: str, noise: float | None):
     # Only the factorisation is needed here (noise=0 skips the noise estimate).
     basis = spectral_basis(cols.X if G is None else G, noise=0, check_finite=False)
     basis.require_nonsingular()
-    return cols, basis, G is not None
+    return cols, basis, G is not None, check if keep_check else None
+
+
+def _with_basis(A, check, return_basis: bool):
+    return (A, check) if return_basis else A
 
 
 def _warn_non_unique(basis, R):
@@ -345,7 +351,9 @@ def identify_damping(
     model: str = "viscous",
     weighting: str = DEFAULT_WEIGHTING,
     noise: float | None = None,
-) -> np.ndarray:
+    *,
+    return_basis: bool = False,
+):
     """Damping matrix from forced responses, given mass and stiffness, Eqs. (20)–(21).
 
     Parameters
@@ -371,11 +379,18 @@ def identify_damping(
         Relative rms noise of one measurement of ``X`` for the dynamical-rank
         check (see :func:`spectral_basis`; with ``p`` repeats their mean is
         checked with ``noise / sqrt(p)``); ``None`` estimates it.
+    return_basis : bool
+        Also return the :class:`SpectralBasis` of the uniqueness check (of
+        the unweighted ``X``, the mean of the repeats), whose ``rank``,
+        ``residuals`` and ``redundant`` say whether the result is unique, so
+        a caller reporting them need not factorise ``X`` again.
 
     Returns
     -------
     ndarray, float, shape (R, R)
         The real symmetric part ¼(C + C̄ + Cᵀ + C^H) of the estimate.
+    SpectralBasis
+        Only with ``return_basis=True``: the uniqueness check's basis.
 
     Raises
     ------
@@ -483,14 +498,14 @@ def identify_damping(
     K = system_matrix("K", K, n=R)
     if model == "viscous":
         require_nonzero_omega(reps[0], "Eq. (20) (viscous damping)")
-    cols, basis, iv = _prepare(reps, weighting, noise)
+    cols, basis, iv, check = _prepare(reps, weighting, noise, return_basis)
     if model == "viscous":
         # Eq. (20): -i [F - K X + M X Ω²] Ω⁻¹ X⁺
         B = _bracket_pinv(basis, cols, 1.0, [(-1.0, K, 0), (1.0, M, 2)], power=-1, iv=iv)
     else:
         # Eq. (21): -i {[F + M X Ω²] X⁺ - K} = -i [F + M X Ω² - K X] X⁺, as X X⁺ = I.
         B = _bracket_pinv(basis, cols, 1.0, [(1.0, M, 2), (-1.0, K, 0)], power=0, iv=iv)
-    return _real_symmetric(-1j * B)
+    return _with_basis(_real_symmetric(-1j * B), check, return_basis)
 
 
 def identify_complex_stiffness(
@@ -498,7 +513,9 @@ def identify_complex_stiffness(
     M,
     weighting: str = DEFAULT_WEIGHTING,
     noise: float | None = None,
-) -> np.ndarray:
+    *,
+    return_basis: bool = False,
+):
     """Complex stiffness ``K + iD`` from forced responses, given mass, Eq. (22).
 
     Parameters
@@ -520,12 +537,19 @@ def identify_complex_stiffness(
         Relative rms noise of one measurement of ``X`` for the dynamical-rank
         check (see :func:`spectral_basis`; with ``p`` repeats their mean is
         checked with ``noise / sqrt(p)``); ``None`` estimates it.
+    return_basis : bool
+        Also return the :class:`SpectralBasis` of the uniqueness check (of
+        the unweighted ``X``, the mean of the repeats), whose ``rank``,
+        ``residuals`` and ``redundant`` say whether the result is unique, so
+        a caller reporting them need not factorise ``X`` again.
 
     Returns
     -------
     ndarray, complex, shape (R, R)
         The symmetric part ½(K + Kᵀ) of ``[F + M X Ω²] X⁺``; its real part is
         the stiffness ``K``, its imaginary part the hysteretic damping ``D``.
+    SpectralBasis
+        Only with ``return_basis=True``: the uniqueness check's basis.
 
     Raises
     ------
@@ -544,9 +568,9 @@ def identify_complex_stiffness(
     """
     reps = _repeats(data)
     M = system_matrix("M", M, n=reps[0].R)
-    cols, basis, iv = _prepare(reps, weighting, noise)
+    cols, basis, iv, check = _prepare(reps, weighting, noise, return_basis)
     Kc = _bracket_pinv(basis, cols, 1.0, [(1.0, M, 2)], power=0, iv=iv)  # Eq. (22)
-    return (Kc + Kc.T) / 2
+    return _with_basis((Kc + Kc.T) / 2, check, return_basis)
 
 
 def identify_mass(
@@ -556,7 +580,9 @@ def identify_mass(
     D=None,
     weighting: str = DEFAULT_WEIGHTING,
     noise: float | None = None,
-) -> np.ndarray:
+    *,
+    return_basis: bool = False,
+):
     """Mass matrix from forced responses, given stiffness and damping, Eqs. (23)–(24).
 
     Parameters
@@ -584,12 +610,19 @@ def identify_mass(
         Relative rms noise of one measurement of ``X`` for the dynamical-rank
         check (see :func:`spectral_basis`; with ``p`` repeats their mean is
         checked with ``noise / sqrt(p)``); ``None`` estimates it.
+    return_basis : bool
+        Also return the :class:`SpectralBasis` of the uniqueness check (of
+        the unweighted ``X``, the mean of the repeats), whose ``rank``,
+        ``residuals`` and ``redundant`` say whether the result is unique, so
+        a caller reporting them need not factorise ``X`` again.
 
     Returns
     -------
     ndarray, float, shape (R, R)
         The real symmetric part of ``[iC X Ω + K X - F] Ω⁻² X⁺`` (Eq. 23) or
         of ``[(K + iD) X - F] Ω⁻² X⁺`` (Eq. 24).
+    SpectralBasis
+        Only with ``return_basis=True``: the uniqueness check's basis.
 
     Raises
     ------
@@ -624,6 +657,7 @@ def identify_mass(
     if D is not None:
         terms.append((1j, system_matrix("D", D, n=R), 0))  # Eq. (24): i D X
     require_nonzero_omega(reps[0], "Eqs. (23)-(24) (mass)")
-    cols, basis, iv = _prepare(reps, weighting, noise)
+    cols, basis, iv, check = _prepare(reps, weighting, noise, return_basis)
     # [i C X Ω + (K + iD) X - F] Ω⁻² X⁺
-    return _real_symmetric(_bracket_pinv(basis, cols, -1.0, terms, power=-2, iv=iv))
+    A = _real_symmetric(_bracket_pinv(basis, cols, -1.0, terms, power=-2, iv=iv))
+    return _with_basis(A, check, return_basis)

@@ -114,7 +114,6 @@ def fit_error(data, M, K, C=None, D=None) -> float:
 
 
 def run(args) -> int:
-    from ..basis import spectral_basis
     from ..identify import (
         identify_complex_stiffness,
         identify_damping,
@@ -144,25 +143,26 @@ def run(args) -> int:
     q = args.quantity
     out.stage(f"identify {q} at {R} coordinates from {data.N} columns")
     with catching_warnings() as caught:
-        # The rank of the mean of p repeats, whose noise is 1/sqrt(p) of one's.
-        basis = spectral_basis(data.X, load_case=data.load_case,
-                               noise=None if noise is None else noise / np.sqrt(len(frfs)))
         M, K = mats.get("mass"), mats.get("stiffness")
         C, D = mats.get("damping"), mats.get("hysteretic")
         extra = {}
         if q == "damping":
-            A = identify_damping(given, M, K, model=args.model, weighting=args.weighting,
-                                 noise=noise)
+            # The basis of the uniqueness check (the mean of the repeats) comes back too.
+            A, basis = identify_damping(given, M, K, model=args.model,
+                                        weighting=args.weighting, noise=noise,
+                                        return_basis=True)
             what = "C (viscous, Eq. 20)" if args.model == "viscous" else "D (hysteretic, Eq. 21)"
             C, D = (A, None) if args.model == "viscous" else (None, A)
         elif q == "stiffness":
-            Kc = identify_complex_stiffness(given, M, weighting=args.weighting, noise=noise)
+            Kc, basis = identify_complex_stiffness(given, M, weighting=args.weighting,
+                                                   noise=noise, return_basis=True)
             A, D = Kc.real.copy(), Kc.imag.copy()
             K = A
             extra["D"] = D
             what = "K = Re(K + iD) (Eq. 22)"
         else:
-            A = identify_mass(given, K, C=C, D=D, weighting=args.weighting, noise=noise)
+            A, basis = identify_mass(given, K, C=C, D=D, weighting=args.weighting,
+                                     noise=noise, return_basis=True)
             M = A
             what = "M (Eqs. 23-24)"
         residual = fit_error(data, M, K, C, D)
