@@ -10,7 +10,7 @@ force at node 1: one column, R = 3 coordinates, one load case. 1001 lines at 0, 
 resonance peaks near 52, 142, 279, 460, 687 and 959 Hz; the accelerance tends to a constant
 at 0 Hz (a freely supported beam: rigid-body mass line).
 
-1. The script reads the three text files, builds an :class:`~specbasis.io.FRFData` (kind
+1. The script reads the three text files, builds an :class:`~specbasis.FRFData` (kind
    ``"accelerance"``, ω = 2π f, responses ``1:+X``, ``2:+X``, ``3:+X``, reference ``1:+X``)
    and writes it as a UFF dataset-58 ASCII file, 0 Hz line included, as measured (the
    reader drops it with a warning: accelerance cannot be turned into receptance there).
@@ -62,7 +62,7 @@ from pathlib import Path
 import numpy as np
 
 import specbasis as sb
-from specbasis.io import FRFData, write_frf
+from specbasis import FRFData, write_frf
 from specbasis.report import write_json
 
 # The shared helper that runs the command line lives beside this script.

@@ -75,8 +75,9 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 import specbasis as sb
+from specbasis import FRFData, write_frf
 from specbasis.examples import beam_translations, clamped_beam
-from specbasis.io import FRFData, read_matrix, write_frf, write_matrix
+from specbasis.io import read_matrix, write_matrix
 from specbasis.report import write_json
 
 # The shared helper that runs the command line lives beside this script.

@@ -25,9 +25,8 @@ import scipy.sparse as sp
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from specbasis import SpecbasisError, System, examples
+from specbasis import FRFData, SpecbasisError, System, examples
 from specbasis.io import read_frf, read_matrix, write_frf, write_matrix
-from specbasis.io.frf import FRFData
 from specbasis.io.model import read_model, write_model
 
 #: Seconds one read may take before it counts as a hang.

@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from specbasis import CoordinateNotRetainedError, ShapeError, SpecbasisError, System, examples
-from specbasis.io.frf import FRFData
+from specbasis import (
+    CoordinateNotRetainedError,
+    FRFData,
+    ShapeError,
+    SpecbasisError,
+    System,
+    examples,
+)
 from specbasis.validate import Validation, validate
 
 OMEGA = np.linspace(0.2, 6.0, 120)

@@ -5,11 +5,12 @@ Dynamic Systems", AIAA Journal 26(1), 1988.
 """
 
 from . import examples
+from ._version import __version__ as __version__
 from .baselines import impedance_inversion, mck_least_squares
 from .basis import SpectralBasis, estimate_noise_level, spectral_basis
 from .condense import condense
 from .coordinates import fold_directions, resolve_coordinates
-from .data import ResponseData
+from .data import FRFData, ResponseData
 from .errors import (
     CoordinateNotRetainedError,
     EmptyDataError,
@@ -29,6 +30,7 @@ from .errors import (
     ZeroFrequencyError,
 )
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
+from .io import read_frf, write_frf
 from .modify import Modification, modified, predict_modification
 from .noise import add_noise
 from .selection import RankEstimate, estimate_rank, select_coordinates
@@ -37,12 +39,11 @@ from .uncertainty import BootstrapResult, bootstrap, bootstrap_identify
 from .uniqueness import UniquenessResult, uniqueness_study
 from .validate import Validation, validate
 
-__version__ = "0.1.0"
-
 __all__ = [
     "BootstrapResult",
     "CoordinateNotRetainedError",
     "EmptyDataError",
+    "FRFData",
     "FRFFileNotFoundError",
     "FRFReadWarning",
     "FRFWriteWarning",
@@ -77,6 +78,7 @@ __all__ = [
     "identify_mass",
     "impedance_inversion",
     "mck_least_squares",
+    "read_frf",
     "modified",
     "predict_modification",
     "resolve_coordinates",
@@ -84,4 +86,5 @@ __all__ = [
     "spectral_basis",
     "uniqueness_study",
     "validate",
+    "write_frf",
 ]

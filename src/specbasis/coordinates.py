@@ -1,15 +1,15 @@
 """Coordinates chosen by index or by label, as typed on a command line or passed from code.
 
 Measured FRFs carry labels ``"node:direction"`` (``"12:+Z"``, from UFF
-dataset 58; :mod:`specbasis.io.uff`) or a bare node number for a scalar
-(``"12"``); models number their coordinates ``0..n-1``. The functions here
+dataset 58; the grammar is :mod:`specbasis.labels`) or a bare node number for a
+scalar (``"12"``); models number their coordinates ``0..n-1``. The functions here
 turn a user's choice of coordinates into zero-based indices, one set of
 rules for every option that takes coordinates:
 
 - :func:`resolve_coordinates` — ``"12:+Z,13:+Z"``, ``"0,2,5-7"`` or a mix,
   to indices (and, on request, the sign of each);
 - :func:`fold_directions` — labels on a negative axis (``"3:-Z"``) to the
-  positive one, with the sign that flips the data;
+  positive one, with the sign that flips the data (from :mod:`specbasis.labels`);
 - :func:`label_index` — the lookup table behind both.
 """
 
@@ -23,8 +23,7 @@ import numpy as np
 
 from ._validate import str_sequence
 from .errors import SpecbasisError
-from .io.uff import label as _uff_label
-from .io.uff import node_direction as _node_direction
+from .labels import fold_directions, label_key
 
 __all__ = ["LabelIndex", "fold_directions", "label_index", "resolve_coordinates"]
 
@@ -35,19 +34,6 @@ _RANGE = re.compile(r"^(\d+)\s*-\s*(\d+)$")
 _MAX_LISTED = 12
 
 _GIVE = "give at least one coordinate index or label, e.g. '0,2,5-7' or '12:+Z,13:+Z'"
-
-
-def _key(text: str):
-    """Normalised lookup key of a label: ``(node, signed direction)`` or the stripped text.
-
-    UFF labels compare by node number and direction, so ``"12:Z"``,
-    ``"12: +z"`` and ``"012:+Z"`` are one coordinate; any other label is
-    compared exactly (whitespace at the ends ignored).
-    """
-    try:
-        return _node_direction(text)
-    except SpecbasisError:
-        return text.strip()
 
 
 def _listing(labels: Sequence[str]) -> str:
@@ -74,7 +60,7 @@ class LabelIndex:
         self._exact: dict = {}
         self._axis: dict = {}
         for i, text in enumerate(self.labels):
-            key = _key(text)
+            key = label_key(text)
             self._exact.setdefault(key, []).append(i)
             if isinstance(key, tuple) and key[1] != 0:
                 self._axis.setdefault((key[0], abs(key[1])), []).append((i, np.sign(key[1])))
@@ -92,7 +78,7 @@ class LabelIndex:
             ``text`` matches several labels (ones differing only in case or
             spelling of the same node and direction).
         """
-        key = _key(text)
+        key = label_key(text)
         hits = [(i, 1) for i in self._exact.get(key, [])]
         if not hits and isinstance(key, tuple) and key[1] != 0:
             want = np.sign(key[1])
@@ -321,56 +307,3 @@ def resolve_coordinates(
     if signs:
         return indices, np.array([s for _, s, _ in picked], dtype=float)
     return indices
-
-
-def fold_directions(labels: Sequence[str], name: str = "labels") -> tuple[list[str], np.ndarray]:
-    """Labels on negative axes folded onto the positive ones, with the sign of each.
-
-    Parameters
-    ----------
-    labels : sequence of str
-        Labels, ``"node:direction"`` (UFF) or anything else.
-    name : str
-        Name of the argument, used in error messages.
-
-    Returns
-    -------
-    folded : list of str
-        UFF labels written canonically with a ``+`` direction (``"3:-Z"`` and
-        ``"3:z"`` -> ``"3:+Z"``, ``"12"`` stays ``"12"``); other labels
-        unchanged.
-    signs : numpy.ndarray of float, shape (len(labels),)
-        -1 where the direction was negative, else +1: data measured along
-        the label multiplied by the sign is the data along ``folded``.
-
-    Raises
-    ------
-    SpecbasisError
-        Two labels fold onto one (both ``"3:+Z"`` and ``"3:-Z"`` are there),
-        naming them.
-
-    Examples
-    --------
-    >>> fold_directions(["3:-Z", "4:+X", "12"])
-    (['3:+Z', '4:+X', '12'], array([-1.,  1.,  1.]))
-    """
-    labels = str_sequence(name, labels)
-    folded, signs = [], np.ones(len(labels))
-    for i, text in enumerate(labels):
-        key = _key(text)
-        if isinstance(key, tuple):
-            node, direction = key
-            folded.append(_uff_label(node, abs(direction)))
-            if direction < 0:
-                signs[i] = -1.0
-        else:
-            folded.append(text)
-    seen: dict[str, str] = {}
-    for text, new in zip(labels, folded, strict=True):
-        if new in seen:
-            raise SpecbasisError(
-                f"{name}: {seen[new]!r} and {text!r} both fold onto {new!r}; a coordinate "
-                "may be measured along one direction of an axis only, so drop one of them"
-            )
-        seen[new] = text
-    return folded, signs

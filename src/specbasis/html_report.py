@@ -333,7 +333,7 @@ class HtmlReport:
 
     def to_html(self) -> str:
         """The whole page as a string (UTF-8 HTML5)."""
-        from . import __version__
+        from ._version import __version__
 
         now = datetime.now(UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
         sub = f'<p class="subtitle">{_esc(self.subtitle)}</p>\n' if self.subtitle else ""

@@ -17,8 +17,8 @@ import numpy as np
 
 from ._validate import choice
 from .coordinates import resolve_coordinates
+from .data import FRFData
 from .errors import CoordinateNotRetainedError, ShapeError, SpecbasisError
-from .io.frf import FRFData
 from .system import System
 
 __all__ = ["Validation", "validate"]
@@ -269,7 +269,7 @@ def validate(
     --------
     >>> import numpy as np
     >>> from specbasis import examples
-    >>> from specbasis.io.frf import FRFData
+    >>> from specbasis import FRFData
     >>> truth = examples.fabunmi_1988()
     >>> w = np.linspace(0.1, 3.0, 50)
     >>> v = validate(truth, FRFData(truth.frf(w), w))

@@ -15,10 +15,25 @@ import numpy as np
 from ..errors import EmptyDataError, SpecbasisError
 
 __all__ = [
-    "MATRIX_OPTIONS", "Output", "add_matrix_options", "add_output_options", "catching_warnings",
-    "check_outputs", "frf_matrix", "load_frf", "load_matrices", "matrix_inputs", "parse_band",
-    "parse_indices", "reading", "refuse_overwriting_inputs", "resolve",
+    "HELP_FORMATTER", "MATRIX_OPTIONS", "Output", "add_frf_options", "add_matrix_options",
+    "add_output_options", "band_rad_s", "catching_warnings", "check_outputs", "frf_matrix", "hz",
+    "hz_text", "load_frf", "load_matrices", "matrix_inputs", "parse_band", "parse_indices",
+    "reading", "refuse_overwriting_inputs", "resolve",
 ]
+
+#: Help formatter of every subcommand: descriptions and examples keep their line breaks.
+HELP_FORMATTER = argparse.RawDescriptionHelpFormatter
+
+
+def hz(w):
+    """Angular frequency (rad/s) in Hz: a float for a scalar, an array for an array."""
+    f = np.asarray(w, dtype=float) / (2 * np.pi)
+    return float(f) if f.ndim == 0 else f
+
+
+def hz_text(w) -> str:
+    """``w`` (rad/s) in Hz as printed everywhere: six significant digits."""
+    return f"{hz(w):.6g}"
 
 
 class Output:
@@ -105,6 +120,18 @@ def add_output_options(parser, report: bool = True) -> None:
         parser.add_argument("--report", type=Path, default=None, metavar="OUT.html",
                             help="write one self-contained HTML page of the inputs, "
                             "diagnostics, matrices and plots")
+
+
+def add_frf_options(p) -> None:
+    """``--band``, ``--hz``, ``--coordinates``, ``--reciprocity``: which FRFs are used."""
+    p.add_argument("--band", default=None, metavar="LO:HI",
+                   help="frequency band kept (rad/s, or Hz with --hz); default: all lines")
+    p.add_argument("--hz", action="store_true", help="--band is in Hz")
+    p.add_argument("--coordinates", default=None, metavar="SPEC",
+                   help="responses kept, in this order: indices, ranges or labels, "
+                   "e.g. 0,3-5 or 12:+Z,13:+Z (default: all, in the file's order)")
+    p.add_argument("--reciprocity", action="store_true",
+                   help="fill FRF pairs missing from a UFF file by H_ij = H_ji")
 
 
 #: The matrix-file options of identify and validate: attribute -> (metavar, what it holds).
@@ -287,7 +314,7 @@ def band_rad_s(args) -> tuple[float, float] | None:
 def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
     """Read ``path`` (default ``args.frf``); fold directions; keep ``--coordinates``, ``--band``.
 
-    Returns the :class:`~specbasis.io.FRFData` the command works on. With
+    Returns the :class:`~specbasis.FRFData` the command works on. With
     ``need_inputs`` (identification: the forces must have rows in ``X``) the
     references not among the kept responses are dropped, with a note.
     """
@@ -300,7 +327,7 @@ def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
     out.warn(caught)
     band = band_rad_s(args)
     clipped = band is not None and (band[0] < frf.omega[0] or band[1] > frf.omega[-1])
-    span = (f"{frf.omega[0] / (2 * np.pi):.6g}-{frf.omega[-1] / (2 * np.pi):.6g} Hz, "
+    span = (f"{hz_text(frf.omega[0])}-{hz_text(frf.omega[-1])} Hz, "
             f"{frf.omega.size} lines")
     responses = None
     if getattr(args, "coordinates", None):

@@ -61,7 +61,7 @@ def read(path, reciprocity=False):
 
 
 def write(path, frf, binary=False):
-    """Write ``frf`` (an :class:`~specbasis.io.FRFData`) to ``path`` as given."""
+    """Write ``frf`` (an :class:`~specbasis.FRFData`) to ``path`` as given."""
     with open(path, "wb") as fh:
         np.savez(
             fh, H=frf.H, omega=frf.omega, kind=np.array(frf.kind),

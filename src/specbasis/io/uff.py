@@ -34,13 +34,16 @@ Use :func:`specbasis.io.read_frf` / :func:`~specbasis.io.write_frf`.
 
 from __future__ import annotations
 
-import re
 import warnings
 
 import numpy as np
 
-from ..errors import FRFWriteWarning, SpecbasisError
+from ..errors import FRFReadWarning, FRFWriteWarning, SpecbasisError
+from ..labels import DIRECTIONS, label, node_direction
 from ._common import quoted
+
+# The label grammar ("12:+Z") lives in specbasis.labels; its names stay importable from here.
+__all__ = ["DESCRIPTION", "DIRECTIONS", "SUFFIXES", "label", "node_direction", "read", "write"]
 
 SUFFIXES = (".uff", ".unv")
 DESCRIPTION = "Universal File Format, dataset 58/58b (FRFs)"
@@ -77,37 +80,6 @@ SPEC_DATA_TYPES = {
 KIND_OF_ORDINATE = {8: "receptance", 11: "mobility", 12: "accelerance"}
 ORDINATE_OF_KIND = {k: v for v, k in KIND_OF_ORDINATE.items()}
 FORCE, FREQUENCY = 13, 18
-
-DIRECTIONS = ("X", "Y", "Z", "RX", "RY", "RZ")
-_LABEL = re.compile(r"^\s*(\d+)\s*(?::\s*([+-]?)\s*(X|Y|Z|RX|RY|RZ)\s*)?$", re.IGNORECASE)
-
-
-def label(node, direction) -> str:
-    """``"12:+Z"`` for node 12, direction 3; ``"12"`` for a scalar (direction 0)."""
-    node, direction = int(node), int(direction)
-    if direction == 0:
-        return str(node)
-    if not 1 <= abs(direction) <= 6:
-        raise SpecbasisError(
-            f"direction: {direction} at node {node} is not a UFF direction (0, +-1..+-6)"
-        )
-    return f"{node}:{'+' if direction > 0 else '-'}{DIRECTIONS[abs(direction) - 1]}"
-
-
-def node_direction(text: str) -> tuple[int, int]:
-    """Inverse of :func:`label`: ``"12:+Z"`` -> ``(12, 3)``, ``"12:-RX"`` -> ``(12, -4)``."""
-    m = _LABEL.match(text)
-    if m is None:
-        raise SpecbasisError(
-            f"labels: {text!r} cannot be written to UFF, which needs 'node:direction' "
-            "(a node number and one of +X, -Y, Z, RX, ..., e.g. '12:+Z') or a node number alone"
-        )
-    node, sign, name = m.groups()
-    if name is None:
-        return int(node), 0
-    d = DIRECTIONS.index(name.upper()) + 1
-    return int(node), -d if sign == "-" else d
-
 
 def _counts(pairs) -> str:
     """'3 records of dataset 58 with function type 1 (time response) and 1 of dataset 15 ...'."""
@@ -192,7 +164,7 @@ def read(path, reciprocity=False):
     if others:
         warnings.warn(
             f"{quoted(path)}: skipped {_describe([], others)} beside the "
-            f"{len(frfs)} FRF record(s)", _warning(), stacklevel=3,
+            f"{len(frfs)} FRF record(s)", FRFReadWarning, stacklevel=3,
         )
 
     kinds, freq, first = set(), None, None
@@ -254,7 +226,7 @@ def read(path, reciprocity=False):
             warnings.warn(
                 f"{quoted(path)}: filled {len(filled)} FRF(s) by reciprocity (H[response, "
                 f"reference] = H[reference, response]): {_pairs(filled)}",
-                _warning(), stacklevel=3,
+                FRFReadWarning, stacklevel=3,
             )
         missing = [p for p in missing if p not in filled]
     if missing:
@@ -271,12 +243,6 @@ def read(path, reciprocity=False):
         for j, b in enumerate(references):
             H[:, i, j] = by_pair[(a, b)]
     return H, 2 * np.pi * freq, kinds.pop(), responses, references
-
-
-def _warning():
-    from .frf import FRFReadWarning  # frf imports this module
-
-    return FRFReadWarning
 
 
 def _pairs(pairs, limit=20) -> str:
