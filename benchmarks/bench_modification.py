@@ -53,7 +53,7 @@ from specbasis.baselines import impedance_inversion, mck_least_squares
 from specbasis.examples import beam_translations, chain, clamped_beam, fabunmi_1988
 from specbasis.identify import REPEAT_WEIGHTINGS, WEIGHTINGS
 from specbasis.modify import Modification, predict_modification
-from specbasis.plots import _figure, save_figure
+from specbasis.plots import new_figure, save_figure
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -358,7 +358,7 @@ def paper_table(seeds, store) -> list[str]:
 
 
 def plot(models: dict, beam: dict, paper: dict, path: Path) -> None:
-    fig = _figure(figsize=(13, 4.4), layout="constrained")
+    fig = new_figure(figsize=(13, 4.4), layout="constrained")
     axes = fig.subplots(1, 3)
     combined = CHAIN_MODS["combined"]
     w = CHAIN_W

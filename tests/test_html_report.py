@@ -19,10 +19,10 @@ import pytest
 from matplotlib.image import imread
 
 import specbasis
+from specbasis.cli.reports import prediction_html
 from specbasis.errors import ShapeError, SpecbasisError
 from specbasis.html_report import MATRIX_TABLE_MAX, HtmlReport
-from specbasis.modify import prediction_html
-from specbasis.plots import _figure
+from specbasis.plots import new_figure
 
 EVIL = '<script>alert("x")</script> & "quoted" \'single\''
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -70,7 +70,7 @@ class Page(HTMLParser):
 
 
 def small_figure():
-    fig = _figure(figsize=(3, 2))
+    fig = new_figure(figsize=(3, 2))
     ax = fig.subplots()
     ax.bar([1, 2, 3], [3, 1, 2], color="tab:blue")
     return fig

@@ -258,7 +258,7 @@ def test_cli_syntax_errors_name_the_option(option, text, match):
 
 
 def test_plot_prediction_draws_original_and_predicted():
-    from specbasis.modify import plot_prediction
+    from specbasis.plots import plot_prediction
 
     s = chain4(viscous=[0.6, 0.2, 0.5, 0.3])
     mod = Modification(dM=[(3, 3, 0.3)])

@@ -11,9 +11,10 @@ finite-element) and predicts the receptance of the modified structure:
     + i (D + \\Delta D))\\, x = f .
 
 :func:`modified`
-    the modified :class:`~specbasis.System` (``System.modified`` delegates here);
-    modifications as ``(n, n)`` matrices or as lists of ``(i, j, value)`` entries,
-    in the model's own numbering ``0 .. n-1``.
+    the modified :class:`~specbasis.System` (the same as ``System.modified``; the
+    matrix arithmetic and its checks are :mod:`specbasis.edits`); modifications as
+    ``(n, n)`` matrices or as lists of ``(i, j, value)`` entries, in the model's own
+    numbering ``0 .. n-1``.
 :class:`Modification`
     a bundle of entries (``dM``, ``dK``, ``dC``, ``dD``) with a parser of the
     command-line syntax (``"3:0.4"``, ``"2-4:3.0"``); for a condensed model its
@@ -63,23 +64,14 @@ equivalent hysteretic term.
 
 from __future__ import annotations
 
-import numbers
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
-from ._validate import check_finite, system_matrix
-from .errors import (
-    CoordinateNotRetainedError,
-    MatrixPropertyError,
-    NonFiniteError,
-    ShapeError,
-    SpecbasisError,
-)
+from .edits import MATRICES, entries
+from .errors import CoordinateNotRetainedError, ShapeError, SpecbasisError
 from .system import System
 
 __all__ = [
@@ -87,13 +79,8 @@ __all__ = [
     "Modification",
     "modified",
     "parse_entry",
-    "plot_prediction",
     "predict_modification",
-    "prediction_html",
 ]
-
-#: Modification names and the System matrices they change.
-MATRICES = {"dM": "M", "dK": "K", "dC": "C", "dD": "D"}
 
 _KIND_NAMES = {
     "dM": ("point mass", None),
@@ -101,218 +88,6 @@ _KIND_NAMES = {
     "dC": ("grounded damper", "damper"),
     "dD": ("grounded hysteretic element", "hysteretic element"),
 }
-
-# Relative eigenvalue tolerances of the definiteness checks (of max |eigenvalue|).
-_PSD_RTOL = 1e-10
-_PD_RTOL = 1e-12
-
-# Largest sparse order densified when the LDL^T inertia cannot be read (SuperLU pivoted off
-# the diagonal): a dense eigvalsh of that size takes a few seconds.
-_MAX_DENSE_CHECK = 3000
-
-
-# --------------------------------------------------------------------------- entries
-
-
-def _index(name: str, k: int, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ShapeError(
-            f"{name}: entry {k} has coordinate {value!r}; coordinates must be integer "
-            "indices (zero-based)"
-        )
-    value = int(value)
-    if value < 0:
-        raise ShapeError(
-            f"{name}: entry {k} has coordinate {value}; coordinates are zero-based "
-            "indices >= 0"
-        )
-    return value
-
-
-def _entries(name: str, value) -> tuple[tuple[int, int, float], ...]:
-    """Validate a list of ``(i, j, value)`` entries (ranges are checked against a model later)."""
-    if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
-        raise ShapeError(
-            f"{name}: expected a list of (i, j, value) entries or an (n, n) matrix, got "
-            f"{type(value).__name__} {value!r}"
-        )
-    out = []
-    for k, item in enumerate(value):
-        try:
-            i, j, v = item
-        except (TypeError, ValueError):
-            raise ShapeError(
-                f"{name}: entry {k} is {item!r}; expected an (i, j, value) triple such as "
-                "(3, 3, 0.4) — pass a matrix as a NumPy array, not a list"
-            ) from None
-        i, j = _index(name, k, i), _index(name, k, j)
-        if isinstance(v, bool) or not isinstance(v, numbers.Real):
-            raise ShapeError(
-                f"{name}: entry {k} ({i}, {j}) has value {v!r}; expected a real number"
-            )
-        v = float(v)
-        if not np.isfinite(v):
-            raise NonFiniteError(
-                f"{name}: entry {k} ({i}, {j}) has value {v}; expected a finite number"
-            )
-        if name == "dM":
-            if i != j:
-                raise MatrixPropertyError(
-                    f"dM: entry {k} ({i}, {j}, {v:g}) connects two coordinates; a point mass "
-                    "sits at one coordinate, (i, i, m) — give a distributed mass as a matrix"
-                )
-            if v < 0:
-                raise MatrixPropertyError(
-                    f"dM: entry {k} adds a negative mass {v:g} at coordinate {i}; added masses "
-                    "must be >= 0 (remove mass with a matrix dM, which is checked to keep M "
-                    "positive definite)"
-                )
-        out.append((i, j, v))
-    return tuple(out)
-
-
-def _check_range(name: str, entries, n: int, system: System) -> None:
-    for k, (i, j, v) in enumerate(entries):
-        for c in (i, j):
-            if c >= n:
-                hint = ""
-                if system.retained is not None:
-                    hint = (
-                        f"; this model is condensed (it keeps coordinates "
-                        f"{list(system.retained)} of a larger model) and modified() takes its "
-                        "own numbering 0..n-1 — Modification and predict_modification take "
-                        "the larger model's"
-                    )
-                raise ShapeError(
-                    f"{name}: entry {k} ({i}, {j}, {v:g}) refers to coordinate {c}, outside "
-                    f"the model's coordinates 0..{n - 1} (n = {n}){hint}"
-                )
-
-
-def _assemble(entries, n: int, sparse: bool):
-    rows, cols, vals = [], [], []
-    for i, j, v in entries:
-        if i == j:
-            rows.append(i), cols.append(i), vals.append(v)
-        else:
-            rows += [i, j, i, j]
-            cols += [i, j, j, i]
-            vals += [v, v, -v, -v]
-    A = sp.coo_array((np.asarray(vals, float), (np.asarray(rows, np.intp),
-                                                  np.asarray(cols, np.intp))), shape=(n, n))
-    return sp.csr_array(A) if sparse else A.toarray()
-
-
-def _matrix(name: str, value, n: int, sparse: bool):
-    """Validate a matrix-form modification; return it dense or CSR like the model."""
-    if sp.issparse(value):
-        shape = value.shape
-    else:
-        try:
-            arr = np.asarray(value)
-        except (TypeError, ValueError) as exc:
-            raise ShapeError(f"{name}: cannot be read as a numeric matrix ({exc})") from None
-        shape = arr.shape
-    if len(shape) != 2 or shape != (n, n):
-        raise ShapeError(
-            f"{name}: a matrix modification must have the model's shape ({n}, {n}), got "
-            f"shape {shape}"
-        )
-    if sp.issparse(value):
-        check_finite(name, sp.csr_array(value).data)
-    mat = system_matrix(name, value if sp.issparse(value) else arr, allow_sparse=True)
-    if sparse:
-        return sp.csr_array(mat, dtype=float)
-    return mat.toarray().astype(float) if sp.issparse(mat) else np.asarray(mat, dtype=float)
-
-
-def _as_modification(name: str, value, n: int, system: System):
-    """``(matrix, is_psd)`` of one modification in the storage of ``system``."""
-    sparse = system.is_sparse
-    if not (sp.issparse(value) or isinstance(value, np.ndarray) or hasattr(value, "__array__")):
-        entries = _entries(name, value)
-        _check_range(name, entries, n, system)
-        # Each entry with v >= 0 is positive semi-definite, so their sum is.
-        return _assemble(entries, n, sparse), all(v >= 0 for _, _, v in entries)
-    mat = _matrix(name, value, n, sparse)
-    return mat, _block_psd(mat)
-
-
-# --------------------------------------------------------------------------- definiteness
-
-
-def _block_psd(A) -> bool:
-    """Whether a (usually low-rank, local) modification matrix is positive semi-definite."""
-    if sp.issparse(A):
-        touched = np.unique(sp.coo_array(A).coords[0]) if A.nnz else np.array([], np.intp)
-        if touched.size == 0:
-            return True
-        if touched.size > _MAX_DENSE_CHECK:
-            return False  # conservatively: the result is then checked
-        block = A[touched][:, touched].toarray()
-    else:
-        touched = np.flatnonzero(np.any(A != 0, axis=1))
-        if touched.size == 0:
-            return True
-        block = A[np.ix_(touched, touched)]
-    w = np.linalg.eigvalsh(block)
-    return bool(w.min() >= -_PSD_RTOL * max(np.abs(w).max(), np.finfo(float).tiny))
-
-
-def _definiteness(A, strict: bool) -> tuple[bool, str]:
-    """``(ok, detail)``: A positive definite (strict) or semi-definite, and what was seen."""
-    if not sp.issparse(A):
-        w = np.linalg.eigvalsh(A)
-        scale = max(np.abs(w).max(), np.finfo(float).tiny)
-        ok = w.min() > _PD_RTOL * scale if strict else w.min() >= -_PSD_RTOL * scale
-        return bool(ok), f"smallest eigenvalue {w.min():.3g}, largest {w.max():.3g}"
-    A = sp.csc_array(A, dtype=float)
-    scale = float(abs(A).max()) if A.nnz else 0.0
-    if scale == 0.0:
-        return (not strict), "all entries zero"
-    if not strict:
-        # Shift a semi-definite matrix to a definite one, so that a zero pivot cannot stop
-        # the factorisation; an eigenvalue below -shift still gives a negative pivot.
-        A = sp.csc_array(A + _PSD_RTOL * scale * sp.eye_array(A.shape[0], format="csc"))
-    try:
-        lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                       options={"SymmetricMode": True})
-    except RuntimeError:
-        return False, "singular"
-    if not np.array_equal(lu.perm_r, lu.perm_c):
-        # SuperLU pivoted off the diagonal: the pivots no longer give the inertia.
-        if A.shape[0] > _MAX_DENSE_CHECK:
-            return True, "not checked"
-        return _definiteness(A.toarray(), strict)
-    # Symmetric permutation, no pivoting: A = P L D L^T P^T with D = diag(U), and by
-    # Sylvester's law of inertia the signs of the pivots are those of the eigenvalues.
-    d = lu.U.diagonal()
-    tol = (_PD_RTOL if strict else 0.0) * np.abs(d).max()
-    bad = int(np.count_nonzero(d <= tol)) if strict else int(np.count_nonzero(d < 0))
-    return bad == 0, f"{bad} non-positive pivot(s) of its LDLᵀ factorisation"
-
-
-def _check_physical(name: str, target: str, original, result) -> None:
-    strict = target == "M"
-    ok, detail = _definiteness(result, strict)
-    if ok:
-        return
-    if original is not None and not _definiteness(original, strict)[0]:
-        return  # already not definite: not made so by the modification
-    need = "positive definite" if strict else "positive semi-definite"
-    what = {
-        "M": "more mass is removed than the structure has there",
-        "K": "a spring is softened or removed beyond the stiffness the structure has there",
-        "C": "a damper is removed beyond the damping the model has there (negative damping "
-        "would feed power into the structure)",
-        "D": "hysteretic damping is removed beyond what the model has there (negative "
-        "damping would feed power into the structure)",
-    }[target]
-    raise MatrixPropertyError(
-        f"{name}: makes {target} indefinite — the modified {target} is not {need} "
-        f"({detail}): {what}"
-    )
-
 
 # --------------------------------------------------------------------------- modified
 
@@ -368,21 +143,7 @@ def modified(system: System, dM=None, dK=None, dC=None, dD=None) -> System:
         raise SpecbasisError(
             f"system: expected a specbasis.System, got {type(system).__name__}"
         )
-    n = system.n
-    mats = {"M": system.M, "K": system.K, "C": system.C, "D": system.D}
-    for name, value in (("dM", dM), ("dK", dK), ("dC", dC), ("dD", dD)):
-        if value is None:
-            continue
-        target = MATRICES[name]
-        delta, psd = _as_modification(name, value, n, system)
-        original = mats[target]
-        result = delta if original is None else original + delta
-        if system.is_sparse:
-            result = sp.csr_array(result, dtype=float)
-        if not psd:
-            _check_physical(name, target, original, result)
-        mats[target] = result
-    return System(mats["M"], mats["K"], C=mats["C"], D=mats["D"], retained=system.retained)
+    return system.modified(dM=dM, dK=dK, dC=dC, dD=dD)
 
 
 # --------------------------------------------------------------------------- Modification
@@ -513,7 +274,7 @@ class Modification:
 
     def __post_init__(self):
         for name in MATRICES:
-            object.__setattr__(self, name, _entries(name, getattr(self, name)))
+            object.__setattr__(self, name, entries(name, getattr(self, name)))
 
     @classmethod
     def from_cli(
@@ -690,92 +451,22 @@ def predict_modification(model: System, modification, omega, coordinates=None,
     return (H, new) if return_model else H
 
 
-# --------------------------------------------------------------------------- output
+# Moved in 0.2: figures to specbasis.plots, HTML pages to the command line's reports.
+_MOVED = {
+    "plot_prediction": "specbasis.plots",
+    "prediction_html": "specbasis.cli.reports",
+}
 
 
-def plot_prediction(omega, original, predicted, labels, natural_frequencies=None, title=None,
-                    reference=None, unit="rad/s"):
-    """Overlay of original and predicted FRFs (magnitude and phase).
+def __getattr__(name):
+    if name in _MOVED:
+        import importlib
+        import warnings
 
-    Parameters
-    ----------
-    omega : ndarray, shape (n_freq,)
-        Frequencies, in ``unit`` (only drawn).
-    original, predicted : ndarray, complex, shape (n_frf, n_freq)
-        FRFs of the original and of the modified model, one per row.
-    labels : sequence of str, length n_frf
-    natural_frequencies : (ndarray, ndarray), optional
-        Before and after, drawn as vertical lines (grey dashed, black dotted).
-    reference : ndarray, complex, shape (n_frf, n_freq), optional
-        A measured or true FRF of the modified structure, drawn as dots.
-    unit : str
-        Unit of ``omega`` and ``natural_frequencies``, for the axis label.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    from .plots import _COLORS, _figure
-
-    omega = np.asarray(omega)
-    fig = _figure(figsize=(8, 6.5), layout="constrained")
-    ax_mag, ax_ph = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
-    for k, label in enumerate(labels):
-        color = _COLORS[k % len(_COLORS)]
-        ax_mag.semilogy(omega, np.abs(original[k]), color=color, lw=0.9, ls="--", alpha=0.7)
-        ax_mag.semilogy(omega, np.abs(predicted[k]), color=color, lw=1.4, label=label)
-        ax_ph.plot(omega, np.degrees(np.angle(original[k])), "--", color=color, lw=0.7,
-                   alpha=0.7)
-        ax_ph.plot(omega, np.degrees(np.angle(predicted[k])), color=color, lw=1.0)
-        if reference is not None:
-            ax_mag.semilogy(omega, np.abs(reference[k]), ".", color=color, ms=2.5)
-    if natural_frequencies is not None:
-        for wn, style in zip(natural_frequencies, (("0.6", "--"), ("k", ":")), strict=False):
-            for v in np.asarray(wn):
-                if omega[0] <= v <= omega[-1]:
-                    for ax in (ax_mag, ax_ph):
-                        ax.axvline(v, color=style[0], ls=style[1], lw=0.8, zorder=0)
-    for ax in (ax_mag, ax_ph):
-        ax.grid(True, which="both", alpha=0.3)
-    ax_mag.plot([], [], "k--", lw=0.9, label="original (dashed)")
-    ax_mag.plot([], [], "k-", lw=1.4, label="modified (solid)")
-    ax_mag.set_ylabel("|receptance|")
-    ax_mag.legend(ncol=3, fontsize=8)
-    ax_ph.set_ylabel("phase (deg)")
-    ax_ph.set_yticks([-180, -90, 0, 90, 180])
-    ax_ph.set_xlabel("f (Hz)" if unit == "Hz" else f"ω ({unit})")
-    ax_mag.set_title(title or "Predicted effect of the modification")
-    return fig
-
-
-def prediction_html(title: str, summary: Sequence[str], frequencies_table: Sequence[Sequence],
-                    png: bytes) -> str:
-    """A self-contained HTML page: summary lines, a table and a PNG embedded as base64.
-
-    Parameters
-    ----------
-    title : str
-    summary : sequence of str
-        Bullet lines (plain text, escaped).
-    frequencies_table : sequence of rows
-        First row the header; cells are converted with ``str`` and escaped.
-    png : bytes
-        The figure as PNG.
-
-    Returns
-    -------
-    str
-        The page, built with :class:`specbasis.html_report.HtmlReport`.
-    """
-    from .html_report import HtmlReport
-
-    head, *rows = frequencies_table
-    return (
-        HtmlReport(title)
-        .items(summary)
-        .heading("Undamped natural frequencies")
-        .table(rows, header=head)
-        .heading("FRFs")
-        .figure(png, alt="original and predicted FRFs")
-        .to_html()
-    )
+        warnings.warn(
+            f"specbasis.modify.{name} moved to {_MOVED[name]}.{name}; this alias goes in "
+            "the next release",
+            DeprecationWarning, stacklevel=2,
+        )
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

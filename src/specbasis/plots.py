@@ -1,6 +1,7 @@
 """Figures: FRFs (the paper's Fig. 2), spectral basis functions (Fig. 3), the
 Gram–Schmidt residuals behind the dynamical rank, identified matrices as heat
-maps, and measured-against-model FRF overlays.
+maps, measured-against-model FRF overlays and the predicted effect of a
+structural modification.
 
 Uses matplotlib's object API with the Agg canvas, never pyplot, so it works
 headless and importing specbasis does not import matplotlib.
@@ -17,10 +18,12 @@ from ._validate import coordinate_names, dense_square
 from .errors import ShapeError, SpecbasisError
 
 __all__ = [
+    "new_figure",
     "plot_basis",
     "plot_frf_overlay",
     "plot_frfs",
     "plot_matrix",
+    "plot_prediction",
     "plot_residuals",
     "save_figure",
 ]
@@ -28,7 +31,19 @@ __all__ = [
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
 
-def _figure(**kwargs):
+def new_figure(**kwargs):
+    """A matplotlib ``Figure`` on the Agg canvas, without pyplot (headless, no global state).
+
+    Parameters
+    ----------
+    **kwargs
+        Passed to :class:`matplotlib.figure.Figure` (``figsize``, ``layout``, ...).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Ready for ``fig.subplots(...)`` and :func:`save_figure`.
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -71,7 +86,7 @@ def plot_frfs(omega, Y, labels, natural_frequencies=None, title=None, quantity="
     -------
     matplotlib.figure.Figure
     """
-    fig = _figure(figsize=(8, 6.5), layout="constrained")
+    fig = new_figure(figsize=(8, 6.5), layout="constrained")
     ax_mag, ax_ph = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     for k, (row, label) in enumerate(zip(Y, labels, strict=True)):
         color = _COLORS[k % len(_COLORS)]
@@ -117,7 +132,7 @@ def plot_basis(omega, basis, labels=None, natural_frequencies=None, title=None, 
     R = phi.shape[0]
     ncols = 2 if R > 1 else 1
     nrows = -(-R // ncols)
-    fig = _figure(figsize=(9, 1.9 * nrows + 1.0), layout="constrained")
+    fig = new_figure(figsize=(9, 1.9 * nrows + 1.0), layout="constrained")
     axes = np.atleast_1d(fig.subplots(nrows, ncols, sharex=True, squeeze=False)).ravel()
     for i, ax in enumerate(axes):
         if i >= R:
@@ -190,7 +205,7 @@ def plot_residuals(basis, labels=None, title=None):
     positive = residuals[residuals > 0]
     floor = 0.1 * min(positive.min() if positive.size else threshold, threshold)
     heights = np.maximum(residuals, floor)
-    fig = _figure(figsize=(min(14.0, max(6.5, 0.45 * R + 2.5)), 4.0), layout="constrained")
+    fig = new_figure(figsize=(min(14.0, max(6.5, 0.45 * R + 2.5)), 4.0), layout="constrained")
     ax = fig.subplots()
     x = np.arange(1, R + 1)
     colors = np.where(dynamical, "tab:blue", "0.65")
@@ -260,7 +275,7 @@ def plot_matrix(A, labels=None, title=None, quantity=None):
     names = coordinate_names("labels", labels, R)
     parts = [("Re", A.real), ("Im", A.imag)] if np.iscomplexobj(A) else [(None, A)]
     side = min(7.0, max(3.2, 0.5 * R + 2.0))
-    fig = _figure(figsize=(side * len(parts) + 0.8 * len(parts), side), layout="constrained")
+    fig = new_figure(figsize=(side * len(parts) + 0.8 * len(parts), side), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(parts), squeeze=False)).ravel()
     ticks = np.arange(R)
     # Label every tick while they fit; beyond, let matplotlib pick.
@@ -353,7 +368,7 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
     ncols = 1 if shown == 1 else 2 if shown <= 4 else 3
     nrows = -(-shown // ncols)
     width, height = 4.2 * ncols + 0.6, 3.1 * nrows + 0.9
-    fig = _figure(figsize=(width, height))
+    fig = new_figure(figsize=(width, height))
     # Fixed margins, not constrained layout: that costs seconds on a grid of 24 axes
     # (half the time of a report) for the same look on this regular grid.
     outer = fig.add_gridspec(nrows, ncols, left=0.95 / width, right=1 - 0.15 / width,
@@ -411,6 +426,59 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
     if shown < n_frf:
         heading += f" (first {shown} of {n_frf} FRFs shown)"
     fig.suptitle(heading, fontsize=10)
+    return fig
+
+
+def plot_prediction(omega, original, predicted, labels, natural_frequencies=None, title=None,
+                    reference=None, unit="rad/s"):
+    """Overlay of original and predicted FRFs (magnitude and phase).
+
+    Parameters
+    ----------
+    omega : ndarray, shape (n_freq,)
+        Frequencies, in ``unit`` (only drawn).
+    original, predicted : ndarray, complex, shape (n_frf, n_freq)
+        FRFs of the original and of the modified model, one per row.
+    labels : sequence of str, length n_frf
+    natural_frequencies : (ndarray, ndarray), optional
+        Before and after, drawn as vertical lines (grey dashed, black dotted).
+    reference : ndarray, complex, shape (n_frf, n_freq), optional
+        A measured or true FRF of the modified structure, drawn as dots.
+    unit : str
+        Unit of ``omega`` and ``natural_frequencies``, for the axis label.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    omega = np.asarray(omega)
+    fig = new_figure(figsize=(8, 6.5), layout="constrained")
+    ax_mag, ax_ph = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
+    for k, label in enumerate(labels):
+        color = _COLORS[k % len(_COLORS)]
+        ax_mag.semilogy(omega, np.abs(original[k]), color=color, lw=0.9, ls="--", alpha=0.7)
+        ax_mag.semilogy(omega, np.abs(predicted[k]), color=color, lw=1.4, label=label)
+        ax_ph.plot(omega, np.degrees(np.angle(original[k])), "--", color=color, lw=0.7,
+                   alpha=0.7)
+        ax_ph.plot(omega, np.degrees(np.angle(predicted[k])), color=color, lw=1.0)
+        if reference is not None:
+            ax_mag.semilogy(omega, np.abs(reference[k]), ".", color=color, ms=2.5)
+    if natural_frequencies is not None:
+        for wn, style in zip(natural_frequencies, (("0.6", "--"), ("k", ":")), strict=False):
+            for v in np.asarray(wn):
+                if omega[0] <= v <= omega[-1]:
+                    for ax in (ax_mag, ax_ph):
+                        ax.axvline(v, color=style[0], ls=style[1], lw=0.8, zorder=0)
+    for ax in (ax_mag, ax_ph):
+        ax.grid(True, which="both", alpha=0.3)
+    ax_mag.plot([], [], "k--", lw=0.9, label="original (dashed)")
+    ax_mag.plot([], [], "k-", lw=1.4, label="modified (solid)")
+    ax_mag.set_ylabel("|receptance|")
+    ax_mag.legend(ncol=3, fontsize=8)
+    ax_ph.set_ylabel("phase (deg)")
+    ax_ph.set_yticks([-180, -90, 0, 90, 180])
+    ax_ph.set_xlabel("f (Hz)" if unit == "Hz" else f"ω ({unit})")
+    ax_mag.set_title(title or "Predicted effect of the modification")
     return fig
 
 

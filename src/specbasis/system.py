@@ -25,6 +25,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ._validate import frequencies, system_matrix
+from .edits import apply_changes
 from .errors import MatrixPropertyError, ShapeError, SpecbasisError
 from .sweep import SweepResult, check_method, run_sweep
 
@@ -377,14 +378,18 @@ class System:
     # ----------------------------------------------------------- modifications
 
     def modified(self, dM=None, dK=None, dC=None, dD=None) -> System:
-        """This model with masses, springs and dampers added (see :func:`specbasis.modified`).
+        """This model with masses, springs and dampers added (or removed).
 
         Modifications are (n, n) matrices or lists of ``(i, j, value)`` entries in this
-        model's own numbering 0..n-1; a sparse model stays sparse.
+        model's own numbering 0..n-1; a sparse model stays sparse. Parameters, checks and
+        errors as :func:`specbasis.modified`.
         """
-        from .modify import modified  # modify imports this module
-
-        return modified(self, dM=dM, dK=dK, dC=dC, dD=dD)
+        mats = apply_changes(
+            {"M": self.M, "K": self.K, "C": self.C, "D": self.D},
+            {"dM": dM, "dK": dK, "dC": dC, "dD": dD},
+            sparse=self.is_sparse, retained=self.retained,
+        )
+        return System(mats["M"], mats["K"], C=mats["C"], D=mats["D"], retained=self.retained)
 
 
 def _coordinates(coordinates, n: int) -> np.ndarray:

@@ -7,11 +7,14 @@ from pathlib import Path
 import numpy as np
 
 from .common import (
+    HELP_FORMATTER,
     Output,
+    add_frf_options,
     add_output_options,
     catching_warnings,
     check_outputs,
     frf_matrix,
+    hz,
     load_frf,
 )
 
@@ -37,7 +40,7 @@ FRF files: UFF 58/58b (.uff, .unv), .npz. Coordinates: zero-based indices, range
 
 def add_parser(sub):
     p = sub.add_parser("basis", help=HELP, description=DESCRIPTION, epilog=EPILOG,
-                       formatter_class=_formatter())
+                       formatter_class=HELP_FORMATTER)
     p.add_argument("frf", type=Path, metavar="FRF_FILE", help="measured FRFs (.uff, .unv, .npz)")
     add_frf_options(p)
     p.add_argument("--kind", choices=("receptance", "mobility", "accelerance", "file"),
@@ -54,28 +57,6 @@ def add_parser(sub):
     add_output_options(p)
     p.set_defaults(func=run)
     return p
-
-
-def _formatter():
-    import argparse
-
-    return argparse.RawDescriptionHelpFormatter
-
-
-def add_frf_options(p) -> None:
-    """``--band``, ``--hz``, ``--coordinates``, ``--reciprocity``: which FRFs are used."""
-    p.add_argument("--band", default=None, metavar="LO:HI",
-                   help="frequency band kept (rad/s, or Hz with --hz); default: all lines")
-    p.add_argument("--hz", action="store_true", help="--band is in Hz")
-    p.add_argument("--coordinates", default=None, metavar="SPEC",
-                   help="responses kept, in this order: indices, ranges or labels, "
-                   "e.g. 0,3-5 or 12:+Z,13:+Z (default: all, in the file's order)")
-    p.add_argument("--reciprocity", action="store_true",
-                   help="fill FRF pairs missing from a UFF file by H_ij = H_ji")
-
-
-def _hz(w) -> float:
-    return float(w) / (2 * np.pi)
 
 
 def run(args) -> int:
@@ -114,7 +95,7 @@ def run(args) -> int:
         "file_kind": frf.kind,
         "n_lines": int(frf.omega.size),
         "band_rad_s": [float(frf.omega[0]), float(frf.omega[-1])],
-        "band_hz": [_hz(frf.omega[0]), _hz(frf.omega[-1])],
+        "band_hz": [hz(frf.omega[0]), hz(frf.omega[-1])],
         "responses": labels,
         "references": list(frf.references),
         "dynamic_rank": int(basis.rank),
@@ -195,7 +176,7 @@ def _write_outputs(args, out: Output, frf, basis, result) -> dict:
     n_freq = omega.size
     if need_basis:
         first = _FirstLoadCase(basis, n_freq)
-        fig_basis = plot_basis(omega / (2 * np.pi), first, labels, unit="Hz")
+        fig_basis = plot_basis(hz(omega), first, labels, unit="Hz")
         if args.plot is not None:
             files["plot"] = str(save_figure(fig_basis, args.plot))
     if need_res:
@@ -219,7 +200,7 @@ def _frf_figure(frf, result):
     pairs = [(i, j) for j in range(n_in) for i in range(R)][:12]
     Y = np.array([H[:, i, j] for i, j in pairs])
     labels = [f"{frf.responses[i]} / {frf.references[j]}" for i, j in pairs]
-    return plot_frfs(frf.omega / (2 * np.pi), Y, labels, quantity=frf.kind, unit="Hz",
+    return plot_frfs(hz(frf.omega), Y, labels, quantity=frf.kind, unit="Hz",
                      title=f"Measured FRFs ({frf.kind}; first {len(pairs)} shown)"
                      if len(pairs) < R * n_in else f"Measured FRFs ({frf.kind})")
 

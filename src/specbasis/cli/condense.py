@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
 from ..errors import SpecbasisError
 from .common import (
+    HELP_FORMATTER,
     Output,
     add_output_options,
     catching_warnings,
@@ -128,7 +128,7 @@ def add_parser(sub):
         epilog="example:\n  specbasis condense --mass M.mtx --stiffness K.mtx --retain 0,6,12 "
         "--band 1:300 --lines 400 --out reduced.npz\n\nMatrices: .npz .npy .mtx .mat .csv; "
         "indices are zero-based.",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HELP_FORMATTER,
     )
     cond.add_argument("--mass", required=True, type=Path, help="mass matrix file (M_L)")
     cond.add_argument("--stiffness", required=True, type=Path, help="stiffness matrix file (K_L)")

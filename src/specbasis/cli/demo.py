@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
 from ..errors import SpecbasisError
-from .common import Output, add_output_options, check_outputs
+from .common import HELP_FORMATTER, Output, add_output_options, check_outputs
 
 
 def run(args) -> int:
@@ -67,7 +66,7 @@ def add_parser(sub):
         "3-mass system with 5 % noise, their spectral basis and dynamical rank. Writes "
         "fig2_mobilities.png, fig3_basis.png, results.json and report.md.",
         epilog="example:\n  specbasis demo --out results --seed 7",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HELP_FORMATTER,
     )
     demo.add_argument("--out", type=Path, default=Path("specbasis-demo"),
                       help="output folder (default: %(default)s)")

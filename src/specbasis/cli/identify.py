@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import SpecbasisError
-from .basis import add_frf_options
 from .common import (
+    HELP_FORMATTER,
     Output,
+    add_frf_options,
     add_matrix_options,
     add_output_options,
     catching_warnings,
@@ -53,7 +53,7 @@ def add_parser(sub):
     from ..identify import WEIGHTINGS
 
     p = sub.add_parser("identify", help=HELP, description=DESCRIPTION, epilog=EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
+                       formatter_class=HELP_FORMATTER)
     p.add_argument("quantity", choices=QUANTITIES, help="the matrix to identify")
     p.add_argument("frf", type=Path, nargs="+", metavar="FRF_FILE",
                    help="measured FRFs (.uff, .unv, .npz); several files are repeated "
@@ -237,7 +237,7 @@ def _check_definite(out: Output, mats: dict) -> None:
 
 def _mean(frfs, paths):
     """The mean of repeated measurements, which must share lines and coordinates."""
-    from ..io import FRFData
+    from ..data import FRFData
 
     first = frfs[0]
     for other, path in zip(frfs[1:], paths[1:], strict=True):

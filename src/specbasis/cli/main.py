@@ -11,6 +11,7 @@ import sys
 
 from ..errors import SpecbasisError
 from . import basis, condense, demo, identify, predict, validate
+from .common import HELP_FORMATTER
 
 EXAMPLES = """\
 examples:
@@ -31,14 +32,14 @@ _COMMANDS = (demo, basis, identify, validate, condense, predict)
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand (``specbasis --help`` lists them)."""
-    from .. import __version__
+    from .._version import __version__
 
     parser = argparse.ArgumentParser(
         prog="specbasis",
         description="Structural dynamic identification by spectral basis theory "
         "(Fabunmi, AIAA J. 1988).",
         epilog=EXAMPLES,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HELP_FORMATTER,
     )
     parser.add_argument("--version", action="version", version=f"specbasis {__version__}")
     parser.add_argument("--debug", action="store_true",

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from ..errors import SpecbasisError
 from .common import (
+    HELP_FORMATTER,
     Output,
     add_output_options,
     catching_warnings,
@@ -58,8 +58,9 @@ def run(args) -> int:
 
     from .._atomic import atomic_path, write_text
     from ..io.model import read_model, read_model_labels, write_model
-    from ..modify import Modification, plot_prediction, predict_modification, prediction_html
-    from ..plots import save_figure
+    from ..modify import Modification, predict_modification
+    from ..plots import plot_prediction, save_figure
+    from .reports import prediction_html
 
     check_outputs(
         {"--out": (args.out, "frf"), "--save-model": (args.save_model, "model"),
@@ -179,7 +180,7 @@ def add_parser(sub):
         "matrices): --add-mass 40:+Z:0.1, --add-spring 40:+Z-20:+Z:3e4 (the value follows "
         "the last colon). Negative spring or damper values soften or remove (refused if the "
         "model would become indefinite).",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HELP_FORMATTER,
     )
     pred.add_argument("--model", required=True, type=Path,
                       help="model file (.npz from condense or specbasis.io.model)")

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from ..html_report import HtmlReport
+from .common import hz, hz_text
 
 _MAX_TABLE_ROWS = 60
-
-
-def _hz(w) -> str:
-    return f"{float(w) / (2 * np.pi):.6g}"
 
 
 def _diagnostics(page: HtmlReport, r: dict, labels) -> None:
@@ -98,7 +97,6 @@ def basis_report(r: dict, fig_frf, fig_basis, fig_res, basis) -> HtmlReport:
 def _model_overlay(page: HtmlReport, frf, system, caption: str, name: str):
     """Measured against model FRFs, with the per-FRF error table."""
     from ..validate import validate
-    from .validate import overlay_figure
 
     v = validate(system, frf)
     page.figure(overlay_figure(v, 12, name), caption=caption)
@@ -106,6 +104,19 @@ def _model_overlay(page: HtmlReport, frf, system, caption: str, name: str):
     page.table(rows[1:1 + _MAX_TABLE_ROWS], header=rows[0],
                caption=f"per-FRF error; overall relative error {v.overall_error:.3g}")
     return v
+
+
+def overlay_figure(v, max_plots: int, name: str):
+    """Overlay of the worst ``max_plots`` FRFs of a :class:`~specbasis.validate.Validation`."""
+    from ..plots import plot_frf_overlay
+
+    order = np.argsort(-np.asarray(v.relative_error), kind="stable")[:max_plots]
+    return plot_frf_overlay(
+        hz(v.omega), np.asarray(v.measured)[order],
+        np.asarray(v.model)[order], [v.labels[k] for k in order], unit="Hz",
+        quantity=v.kind, errors=[float(v.relative_error[k]) for k in order],
+        title=f"{name}: measured (dots) and model (lines) FRFs, worst first",
+    )
 
 
 def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
@@ -119,7 +130,7 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
     page.heading("Inputs")
     page.key_values({
         "FRF file": r["file"],
-        "band": f"{_hz(r['band_rad_s'][0])} – {_hz(r['band_rad_s'][1])} Hz, "
+        "band": f"{hz_text(r['band_rad_s'][0])} – {hz_text(r['band_rad_s'][1])} Hz, "
                 f"{r['n_lines']} lines",
         "coordinates": ", ".join(labels),
         "load cases": ", ".join(r["references"]),
@@ -159,7 +170,7 @@ def validate_report(r: dict, v, fig, args) -> HtmlReport:
     page.key_values({
         "FRF file": r["file"],
         "quantity": v.kind,
-        "band": f"{_hz(v.omega[0])} – {_hz(v.omega[-1])} Hz, {len(v.omega)} lines",
+        "band": f"{hz_text(v.omega[0])} – {hz_text(v.omega[-1])} Hz, {len(v.omega)} lines",
         "model": src if isinstance(src, str) else ", ".join(f"{k}: {p}" for k, p in src.items()),
     })
     _warnings(page, r.get("warnings"))
@@ -227,6 +238,37 @@ def condense_report(r: dict, reduced, omega_unit, unit: str) -> HtmlReport:
                                      title="full model (dark dots) and reduced model "
                                      "(lines) at the retained coordinates"))
     return page
+
+
+def prediction_html(title: str, summary: Sequence[str], frequencies_table: Sequence[Sequence],
+                    png: bytes) -> str:
+    """A self-contained HTML page: summary lines, a table and a PNG embedded as base64.
+
+    Parameters
+    ----------
+    title : str
+    summary : sequence of str
+        Bullet lines (plain text, escaped).
+    frequencies_table : sequence of rows
+        First row the header; cells are converted with ``str`` and escaped.
+    png : bytes
+        The figure as PNG.
+
+    Returns
+    -------
+    str
+        The page, built with :class:`specbasis.html_report.HtmlReport`.
+    """
+    head, *rows = frequencies_table
+    return (
+        HtmlReport(title)
+        .items(summary)
+        .heading("Undamped natural frequencies")
+        .table(rows, header=head)
+        .heading("FRFs")
+        .figure(png, alt="original and predicted FRFs")
+        .to_html()
+    )
 
 
 def demo_report(example, r: dict) -> HtmlReport:

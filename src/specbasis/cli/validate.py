@@ -2,20 +2,19 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import SpecbasisError
-from .basis import add_frf_options
 from .common import (
+    HELP_FORMATTER,
     MATRIX_OPTIONS,
     Output,
+    add_frf_options,
     add_matrix_options,
     add_output_options,
     catching_warnings,
     check_outputs,
+    hz,
     load_frf,
     matrix_inputs,
     reading,
@@ -46,7 +45,7 @@ examples:
 
 def add_parser(sub):
     p = sub.add_parser("validate", help=HELP, description=DESCRIPTION, epilog=EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
+                       formatter_class=HELP_FORMATTER)
     p.add_argument("frf", type=Path, metavar="FRF_FILE", help="measured FRFs (.uff, .unv, .npz)")
     p.add_argument("--model", type=Path, default=None, metavar="MODEL.npz",
                    help="model file (.npz, as written by condense or predict --save-model)")
@@ -164,6 +163,7 @@ def _coordinates(args, model, frf, labels):
 
 def run(args) -> int:
     from ..validate import validate
+    from .reports import overlay_figure, validate_report
 
     if args.max_plots < 1:
         raise SpecbasisError(f"--max-plots: expected at least 1, got {args.max_plots}")
@@ -201,27 +201,12 @@ def run(args) -> int:
 
             files["plot"] = str(save_figure(fig, args.plot))
     if args.report is not None:
-        from .reports import validate_report
-
         files["report"] = str(validate_report(result, v, fig, args).write(args.report))
     return out.finish(result, files)
 
 
-def overlay_figure(v, max_plots: int, name: str):
-    """Overlay of the worst ``max_plots`` FRFs of a :class:`~specbasis.validate.Validation`."""
-    from ..plots import plot_frf_overlay
-
-    order = np.argsort(-np.asarray(v.relative_error), kind="stable")[:max_plots]
-    return plot_frf_overlay(
-        np.asarray(v.omega) / (2 * np.pi), np.asarray(v.measured)[order],
-        np.asarray(v.model)[order], [v.labels[k] for k in order], unit="Hz",
-        quantity=v.kind, errors=[float(v.relative_error[k]) for k in order],
-        title=f"{name}: measured (dots) and model (lines) FRFs, worst first",
-    )
-
-
 def _print(out: Output, v, args) -> None:
-    lo, hi = v.omega[0] / (2 * np.pi), v.omega[-1] / (2 * np.pi)
+    lo, hi = hz(v.omega[0]), hz(v.omega[-1])
     out.say(
         f"{args.frf}: {len(v.labels)} FRFs ({v.kind}), {len(v.omega)} lines in "
         f"{lo:.6g}-{hi:.6g} Hz",
