@@ -13,14 +13,10 @@ import scipy.sparse.linalg as spla
 
 from specbasis.errors import SpecbasisError
 from specbasis.examples import grid_frame, grid_frame_dof
-from specbasis.sweep import (
-    AUTO_RULE,
-    SweepResult,
-    SweepWarning,
-    _auto_choice,
-    _one_blas_thread,
-    _Operators,
-)
+from specbasis.sweep import AUTO_RULE, SweepResult, SweepWarning
+from specbasis.sweep.api import auto_choice
+from specbasis.sweep.operators import Operators
+from specbasis.sweep.runner import one_blas_thread
 from specbasis.system import System
 
 NX = 24  # grid_frame(24, 24): 1656 DOFs clamped-edge, 1728 free-free
@@ -116,7 +112,7 @@ def test_exact_sweep_equals_a_fresh_factorisation_per_line():
     E[coords, np.arange(len(coords))] = 1.0
     for f in (0, 37, N_LINES - 1):
         Z = sp.csc_array(system.K - w[f] ** 2 * system.M + 1j * w[f] * system.C)
-        with _one_blas_thread():  # scipy's default COLAMD ordering: an independent path
+        with one_blas_thread():  # scipy's default COLAMD ordering: an independent path
             H = spla.splu(Z).solve(E)[coords]
         assert np.linalg.norm(exact.H[f] - H) <= 1e-11 * np.linalg.norm(H)
 
@@ -188,15 +184,15 @@ def test_modal_sweep_of_a_dense_model_matches_exact():
 def test_auto_rule_is_documented_and_applied():
     assert "dense" in AUTO_RULE and "5000" in AUTO_RULE
     dense = System(np.eye(3), 2 * np.eye(3))
-    assert _auto_choice(_Operators.from_system(dense), 1000, 1)[0] == "exact"
+    assert auto_choice(Operators.from_system(dense), 1000, 1)[0] == "exact"
     small = System(sp.eye_array(100, format="csr"), sp.eye_array(100, format="csr"))
-    assert _auto_choice(_Operators.from_system(small), 1000, 1)[0] == "exact"
+    assert auto_choice(Operators.from_system(small), 1000, 1)[0] == "exact"
     big = System(sp.eye_array(6000, format="csr"), sp.eye_array(6000, format="csr"))
-    ops = _Operators.from_system(big)
-    assert _auto_choice(ops, 400, 20)[0] == "modal"
-    assert _auto_choice(ops, 29, 20)[0] == "exact"  # few lines
-    assert _auto_choice(ops, 40, 60)[0] == "exact"  # fewer lines than coordinates
-    assert _auto_choice(ops, 400, 301)[0] == "exact"  # R > L / 20
+    ops = Operators.from_system(big)
+    assert auto_choice(ops, 400, 20)[0] == "modal"
+    assert auto_choice(ops, 29, 20)[0] == "exact"  # few lines
+    assert auto_choice(ops, 40, 60)[0] == "exact"  # fewer lines than coordinates
+    assert auto_choice(ops, 400, 301)[0] == "exact"  # R > L / 20
 
 
 @functools.cache
@@ -218,9 +214,9 @@ def test_auto_uses_modal_on_a_long_sparse_sweep_and_exact_on_a_short_one():
 
 
 def test_auto_abandons_a_modal_set_up_that_would_not_pay_quietly(monkeypatch):
-    import specbasis.sweep as sweep
+    import specbasis.sweep.api as sweep
 
-    monkeypatch.setattr(sweep, "_AUTO_BUDGET", 1e-9)
+    monkeypatch.setattr(sweep, "AUTO_BUDGET", 1e-9)
     system, coords = big_frame()
     w = np.linspace(0.1, 2.0, 40)
     with warnings.catch_warnings():
