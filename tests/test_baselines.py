@@ -20,7 +20,7 @@ import pytest
 
 from helpers import rel
 from specbasis import ResponseData, add_noise
-from specbasis.baselines import _QR_BLOCK_ROWS, impedance_inversion, mck_least_squares
+from specbasis.baselines import QR_BLOCK_ROWS, impedance_inversion, mck_least_squares
 from specbasis.errors import (
     EmptyDataError,
     NonFiniteError,
@@ -128,9 +128,9 @@ def test_mck_streamed_blocks_match_one_block(model_case, monkeypatch):
     model, system, omega, H = model_case
     data = ResponseData.from_frf(add_noise(H, 0.01, rng=3), omega)
     one = mck_least_squares(data, model=model)
-    monkeypatch.setattr("specbasis.baselines._QR_BLOCK_ROWS", 14)  # 7 columns per block
+    monkeypatch.setattr("specbasis.baselines.QR_BLOCK_ROWS", 14)  # 7 columns per block
     many = mck_least_squares(data, model=model)
-    assert _QR_BLOCK_ROWS > data.N * 2  # the default is a single block here
+    assert QR_BLOCK_ROWS > data.N * 2  # the default is a single block here
     for a, b in zip(one, many, strict=True):
         assert rel(b, a) < 1e-10
 

@@ -25,6 +25,7 @@ import warnings
 import numpy as np
 import pytest
 
+import specbasis.resampling as rs
 import specbasis.uncertainty as unc
 from specbasis import (
     NonUniqueWarning,
@@ -71,15 +72,15 @@ def cases(s):
 @pytest.mark.parametrize("weighting", ["none", "column-norm"])
 def test_unit_weights_reproduce_the_library_estimate(four_dof, weighting, gemm, monkeypatch):
     if not gemm:
-        monkeypatch.setattr(unc, "_GEMM_MAX_R", 0)
+        monkeypatch.setattr(rs, "GEMM_MAX_R", 0)
     s, reps = four_dof
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NonUniqueWarning)
         for data in (reps[0], reps):
             for fn, mats, kw in cases(s):
                 est = fn(data, *mats, weighting=weighting, **kw)
-                reg = unc._Regression.build(
-                    fn, unc._as_repeats(data), mats, kw, weighting == "column-norm"
+                reg = rs.Regression.build(
+                    fn, rs.as_repeats(data), mats, kw, weighting == "column-norm"
                 )
                 N = reps[0].N
                 one = reg.finish(reg.solve(np.ones((1, 1)), np.zeros(N, dtype=np.intp)))[0]
@@ -88,7 +89,7 @@ def test_unit_weights_reproduce_the_library_estimate(four_dof, weighting, gemm, 
                 c = np.random.default_rng(0).integers(0, 3, size=N)
                 idx = np.repeat(np.arange(N), c)
                 copies = [ResponseData(d.X[:, idx], d.forces[:, idx], d.omega[idx],
-                                       d.load_case[idx]) for d in unc._as_repeats(data)]
+                                       d.load_case[idx]) for d in rs.as_repeats(data)]
                 copies = copies[0] if isinstance(data, ResponseData) else copies
                 want = fn(copies, *mats, weighting=weighting, noise=0.0, **kw)
                 got = reg.finish(reg.solve(c[None, :], np.arange(N)))[0]
@@ -113,22 +114,22 @@ def test_fast_replicates_equal_copy_and_identify(four_dof, method, block_length)
 def test_lines_keep_load_cases_together_and_columns_keep_each_case_size(four_dof):
     _, reps = four_dof
     d = reps[0]
-    units, strata, label = unc._units(d, "lines")
+    units, strata, label = rs.resampling_units(d, "lines")
     assert label == "lines (4 load cases together)" and units.max() + 1 == 150
-    counts = unc._unit_counts(np.random.default_rng(0), 150, strata, 50, 1)
+    counts = rs.unit_counts(np.random.default_rng(0), 150, strata, 50, 1)
     assert np.all(counts.sum(axis=1) == 150)
-    units, strata, label = unc._units(d, "columns")
+    units, strata, label = rs.resampling_units(d, "columns")
     assert label.startswith("columns") and len(strata) == 4
-    counts = unc._unit_counts(np.random.default_rng(0), units.max() + 1, strata, 50, 5)
+    counts = rs.unit_counts(np.random.default_rng(0), units.max() + 1, strata, 50, 5)
     for members in strata:
         assert np.all(counts[:, members].sum(axis=1) == members.size)
     # Load cases on different lines cannot be resampled as lines: falls back to columns.
     shifted = ResponseData(d.X, d.forces, d.omega * (1 + 1e-3 * d.load_case), d.load_case)
-    assert unc._units(shifted, "lines")[2].startswith("columns")
+    assert rs.resampling_units(shifted, "lines")[2].startswith("columns")
 
 
 def test_block_bootstrap_draws_runs_of_consecutive_lines():
-    counts = unc._unit_counts(np.random.default_rng(1), 40, [np.arange(40)], 200, 5)
+    counts = rs.unit_counts(np.random.default_rng(1), 40, [np.arange(40)], 200, 5)
     assert np.all(counts.sum(axis=1) == 40)
     # With runs of 5, neighbouring lines are drawn together: their counts are correlated.
     a, b = counts[:, 10], counts[:, 11]
@@ -137,7 +138,7 @@ def test_block_bootstrap_draws_runs_of_consecutive_lines():
 
 def test_self_check_falls_back_to_copies_when_the_formula_disagrees(four_dof, monkeypatch):
     s, reps = four_dof
-    monkeypatch.setattr(unc, "_SELF_CHECK_RTOL", -1.0)
+    monkeypatch.setattr(unc, "SELF_CHECK_RTOL", -1.0)
     with pytest.warns(RuntimeWarning, match="no longer reproduces"):
         res = bootstrap_identify("complex_stiffness", reps[0], s.M, n_resamples=5, rng=0)
     monkeypatch.undo()

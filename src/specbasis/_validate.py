@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -126,8 +128,6 @@ def choice(name: str, value, options, what: str = "value") -> str:
 
 def real_number(name: str, value, minimum: float | None = None, strict: bool = False) -> float:
     """A finite real scalar (not bool), optionally ``>= minimum`` (``> minimum`` if strict)."""
-    import numbers
-
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
         raise SpecbasisError(f"{name}: expected a finite real number, got {value!r}")
     value = float(value)
@@ -177,3 +177,128 @@ def coordinate_names(name: str, labels, n: int) -> list[str]:
     if len(names) != n:
         raise ShapeError(f"{name}: expected {n} labels, got {len(names)}")
     return names
+
+
+def is_integer(value) -> bool:
+    """Whether ``value`` is an integral scalar (Python or NumPy int), bools excluded."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool | np.bool_)
+
+
+def integer(
+    name: str,
+    value,
+    minimum: int | None = None,
+    maximum: int | None = None,
+    expected: str | None = None,
+) -> int:
+    """``value`` as an int, refusing bools, non-integers and values outside the bounds.
+
+    Parameters
+    ----------
+    name : str
+        Argument or option name, first word of the message.
+    value
+        The value to check.
+    minimum, maximum : int, optional
+        Inclusive bounds.
+    expected : str, optional
+        What is expected, for the message (``"a positive integer number of
+        lines per chunk"``); default: said from the bounds.
+
+    Raises
+    ------
+    SpecbasisError
+        ``"{name}: expected {expected}, got {value!r}"``.
+    """
+    if (
+        not is_integer(value)
+        or (minimum is not None and value < minimum)
+        or (maximum is not None and value > maximum)
+    ):
+        if expected is None:
+            if minimum is not None and maximum is not None:
+                expected = f"an integer in {minimum}..{maximum}"
+            elif minimum == 1:
+                expected = "a positive integer"
+            elif minimum is not None:
+                expected = f"an integer >= {minimum}"
+            elif maximum is not None:
+                expected = f"an integer <= {maximum}"
+            else:
+                expected = "an integer"
+        raise SpecbasisError(f"{name}: expected {expected}, got {value!r}")
+    return int(value)
+
+
+def index_array(
+    name: str,
+    values,
+    n: int | None = None,
+    *,
+    allow_empty: bool = False,
+    unique: bool = True,
+    of: str | None = None,
+    repeated: str | None = None,
+) -> np.ndarray:
+    """A 1-D array of distinct zero-based integer indices, ``0 <= i < n``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name, first word of the messages.
+    values : array_like of int
+        The indices.
+    n : int, optional
+        Number of coordinates: indices must be below it. None: only ``>= 0``.
+    allow_empty : bool
+        Accept an empty sequence (returned as an empty array).
+    unique : bool
+        Refuse repeated indices.
+    of : str, optional
+        What ``n`` counts, for the range message (``"a model of order n = 5"``).
+    repeated : str, optional
+        Why an index may appear once, for the message.
+
+    Returns
+    -------
+    numpy.ndarray of intp, shape (k,)
+
+    Raises
+    ------
+    ShapeError
+        Not 1-D, empty (unless allowed), not integers (bools included), an
+        index out of range or negative, a repeated index; the message names
+        ``name`` and the first offending index.
+    """
+    arr = np.asarray(values)
+    if arr.ndim != 1:
+        raise ShapeError(
+            f"{name}: expected a 1-D sequence of coordinate indices, got shape {arr.shape}"
+        )
+    if arr.size == 0:
+        if allow_empty:
+            return np.zeros(0, dtype=np.intp)
+        raise ShapeError(f"{name}: is empty; give at least one coordinate index")
+    if arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
+        raise ShapeError(f"{name}: must be integer indices, got dtype {arr.dtype}")
+    if n is None:
+        low = arr < 0
+        if low.any():
+            raise ShapeError(
+                f"{name}: index {int(arr[low][0])} is negative; expected indices >= 0"
+            )
+    else:
+        out = (arr < 0) | (arr >= n)
+        if out.any():
+            raise ShapeError(
+                f"{name}: index {int(arr[out][0])} is out of range; expected indices in "
+                f"0..{n - 1}" + (f" for {of}" if of else "")
+            )
+    if unique:
+        uniq, counts = np.unique(arr, return_counts=True)
+        if (counts > 1).any():
+            raise ShapeError(
+                f"{name}: index {int(uniq[counts > 1][0])} is repeated; each coordinate may "
+                "appear once" + (f" ({repeated})" if repeated else "")
+            )
+    return arr.astype(np.intp)

@@ -32,6 +32,7 @@ import warnings
 
 import numpy as np
 
+from ._linalg import symmetric_part
 from ._validate import choice, finite_array, frequencies
 from .data import FRF_KINDS, ResponseData, to_receptance
 from .errors import NonUniqueWarning, ShapeError, SpecbasisError
@@ -41,17 +42,13 @@ __all__ = ["MODELS", "impedance_inversion", "mck_least_squares"]
 #: Damping models of the baselines: viscous ``iωC`` (Eq. 3) or hysteretic ``iD`` (Eq. 4).
 MODELS = ("viscous", "hysteretic")
 
-# Regressor rows streamed per QR step of mck_least_squares: 2**16 rows of 4R doubles keep the
-# temporaries at a few MB for R up to ~100, while each step is still one large LAPACK call.
-_QR_BLOCK_ROWS = 2**16
+#: Regressor rows streamed per QR step of mck_least_squares: 2**16 rows of 4R doubles keep the
+#: temporaries at a few MB for R up to ~100, while each step is still one large LAPACK call.
+QR_BLOCK_ROWS = 2**16
 
 
 def _model(model) -> str:
     return choice("model", model, MODELS, "damping model")
-
-
-def _symmetric(A: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray((A + A.T) / 2)
 
 
 def _regressor_block(X: np.ndarray, w: np.ndarray, model: str) -> np.ndarray:
@@ -206,7 +203,7 @@ def mck_least_squares(
     # R12 = Qᵀ B, so min ‖A θ − B‖ reduces to R11 θ ≈ R12 and the residual adds ‖R22‖.
     F = data.forces
     tri = np.zeros((0, n_unknowns + R))
-    cols_per_block = max(1, _QR_BLOCK_ROWS // 2)
+    cols_per_block = max(1, QR_BLOCK_ROWS // 2)
     for start in range(0, N, cols_per_block):
         cols = slice(start, min(start + cols_per_block, N))
         Fb = F[:, cols]
@@ -257,7 +254,7 @@ def mck_least_squares(
         M, damp, K = first, second, third
     else:
         M, K, damp = first, second, third
-    out = (_symmetric(M), _symmetric(damp), _symmetric(K))
+    out = (symmetric_part(M), symmetric_part(damp), symmetric_part(K))
     if not return_diagnostics:
         return out
     with np.errstate(divide="ignore"):
@@ -383,4 +380,4 @@ def impedance_inversion(H, omega, model: str = "viscous", kind: str = "receptanc
         damp = (w @ Z.imag / (w @ w)).reshape(n, n)  # LS of Im Z = ω C: one regressor column
     else:
         damp = Z.imag.mean(axis=0).reshape(n, n)
-    return _symmetric(M), _symmetric(damp), _symmetric(K)
+    return symmetric_part(M), symmetric_part(damp), symmetric_part(K)

@@ -8,6 +8,7 @@ from math import comb, log
 import numpy as np
 import scipy.linalg as sla
 
+from ._linalg import row_norms
 from ._validate import finite_array, real_number
 from .errors import EmptyDataError, RedundantCoordinateError, ShapeError, SpecbasisError
 
@@ -43,13 +44,6 @@ def _singular_tol(R: int, N: int) -> float:
     """Relative residual below which a row is a combination of earlier rows to
     working precision (the LAPACK/NumPy rank convention, times 10)."""
     return 10.0 * max(R, N) * np.finfo(float).eps
-
-
-def _row_norms(X: np.ndarray) -> np.ndarray:
-    # einsum over the real and imaginary views avoids an (R, N) temporary.
-    return np.sqrt(
-        np.einsum("ij,ij->i", X.real, X.real) + np.einsum("ij,ij->i", X.imag, X.imag)
-    )
 
 
 def estimate_noise_level(
@@ -453,4 +447,4 @@ def spectral_basis(
     d = np.diag(Rq).real
     signs = np.where(d < 0, -1.0, 1.0)
     A = Rq.conj().T * signs  # column i of A times s_i, row i of φ times s_i
-    return SpectralBasis(X, reflectors, tau, signs, A, _row_norms(X), level, estimated)
+    return SpectralBasis(X, reflectors, tau, signs, A, row_norms(X), level, estimated)

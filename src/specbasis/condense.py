@@ -14,7 +14,8 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ._validate import frequencies, real_number, system_matrix
+from ._linalg import symmetric_part
+from ._validate import frequencies, index_array, integer, real_number, system_matrix
 from .basis import spectral_basis
 from .data import ResponseData
 from .errors import (
@@ -28,7 +29,7 @@ from .errors import (
 )
 from .identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
 from .identify import identify_mass
-from .system import System, _coordinates
+from .system import System
 
 __all__ = ["METHODS", "LOAD_CASES", "Partition", "condense"]
 
@@ -68,7 +69,8 @@ class Partition:
         self.M, self.K = M, K
         self.K_static = K + shift * M if shift else K
         self.L = K.shape[0]
-        self.r = _coordinates(retained, self.L)
+        self.r = index_array("retained", retained, self.L,
+                             of=f"the {self.L} coordinates of the model")
         mask = np.ones(self.L, dtype=bool)
         mask[self.r] = False
         self.s = np.flatnonzero(mask)
@@ -133,12 +135,7 @@ class Partition:
 
     def project(self, T) -> tuple[np.ndarray, np.ndarray]:
         """``(Tᵀ M T, Tᵀ K T)``, symmetrised."""
-        return _sym(T.T @ (self.M @ T)), _sym(T.T @ (self.K @ T))
-
-
-def _sym(A) -> np.ndarray:
-    A = np.asarray(A)
-    return (A + A.T) / 2
+        return symmetric_part(T.T @ (self.M @ T)), symmetric_part(T.T @ (self.K @ T))
 
 
 def _eigh_lowest(M, K, n_modes: int, shift: float | None = None):
@@ -447,8 +444,7 @@ def condense(
             raise SpecbasisError(f"K: has shape {K.shape} but M has shape {M.shape}")
     shift = real_number("shift", shift, minimum=0.0)
     if method == "iterated-irs":
-        if isinstance(max_iter, bool) or not isinstance(max_iter, int | np.integer) or max_iter < 1:
-            raise SpecbasisError(f"max_iter: must be an integer >= 1, got {max_iter!r}")
+        max_iter = integer("max_iter", max_iter, minimum=1, expected="an integer >= 1")
         tol = real_number("tol", tol, minimum=0.0, strict=True)
     if frequency is not None:
         frequency = real_number("frequency", frequency, minimum=0.0)

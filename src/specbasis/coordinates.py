@@ -15,13 +15,12 @@ rules for every option that takes coordinates:
 
 from __future__ import annotations
 
-import numbers
 import re
 from collections.abc import Sequence
 
 import numpy as np
 
-from ._validate import str_sequence
+from ._validate import integer, is_integer, str_sequence
 from .errors import SpecbasisError
 from .labels import fold_directions, label_key
 
@@ -126,7 +125,7 @@ def _tokens(option: str, spec) -> list:
     for item in spec:
         if isinstance(item, bool | np.bool_):
             raise SpecbasisError(f"{option}: entry {item!r} is a bool; expected an index or label")
-        if isinstance(item, numbers.Integral):
+        if is_integer(item):
             tokens.append(int(item))
         elif isinstance(item, str):
             tokens.append(item.strip())
@@ -227,9 +226,7 @@ def resolve_coordinates(
         n = len(labels)
     elif n is None:
         raise SpecbasisError(f"{option}: without labels, the number of coordinates n is needed")
-    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 0:
-        raise SpecbasisError(f"{option}: n must be a non-negative integer, got {n!r}")
-    n = int(n)
+    n = integer(option, n, 0, expected="n to be a non-negative integer")
     index = LabelIndex(labels) if labels is not None else None
 
     def available() -> str:

@@ -30,7 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._linalg import definiteness, is_psd_modification
-from ._validate import check_finite, system_matrix
+from ._validate import check_finite, is_integer, system_matrix
 from .errors import MatrixPropertyError, NonFiniteError, ShapeError
 
 __all__ = ["MATRICES", "apply_changes", "entries"]
@@ -40,7 +40,7 @@ MATRICES = {"dM": "M", "dK": "K", "dC": "C", "dD": "D"}
 
 
 def _index(name: str, k: int, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+    if not is_integer(value):
         raise ShapeError(
             f"{name}: entry {k} has coordinate {value!r}; coordinates must be integer "
             "indices (zero-based)"

@@ -22,7 +22,9 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from ._linalg import symmetric_part
 from ._validate import choice as _choice
+from ._validate import integer
 from .errors import NonFiniteError, ShapeError, SpecbasisError
 from .system import System
 
@@ -243,8 +245,7 @@ def random_system(
     off-diagonal entries of order ``1 / (3 sqrt(n))``), so ``B`` has the
     target diagonal but is not diagonal.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise SpecbasisError(f"n: expected a positive integer model order, got {n!r}")
+    n = integer("n", n, 1, expected="a positive integer model order")
     if damping not in _DAMPING_KINDS:  # None is one of them, so not _choice
         raise SpecbasisError(
             f"damping: unknown kind {damping!r}; expected one of "
@@ -280,7 +281,7 @@ def random_system(
 
     def from_modal(B):
         A = (MPhi @ B) @ MPhi.T
-        return 0.5 * (A + A.T)
+        return symmetric_part(A)
 
     K = from_modal(np.diag(omega_n**2))
     C = D = None
@@ -288,7 +289,7 @@ def random_system(
         C = from_modal(_modal_damping(gen, 2 * zeta, omega_n))
     if damping in ("hysteretic", "both"):
         D = from_modal(_modal_damping(gen, 2 * zeta, omega_n**2))
-    return System(0.5 * (M + M.T), K, C=C, D=D)
+    return System(symmetric_part(M), K, C=C, D=D)
 
 
 def _orthogonal(gen: np.random.Generator, n: int) -> np.ndarray:
@@ -725,10 +726,8 @@ def _assemble_fe(groups, keep: np.ndarray, n: int) -> tuple[sp.csr_array, sp.csr
 
 
 def _count(name: str, value, minimum: int, ends: str | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        why = f" for ends={ends!r}" if ends is not None and minimum > 1 else ""
-        raise SpecbasisError(f"{name}: expected an integer >= {minimum}{why}, got {value!r}")
-    return int(value)
+    why = f" for ends={ends!r}" if ends is not None and minimum > 1 else ""
+    return integer(name, value, minimum, expected=f"an integer >= {minimum}{why}")
 
 
 def _positive(name: str, value) -> float:
@@ -750,16 +749,9 @@ def _flag(name: str, value) -> bool:
 
 
 def _index(name: str, value, low: int, high: int, why: str | None = None) -> int:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, np.integer))
-        or not low <= value < high
-    ):
-        note = f" ({why})" if why else ""
-        raise SpecbasisError(
-            f"{name}: expected an integer node index in {low}..{high - 1}{note}, got {value!r}"
-        )
-    return int(value)
+    note = f" ({why})" if why else ""
+    return integer(name, value, low, high - 1,
+                   expected=f"an integer node index in {low}..{high - 1}{note}")
 
 
 def _grid_shape_ok(nx: int, ny: int, support: str) -> None:

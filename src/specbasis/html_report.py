@@ -30,7 +30,7 @@ from datetime import UTC, datetime
 import numpy as np
 
 from ._atomic import write_text
-from ._validate import coordinate_names, dense_square
+from ._validate import coordinate_names, dense_square, integer
 from .errors import SpecbasisError
 
 __all__ = ["HtmlReport"]
@@ -144,10 +144,7 @@ class HtmlReport:
         level : int
             1 to 6.
         """
-        if isinstance(level, bool) or not isinstance(level, numbers.Integral) or not (
-            1 <= level <= 6
-        ):
-            raise SpecbasisError(f"level: expected an integer from 1 to 6, got {level!r}")
+        level = integer("level", level, 1, 6, expected="an integer from 1 to 6")
         self._parts.append(f"<h{level}>{_esc(text)}</h{level}>")
         return self
 

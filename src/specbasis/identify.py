@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._linalg import column_norms, real_symmetric_part, symmetric_part
 from ._validate import real_number, system_matrix
 from .basis import spectral_basis
 from .data import ResponseData, require_nonzero_omega
@@ -140,12 +141,8 @@ def _repeats(data) -> tuple[ResponseData, ...]:
     return tuple(data)
 
 
-def _column_norms(X: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.einsum("ij,ij->j", X.real, X.real) + np.einsum("ij,ij->j", X.imag, X.imag))
-
-
 def _inverse_norms(X: np.ndarray) -> np.ndarray:
-    norms = _column_norms(X)
+    norms = column_norms(X)
     return np.divide(1.0, norms, out=np.zeros_like(norms), where=norms > 0)
 
 
@@ -339,11 +336,6 @@ def _bracket_pinv(basis, data, force_sign, terms, power, iv=False) -> np.ndarray
     return np.linalg.solve(XG.T, BG.T).T
 
 
-def _real_symmetric(A: np.ndarray) -> np.ndarray:
-    # ¼(A + Ā + Aᵀ + A^H) of the paper is the real part of the symmetric part.
-    return np.ascontiguousarray(((A + A.T) / 2).real)
-
-
 def identify_damping(
     data: ResponseData | Sequence[ResponseData],
     M,
@@ -505,7 +497,7 @@ def identify_damping(
     else:
         # Eq. (21): -i {[F + M X Ω²] X⁺ - K} = -i [F + M X Ω² - K X] X⁺, as X X⁺ = I.
         B = _bracket_pinv(basis, cols, 1.0, [(1.0, M, 2), (-1.0, K, 0)], power=0, iv=iv)
-    return _with_basis(_real_symmetric(-1j * B), check, return_basis)
+    return _with_basis(real_symmetric_part(-1j * B), check, return_basis)
 
 
 def identify_complex_stiffness(
@@ -570,7 +562,7 @@ def identify_complex_stiffness(
     M = system_matrix("M", M, n=reps[0].R)
     cols, basis, iv, check = _prepare(reps, weighting, noise, return_basis)
     Kc = _bracket_pinv(basis, cols, 1.0, [(1.0, M, 2)], power=0, iv=iv)  # Eq. (22)
-    return _with_basis((Kc + Kc.T) / 2, check, return_basis)
+    return _with_basis(symmetric_part(Kc), check, return_basis)
 
 
 def identify_mass(
@@ -659,5 +651,5 @@ def identify_mass(
     require_nonzero_omega(reps[0], "Eqs. (23)-(24) (mass)")
     cols, basis, iv, check = _prepare(reps, weighting, noise, return_basis)
     # [i C X Ω + (K + iD) X - F] Ω⁻² X⁺
-    A = _real_symmetric(_bracket_pinv(basis, cols, -1.0, terms, power=-2, iv=iv))
+    A = real_symmetric_part(_bracket_pinv(basis, cols, -1.0, terms, power=-2, iv=iv))
     return _with_basis(A, check, return_basis)

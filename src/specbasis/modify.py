@@ -70,8 +70,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._validate import index_array
 from .edits import MATRICES, entries
-from .errors import CoordinateNotRetainedError, ShapeError, SpecbasisError
+from .errors import CoordinateNotRetainedError, SpecbasisError
 from .system import System
 
 __all__ = [
@@ -391,12 +392,7 @@ def _modification(value) -> Modification:
 def _local_coordinates(coordinates, retained):
     if coordinates is None or retained is None:
         return coordinates
-    arr = np.asarray(coordinates)
-    if arr.ndim != 1 or arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
-        raise ShapeError(
-            f"coordinates: expected a 1-D sequence of integer coordinate indices, got shape "
-            f"{arr.shape} and dtype {arr.dtype}"
-        )
+    arr = index_array("coordinates", coordinates, unique=False)
     where = {int(c): r for r, c in enumerate(retained)}
     missing = [int(c) for c in arr if int(c) not in where]
     if missing:

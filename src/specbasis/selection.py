@@ -10,14 +10,14 @@ has full dynamical rank.
 
 from __future__ import annotations
 
-import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
 
-from ._validate import finite_array
+from ._linalg import row_norms
+from ._validate import finite_array, index_array, integer
 from .basis import RANK_THRESHOLD, estimate_noise_level
 from .data import ResponseData
 from .errors import EmptyDataError, ShapeError, SpecbasisError
@@ -225,7 +225,7 @@ def estimate_rank(X, load_case=None, repeats=None, method: str = "auto") -> Rank
             f"X: has {R} coordinates (rows) but only {N} columns; the rank of the responses "
             "needs at least as many frequency lines × load cases as coordinates"
         )
-    norms = _row_norms(mean)
+    norms = row_norms(mean)
     if np.any(norms == 0):
         raise SpecbasisError(
             f"X: row(s) {np.flatnonzero(norms == 0).tolist()} are all zero; remove those "
@@ -359,15 +359,11 @@ def select_coordinates(
     keep = _indices("keep", keep, n)
     if R is None:
         R = max(estimate_rank(Xa).rank, len(keep), 1)
-    if isinstance(R, bool) or not isinstance(R, numbers.Integral) or not 1 <= R <= limit:
-        raise SpecbasisError(
-            f"R: expected an integer number of coordinates in 1..{limit} (the data have {n} "
-            f"coordinates and {N} columns), got {R!r}"
-        )
-    R = int(R)
+    R = integer("R", R, 1, limit, expected=f"an integer number of coordinates in 1..{limit} "
+                f"(the data have {n} coordinates and {N} columns)")
     if len(keep) > R:
         raise SpecbasisError(f"keep: {len(keep)} coordinates to keep but only R = {R} to choose")
-    norms = _row_norms(Xa)
+    norms = row_norms(Xa)
     if np.any(norms == 0):
         raise SpecbasisError(
             f"X: row(s) {np.flatnonzero(norms == 0).tolist()} are all zero; remove those "
@@ -403,10 +399,6 @@ def _pivot(Y, keep, R):
 
 
 # ------------------------------------------------------------------------------ internals
-
-
-def _row_norms(X):
-    return np.sqrt(np.einsum("ij,ij->i", X.real, X.real) + np.einsum("ij,ij->i", X.imag, X.imag))
 
 
 def _singular_values(Y):
@@ -468,12 +460,4 @@ def _measurements(X, load_case, repeats):
 
 
 def _indices(name, values, n):
-    try:
-        idx = [int(i) for i in values]
-    except (TypeError, ValueError):
-        raise SpecbasisError(f"{name}: expected a sequence of coordinate indices") from None
-    if any(i < 0 or i >= n for i in idx):
-        raise SpecbasisError(f"{name}: indices must lie in 0..{n - 1}, got {idx}")
-    if len(set(idx)) != len(idx):
-        raise SpecbasisError(f"{name}: repeated indices in {idx}")
-    return idx
+    return index_array(name, values, n, allow_empty=True, of=f"the {n} rows of X").tolist()

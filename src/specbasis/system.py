@@ -24,7 +24,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from ._validate import frequencies, system_matrix
+from ._validate import frequencies, index_array, system_matrix
 from .edits import apply_changes
 from .errors import MatrixPropertyError, ShapeError, SpecbasisError
 from .sweep import SweepResult, check_method, run_sweep
@@ -395,44 +395,17 @@ class System:
 def _coordinates(coordinates, n: int) -> np.ndarray:
     if coordinates is None:
         return np.arange(n)
-    arr = np.asarray(coordinates)
-    if arr.ndim != 1:
-        raise ShapeError(
-            f"coordinates: expected a 1-D sequence of coordinate indices, got shape {arr.shape}"
-        )
-    if arr.size == 0:
-        raise ShapeError("coordinates: is empty; give at least one coordinate index")
-    if arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
-        raise ShapeError(f"coordinates: must be integer indices, got dtype {arr.dtype}")
-    out = (arr < 0) | (arr >= n)
-    if out.any():
-        raise ShapeError(
-            f"coordinates: index {int(arr[out][0])} is out of range; expected indices in "
-            f"0..{n - 1} for a model of order n = {n}"
-        )
-    uniq, counts = np.unique(arr, return_counts=True)
-    if (counts > 1).any():
-        raise ShapeError(
-            f"coordinates: index {int(uniq[counts > 1][0])} is repeated; each coordinate "
-            "may appear once (a repeated coordinate makes the FRF matrix singular)"
-        )
-    return arr.astype(np.intp)
+    return index_array(
+        "coordinates", coordinates, n, of=f"a model of order n = {n}",
+        repeated="a repeated coordinate makes the FRF matrix singular",
+    )
 
 
 def _retained(retained, n: int) -> tuple[int, ...]:
-    arr = np.asarray(retained)
-    if arr.ndim != 1 or arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
-        raise ShapeError(
-            f"retained: expected a 1-D sequence of integer coordinate indices, got "
-            f"shape {arr.shape} and dtype {arr.dtype}"
-        )
+    arr = index_array("retained", retained)
     if arr.size != n:
         raise ShapeError(
             f"retained: has {arr.size} indices but the model has n = {n} coordinates; "
             "expected one index of the larger model per retained coordinate"
         )
-    if (arr < 0).any():
-        raise ShapeError(f"retained: index {int(arr[arr < 0][0])} is negative; expected >= 0")
-    if np.unique(arr).size != arr.size:
-        raise ShapeError("retained: holds repeated indices; each coordinate may be kept once")
     return tuple(int(i) for i in arr)

@@ -38,17 +38,17 @@ from __future__ import annotations
 import inspect
 import numbers
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 
-from ._validate import system_matrix
+from ._validate import integer
 from .basis import estimate_noise_level
 from .data import ResponseData
 from .errors import EmptyDataError, NonUniqueWarning, ShapeError, SpecbasisError
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
+from .resampling import Regression, as_repeats, resampling_units, unit_counts
 
 __all__ = [
     "BOOTSTRAP_METHODS",
@@ -88,25 +88,13 @@ _COPYABLE = ("none", "column-norm", "iv")
 # one twice would make it its own instrument.
 _REPEAT_INSTRUMENTS = ("iv",)
 
-# The fast path must reproduce the library's estimate to this relative
-# (Frobenius) accuracy with unit weights; rounding is ~1e-12, a different
-# estimator differs by the noise level.
-_SELF_CHECK_RTOL = 1e-7
-
-# Complex values per block of per-column outer products (4 MiB).
-_BLOCK_ELEMENTS = 2**18
-
-# Largest model order for which all resamples are formed by one real GEMM of the
-# counts with the per-column outer products (n_b × 1.5 R² outputs); above, one
-# resample at a time (measured: the GEMM is 2–2.6x faster at R = 20 and 60,
-# slower at R = 100 where its blocks get skinny).
-_GEMM_MAX_R = 64
+#: The fast path must reproduce the library's estimate to this relative
+#: (Frobenius) accuracy with unit weights; rounding is ~1e-12, a different
+#: estimator differs by the noise level.
+SELF_CHECK_RTOL = 1e-7
 
 # Resamples per pass: bounds the (chunk, 1.5 R²) products to ~64 MiB.
 _CHUNK_ELEMENTS = 2**22
-
-# A resample whose H = Qᴴ c Q has an eigenvalue ratio below this is singular.
-_SINGULAR_RTOL = 1e-12
 
 
 @dataclass(frozen=True, eq=False)
@@ -326,7 +314,7 @@ def bootstrap_identify(
     fn = _identify_function(quantity)
     _check_common(ci, n_resamples, method, block_length, interval)
     gen = _generator(rng)
-    reps = _as_repeats(data)
+    reps = as_repeats(data)
     weighting = _resolve(kwargs.get("weighting", _default_of(fn, "weighting")), len(reps))
     estimate = np.asarray(fn(data, *matrices, **kwargs))
     run = dict(gen=gen, n_resamples=n_resamples, ci=ci, interval=interval,
@@ -354,18 +342,18 @@ def bootstrap_identify(
                 "estimator if identifying from duplicated columns is a valid resample for it"
             )
         )
-    units, strata, label = _units(reps[0], method)
-    counts = _unit_counts(gen, units.max() + 1, strata, n_resamples, block_length)
+    units, strata, label = resampling_units(reps[0], method)
+    counts = unit_counts(gen, units.max() + 1, strata, n_resamples, block_length)
     generic = dict(method=method, block_length=block_length, counts=(units, counts, label), **run)
     if weighting not in _FAST:
         return _generic(fn, data, matrices, kwargs, estimate, **generic)
 
-    reg = _Regression.build(fn, reps, matrices, kwargs, _FAST[weighting])
+    reg = Regression.build(fn, reps, matrices, kwargs, _FAST[weighting])
     # Self-check: unit weights must reproduce the library's estimate.
     unit_of_col = units  # the fit's columns are the data's columns, in order
     check = reg.finish(reg.solve(np.ones((1, 1)), np.zeros(units.size, dtype=np.intp)))[0]
     scale = max(np.linalg.norm(estimate), np.finfo(float).tiny)
-    if np.linalg.norm(check - estimate) > _SELF_CHECK_RTOL * scale:
+    if np.linalg.norm(check - estimate) > SELF_CHECK_RTOL * scale:
         warnings.warn(
             f"the column-weighted fit no longer reproduces {fn.__name__}(weighting="
             f"{weighting!r}) (relative difference {np.linalg.norm(check - estimate) / scale:.1e}); "
@@ -435,10 +423,8 @@ def bootstrap(
     if not callable(estimator):
         raise SpecbasisError(f"estimator: expected a callable, got {type(estimator).__name__}")
     _check_common(ci, n_resamples, method, block_length, interval)
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1
-    ):
-        raise SpecbasisError(f"workers: expected a positive integer or None, got {workers!r}")
+    if workers is not None:
+        integer("workers", workers, 1, expected="a positive integer or None")
     gen = _generator(rng)
     estimate = np.asarray(estimator(data, *args, **kwargs))
     return _generic(estimator, data, args, kwargs, estimate, gen=gen, n_resamples=n_resamples,
@@ -478,20 +464,10 @@ def _default_of(fn, name):
 def _check_common(ci, n_resamples, method, block_length, interval) -> None:
     if isinstance(ci, bool) or not isinstance(ci, numbers.Real) or not 0 < ci < 1:
         raise SpecbasisError(f"ci: expected a coverage strictly between 0 and 1, got {ci!r}")
-    if (
-        isinstance(n_resamples, bool)
-        or not isinstance(n_resamples, numbers.Integral)
-        or n_resamples < 2
-    ):
-        raise SpecbasisError(f"n_resamples: expected an integer >= 2, got {n_resamples!r}")
+    integer("n_resamples", n_resamples, 2)
     if method not in BOOTSTRAP_METHODS:
         raise SpecbasisError(f"method: {method!r} is not one of {BOOTSTRAP_METHODS}")
-    if (
-        isinstance(block_length, bool)
-        or not isinstance(block_length, numbers.Integral)
-        or block_length < 1
-    ):
-        raise SpecbasisError(f"block_length: expected a positive integer, got {block_length!r}")
+    integer("block_length", block_length, 1)
     if interval not in INTERVALS:
         raise SpecbasisError(f"interval: {interval!r} is not one of {INTERVALS}")
 
@@ -506,210 +482,6 @@ def _generator(rng) -> np.random.Generator:
         ) from None
 
 
-def _as_repeats(data) -> tuple[ResponseData, ...]:
-    if isinstance(data, ResponseData):
-        return (data,)
-    if isinstance(data, Sequence) and not isinstance(data, (str, bytes)) and len(data) > 0:
-        if all(isinstance(d, ResponseData) for d in data):
-            return tuple(data)
-    raise SpecbasisError(
-        "data: expected a ResponseData or a non-empty sequence of ResponseData repeats, got "
-        f"{type(data).__name__}"
-    )
-
-
-def _units(first: ResponseData, method: str):
-    """Resampling unit of each data column, strata of units, and a label.
-
-    Returns ``units`` (N,) with values ``0..n_units-1`` numbered in frequency
-    order within each stratum, and ``strata`` as a list of unit-index arrays.
-    """
-    w, lc = first.omega, first.load_case
-    cases = np.unique(lc)
-    if method == "lines":
-        uniq, line = np.unique(w, return_inverse=True)
-        pair = lc.astype(np.int64) * uniq.size + line
-        if np.all(np.bincount(line) == cases.size) and np.unique(pair).size == lc.size:
-            label = "lines" if cases.size == 1 else f"lines ({cases.size} load cases together)"
-            return line, [np.arange(uniq.size)], label
-        method = "columns"
-    # Columns, stratified by load case; units numbered by (load case, omega).
-    order = np.lexsort((w, lc))
-    units = np.empty(lc.size, dtype=np.intp)
-    units[order] = np.arange(lc.size)
-    sizes = np.array([np.count_nonzero(lc == c) for c in cases])
-    bounds = np.concatenate([[0], np.cumsum(sizes)])
-    strata = [np.arange(bounds[k], bounds[k + 1]) for k in range(cases.size)]
-    label = "columns" if cases.size == 1 else f"columns (within each of {cases.size} load cases)"
-    return units, strata, label
-
-
-def _unit_counts(gen, n_units, strata, n_resamples, L) -> np.ndarray:
-    """Multiplicities (n_resamples, n_units) of a (circular block) bootstrap per stratum.
-
-    Each stratum of ``n`` units receives exactly ``n`` draws: ``ceil(n / L)``
-    runs of ``L`` consecutive units (wrapping around), the last one cut.
-    """
-    flat = []
-    offsets = (np.arange(n_resamples) * n_units)[:, None]
-    for members in strata:
-        n = members.size
-        Lk = min(L, n)
-        n_blocks = -(-n // Lk)
-        starts = gen.integers(0, n, size=(n_resamples, n_blocks))
-        pos = (starts[:, :, None] + np.arange(Lk)).reshape(n_resamples, -1)[:, :n] % n
-        flat.append((members[pos] + offsets).ravel())
-    counts = np.bincount(np.concatenate(flat), minlength=n_resamples * n_units)
-    return counts.reshape(n_resamples, n_units).astype(np.int32)
-
-
-@dataclass
-class _Regression:
-    """Least-squares columns of the fit and how to finish the estimate.
-
-    ``B`` (R, N) is the bracket of the equation, ``Xᴴ = Q Rq`` the economic QR
-    of the (weighted) responses (``Q`` is ``φᴴ``, ``Rq`` is ``Aᴴ``). With
-    column weights ``c``, ``X c Q = Rqᴴ H`` with ``H = Qᴴ c Q`` Hermitian, so
-
-        W_c = (B c Xᴴ)(X c Xᴴ)⁻¹ = (B c Q) H⁻¹ Rq⁻ᴴ,
-
-    and with ``c = 1`` (``H = I``) this is ``B φᴴ A⁻¹ = B X⁺`` of Eq. (9).
-    """
-
-    B: np.ndarray
-    Q: np.ndarray
-    Rq: np.ndarray
-    finish_kind: str
-
-    @classmethod
-    def build(cls, fn, reps, matrices, kwargs, column_norm: bool):
-        """Least-squares columns (weighting "none" or "column-norm") as identify.py has them.
-
-        With repeats, the fit is to the mean response and the mean force.
-        """
-        first = reps[0]
-        terms, force_sign, power, finish = _equation(fn, first.R, matrices, kwargs)
-        p = len(reps)
-        X = first.X if p == 1 else sum(d.X for d in reps) / p
-        F = first.forces if p == 1 else sum(d.forces for d in reps) / p
-        w = first.omega
-        if column_norm:
-            norms = _column_norms(X)
-            s = np.divide(1.0, norms, out=np.zeros_like(norms), where=norms > 0)
-            X, F = X * s, F * s
-        X = np.asarray(X, dtype=complex)
-        B = force_sign * F + 0j
-        for c, L, pw in terms:
-            B += (L @ X) * (c if pw == 0 else c * w**pw)
-        if power:
-            B *= w**power
-        Q, Rq = sla.qr(X.conj().T, mode="economic", check_finite=False)
-        return cls(np.ascontiguousarray(B.T), np.ascontiguousarray(Q), Rq, finish)
-
-    def solve(self, counts: np.ndarray, unit_of_col: np.ndarray) -> np.ndarray:
-        """``W_b`` for each row of ``counts`` (n_b, n_units), column f weighted by
-        ``counts[b, unit_of_col[f]]``; returns (n_b, R, R)."""
-        R = self.Q.shape[1]
-        n_b = counts.shape[0]
-        if R <= _GEMM_MAX_R:
-            PB, H = self._products_gemm(counts, unit_of_col)
-        else:
-            PB, H = self._products_loop(counts, unit_of_col)
-        lam = np.linalg.eigvalsh(H)
-        bad = lam[:, 0] <= _SINGULAR_RTOL * lam[:, -1]
-        if bad.any():
-            raise SpecbasisError(
-                f"data: {int(bad.sum())} of {n_b} bootstrap resamples do not determine the "
-                "matrix (their X X^H is singular): too few distinct frequency lines for the "
-                f"model order R = {R}; use more lines, or block_length=1"
-            )
-        # Wp = PB H⁻¹  ⇔  Hᵀ Wpᵀ = PBᵀ, Hᵀ = conj(H).
-        Wp = np.linalg.solve(H.conj(), PB.transpose(0, 2, 1)).transpose(0, 2, 1)
-        # W = Wp Rq⁻ᴴ  ⇔  Rq Wᴴ = Wpᴴ, all resamples in one triangular solve.
-        WH = sla.solve_triangular(self.Rq, Wp.reshape(n_b * R, R).conj().T, lower=False,
-                                  check_finite=False)
-        return WH.conj().T.reshape(n_b, R, R)
-
-    def _products_gemm(self, counts, unit_of_col):
-        """All resamples at once: per-column outer products, summed over each unit,
-        times the (real) counts — one real GEMM per block of columns."""
-        BT, Q = self.B, self.Q  # (N, R) each
-        N, R = Q.shape
-        n_b = counts.shape[0]
-        iu, ju = np.triu_indices(R)
-        width = R * R + iu.size
-        order = np.argsort(unit_of_col, kind="stable")
-        units = unit_of_col[order]
-        step = max(16, _BLOCK_ELEMENTS // width)
-        P = np.zeros((n_b, width), dtype=complex)
-        cnt = counts.astype(float)
-        for c0 in range(0, N, step):
-            cols = order[c0 : c0 + step]
-            u = units[c0 : c0 + step]
-            Qb = Q[cols]
-            Z = np.empty((cols.size, width), dtype=complex)
-            Z[:, : R * R] = np.einsum("fi,fj->fij", BT[cols], Qb).reshape(cols.size, R * R)
-            Z[:, R * R :] = Qb.conj()[:, iu] * Qb[:, ju]
-            starts = np.flatnonzero(np.r_[True, u[1:] != u[:-1]])
-            if starts.size < cols.size:
-                Z = np.add.reduceat(Z, starts, axis=0)
-            P += (cnt[:, u[starts]] @ Z.view(np.float64)).view(complex)
-        PB = P[:, : R * R].reshape(n_b, R, R)
-        H = np.zeros((n_b, R, R), dtype=complex)
-        H[:, iu, ju] = P[:, R * R :]
-        H[:, ju, iu] = P[:, R * R :].conj()
-        return PB, H
-
-    def _products_loop(self, counts, unit_of_col):
-        """One resample at a time (large R, where the outer products would not fit)."""
-        BT, Q = self.B, self.Q
-        N, R = Q.shape
-        n_b = counts.shape[0]
-        PB = np.empty((n_b, R, R), dtype=complex)
-        H = np.empty((n_b, R, R), dtype=complex)
-        QH = np.ascontiguousarray(Q.conj().T)
-        for b in range(n_b):
-            c = counts[b, unit_of_col].astype(float)
-            Qc = Q * c[:, None]
-            PB[b] = BT.T @ Qc
-            H[b] = QH @ Qc
-        return PB, H
-
-    def finish(self, W: np.ndarray) -> np.ndarray:
-        Wt = W.transpose(0, 2, 1)
-        if self.finish_kind == "damping":
-            return np.ascontiguousarray(((-1j * (W + Wt)) / 2).real)
-        if self.finish_kind == "complex":
-            return (W + Wt) / 2
-        return np.ascontiguousarray(((W + Wt) / 2).real)
-
-
-def _equation(fn, R, matrices, kwargs):
-    """Bracket of Eqs. (20)–(24) as in identify.py: terms, force sign, ω power, finish."""
-    bound = inspect.signature(fn).bind(None, *matrices, **kwargs)
-    bound.apply_defaults()
-    a = bound.arguments
-    if fn is identify_damping:
-        M = system_matrix("M", a["M"], n=R)
-        K = system_matrix("K", a["K"], n=R)
-        if a["model"] == "viscous":  # Eq. (20): -i [F - K X + M X Ω²] Ω⁻¹ X⁺
-            return [(-1.0, K, 0), (1.0, M, 2)], 1.0, -1, "damping"
-        return [(1.0, M, 2), (-1.0, K, 0)], 1.0, 0, "damping"  # Eq. (21)
-    if fn is identify_complex_stiffness:  # Eq. (22): [F + M X Ω²] X⁺
-        return [(1.0, system_matrix("M", a["M"], n=R), 2)], 1.0, 0, "complex"
-    # identify_mass, Eqs. (23)-(24): [i C X Ω + (K + iD) X - F] Ω⁻² X⁺
-    terms = [(1.0, system_matrix("K", a["K"], n=R), 0)]
-    if a.get("C") is not None:
-        terms.append((1j, system_matrix("C", a["C"], n=R), 1))
-    if a.get("D") is not None:
-        terms.append((1j, system_matrix("D", a["D"], n=R), 0))
-    return terms, -1.0, -2, "mass"
-
-
-def _column_norms(X: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.einsum("ij,ij->j", X.real, X.real) + np.einsum("ij,ij->j", X.imag, X.imag))
-
-
 def _generic(fn, data, args, kwargs, estimate, *, gen, n_resamples, ci, method, block_length,
              interval, keep_samples, workers=None, counts=None):
     """Resample by building new data and calling ``fn`` on each resample."""
@@ -719,14 +491,14 @@ def _generic(fn, data, args, kwargs, estimate, *, gen, n_resamples, ci, method, 
     except (TypeError, ValueError):  # builtins without a signature
         takes_noise = False
     if takes_noise and kwargs.get("noise") is None:
-        reps = _as_repeats(data)
+        reps = as_repeats(data)
         X = reps[0].X if len(reps) == 1 else sum(d.X for d in reps) / len(reps)
         try:
             kwargs["noise"] = estimate_noise_level(X, reps[0].load_case, check_finite=False)
         except EmptyDataError:
             kwargs["noise"] = 0.0  # too few lines to estimate; only the rank check uses it
     if method == "repeats":
-        reps = _as_repeats(data)
+        reps = as_repeats(data)
         p = len(reps)
         if p < 2:
             raise SpecbasisError(
@@ -738,10 +510,10 @@ def _generic(fn, data, args, kwargs, estimate, *, gen, n_resamples, ci, method, 
         def make(b):
             return [reps[k] for k in draws[b]]
     else:
-        reps = _as_repeats(data)
+        reps = as_repeats(data)
         if counts is None:
-            units, strata, label = _units(reps[0], method)
-            cnt = _unit_counts(gen, units.max() + 1, strata, n_resamples, block_length)
+            units, strata, label = resampling_units(reps[0], method)
+            cnt = unit_counts(gen, units.max() + 1, strata, n_resamples, block_length)
         else:
             units, cnt, label = counts
         single = isinstance(data, ResponseData)

@@ -21,7 +21,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._validate import choice as _choice
-from ._validate import frequencies
+from ._validate import frequencies, integer, is_integer
 from .baselines import impedance_inversion, mck_least_squares
 from .data import ResponseData
 from .errors import ShapeError, SpecbasisError
@@ -201,9 +201,7 @@ class UniquenessResult:
 
 
 def _int_index(name: str, value, n: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= value < n:
-        raise SpecbasisError(f"{name}: expected integer coordinates in 0..{n - 1}, got {value!r}")
-    return int(value)
+    return integer(name, value, 0, n - 1, expected=f"integer coordinates in 0..{n - 1}")
 
 
 def _dense(A) -> np.ndarray | None:
@@ -228,9 +226,7 @@ def _coordinates(system: System, coordinates, R) -> tuple[int, ...]:
     if coordinates is None:
         if R is None:
             return tuple(range(n))
-        if isinstance(R, bool) or not isinstance(R, (int, np.integer)) or not 1 <= R <= n:
-            raise SpecbasisError(f"R: expected an integer model order in 1..{n}, got {R!r}")
-        return tuple(range(int(R)))
+        return tuple(range(integer("R", R, 1, n, expected=f"an integer model order in 1..{n}")))
     try:
         coords = tuple(_int_index("coordinates", c, n) for c in coordinates)
     except TypeError:
@@ -256,13 +252,10 @@ def _excitations(excitations, coords, method) -> list[tuple[int, ...]]:
         )
     out = []
     for k, ex in enumerate(excitations):
-        if isinstance(ex, (int, np.integer)) and not isinstance(ex, bool):
+        if is_integer(ex):
             ex = (ex,)
         try:
-            ex = tuple(
-                int(c) if isinstance(c, (int, np.integer)) and not isinstance(c, bool) else c
-                for c in ex
-            )
+            ex = tuple(int(c) if is_integer(c) else c for c in ex)
         except TypeError:
             raise SpecbasisError(
                 f"excitations: entry {k} is {ex!r}; expected a sequence of driving points"
@@ -284,14 +277,14 @@ def _excitations(excitations, coords, method) -> list[tuple[int, ...]]:
 
 
 def _seeds(seeds) -> list:
-    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+    if is_integer(seeds):
         seeds = [seeds]
     try:
         out = list(seeds)
     except TypeError:
         raise SpecbasisError(f"seeds: expected a sequence of int seeds, got {seeds!r}") from None
     for s in out:
-        if s is not None and (isinstance(s, bool) or not isinstance(s, (int, np.integer))):
+        if s is not None and not is_integer(s):
             raise SpecbasisError(f"seeds: expected int seeds (or None), got {s!r}")
     if not out:
         raise SpecbasisError("seeds: is empty; give at least one noise seed")

@@ -9,13 +9,12 @@ measured lines and coordinates and compares them FRF by FRF; the result, a
 
 from __future__ import annotations
 
-import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import choice
+from ._validate import choice, integer, is_integer
 from .coordinates import resolve_coordinates
 from .data import FRFData
 from .errors import CoordinateNotRetainedError, ShapeError, SpecbasisError
@@ -105,8 +104,7 @@ class Validation:
         list of (str, float)
             ``(label, relative_error)`` pairs; ties keep row order.
         """
-        if isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 1:
-            raise SpecbasisError(f"k: expected a positive integer, got {k!r}")
+        k = integer("k", k, 1)
         # A stable sort of -error keeps ties in row order; NaN cannot occur (see _metrics).
         order = np.argsort(-self.relative_error, kind="stable")[: int(k)]
         return [(self.labels[i], float(self.relative_error[i])) for i in order]
@@ -385,7 +383,7 @@ def _mapping(name: str, values: Mapping, labels, what: str):
     coords = []
     for key in keys:
         c = values[key]
-        if isinstance(c, bool) or not isinstance(c, numbers.Integral):
+        if not is_integer(c):
             raise ShapeError(f"{name}: {key!r} maps to {c!r}; expected an integer coordinate")
         coords.append(int(c))
     return pos, np.array(coords, dtype=np.intp)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import choice
+from .._validate import choice, integer
 from ..errors import SpecbasisError
 from .exact import exact_sweep
 from .modal import modal_sweep
@@ -329,25 +329,14 @@ def _check_progress(progress):
 def _check_chunk_size(chunk_size):
     if chunk_size is None:
         return None
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or (
-        chunk_size < 1
-    ):
-        raise SpecbasisError(
-            f"chunk_size: expected a positive integer number of lines per chunk, got "
-            f"{chunk_size!r}"
-        )
-    return int(chunk_size)
+    return integer("chunk_size", chunk_size, 1,
+                   expected="a positive integer number of lines per chunk")
 
 
 def _check_max_basis(max_basis, n: int) -> int:
     if max_basis is None:
         return int(min(1000, max(60, n // 4)))
-    if isinstance(max_basis, bool) or not isinstance(max_basis, (int, np.integer)) or (
-        max_basis < 1
-    ):
-        raise SpecbasisError(
-            f"max_basis: expected a positive integer number of basis vectors, got {max_basis!r}"
-        )
-    return int(max_basis)
+    return integer("max_basis", max_basis, 1,
+                   expected="a positive integer number of basis vectors")
 
 
