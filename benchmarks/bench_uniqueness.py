@@ -100,9 +100,10 @@ def rank_table() -> list[str]:
             data = sb.ResponseData.from_frf(H[:, :, inputs], w, inputs=inputs)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", sb.NonUniqueWarning)
-                M, Dm, K, info = mck_least_squares(data, model=model, return_diagnostics=True)
-            sv = info["singular_values"] / info["singular_values"][0]
-            r = info["rank"]
+                fit = mck_least_squares(data, model=model, full_output=True)
+            M, Dm, K = fit.M, fit.damping, fit.K
+            sv = fit.singular_values / fit.singular_values[0]
+            r = fit.rank
             nxt = f"{sv[r]:.1e}" if r < sv.size else "-"
 
             def e(a, b):
@@ -110,7 +111,7 @@ def rank_table() -> list[str]:
 
             out.append(
                 f"| {name} | {model} | {s.n} | {L} | {r} | {2 * s.n + L} | {3 * s.n} | "
-                f"{sv[r - 1]:.1e} | {nxt} | {info['residual']:.1e} | {e(M, s.M):.2g} | "
+                f"{sv[r - 1]:.1e} | {nxt} | {fit.residual:.1e} | {e(M, s.M):.2g} | "
                 f"{e(Dm, true_d):.2g} | {e(K, s.K):.2g} |"
             )
     return out

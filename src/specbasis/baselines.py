@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numbers
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,7 +38,7 @@ from ._validate import choice, finite_array, frequencies
 from .data import FRF_KINDS, ResponseData, to_receptance
 from .errors import NonUniqueWarning, ShapeError, SpecbasisError
 
-__all__ = ["MODELS", "impedance_inversion", "mck_least_squares"]
+__all__ = ["MODELS", "MCKFit", "impedance_inversion", "mck_least_squares"]
 
 #: Damping models of the baselines: viscous ``iωC`` (Eq. 3) or hysteretic ``iD`` (Eq. 4).
 MODELS = ("viscous", "hysteretic")
@@ -45,6 +46,61 @@ MODELS = ("viscous", "hysteretic")
 #: Regressor rows streamed per QR step of mck_least_squares: 2**16 rows of 4R doubles keep the
 #: temporaries at a few MB for R up to ~100, while each step is still one large LAPACK call.
 QR_BLOCK_ROWS = 2**16
+
+
+@dataclass(frozen=True, eq=False)
+class MCKFit:
+    """The Appendix fit of ``M``, damping and ``K`` with its rank diagnostics.
+
+    ``mck_least_squares(..., full_output=True)`` returns it.
+
+    Attributes
+    ----------
+    M, damping, K : numpy.ndarray, shape (R, R)
+        The fitted matrices (``damping`` is ``C`` or ``D`` as ``model`` says).
+    model : str
+        ``"viscous"`` or ``"hysteretic"``.
+    rank : int
+        Numerical rank of the stacked regressor (at ``rcond``).
+    n_unknowns : int
+        ``3R``, the unknowns per row of ``Θ`` (full rank means ``rank == 3R``).
+    n_independent_forces : int
+        ``L``, the rank of the force matrix ``F`` (independent load cases).
+    rank_bound : int
+        ``min(3R, 2R + L)``, the largest rank noise-free data can have.
+    singular_values : numpy.ndarray, shape (3R,)
+        Of the regressor with unit-norm columns, descending.
+    condition : float
+        Their ratio largest / smallest (inf when rank deficient).
+    rcond : float
+        The cutoff used.
+    residual : float
+        ``‖Θ Ỹ − F‖_F / ‖F‖_F`` of the unsymmetrised fit.
+    """
+
+    M: np.ndarray
+    damping: np.ndarray
+    K: np.ndarray
+    model: str
+    rank: int
+    n_unknowns: int
+    n_independent_forces: int
+    rank_bound: int
+    singular_values: np.ndarray
+    condition: float
+    rcond: float
+    residual: float
+
+    @property
+    def unique(self) -> bool:
+        """Whether the fit is unique: the regressor has full rank ``3R``."""
+        return self.rank == self.n_unknowns
+
+    def diagnostics(self) -> dict:
+        """The rank diagnostics as the dict ``return_diagnostics=True`` returns."""
+        names = ("rank", "n_unknowns", "n_independent_forces", "rank_bound", "singular_values",
+                 "condition", "rcond", "residual")
+        return {name: getattr(self, name) for name in names}
 
 
 def _model(model) -> str:
@@ -69,6 +125,7 @@ def mck_least_squares(
     model: str = "viscous",
     rcond: float | None = None,
     return_diagnostics: bool = False,
+    full_output: bool = False,
 ):
     """Fit ``M``, damping and ``K`` together to forced responses, Appendix Eqs. (A1)–(A3).
 
@@ -86,7 +143,11 @@ def mck_least_squares(
         in the solution (which is then the minimum-norm one). Default
         ``max(2N, 3R) · eps``, NumPy's working-precision rank convention.
     return_diagnostics : bool
-        Also return a dict describing the rank of the fit (see below).
+        Also return a dict describing the rank of the fit (see below); the
+        earlier form of ``full_output``, kept for one release.
+    full_output : bool
+        Return an :class:`MCKFit`: the three matrices with the rank
+        diagnostics as named fields.
 
     Returns
     -------
@@ -94,6 +155,8 @@ def mck_least_squares(
         Viscous model; for ``model="hysteretic"`` the second matrix is ``D``
         (``M, D, K``). Each is the symmetric part ``½(A + Aᵀ)`` of the
         unconstrained least-squares estimate.
+    MCKFit
+        Instead of the three matrices, with ``full_output=True``.
     diagnostics : dict
         Only with ``return_diagnostics=True``:
 
@@ -182,10 +245,9 @@ def mck_least_squares(
             f"data: expected a ResponseData (see ResponseData.from_frf), got {type(data).__name__}"
         )
     model = _model(model)
-    if not isinstance(return_diagnostics, (bool, np.bool_)):
-        raise SpecbasisError(
-            f"return_diagnostics: expected True or False, got {return_diagnostics!r}"
-        )
+    for name, flag in (("return_diagnostics", return_diagnostics), ("full_output", full_output)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise SpecbasisError(f"{name}: expected True or False, got {flag!r}")
     R, N = data.R, data.N
     n_rows, n_unknowns = 2 * N, 3 * R
     if rcond is None:
@@ -255,21 +317,16 @@ def mck_least_squares(
     else:
         M, K, damp = first, second, third
     out = (symmetric_part(M), symmetric_part(damp), symmetric_part(K))
-    if not return_diagnostics:
+    if not (return_diagnostics or full_output):
         return out
     with np.errstate(divide="ignore"):
         condition = float(s[0] / s[-1]) if rank == n_unknowns else float("inf")
-    diagnostics = {
-        "rank": rank,
-        "n_unknowns": n_unknowns,
-        "n_independent_forces": n_forces,
-        "rank_bound": bound,
-        "singular_values": s,
-        "condition": condition,
-        "rcond": float(rcond),
-        "residual": float(residual),
-    }
-    return (*out, diagnostics)
+    fit = MCKFit(
+        *out, model=model, rank=rank, n_unknowns=n_unknowns, n_independent_forces=n_forces,
+        rank_bound=bound, singular_values=s, condition=condition, rcond=float(rcond),
+        residual=float(residual),
+    )
+    return fit if full_output else (*out, fit.diagnostics())
 
 
 def impedance_inversion(H, omega, model: str = "viscous", kind: str = "receptance"):

@@ -8,6 +8,7 @@ method; all share :class:`Partition`, which splits the model into retained
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass, fields
 
 import numpy as np
 import scipy.linalg as sla
@@ -31,7 +32,7 @@ from .identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
 from .identify import identify_mass
 from .system import System
 
-__all__ = ["METHODS", "LOAD_CASES", "Partition", "condense"]
+__all__ = ["METHODS", "LOAD_CASES", "Condensation", "Partition", "condense"]
 
 METHODS = ("spectral", "guyan", "irs", "iterated-irs", "serep", "kidder")
 
@@ -42,6 +43,73 @@ LOAD_CASES = ("per-coordinate", "all-ones")
 # Smallest |pivot| of an LU factorisation, relative to the largest, below
 # which the factored block is treated as singular (rigid-body motion left).
 _PIVOT_RTOL = 1e3 * np.finfo(float).eps
+
+
+@dataclass(frozen=True, eq=False)
+class Condensation:
+    """A condensed model and how it was made: ``condense(..., full_output=True)``.
+
+    Attributes
+    ----------
+    model : System
+        The reduced model, ``System(M_R, K_R, retained=retained)``.
+    method : str
+        The method used.
+    R, L : int
+        Orders of the reduced and of the full model.
+    basis_residuals : numpy.ndarray, shape (R,), or None
+        Spectral method: Gram–Schmidt residual of each retained coordinate in
+        the spectral basis of ``X_R``.
+    dynamic_rank : int or None
+        Spectral method: dynamical rank of ``X_R``.
+    load_cases, weighting : str or None
+        Spectral method: the load cases and the weighting of the Eq. (32) fit.
+    iterations : int or None
+        Iterated IRS: iterations taken.
+    eigenvalue_changes : tuple of float or None
+        Iterated IRS: largest relative change of the reduced eigenvalues per
+        iteration.
+    modes_below_band_top : int or None
+        Modes of the full model at or below the band top (rigid-body modes
+        included): ``N1`` of Eq. (19). None without ``omega``.
+    band_rad_s : tuple of float or None
+        ``(min, max)`` of ``omega``, rad/s.
+    full_natural_frequencies, reduced_natural_frequencies : numpy.ndarray or None
+        Undamped natural frequencies (rad/s) of the full model up to the band
+        top, and all of the reduced model's (NaN when ``M_R`` is not positive
+        definite).
+    """
+
+    model: System
+    method: str
+    R: int
+    L: int
+    basis_residuals: np.ndarray | None = None
+    dynamic_rank: int | None = None
+    load_cases: str | None = None
+    weighting: str | None = None
+    iterations: int | None = None
+    eigenvalue_changes: tuple | None = None
+    modes_below_band_top: int | None = None
+    band_rad_s: tuple | None = None
+    full_natural_frequencies: np.ndarray | None = None
+    reduced_natural_frequencies: np.ndarray | None = None
+
+    def as_dict(self) -> dict:
+        """The diagnostics as plain Python values (lists, not arrays), without ``model``.
+
+        Only the entries that apply are included; this is the dict that
+        ``condense(..., return_info=True)`` returns beside the model.
+        """
+        out = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "model" or value is None:
+                continue
+            if isinstance(value, np.ndarray | tuple):
+                value = np.asarray(value).tolist()
+            out[f.name] = value
+        return out
 
 
 class Partition:
@@ -339,6 +407,7 @@ def condense(
     shift: float = 0.0,
     frf_method: str = "auto",
     check: bool = True,
+    full_output: bool = False,
     return_info: bool = False,
 ):
     """Reduce a large model (M_L, K_L) to the retained coordinates over a band.
@@ -389,17 +458,21 @@ def condense(
         Spectral method: how X_R is computed (see :meth:`System.frf`).
     check : bool
         Validate the matrices (symmetry, shapes, finiteness).
+    full_output : bool
+        Return a :class:`Condensation`: the reduced model with its
+        diagnostics (method, in-band mode count, reduced and full natural
+        frequencies in the band, basis residuals and dynamical rank for the
+        spectral method, iterations for iterated IRS).
     return_info : bool
-        Also return a dict of diagnostics.
+        The earlier form of ``full_output``: return ``(model, info)`` with
+        ``info = Condensation.as_dict()``. Kept for one release.
 
     Returns
     -------
-    System
-        ``System(M_R, K_R, retained=retained)``, dense (R, R).
-    dict, optional
-        Diagnostics (``return_info=True``): method, in-band mode count,
-        reduced and full natural frequencies in the band, basis residuals
-        and dynamical rank (spectral), iterations (iterated IRS).
+    System or Condensation or (System, dict)
+        ``System(M_R, K_R, retained=retained)``, dense (R, R); a
+        :class:`Condensation` with ``full_output=True``; the model and its
+        diagnostics as a dict with ``return_info=True``.
 
     Raises
     ------
@@ -459,7 +532,24 @@ def condense(
     Mr, Kr = _DISPATCH[method](part, **kwargs)
     reduced = System(Mr, Kr, retained=part.r.tolist())
     _diagnose(M, K, part, w, Mr, Kr, method, info)
-    return (reduced, info) if return_info else reduced
+    result = _condensation(reduced, info)
+    if full_output:
+        return result
+    return (reduced, result.as_dict()) if return_info else reduced
+
+
+def _condensation(reduced: System, info: dict) -> Condensation:
+    """The diagnostics the methods gathered in ``info``, as a frozen :class:`Condensation`."""
+    values = dict(info)
+    for name in ("basis_residuals", "full_natural_frequencies", "reduced_natural_frequencies"):
+        if name in values:
+            arr = np.array(values[name], dtype=float)
+            arr.setflags(write=False)
+            values[name] = arr
+    for name in ("eigenvalue_changes", "band_rad_s"):
+        if name in values:
+            values[name] = tuple(float(v) for v in values[name])
+    return Condensation(model=reduced, **values)
 
 
 def _diagnose(M, K, part, w, Mr, Kr, method, info):

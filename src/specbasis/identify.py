@@ -1,18 +1,28 @@
-"""Identification of damping, complex stiffness and mass matrices, Eqs. (20)–(24)."""
+"""Identification of damping, complex stiffness and mass matrices, Eqs. (20)–(24).
+
+The public functions; the estimators they share (``weighting=``, repeats,
+instruments, the bracket and its pseudoinverse) are :mod:`specbasis.estimators`,
+whose names stay importable from here.
+"""
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
 
-import numpy as np
-
-from ._linalg import column_norms, real_symmetric_part, symmetric_part
-from ._validate import real_number, system_matrix
-from .basis import spectral_basis
+from ._linalg import real_symmetric_part, symmetric_part
+from ._validate import system_matrix
 from .data import ResponseData, require_nonzero_omega
-from .errors import EmptyDataError, NonUniqueWarning, ShapeError, SpecbasisError
+from .errors import SpecbasisError
+from .estimators import (
+    DEFAULT_WEIGHTING,
+    REPEAT_WEIGHTINGS,
+    SINGLE_MEASUREMENT_WEIGHTINGS,
+    WEIGHTINGS,
+    bracket_pinv,
+    checked_repeats,
+    prepare,
+    resolve_weighting,
+)
 
 __all__ = [
     "DEFAULT_WEIGHTING",
@@ -25,315 +35,11 @@ __all__ = [
     "resolve_weighting",
 ]
 
-#: Estimators accepted by ``weighting=`` of the identify functions; the
-#: equations and why each reduces the noise bias are in the Notes of
-#: :func:`identify_damping`.
-#:
-#: ``"auto"`` (default)
-#:     ``"iv"`` when ``data`` holds two or more repeats, else ``"column-norm"``.
-#: ``"none"``
-#:     The paper's estimator, Eqs. (20)–(24) with ``X⁺`` of Eq. (9), exactly.
-#: ``"column-norm"``
-#:     Each column of ``X`` and ``F`` divided by the norm of the column of ``X``.
-#: ``"iv"``
-#:     Instrumental variables with independent repeated measurements as the
-#:     instruments (``data`` a sequence of at least 2 repeats), column-normalised.
-#: ``"lag-iv"``
-#:     Instrumental variables with the neighbouring frequency lines of the same
-#:     measurement as the instruments, column-normalised (one measurement suffices;
-#:     needs several lines per half-power bandwidth, and noise that is not strongly
-#:     correlated from line to line).
-#:
-#: All are exact on noise-free data. With several repeats, every estimator but
-#: ``"iv"`` works on the mean of the repeats.
-WEIGHTINGS = ("auto", "none", "column-norm", "iv", "lag-iv")
-
-#: The estimators that need at least two independent repeated measurements.
-REPEAT_WEIGHTINGS = ("iv",)
-
-#: The estimators that work with a single measurement (for callers, such as
-#: condensation, that never have repeats).
-SINGLE_MEASUREMENT_WEIGHTINGS = tuple(w for w in WEIGHTINGS if w not in REPEAT_WEIGHTINGS)
-
-#: Default ``weighting`` of the identify functions, chosen from the noise study
-#: ``benchmarks/bench_noise.py`` (``benchmarks/results/noise_study.md``; 50 seeds,
-#: 1-5 % noise, 30-10,000 lines, the paper's system and a viscous 6-DOF chain):
-#:
-#: - with repeats, ``"iv"`` was the best estimator for the same data, or within
-#:   1.2x of it, in every case (paper's system, 5 % noise, 1,000 lines: D 1.7 %
-#:   median / 3.0 % p90, against 37 % / 45 % for ``"none"``);
-#: - with one measurement, ``"column-norm"`` (2.5 % / 4.1 % there) is the robust
-#:   choice: within 1.3x of the best single-measurement estimator whenever the
-#:   band holds all resonances and the lines are coarse (<= 100), where
-#:   ``"lag-iv"`` was up to 6x worse; with dense lines (>= 1,000) ``"lag-iv"``
-#:   is better (median 1.08x, at most 3.9x, for the mass at 10,000 lines) and
-#:   much better on bands without all resonances, so pass it explicitly there.
-DEFAULT_WEIGHTING = "auto"
-
-# weighting -> (instrument, column normalisation)
-_SCHEMES = {
-    "none": (None, False),
-    "column-norm": (None, True),
-    "iv": ("repeats", True),
-    "lag-iv": ("lag", True),
-}
-
 DAMPING_MODELS = ("viscous", "hysteretic")
-
-# Relative tolerance to which the frequencies of repeats must agree.
-_REPEAT_RTOL = 1e-9
-
-
-@dataclass(frozen=True)
-class _Columns:
-    """Regression columns: the (weighted) ``X`` and ``F`` of the bracket and their ``ω``."""
-
-    X: np.ndarray
-    forces: np.ndarray
-    omega: np.ndarray
-    load_case: np.ndarray
-
-    @property
-    def R(self) -> int:
-        return self.X.shape[0]
-
-
-def _repeats(data) -> tuple[ResponseData, ...]:
-    """``data`` as a tuple of ResponseData repeats, checked to describe the same test.
-
-    Repeats must have the same shape, frequency lines (to a relative 1e-9) and
-    load cases in the same column order; their forces may differ (measured
-    forces rarely repeat exactly).
-    """
-    if isinstance(data, ResponseData):
-        return (data,)
-    if not isinstance(data, Sequence) or isinstance(data, (str, bytes)):
-        raise SpecbasisError(
-            "data: expected a ResponseData (see ResponseData.from_frf) or a sequence of "
-            f"ResponseData repeats, got {type(data).__name__}"
-        )
-    if len(data) == 0:
-        raise EmptyDataError("data: the sequence of repeats is empty; pass at least one")
-    for k, d in enumerate(data):
-        if not isinstance(d, ResponseData):
-            raise SpecbasisError(
-                f"data[{k}]: expected a ResponseData repeat, got {type(d).__name__}"
-            )
-    first = data[0]
-    scale = float(np.max(np.abs(first.omega)))
-    for k, d in enumerate(data[1:], start=1):
-        if d.X.shape != first.X.shape:
-            raise ShapeError(
-                f"data[{k}]: X has shape {d.X.shape} but data[0].X has {first.X.shape}; "
-                "repeats must hold the same coordinates, lines and load cases"
-            )
-        for name, bad in (
-            ("omega", np.abs(d.omega - first.omega) > _REPEAT_RTOL * scale),
-            ("load_case", d.load_case != first.load_case),
-        ):
-            if bad.any():
-                raise SpecbasisError(
-                    f"data[{k}].{name}: differs from data[0].{name} at {int(bad.sum())} "
-                    f"column(s) (first: {int(np.flatnonzero(bad)[0])}); repeats must be "
-                    "measurements of the same test, with the same frequency lines and load "
-                    "cases in the same column order"
-                )
-    return tuple(data)
-
-
-def _inverse_norms(X: np.ndarray) -> np.ndarray:
-    norms = column_norms(X)
-    return np.divide(1.0, norms, out=np.zeros_like(norms), where=norms > 0)
-
-
-def _lag_instrument(X, omega, load_case):
-    """Sort the columns by (load case, ω) and build the neighbour-line instrument.
-
-    Returns the column order (None when already sorted), the sorted ``X`` and
-    ``G`` (R, N) in that order: column ``f`` of
-    ``G`` is the mean of columns ``f - 1`` and ``f + 1`` of the sorted ``X``
-    within the same load case (the one neighbour at the ends of a load case).
-    """
-    order = np.lexsort((omega, load_case))
-    lc = load_case[order]
-    N = lc.size
-    first = np.ones(N, dtype=bool)
-    first[1:] = lc[1:] != lc[:-1]
-    last = np.ones(N, dtype=bool)
-    last[:-1] = lc[1:] != lc[:-1]
-    alone = first & last
-    if alone.any():
-        case = int(lc[np.flatnonzero(alone)[0]])
-        raise SpecbasisError(
-            f"data: load case {case} has a single frequency line, but weighting='lag-iv' "
-            "uses the neighbouring lines of each load case as instruments; "
-            "give at least 2 lines per load case or use another weighting"
-        )
-    idx = np.arange(N)
-    prev = np.where(first, idx + 1, idx - 1)
-    nxt = np.where(last, idx - 1, idx + 1)
-    if np.array_equal(order, idx):
-        order = None
-    else:
-        X = X[:, order]
-    return order, X, (X[:, prev] + X[:, nxt]) * 0.5
-
-
-def resolve_weighting(weighting, n_repeats: int = 1) -> str:
-    """The estimator a ``weighting`` option stands for with ``n_repeats`` measurements.
-
-    ``"auto"`` is ``"iv"`` with two or more repeats and ``"column-norm"``
-    with one; every other name stands for itself.
-
-    Raises
-    ------
-    SpecbasisError
-        Unknown ``weighting``.
-    """
-    if not isinstance(weighting, str) or weighting not in WEIGHTINGS:
-        raise SpecbasisError(f"weighting: {weighting!r} is not one of {WEIGHTINGS}")
-    if weighting == "auto":
-        return "iv" if n_repeats >= 2 else "column-norm"
-    return weighting
-
-
-def _prepare(reps, weighting: str, noise: float | None, keep_check: bool = False):
-    """Check uniqueness on the data; return the regression columns, the basis, the kind
-    and (with ``keep_check``, else None) the basis of the uniqueness check.
-
-    With ``iv`` False the estimate is ``B X⁺`` with ``basis`` that of
-    ``columns.X`` (Eq. 9); with ``iv`` True it is ``(B G⁺)(X G⁺)⁻¹`` with
-    ``basis`` that of the instrument ``G``.
-    """
-    scheme = resolve_weighting(weighting, len(reps))
-    instrument, column_norm = _SCHEMES[scheme]
-    if noise is not None:
-        noise = real_number("noise", noise, minimum=0.0)
-    first = reps[0]
-    w, lc = first.omega, first.load_case
-    p = len(reps)
-    if p == 1:
-        Xm, Fm = first.X, first.forces
-    else:  # Eqs. (5)-(6) are linear: the mean response answers the mean force.
-        Xm = sum(d.X for d in reps) / p
-        Fm = sum(d.forces for d in reps) / p
-    # Uniqueness (Eq. 19) is a property of the data, not of the estimator: it is
-    # always judged on the unweighted X (the mean of the repeats, whose noise is
-    # that of one repeat over sqrt(p)), as in the paper.
-    check = spectral_basis(
-        Xm, noise=None if noise is None else noise / np.sqrt(p), load_case=lc, check_finite=False
-    )
-    check.require_nonsingular()
-    if check.rank < first.R:
-        _warn_non_unique(check, first.R)
-    if scheme == "none":
-        return _Columns(Xm, Fm, w, lc), check, False, check if keep_check else None
-    if not keep_check:
-        del check  # its copy of X is not needed by the other estimators
-
-    G = None
-    if instrument == "repeats":
-        if p < 2:
-            raise SpecbasisError(
-                f"data: weighting={weighting!r} needs at least 2 independent repeated "
-                f"measurements (a sequence of ResponseData; command line: several FRF "
-                f"files), got {p}; with a single measurement use 'column-norm' or 'lag-iv'"
-            )
-        # Leave-one-out pairs: the mean of the other repeats against repeat k.
-        if p == 2:
-            X = np.hstack([reps[1].X, reps[0].X])
-            F = np.hstack([reps[1].forces, reps[0].forces])
-        else:
-            SX, SF = Xm * p, Fm * p
-            X = np.hstack([(SX - d.X) / (p - 1) for d in reps])
-            F = np.hstack([(SF - d.forces) / (p - 1) for d in reps])
-        G = np.hstack([d.X for d in reps])
-        w = np.tile(w, p)
-        offset = int(lc.max()) + 1
-        lc = np.concatenate([lc + k * offset for k in range(p)])
-    else:
-        X, F = Xm, Fm
-        if instrument == "lag":
-            order, X, G = _lag_instrument(X, w, lc)
-            if order is not None:
-                F, w, lc = F[:, order], w[order], lc[order]
-    if column_norm:
-        s = _inverse_norms(X if G is None else G)
-        X, F = X * s, F * s
-        if G is not None:
-            G *= s  # G is always a fresh array here
-    cols = _Columns(np.ascontiguousarray(X, dtype=complex), F, w, lc)
-    # Only the factorisation is needed here (noise=0 skips the noise estimate).
-    basis = spectral_basis(cols.X if G is None else G, noise=0, check_finite=False)
-    basis.require_nonsingular()
-    return cols, basis, G is not None, check if keep_check else None
 
 
 def _with_basis(A, check, return_basis: bool):
     return (A, check) if return_basis else A
-
-
-def _warn_non_unique(basis, R):
-    low = np.array2string(basis.residuals[list(basis.redundant)], precision=3)
-    warnings.warn(
-        f"the dynamical rank of X is {basis.rank}, below the model order R = {R}: "
-        f"the basis functions of coordinate(s) {list(basis.redundant)} are at the noise "
-        f"level (residuals {low}"
-        f" <= threshold {basis.threshold:.3g}, noise {basis.noise:.3g}"
-        f"{' estimated' if basis.noise_estimated else ''}). The identified matrix fits this "
-        "data but is not unique to the structure (Eq. 19, N1 <= R < N2): use fewer "
-        "coordinates or a band where more modes respond.",
-        NonUniqueWarning,
-        stacklevel=4,
-    )
-
-
-def _bracket_pinv(basis, data, force_sign, terms, power, iv=False) -> np.ndarray:
-    """``[s F + Σ c_k L_k X Ω^p_k] Ω^power X⁺`` for the equations (20)–(24).
-
-    ``terms`` is a list of ``(c_k, L_k, p_k)``: a scalar, a real (R, R) model
-    matrix and a power of ω. The bracket is formed block by block of columns
-    and handed to :meth:`SpectralBasis.apply_pinv`, so it is never held
-    whole. Forming it first lets the large terms (K X against M X Ω², say)
-    cancel column by column at working precision before the pseudoinverse,
-    instead of after it where the cancellation would amplify its error.
-
-    With ``iv``, ``basis`` is that of the instrument ``G`` and the result is
-    ``(B G⁺)(X G⁺)⁻¹``: the rows of ``X`` ride along with the bracket through
-    the same pass, and the R×R system is solved at the end.
-    """
-    X, F, w = data.X, data.forces, data.omega
-    stacked = np.vstack([L for _, L, _ in terms])  # real (n_terms·R, R)
-    R = data.R
-
-    def block(cols):
-        wb = w[cols]
-        # A real matrix times complex data is a real product on the interleaved
-        # (re, im) pairs: half the flops of a complex one, and no copies.
-        LX = (stacked @ X[:, cols].view(np.float64)).view(complex)
-        out = force_sign * F[:, cols] + 0j
-        for k, (c, _, p) in enumerate(terms):
-            term = LX[k * R : (k + 1) * R]
-            term *= c if p == 0 else c * wb**p
-            out += term
-        if power:
-            out *= wb**power
-        if iv:
-            out = np.vstack([out, X[:, cols]])
-        return out
-
-    P = basis.apply_pinv(block)
-    if not iv:
-        return P
-    BG, XG = P[:R], P[R:]
-    # W = (B G⁺)(X G⁺)⁻¹  ⇔  (X G⁺)ᵀ Wᵀ = (B G⁺)ᵀ. X G⁺ is I for G = X, near I for a
-    # good instrument; singular only if the instrument is unrelated to X.
-    if not np.linalg.cond(XG) < 1.0 / np.finfo(float).eps:
-        raise SpecbasisError(
-            "data: the instruments of the IV estimate are uncorrelated with X (X G⁺ is "
-            "singular); use weighting='column-norm'"
-        )
-    return np.linalg.solve(XG.T, BG.T).T
 
 
 def identify_damping(
@@ -484,19 +190,19 @@ def identify_damping(
     """
     if model not in DAMPING_MODELS:
         raise SpecbasisError(f"model: {model!r} is not one of {DAMPING_MODELS}")
-    reps = _repeats(data)
+    reps = checked_repeats(data)
     R = reps[0].R
     M = system_matrix("M", M, n=R)
     K = system_matrix("K", K, n=R)
     if model == "viscous":
         require_nonzero_omega(reps[0], "Eq. (20) (viscous damping)")
-    cols, basis, iv, check = _prepare(reps, weighting, noise, return_basis)
+    cols, basis, iv, check = prepare(reps, weighting, noise, return_basis)
     if model == "viscous":
         # Eq. (20): -i [F - K X + M X Ω²] Ω⁻¹ X⁺
-        B = _bracket_pinv(basis, cols, 1.0, [(-1.0, K, 0), (1.0, M, 2)], power=-1, iv=iv)
+        B = bracket_pinv(basis, cols, 1.0, [(-1.0, K, 0), (1.0, M, 2)], power=-1, iv=iv)
     else:
         # Eq. (21): -i {[F + M X Ω²] X⁺ - K} = -i [F + M X Ω² - K X] X⁺, as X X⁺ = I.
-        B = _bracket_pinv(basis, cols, 1.0, [(1.0, M, 2), (-1.0, K, 0)], power=0, iv=iv)
+        B = bracket_pinv(basis, cols, 1.0, [(1.0, M, 2), (-1.0, K, 0)], power=0, iv=iv)
     return _with_basis(real_symmetric_part(-1j * B), check, return_basis)
 
 
@@ -558,10 +264,10 @@ def identify_complex_stiffness(
     Eq. (22) is the fit ``(K + iD) X = F + M X Ω²``; the estimators and their
     bias are described in the Notes of :func:`identify_damping`.
     """
-    reps = _repeats(data)
+    reps = checked_repeats(data)
     M = system_matrix("M", M, n=reps[0].R)
-    cols, basis, iv, check = _prepare(reps, weighting, noise, return_basis)
-    Kc = _bracket_pinv(basis, cols, 1.0, [(1.0, M, 2)], power=0, iv=iv)  # Eq. (22)
+    cols, basis, iv, check = prepare(reps, weighting, noise, return_basis)
+    Kc = bracket_pinv(basis, cols, 1.0, [(1.0, M, 2)], power=0, iv=iv)  # Eq. (22)
     return _with_basis(symmetric_part(Kc), check, return_basis)
 
 
@@ -641,7 +347,7 @@ def identify_mass(
             "C, D: give the viscous damping C (Eq. 23) or the hysteretic damping D (Eq. 24), "
             "not both"
         )
-    reps = _repeats(data)
+    reps = checked_repeats(data)
     R = reps[0].R
     terms = [(1.0, system_matrix("K", K, n=R), 0)]
     if C is not None:
@@ -649,7 +355,7 @@ def identify_mass(
     if D is not None:
         terms.append((1j, system_matrix("D", D, n=R), 0))  # Eq. (24): i D X
     require_nonzero_omega(reps[0], "Eqs. (23)-(24) (mass)")
-    cols, basis, iv, check = _prepare(reps, weighting, noise, return_basis)
+    cols, basis, iv, check = prepare(reps, weighting, noise, return_basis)
     # [i C X Ω + (K + iD) X - F] Ω⁻² X⁺
-    A = real_symmetric_part(_bracket_pinv(basis, cols, -1.0, terms, power=-2, iv=iv))
+    A = real_symmetric_part(bracket_pinv(basis, cols, -1.0, terms, power=-2, iv=iv))
     return _with_basis(A, check, return_basis)

@@ -63,12 +63,13 @@ def run(args) -> int:
             f"read in {time.perf_counter() - t0:.1f} s")
     out.stage(f"condensing to {len(retained)} coordinates by {args.method!r}")
     with catching_warnings() as caught, out.silenced():
-        reduced, info = condense(
+        condensation = condense(
             M, K, retained, omega, method=args.method, load_cases=args.load_cases,
             weighting=args.weighting, n_modes=args.n_modes,
             frequency=None if args.frequency is None else args.frequency * scale,
-            shift=args.shift, return_info=True,
+            shift=args.shift, full_output=True,
         )
+    reduced, info = condensation.model, condensation.as_dict()
     unit = "Hz" if args.hz else "rad/s"
     out.say(f"condensed to R = {info['R']} coordinates by {args.method!r} over "
             f"{lo:g}-{hi:g} {unit}, {args.lines} lines ({time.perf_counter() - t0:.1f} s)")
