@@ -244,3 +244,23 @@ def test_impedance_noise_degrades_gracefully():
         M, C, K = impedance_inversion(add_noise(system.frf(omega), 0.02, rng=0), omega)
     # measured 0.013 (C), 0.011 (M), 0.020 (K) with this seed
     assert rel(C, system.C) < 0.05 and rel(M, system.M) < 0.05 and rel(K, system.K) < 0.05
+
+
+def test_full_output_is_an_mck_fit_with_the_diagnostics_as_fields():
+    from specbasis.baselines import MCKFit
+
+    s = random_system(3, rng=7, damping="viscous")
+    w = np.linspace(0.2, 4.0, 60)
+    data = ResponseData.from_frf(s.frf(w), w)
+    fit = mck_least_squares(data, full_output=True)
+    M, C, K, info = mck_least_squares(data, return_diagnostics=True)
+    assert isinstance(fit, MCKFit) and fit.model == "viscous" and fit.unique
+    for a, b in ((fit.M, M), (fit.damping, C), (fit.K, K)):
+        np.testing.assert_array_equal(a, b)
+    assert rel(fit.damping, s.C) < 1e-8
+    got = fit.diagnostics()
+    assert got.keys() == info.keys()
+    np.testing.assert_array_equal(got.pop("singular_values"), info.pop("singular_values"))
+    assert got == info
+    with pytest.raises(SpecbasisError, match="full_output"):
+        mck_least_squares(data, full_output="yes")

@@ -262,3 +262,39 @@ def test_free_free_frame_with_unrestrained_rigid_motion_raises_or_is_shifted(fre
     # The shifted transformation still projects the true K, so K_R = Tᵀ K T is finite and
     # positive semi-definite.
     assert np.isfinite(red.K).all() and red.K[0, 0] >= -1e-9
+
+
+# --------------------------------------------------------------------------- the result
+
+
+@pytest.mark.parametrize("method", ["spectral", "iterated-irs", "serep"])
+def test_full_output_is_a_frozen_condensation_equal_to_the_return_info_form(chain10, method):
+    from dataclasses import FrozenInstanceError
+
+    from specbasis.condense import Condensation
+
+    M, K, _ = chain10
+    r, w = [1, 4, 7, 9], np.linspace(1.0, 14.0, 120)
+    result = quiet(condense, M, K, r, w, method=method, full_output=True)
+    model, info = quiet(condense, M, K, r, w, method=method, return_info=True)
+    assert isinstance(result, Condensation) and result.method == method
+    assert (result.R, result.L) == (4, 10)
+    np.testing.assert_array_equal(result.model.M, model.M)
+    assert result.as_dict() == info
+    assert result.model.retained == tuple(r)
+    # The reduced frequencies the result carries are those of the model it carries.
+    np.testing.assert_allclose(result.reduced_natural_frequencies,
+                               model.natural_frequencies(), rtol=1e-10)
+    assert (result.dynamic_rank is not None) == (method == "spectral")
+    assert (result.iterations is not None) == (method == "iterated-irs")
+    with pytest.raises(FrozenInstanceError):
+        result.method = "guyan"
+    with pytest.raises(ValueError, match="read-only"):
+        result.full_natural_frequencies[0] = 0.0
+
+
+def test_condensation_without_a_band_has_no_band_diagnostics(chain10):
+    M, K, _ = chain10
+    result = condense(M, K, [1, 4, 7, 9], method="guyan", full_output=True)
+    assert result.band_rad_s is None and result.modes_below_band_top is None
+    assert result.as_dict() == {"method": "guyan", "R": 4, "L": 10}

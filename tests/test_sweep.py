@@ -389,3 +389,21 @@ def test_modal_sweep_of_a_ten_thousand_dof_frame_matches_exact():
                                     np.argsort(fast.line_errors)[-3:]]))
     exact = system.frf_sweep(w[sub], coordinates=coords, method="exact")
     assert rel_errors(fast.H[sub], exact.H).max() <= 1e-6
+
+
+def test_the_modal_engine_returns_an_outcome_with_its_estimate_or_why_it_gave_up():
+    from specbasis.sweep.modal import ModalOutcome, modal_sweep
+    from specbasis.sweep.runner import Progress, Runner
+
+    system, coords, w, exact = case("clamped-edge", "hysteretic")
+    ops = Operators.from_system(system)
+    run = Runner(None, "serial", Progress(False))
+    coords = np.asarray(coords)
+    done = modal_sweep(ops, w, coords, 1e-6, 2.0, 1000, run, None)
+    assert isinstance(done, ModalOutcome) and done.failure is None
+    assert done.error_estimate == pytest.approx(float(done.line_errors.max()))
+    assert rel_errors(done.H, exact.H).max() <= 10 * max(done.error_estimate, 1e-9)
+    assert done.n_modes > 0 and done.basis_size > done.n_modes
+    gave_up = modal_sweep(ops, np.zeros(3), coords, 1e-6, 2.0, 1000, run, None)
+    assert gave_up.failure.startswith("has no band") and gave_up.H is None
+    assert gave_up.error_estimate is None
