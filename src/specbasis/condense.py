@@ -507,6 +507,20 @@ def condense(
     pseudoinverse. Modes below the band (rigid-body modes included) are
     counted with the resonances in it for Eq. (19): their terms in Eq. (17)
     are as large there as resonant ones.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from specbasis import examples
+    >>> beam = examples.clamped_beam(20)                     # cantilever, 40 DOFs
+    >>> middle_and_tip = examples.beam_translations(20)[[9, 19]]
+    >>> omega = np.linspace(0.5, 25.0, 200)                  # rad/s: the first two modes
+    >>> result = condense(beam.M, beam.K, middle_and_tip, omega, full_output=True)
+    >>> result.method, result.R, result.L, result.modes_below_band_top
+    ('spectral', 2, 40, 2)
+    >>> wn, wr = result.full_natural_frequencies, result.reduced_natural_frequencies
+    >>> bool(np.allclose(wr, wn, rtol=1e-3))
+    True
     """
     if method not in METHODS:
         raise SpecbasisError(f"method: {method!r} is not one of {METHODS}")

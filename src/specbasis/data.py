@@ -138,6 +138,15 @@ class ResponseData:
             conversion divides by omega there).
         SpecbasisError
             Unknown ``kind``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from specbasis import examples
+        >>> w = np.linspace(0.1, 8.0, 400)
+        >>> H = examples.fabunmi_1988().frf(w)                     # (400, 3, 3) receptance
+        >>> ResponseData.from_frf(H, w)                            # 3 load cases of 400 lines
+        ResponseData(R=3, N=1200, load_cases=3, omega=[0.1, 8] rad/s)
         """
         if kind not in FRF_KINDS:
             raise SpecbasisError(f"kind: {kind!r} is not one of {FRF_KINDS}")
@@ -355,6 +364,17 @@ class FRFData:
         EmptyDataError
             No frequency line lies in ``band`` (the message gives the data's
             range).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from specbasis import examples
+        >>> w = np.linspace(0.1, 8.0, 400)
+        >>> frf = FRFData(examples.fabunmi_1988().frf(w), w)       # labels "1:+X", "2:+X", "3:+X"
+        >>> frf.select(responses="1:+X,3:+X", band=(1.0, 3.0))
+        FRFData(receptance, n_freq=101, 2 responses x 3 references, omega=[1.011, 2.991] rad/s)
+        >>> frf.as_kind("accelerance").kind
+        'accelerance'
         """
         rows = (
             slice(None) if responses is None

@@ -187,6 +187,17 @@ def identify_damping(
 
     The noise study ``benchmarks/bench_noise.py``
     (``benchmarks/results/noise_study.md``) measures all of them.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from specbasis import ResponseData, examples
+    >>> s = examples.fabunmi_1988()                 # the paper's 3-mass system, hysteretic D
+    >>> w = np.linspace(0.1, 8.0, 400)              # rad/s: all three resonances in the band
+    >>> data = ResponseData.from_frf(s.frf(w), w)   # noise-free receptance, every mass driven
+    >>> D = identify_damping(data, s.M, s.K, model="hysteretic", noise=0)   # Eq. (21)
+    >>> bool(np.linalg.norm(D - s.D) < 1e-9 * np.linalg.norm(s.D))
+    True
     """
     if model not in DAMPING_MODELS:
         raise SpecbasisError(f"model: {model!r} is not one of {DAMPING_MODELS}")
@@ -263,6 +274,17 @@ def identify_complex_stiffness(
     -----
     Eq. (22) is the fit ``(K + iD) X = F + M X Ω²``; the estimators and their
     bias are described in the Notes of :func:`identify_damping`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from specbasis import ResponseData, examples
+    >>> s = examples.fabunmi_1988()
+    >>> w = np.linspace(0.1, 8.0, 400)
+    >>> data = ResponseData.from_frf(s.frf(w), w)
+    >>> Kc = identify_complex_stiffness(data, s.M, noise=0)   # Eq. (22): K + iD
+    >>> bool(np.allclose(Kc.real, s.K, atol=1e-9) and np.allclose(Kc.imag, s.D, atol=1e-9))
+    True
     """
     reps = checked_repeats(data)
     M = system_matrix("M", M, n=reps[0].R)
@@ -341,6 +363,17 @@ def identify_mass(
     :func:`identify_damping`. The ``Ω⁻²`` makes the mass the most
     noise-sensitive of the three: the low lines, where ``M X Ω²`` is small
     against ``K X``, carry little information on ``M`` and much noise.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from specbasis import ResponseData, examples
+    >>> s = examples.fabunmi_1988()
+    >>> w = np.linspace(0.1, 8.0, 400)
+    >>> data = ResponseData.from_frf(s.frf(w), w)
+    >>> M = identify_mass(data, s.K, D=s.D, noise=0)   # Eq. (24)
+    >>> bool(np.allclose(M, s.M, atol=1e-9))
+    True
     """
     if C is not None and D is not None:
         raise SpecbasisError(

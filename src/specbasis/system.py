@@ -225,6 +225,15 @@ class System:
         and the rows of ``X`` at the coordinates are kept: this is the RR
         block of ``Z^{-1}``, the dynamically condensed receptance of the
         paper's Eqs. (25)-(32), obtained without forming ``Z_SS^{-1}``.
+
+        Examples
+        --------
+        >>> from specbasis.examples import chain
+        >>> s = chain([1.0, 1.0, 1.0], [100.0, 100.0, 100.0])   # three masses on springs, grounded
+        >>> s.natural_frequencies().round(4)                       # rad/s
+        array([ 4.4504, 12.4698, 18.0194])
+        >>> s.frf([1.0, 2.0], coordinates=[0, 2]).shape            # (n_freq, R, R) receptance
+        (2, 2, 2)
         """
         return self.frf_sweep(omega, coordinates=coordinates, method=method, **options).H
 

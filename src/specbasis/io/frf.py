@@ -163,6 +163,20 @@ def write_frf(path, frf: FRFData, *, binary: bool = False) -> Path:
     SpecbasisError
         Unknown suffix; ``frf`` not an :class:`FRFData`; labels that UFF
         cannot hold (it needs ``"node:direction"``); ``binary`` for ``.npz``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> from specbasis import FRFData, examples, read_frf
+    >>> w = np.linspace(1.0, 8.0, 50)
+    >>> labels = ["1:+Z", "2:+Z", "3:+Z"]
+    >>> frf = FRFData(examples.fabunmi_1988().frf(w), w, "receptance", labels, labels)
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "paper.uff"
+    >>> back = read_frf(write_frf(path, frf, binary=True))     # UFF dataset 58b, exact
+    >>> back.responses, bool(np.allclose(back.H, frf.H, rtol=1e-12, atol=0))
+    (('1:+Z', '2:+Z', '3:+Z'), True)
+    >>> import shutil; shutil.rmtree(path.parent)
     """
     path, fmt = _format_of(path)
     if not isinstance(frf, FRFData):
