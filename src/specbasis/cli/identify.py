@@ -15,6 +15,7 @@ from .common import (
     add_output_options,
     catching_warnings,
     check_outputs,
+    hz_text,
     load_frf,
     load_matrices,
     matrix_inputs,
@@ -279,7 +280,7 @@ def _print(out: Output, r: dict, A, D) -> None:
         f"{r['file']}: {r['R']} coordinates, {len(r['references'])} load "
         f"case{'s' if len(r['references']) != 1 else ''}, "
         + (f"{r['repeats']} repeats, " if r["repeats"] > 1 else "") +
-        f"{r['n_lines']} lines in {lo / (2 * np.pi):.6g}-{hi / (2 * np.pi):.6g} Hz",
+        f"{r['n_lines']} lines in {hz_text(lo)}-{hz_text(hi)} Hz",
         f"  dynamical rank {r['dynamic_rank']} of R = {r['R']}: "
         + ("unique to the structure" if r["unique"] else
            "NOT unique (the data support fewer degrees of freedom than coordinates)"),
