@@ -5,20 +5,10 @@ The arithmetic behind :meth:`specbasis.System.modified` and
 :class:`~specbasis.System`, so the model can use it without an import cycle).
 A change is an ``(n, n)`` real symmetric matrix (NumPy array or
 ``scipy.sparse``) or a list of ``(i, j, value)`` entries in the model's own
-numbering ``0 .. n-1``:
-
-``(i, i, v)``
-    a point mass ``v`` (``dM``), a grounded spring (``dK``), a grounded viscous
-    damper (``dC``) or a grounded hysteretic element (``dD``) at coordinate ``i``:
-    ``v`` is added to entry ``(i, i)``.
-``(i, j, v)``, ``i != j``
-    a spring / damper connecting coordinates ``i`` and ``j``: ``v`` is added to
-    ``(i, i)`` and ``(j, j)`` and ``-v`` to ``(i, j)`` and ``(j, i)``. Masses
-    cannot connect two coordinates (a lumped mass sits at one).
-
-A change that is not positive semi-definite is allowed only if the result is
-still physical: ``M`` positive definite, ``K``, ``C``, ``D`` semi-definite
-where they were (see :mod:`specbasis.modify` for the rules in full).
+numbering: ``(i, i, v)`` a point mass or grounded element, ``(i, j, v)`` an
+element connecting ``i`` and ``j``. A change that is not positive semi-definite
+is allowed only if the result is still physical. The rules in full are in
+:mod:`specbasis.modify`.
 """
 
 from __future__ import annotations
