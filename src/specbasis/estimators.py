@@ -151,6 +151,7 @@ def checked_repeats(data) -> tuple[ResponseData, ...]:
 
 
 def inverse_norms(X: np.ndarray) -> np.ndarray:
+    """``1 / ||x_f||`` of each column of ``X`` (0 for an all-zero column)."""
     norms = column_norms(X)
     return np.divide(1.0, norms, out=np.zeros_like(norms), where=norms > 0)
 
@@ -279,6 +280,7 @@ def prepare(reps, weighting: str, noise: float | None, keep_check: bool = False)
 
 
 def warn_non_unique(basis, R):
+    """Warn :class:`NonUniqueWarning`: the dynamical rank of ``basis`` is below ``R`` (Eq. 19)."""
     low = np.array2string(basis.residuals[list(basis.redundant)], precision=3)
     warnings.warn(
         f"the dynamical rank of X is {basis.rank}, below the model order R = {R}: "

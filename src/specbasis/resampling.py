@@ -214,6 +214,7 @@ class Regression:
         return PB, H
 
     def finish(self, W: np.ndarray) -> np.ndarray:
+        """The physical part of each ``W``: real symmetric damping or mass, symmetric K + iD."""
         Wt = W.transpose(0, 2, 1)
         if self.finish_kind == "damping":
             return np.ascontiguousarray(((-1j * (W + Wt)) / 2).real)

@@ -44,8 +44,8 @@ AUTO_RULE = (
 _AUTO_MIN_ORDER = 5000
 _AUTO_MIN_LINES = 30
 _AUTO_MAX_R_FRACTION = 1 / 20
-# "auto" abandons the modal set-up once it has cost this fraction of the estimated exact
-# sweep, so a model on which modal does not pay costs at most ~1.5x the exact sweep.
+#: "auto" abandons the modal set-up once it has cost this fraction of the estimated exact
+#: sweep, so a model on which modal does not pay costs at most ~1.5x the exact sweep.
 AUTO_BUDGET = 0.5
 # Dense models above this order keep BLAS' own threads (large LAPACK calls gain from them).
 _DENSE_THREADED_MIN = 1000
@@ -274,6 +274,7 @@ def _run(ops, w, coords, method, chosen, rtol, cutoff, max_basis, run, chunk_siz
 
 
 def auto_choice(ops, n_freq: int, R: int) -> tuple[str, str]:
+    """``(engine, why)`` that ``method="auto"`` picks for ``n_freq`` lines at ``R`` coordinates."""
     if not ops.sparse:
         return "exact", "dense model"
     if ops.n < _AUTO_MIN_ORDER:

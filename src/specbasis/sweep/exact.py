@@ -32,6 +32,7 @@ __all__ = ["exact_sweep"]
 
 
 def exact_sweep(ops: Operators, w, coords, run: Runner, chunk_size):
+    """Receptance ``(n_freq, R, R)`` by one LU per line, and the seconds per stage."""
     t0 = time.perf_counter()
     n_freq = w.size
     lines = np.arange(n_freq)

@@ -50,6 +50,7 @@ class Operators:
 
     @classmethod
     def from_system(cls, system) -> Operators:
+        """The matrices of a System, CSC when sparse, with the row sums of their magnitudes."""
         sparse = system.is_sparse
 
         def conv(a):
@@ -77,6 +78,7 @@ class Operators:
 
 
 def singular_error(w: np.ndarray, f: int, detail: str = "") -> SpecbasisError:
+    """The error for a line ``f`` where the impedance is singular (``detail`` says how)."""
     return SpecbasisError(
         f"omega: the impedance K + iD + i omega C - omega^2 M is singular at omega[{f}] = "
         f"{w[f]:.6g} rad/s, so the receptance does not exist there{detail}; drop that "
@@ -130,6 +132,7 @@ def probe_vector(n: int) -> np.ndarray:
 
 
 def unit_forces(n: int, coords: np.ndarray, rows: np.ndarray | None = None, dtype=complex):
+    """Unit-force columns ``E`` (n, R) at ``coords`` (or at ``rows`` of a permuted system)."""
     E = np.zeros((n, coords.size), dtype=dtype)
     E[coords if rows is None else rows, np.arange(coords.size)] = 1.0
     return E

@@ -26,6 +26,7 @@ _PROGRESS_AFTER = 2.0
 
 
 def executor_kind(executor) -> str:
+    """``"serial"``, ``"futures"`` or ``"dask"`` for ``executor``; refuses anything else."""
     if executor is None:
         return "serial"
     if isinstance(executor, cf.Executor):
@@ -176,6 +177,7 @@ _CONTROLLER = None
 
 
 def split_lines(lines: np.ndarray, size: int) -> list[np.ndarray]:
+    """``lines`` in consecutive chunks of at most ``size``."""
     return [lines[i : i + size] for i in range(0, lines.size, size)]
 
 
