@@ -11,6 +11,7 @@ implementation is also checked against literal numpy transcriptions of the IV fo
 from __future__ import annotations
 
 import warnings
+from functools import partial
 
 import numpy as np
 import pytest
@@ -23,12 +24,18 @@ from specbasis import (
     ShapeError,
     SpecbasisError,
     add_noise,
-    identify_complex_stiffness,
-    identify_damping,
-    identify_mass,
 )
+from specbasis import identify_complex_stiffness as _identify_complex_stiffness
+from specbasis import identify_damping as _identify_damping
+from specbasis import identify_mass as _identify_mass
 from specbasis.examples import chain, fabunmi_1988, fabunmi_1988_omega, random_system
 from specbasis.identify import DEFAULT_WEIGHTING, REPEAT_WEIGHTINGS, WEIGHTINGS
+
+# This module tests the linear estimators (weighting=), which refine=False returns as
+# they are; the refinement has its own tests (test_refine.py).
+identify_damping = partial(_identify_damping, refine=False)
+identify_complex_stiffness = partial(_identify_complex_stiffness, refine=False)
+identify_mass = partial(_identify_mass, refine=False)
 
 EXACT = 1e-9
 

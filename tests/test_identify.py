@@ -191,11 +191,12 @@ def reference_estimates(system, data):
 def library_estimates(system, data):
     M, K, C, D = system.M, system.K, system.C, system.D
     return {
-        "eq20": identify_damping(data, M, K, model="viscous", weighting="none"),
-        "eq21": identify_damping(data, M, K, model="hysteretic", weighting="none"),
-        "eq22": identify_complex_stiffness(data, M, weighting="none"),
-        "eq23": identify_mass(data, K, C=C, weighting="none"),
-        "eq24": identify_mass(data, K, D=D, weighting="none"),
+        "eq20": identify_damping(data, M, K, model="viscous", weighting="none", refine=False),
+        "eq21": identify_damping(data, M, K, model="hysteretic", weighting="none",
+                                 refine=False),
+        "eq22": identify_complex_stiffness(data, M, weighting="none", refine=False),
+        "eq23": identify_mass(data, K, C=C, weighting="none", refine=False),
+        "eq24": identify_mass(data, K, D=D, weighting="none", refine=False),
     }
 
 
@@ -525,7 +526,8 @@ def test_column_norm_weighting_cuts_the_noise_bias_on_the_papers_system():
         for weighting in errors:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", NonUniqueWarning)
-                D = identify_damping(data, system.M, system.K, "hysteretic", weighting=weighting)
+                D = identify_damping(data, system.M, system.K, "hysteretic", weighting=weighting,
+                                     refine=False)
             errors[weighting].append(rel(D, system.D))
     assert np.median(errors["none"]) > 0.1
     assert np.median(errors["column-norm"]) < np.median(errors["none"]) / 3

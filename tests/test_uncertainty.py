@@ -78,7 +78,7 @@ def test_unit_weights_reproduce_the_library_estimate(four_dof, weighting, gemm, 
         warnings.simplefilter("ignore", NonUniqueWarning)
         for data in (reps[0], reps):
             for fn, mats, kw in cases(s):
-                est = fn(data, *mats, weighting=weighting, **kw)
+                est = fn(data, *mats, weighting=weighting, refine=False, **kw)
                 reg = rs.Regression.build(
                     fn, rs.as_repeats(data), mats, kw, weighting == "column-norm"
                 )
@@ -91,7 +91,7 @@ def test_unit_weights_reproduce_the_library_estimate(four_dof, weighting, gemm, 
                 copies = [ResponseData(d.X[:, idx], d.forces[:, idx], d.omega[idx],
                                        d.load_case[idx]) for d in rs.as_repeats(data)]
                 copies = copies[0] if isinstance(data, ResponseData) else copies
-                want = fn(copies, *mats, weighting=weighting, noise=0.0, **kw)
+                want = fn(copies, *mats, weighting=weighting, noise=0.0, refine=False, **kw)
                 got = reg.finish(reg.solve(c[None, :], np.arange(N)))[0]
                 assert np.linalg.norm(got - want) <= 1e-10 * np.linalg.norm(want)
 
@@ -104,11 +104,11 @@ def test_fast_replicates_equal_copy_and_identify(four_dof, method, block_length)
     opts = dict(model="hysteretic", weighting="column-norm", n_resamples=30, rng=5,
                 method=method, block_length=block_length)
     fast = bootstrap_identify("damping", reps[0], s.M, s.K, **opts)
-    slow = bootstrap(identify_damping, reps[0], s.M, s.K, **opts)
+    slow = bootstrap(identify_damping, reps[0], s.M, s.K, refine=False, **opts)
     assert fast.method == slow.method
     np.testing.assert_allclose(fast.samples, slow.samples, rtol=0, atol=1e-10)
     np.testing.assert_allclose(fast.estimate, identify_damping(
-        reps[0], s.M, s.K, model="hysteretic", weighting="column-norm"))
+        reps[0], s.M, s.K, model="hysteretic", weighting="column-norm", refine=False))
 
 
 def test_lines_keep_load_cases_together_and_columns_keep_each_case_size(four_dof):
@@ -230,7 +230,7 @@ def test_repeats_are_resampled_whole():
                            method="repeats", n_resamples=50, rng=1)
     assert r.method == "repeats (10)"
     np.testing.assert_allclose(r.estimate, identify_complex_stiffness(
-        reps, s.M, weighting="column-norm"))
+        reps, s.M, weighting="column-norm", refine=False))
     assert r.samples.shape == (50, 3, 3)
     assert np.all(r.std.real > 0)
     # The spread of the mean of 10 repeats is about that of lines-resampling one mean.
@@ -252,7 +252,7 @@ def test_iv_estimator_is_bootstrapped_over_lines_not_repeats(four_dof):
     r = bootstrap_identify("damping", reps, s.M, s.K, model="hysteretic", weighting="iv",
                            n_resamples=10, rng=0)
     np.testing.assert_allclose(r.estimate, identify_damping(
-        reps, s.M, s.K, model="hysteretic", weighting="iv"))
+        reps, s.M, s.K, model="hysteretic", weighting="iv", refine=False))
     assert r.samples.shape == (10, 4, 4)
     with pytest.raises(SpecbasisError, match="own instrument"):
         bootstrap_identify("damping", reps, s.M, s.K, model="hysteretic", weighting="iv",

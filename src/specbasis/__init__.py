@@ -27,6 +27,7 @@ from .errors import (
     ShapeError,
     SingularPartitionError,
     SpecbasisError,
+    SuspectInputWarning,
     ZeroFrequencyError,
 )
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
@@ -61,6 +62,7 @@ __all__ = [
     "SingularPartitionError",
     "SpecbasisError",
     "SpectralBasis",
+    "SuspectInputWarning",
     "System",
     "UniquenessResult",
     "Validation",

@@ -27,6 +27,7 @@ from .errors import (
     RedundantCoordinateError,
     SingularPartitionError,
     SpecbasisError,
+    SuspectInputWarning,
 )
 from .identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
 from .identify import identify_mass
@@ -367,9 +368,13 @@ def _spectral(part, omega, load_cases="per-coordinate", weighting="none", noise=
             stacklevel=4,
         )
     with warnings.catch_warnings():
-        # Reported above with the global coordinate numbers.
+        # Reported above with the global coordinate numbers (and the definiteness of M_R
+        # by _diagnose, for every method).
         warnings.simplefilter("ignore", NonUniqueWarning)
-        Mr = identify_mass(data, Kr, weighting=weighting, noise=noise)  # Eq. (32)
+        warnings.simplefilter("ignore", NotPositiveDefiniteWarning)
+        warnings.simplefilter("ignore", SuspectInputWarning)
+        # Eq. (32) as the paper has it: the linear fit (the refinement is identification's).
+        Mr = identify_mass(data, Kr, weighting=weighting, noise=noise, refine=False)
     if info is not None:
         info.update(
             basis_residuals=basis.residuals.tolist(),

@@ -26,6 +26,7 @@ __all__ = [
     "SingularPartitionError",
     "ShapeError",
     "SpecbasisError",
+    "SuspectInputWarning",
     "ZeroFrequencyError",
 ]
 
@@ -131,3 +132,15 @@ class FRFReadWarning(UserWarning):
 
 class FRFWriteWarning(UserWarning):
     """A file's format cannot hold the FRFs exactly (e.g. ASCII UFF frequencies, 6 digits)."""
+
+
+class SuspectInputWarning(UserWarning):
+    """An input looks like a mistake that would give a wrong answer.
+
+    Issued when the data or the known matrices look like one of the common slips:
+    frequencies in Hz passed as rad/s (the natural frequencies of the given ``M``,
+    ``K`` sit 2π away from the FRF's peaks), accelerance or mobility passed as
+    receptance, ``M`` and ``K`` swapped (the fit is much better with the other
+    reading), or a known mass or stiffness matrix that is not definite. The message
+    names the suspicion and what would fix it; nothing is changed.
+    """

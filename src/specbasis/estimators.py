@@ -32,8 +32,10 @@ __all__ = [
     "Columns",
     "bracket_pinv",
     "checked_repeats",
+    "mean_of",
     "prepare",
     "resolve_weighting",
+    "uniqueness_check",
 ]
 
 #: Estimators accepted by ``weighting=`` of the identify functions; the
@@ -207,35 +209,57 @@ def resolve_weighting(weighting, n_repeats: int = 1) -> str:
     return weighting
 
 
-def prepare(reps, weighting: str, noise: float | None, keep_check: bool = False):
+def mean_of(reps) -> tuple[np.ndarray, np.ndarray]:
+    """``(X̄, F̄)``: the mean response and force of the repeats (the data of one)."""
+    p = len(reps)
+    if p == 1:
+        return reps[0].X, reps[0].forces
+    # Eqs. (5)-(6) are linear: the mean response answers the mean force.
+    return sum(d.X for d in reps) / p, sum(d.forces for d in reps) / p
+
+
+def uniqueness_check(reps, noise: float | None, stacklevel: int = 4, warn: bool = True):
+    """The spectral basis of the unweighted ``X`` (the mean of the repeats), Eq. (19).
+
+    Uniqueness is a property of the data, not of the estimator: it is always
+    judged on the unweighted ``X`` (whose noise is that of one repeat over
+    ``sqrt(p)``), as in the paper; a rank below ``R`` warns
+    :class:`NonUniqueWarning` (unless ``warn`` is False: a refinement judges
+    uniqueness by the information of its fit).
+    """
+    if noise is not None:
+        noise = real_number("noise", noise, minimum=0.0)
+    first = reps[0]
+    Xm, _ = mean_of(reps)
+    p = len(reps)
+    check = spectral_basis(
+        Xm, noise=None if noise is None else noise / np.sqrt(p), load_case=first.load_case,
+        check_finite=False,
+    )
+    check.require_nonsingular()
+    if warn and check.rank < first.R:
+        warn_non_unique(check, first.R, stacklevel=stacklevel)
+    return check
+
+
+def prepare(reps, weighting: str, noise: float | None, keep_check: bool = False,
+            check=None):
     """Check uniqueness on the data; return the regression columns, the basis, the kind
     and (with ``keep_check``, else None) the basis of the uniqueness check.
 
     With ``iv`` False the estimate is ``B X⁺`` with ``basis`` that of
     ``columns.X`` (Eq. 9); with ``iv`` True it is ``(B G⁺)(X G⁺)⁻¹`` with
-    ``basis`` that of the instrument ``G``.
+    ``basis`` that of the instrument ``G``. ``check``: the uniqueness check
+    already made (:func:`uniqueness_check`), reused.
     """
     scheme = resolve_weighting(weighting, len(reps))
     instrument, column_norm = _SCHEMES[scheme]
-    if noise is not None:
-        noise = real_number("noise", noise, minimum=0.0)
     first = reps[0]
     w, lc = first.omega, first.load_case
     p = len(reps)
-    if p == 1:
-        Xm, Fm = first.X, first.forces
-    else:  # Eqs. (5)-(6) are linear: the mean response answers the mean force.
-        Xm = sum(d.X for d in reps) / p
-        Fm = sum(d.forces for d in reps) / p
-    # Uniqueness (Eq. 19) is a property of the data, not of the estimator: it is
-    # always judged on the unweighted X (the mean of the repeats, whose noise is
-    # that of one repeat over sqrt(p)), as in the paper.
-    check = spectral_basis(
-        Xm, noise=None if noise is None else noise / np.sqrt(p), load_case=lc, check_finite=False
-    )
-    check.require_nonsingular()
-    if check.rank < first.R:
-        warn_non_unique(check, first.R)
+    Xm, Fm = mean_of(reps)
+    if check is None:
+        check = uniqueness_check(reps, noise, stacklevel=5)
     if scheme == "none":
         return Columns(Xm, Fm, w, lc), check, False, check if keep_check else None
     if not keep_check:
@@ -279,19 +303,25 @@ def prepare(reps, weighting: str, noise: float | None, keep_check: bool = False)
     return cols, basis, G is not None, check if keep_check else None
 
 
-def warn_non_unique(basis, R):
-    """Warn :class:`NonUniqueWarning`: the dynamical rank of ``basis`` is below ``R`` (Eq. 19)."""
+def warn_non_unique(basis, R, stacklevel: int = 4, determined: float | None = None):
+    """Warn :class:`NonUniqueWarning`: the dynamical rank of ``basis`` is below ``R`` (Eq. 19).
+
+    ``determined``: the fit's largest relative standard deviation, said too.
+    """
     low = np.array2string(basis.residuals[list(basis.redundant)], precision=3)
+    fisher = ("" if determined is None else
+              f" The fit determines the matrix only to {determined:.2g} (relative standard "
+              "deviation).")
     warnings.warn(
         f"the dynamical rank of X is {basis.rank}, below the model order R = {R}: "
         f"the basis functions of coordinate(s) {list(basis.redundant)} are at the noise "
         f"level (residuals {low}"
         f" <= threshold {basis.threshold:.3g}, noise {basis.noise:.3g}"
-        f"{' estimated' if basis.noise_estimated else ''}). The identified matrix fits this "
-        "data but is not unique to the structure (Eq. 19, N1 <= R < N2): use fewer "
-        "coordinates or a band where more modes respond.",
+        f"{' estimated' if basis.noise_estimated else ''}).{fisher} The identified matrix "
+        "fits this data but is not unique to the structure (Eq. 19, N1 <= R < N2): use "
+        "fewer coordinates or a band where more modes respond.",
         NonUniqueWarning,
-        stacklevel=4,
+        stacklevel=stacklevel,
     )
 
 

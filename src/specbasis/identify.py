@@ -9,6 +9,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+import scipy.linalg as sla
+
 from ._linalg import real_symmetric_part, symmetric_part
 from ._validate import system_matrix
 from .data import ResponseData, require_nonzero_omega
@@ -23,12 +26,15 @@ from .estimators import (
     prepare,
     resolve_weighting,
 )
+from .identification import DEFAULT_NOISE_FLOOR, Identification, Problem, identify_with_evidence
+from .system import System
 
 __all__ = [
     "DEFAULT_WEIGHTING",
     "REPEAT_WEIGHTINGS",
     "SINGLE_MEASUREMENT_WEIGHTINGS",
     "WEIGHTINGS",
+    "Identification",
     "identify_complex_stiffness",
     "identify_damping",
     "identify_mass",
@@ -36,10 +42,6 @@ __all__ = [
 ]
 
 DAMPING_MODELS = ("viscous", "hysteretic")
-
-
-def _with_basis(A, check, return_basis: bool):
-    return (A, check) if return_basis else A
 
 
 def identify_damping(
@@ -50,6 +52,13 @@ def identify_damping(
     weighting: str = DEFAULT_WEIGHTING,
     noise: float | None = None,
     *,
+    refine: bool = True,
+    full_output: bool = False,
+    variance=None,
+    elements=None,
+    psd: bool = False,
+    noise_floor: float = DEFAULT_NOISE_FLOOR,
+    measure: str = "receptance",
     return_basis: bool = False,
 ):
     """Damping matrix from forced responses, given mass and stiffness, Eqs. (20)–(21).
@@ -70,13 +79,46 @@ def identify_damping(
         ``"viscous"``: ``C`` of Eq. (3), force ``iωC x`` (units N·s/m).
         ``"hysteretic"``: ``D`` of Eq. (4), force ``iD x`` (units N/m).
     weighting : {"auto", "none", "column-norm", "iv", "lag-iv"}
-        The estimator (see Notes of :func:`identify_damping`). ``"auto"``
-        (default): ``"iv"`` with two or more repeats, ``"column-norm"`` with
-        one measurement. ``"none"`` is the paper's estimator exactly.
+        The linear estimator (see Notes of :func:`identify_damping`). With
+        ``refine=False`` it is the answer: ``"auto"`` is ``"iv"`` with two or more
+        repeats and ``"column-norm"`` with one; ``"none"`` is the paper's
+        estimator exactly. With ``refine=True`` it is the start of the refinement:
+        ``"auto"`` (default) tries every one that applies and starts from the one
+        with the lowest weighted FRF misfit.
     noise : float, optional
-        Relative rms noise of one measurement of ``X`` for the dynamical-rank
+        Relative rms noise of one measurement of ``X``, for the dynamical-rank
         check (see :func:`spectral_basis`; with ``p`` repeats their mean is
-        checked with ``noise / sqrt(p)``); ``None`` estimates it.
+        checked with ``noise / sqrt(p)``) and, when given, for the verdict;
+        ``None`` estimates it.
+    refine : bool
+        Refine the linear estimate to the maximum-likelihood one (default): the
+        output-error fit of the FRFs, weighted by their noise variances
+        (:mod:`specbasis.refine`). ``False``: the linear estimator as it is.
+    full_output : bool
+        Return an :class:`~specbasis.identification.Identification`: the matrix
+        with its standard deviations, the damped modes, the FRF misfit, the noise
+        level and the verdict (``"consistent"``, ``"model-error"`` or
+        ``"non-unique"``).
+    variance : array_like, optional
+        Noise variance of every value of ``X`` (shape ``(R, N)`` or broadcastable:
+        ``(N,)`` per column, a scalar), e.g. from coherence; the refinement then
+        weights by it instead of the multiplicative model. With repeats it is that
+        of each repeat.
+    elements : sequence of array_like, optional
+        Element matrices ``B_p`` (R, R), real symmetric: the unknown is sought as
+        ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of a full
+        symmetric matrix; fewer unknowns, smaller errors.
+    psd : bool
+        Constrain the refined matrix to be positive semi-definite (with
+        ``elements``: every coefficient ``>= 0``).
+    noise_floor : float
+        The noise model's floor, as a fraction of each FRF's largest magnitude
+        (1e-5, 100 dB: an analyser's dynamic range); values far below it count
+        as noise-floor limited.
+    measure : {"receptance", "mobility", "accelerance"}
+        The quantity in which the FRF misfit ``frf_error`` is measured (and the
+        fit is made, when the verdict is model error): that of the file, so that
+        it agrees with :func:`specbasis.validate`.
     return_basis : bool
         Also return the :class:`SpectralBasis` of the uniqueness check (of
         the unweighted ``X``, the mean of the repeats), whose ``rank``,
@@ -87,6 +129,8 @@ def identify_damping(
     -------
     ndarray, float, shape (R, R)
         The real symmetric part ¼(C + C̄ + Cᵀ + C^H) of the estimate.
+    Identification
+        Instead, with ``full_output=True``.
     SpectralBasis
         Only with ``return_basis=True``: the uniqueness check's basis.
 
@@ -108,6 +152,12 @@ def identify_damping(
         When the dynamical rank of ``X`` is below ``R``. The check is made on
         the unweighted ``X`` (the mean of the repeats) whatever the
         estimator: uniqueness is a property of the data (Eq. 19).
+    SuspectInputWarning
+        A given matrix that is not definite; frequencies that look like Hz;
+        data that fit far better read as mobility or accelerance, with the
+        frequencies scaled by 2π, or with ``M`` and ``K`` swapped.
+    NotPositiveDefiniteWarning
+        The identified matrix is not positive (semi-)definite.
 
     Notes
     -----
@@ -207,14 +257,45 @@ def identify_damping(
     K = system_matrix("K", K, n=R)
     if model == "viscous":
         require_nonzero_omega(reps[0], "Eq. (20) (viscous damping)")
-    cols, basis, iv, check = prepare(reps, weighting, noise, return_basis)
+    return identify_with_evidence(
+        _damping_problem(M, K, model), reps, weighting=weighting, noise=noise, refine=refine,
+        full_output=full_output, variance=variance, elements=elements, psd=psd,
+        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
+
+
+def _damping_problem(M, K, model: str) -> Problem:
+    def linear(reps, weighting, noise, check):
+        cols, basis, iv, _ = prepare(reps, weighting, noise, check=check)
+        if model == "viscous":
+            # Eq. (20): -i [F - K X + M X Ω²] Ω⁻¹ X⁺
+            B = bracket_pinv(basis, cols, 1.0, [(-1.0, K, 0), (1.0, M, 2)], power=-1, iv=iv)
+        else:
+            # Eq. (21): -i {[F + M X Ω²] X⁺ - K} = -i [F + M X Ω² - K X] X⁺, as X X⁺ = I.
+            B = bracket_pinv(basis, cols, 1.0, [(1.0, M, 2), (-1.0, K, 0)], power=0, iv=iv)
+        return real_symmetric_part(-1j * B)
+
     if model == "viscous":
-        # Eq. (20): -i [F - K X + M X Ω²] Ω⁻¹ X⁺
-        B = bracket_pinv(basis, cols, 1.0, [(-1.0, K, 0), (1.0, M, 2)], power=-1, iv=iv)
+        unknowns = (("C", lambda w: 1j * w, lambda s: s),)
+        system = (lambda A: System(M, K, C=A))  # noqa: E731
     else:
-        # Eq. (21): -i {[F + M X Ω²] X⁺ - K} = -i [F + M X Ω² - K X] X⁺, as X X⁺ = I.
-        B = bracket_pinv(basis, cols, 1.0, [(1.0, M, 2), (-1.0, K, 0)], power=0, iv=iv)
-    return _with_basis(real_symmetric_part(-1j * B), check, return_basis)
+        unknowns = (("D", lambda w: 1j * np.ones_like(w), lambda s: 1j * np.ones_like(s)),)
+        system = (lambda A: System(M, K, D=A))  # noqa: E731
+    return Problem(
+        quantity="damping", model=model,
+        known_impedance=lambda w: K[None] - (w**2)[:, None, None] * M[None],
+        unknowns=unknowns, linear=linear, system=system,
+        checks=(("M", M, True), ("K", K, False)),
+        natural_frequencies=_natural_frequencies(M, K),
+        swapped=lambda: _damping_problem(K, M, model),
+    )
+
+
+def _natural_frequencies(M, K) -> np.ndarray | None:
+    try:
+        lam = sla.eigh(K, M, eigvals_only=True)
+    except (np.linalg.LinAlgError, ValueError):
+        return None  # M not positive definite: reported by its own check
+    return np.sqrt(np.clip(lam, 0.0, None))
 
 
 def identify_complex_stiffness(
@@ -223,6 +304,13 @@ def identify_complex_stiffness(
     weighting: str = DEFAULT_WEIGHTING,
     noise: float | None = None,
     *,
+    refine: bool = True,
+    full_output: bool = False,
+    variance=None,
+    elements=None,
+    psd: bool = False,
+    noise_floor: float = DEFAULT_NOISE_FLOOR,
+    measure: str = "receptance",
     return_basis: bool = False,
 ):
     """Complex stiffness ``K + iD`` from forced responses, given mass, Eq. (22).
@@ -239,13 +327,46 @@ def identify_complex_stiffness(
     M : array_like, shape (R, R)
         Known real symmetric mass matrix.
     weighting : {"auto", "none", "column-norm", "iv", "lag-iv"}
-        The estimator (see Notes of :func:`identify_damping`). ``"auto"``
-        (default): ``"iv"`` with two or more repeats, ``"column-norm"`` with
-        one measurement. ``"none"`` is the paper's estimator exactly.
+        The linear estimator (see Notes of :func:`identify_damping`). With
+        ``refine=False`` it is the answer: ``"auto"`` is ``"iv"`` with two or more
+        repeats and ``"column-norm"`` with one; ``"none"`` is the paper's
+        estimator exactly. With ``refine=True`` it is the start of the refinement:
+        ``"auto"`` (default) tries every one that applies and starts from the one
+        with the lowest weighted FRF misfit.
     noise : float, optional
-        Relative rms noise of one measurement of ``X`` for the dynamical-rank
+        Relative rms noise of one measurement of ``X``, for the dynamical-rank
         check (see :func:`spectral_basis`; with ``p`` repeats their mean is
-        checked with ``noise / sqrt(p)``); ``None`` estimates it.
+        checked with ``noise / sqrt(p)``) and, when given, for the verdict;
+        ``None`` estimates it.
+    refine : bool
+        Refine the linear estimate to the maximum-likelihood one (default): the
+        output-error fit of the FRFs, weighted by their noise variances
+        (:mod:`specbasis.refine`). ``False``: the linear estimator as it is.
+    full_output : bool
+        Return an :class:`~specbasis.identification.Identification`: the matrix
+        with its standard deviations, the damped modes, the FRF misfit, the noise
+        level and the verdict (``"consistent"``, ``"model-error"`` or
+        ``"non-unique"``).
+    variance : array_like, optional
+        Noise variance of every value of ``X`` (shape ``(R, N)`` or broadcastable:
+        ``(N,)`` per column, a scalar), e.g. from coherence; the refinement then
+        weights by it instead of the multiplicative model. With repeats it is that
+        of each repeat.
+    elements : sequence of array_like, optional
+        Element matrices ``B_p`` (R, R), real symmetric: the unknown is sought as
+        ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of a full
+        symmetric matrix; fewer unknowns, smaller errors.
+    psd : bool
+        Constrain the refined matrix to be positive semi-definite (with
+        ``elements``: every coefficient ``>= 0``).
+    noise_floor : float
+        The noise model's floor, as a fraction of each FRF's largest magnitude
+        (1e-5, 100 dB: an analyser's dynamic range); values far below it count
+        as noise-floor limited.
+    measure : {"receptance", "mobility", "accelerance"}
+        The quantity in which the FRF misfit ``frf_error`` is measured (and the
+        fit is made, when the verdict is model error): that of the file, so that
+        it agrees with :func:`specbasis.validate`.
     return_basis : bool
         Also return the :class:`SpectralBasis` of the uniqueness check (of
         the unweighted ``X``, the mean of the repeats), whose ``rank``,
@@ -257,6 +378,8 @@ def identify_complex_stiffness(
     ndarray, complex, shape (R, R)
         The symmetric part ½(K + Kᵀ) of ``[F + M X Ω²] X⁺``; its real part is
         the stiffness ``K``, its imaginary part the hysteretic damping ``D``.
+    Identification
+        Instead, with ``full_output=True``.
     SpectralBasis
         Only with ``return_basis=True``: the uniqueness check's basis.
 
@@ -267,8 +390,8 @@ def identify_complex_stiffness(
 
     Warns
     -----
-    NonUniqueWarning
-        When the dynamical rank of ``X`` is below ``R`` (as :func:`identify_damping`).
+    NonUniqueWarning, SuspectInputWarning, NotPositiveDefiniteWarning
+        As :func:`identify_damping`.
 
     Notes
     -----
@@ -288,9 +411,24 @@ def identify_complex_stiffness(
     """
     reps = checked_repeats(data)
     M = system_matrix("M", M, n=reps[0].R)
-    cols, basis, iv, check = prepare(reps, weighting, noise, return_basis)
-    Kc = bracket_pinv(basis, cols, 1.0, [(1.0, M, 2)], power=0, iv=iv)  # Eq. (22)
-    return _with_basis(symmetric_part(Kc), check, return_basis)
+
+    def linear(reps, weighting, noise, check):
+        cols, basis, iv, _ = prepare(reps, weighting, noise, check=check)
+        Kc = bracket_pinv(basis, cols, 1.0, [(1.0, M, 2)], power=0, iv=iv)  # Eq. (22)
+        return symmetric_part(Kc)
+
+    problem = Problem(
+        quantity="complex_stiffness", model=None,
+        known_impedance=lambda w: -(w**2)[:, None, None] * M[None],
+        unknowns=(("K", np.ones_like, np.ones_like),
+                  ("D", lambda w: 1j * np.ones_like(w), lambda s: 1j * np.ones_like(s))),
+        linear=linear, system=lambda A: System(M, np.real(A), D=np.imag(A)),
+        checks=(("M", M, True),),
+    )
+    return identify_with_evidence(
+        problem, reps, weighting=weighting, noise=noise, refine=refine,
+        full_output=full_output, variance=variance, elements=elements, psd=psd,
+        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
 
 
 def identify_mass(
@@ -301,6 +439,13 @@ def identify_mass(
     weighting: str = DEFAULT_WEIGHTING,
     noise: float | None = None,
     *,
+    refine: bool = True,
+    full_output: bool = False,
+    variance=None,
+    elements=None,
+    psd: bool = False,
+    noise_floor: float = DEFAULT_NOISE_FLOOR,
+    measure: str = "receptance",
     return_basis: bool = False,
 ):
     """Mass matrix from forced responses, given stiffness and damping, Eqs. (23)–(24).
@@ -323,13 +468,46 @@ def identify_mass(
         Known hysteretic damping (Eq. 24). Give at most one of ``C``, ``D``;
         with neither the model is undamped (Eq. 23 with ``C = 0``).
     weighting : {"auto", "none", "column-norm", "iv", "lag-iv"}
-        The estimator (see Notes of :func:`identify_damping`). ``"auto"``
-        (default): ``"iv"`` with two or more repeats, ``"column-norm"`` with
-        one measurement. ``"none"`` is the paper's estimator exactly.
+        The linear estimator (see Notes of :func:`identify_damping`). With
+        ``refine=False`` it is the answer: ``"auto"`` is ``"iv"`` with two or more
+        repeats and ``"column-norm"`` with one; ``"none"`` is the paper's
+        estimator exactly. With ``refine=True`` it is the start of the refinement:
+        ``"auto"`` (default) tries every one that applies and starts from the one
+        with the lowest weighted FRF misfit.
     noise : float, optional
-        Relative rms noise of one measurement of ``X`` for the dynamical-rank
+        Relative rms noise of one measurement of ``X``, for the dynamical-rank
         check (see :func:`spectral_basis`; with ``p`` repeats their mean is
-        checked with ``noise / sqrt(p)``); ``None`` estimates it.
+        checked with ``noise / sqrt(p)``) and, when given, for the verdict;
+        ``None`` estimates it.
+    refine : bool
+        Refine the linear estimate to the maximum-likelihood one (default): the
+        output-error fit of the FRFs, weighted by their noise variances
+        (:mod:`specbasis.refine`). ``False``: the linear estimator as it is.
+    full_output : bool
+        Return an :class:`~specbasis.identification.Identification`: the matrix
+        with its standard deviations, the damped modes, the FRF misfit, the noise
+        level and the verdict (``"consistent"``, ``"model-error"`` or
+        ``"non-unique"``).
+    variance : array_like, optional
+        Noise variance of every value of ``X`` (shape ``(R, N)`` or broadcastable:
+        ``(N,)`` per column, a scalar), e.g. from coherence; the refinement then
+        weights by it instead of the multiplicative model. With repeats it is that
+        of each repeat.
+    elements : sequence of array_like, optional
+        Element matrices ``B_p`` (R, R), real symmetric: the unknown is sought as
+        ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of a full
+        symmetric matrix; fewer unknowns, smaller errors.
+    psd : bool
+        Constrain the refined matrix to be positive semi-definite (with
+        ``elements``: every coefficient ``>= 0``).
+    noise_floor : float
+        The noise model's floor, as a fraction of each FRF's largest magnitude
+        (1e-5, 100 dB: an analyser's dynamic range); values far below it count
+        as noise-floor limited.
+    measure : {"receptance", "mobility", "accelerance"}
+        The quantity in which the FRF misfit ``frf_error`` is measured (and the
+        fit is made, when the verdict is model error): that of the file, so that
+        it agrees with :func:`specbasis.validate`.
     return_basis : bool
         Also return the :class:`SpectralBasis` of the uniqueness check (of
         the unweighted ``X``, the mean of the repeats), whose ``rank``,
@@ -341,6 +519,8 @@ def identify_mass(
     ndarray, float, shape (R, R)
         The real symmetric part of ``[iC X Ω + K X - F] Ω⁻² X⁺`` (Eq. 23) or
         of ``[(K + iD) X - F] Ω⁻² X⁺`` (Eq. 24).
+    Identification
+        Instead, with ``full_output=True``.
     SpectralBasis
         Only with ``return_basis=True``: the uniqueness check's basis.
 
@@ -353,8 +533,8 @@ def identify_mass(
 
     Warns
     -----
-    NonUniqueWarning
-        When the dynamical rank of ``X`` is below ``R`` (as :func:`identify_damping`).
+    NonUniqueWarning, SuspectInputWarning, NotPositiveDefiniteWarning
+        As :func:`identify_damping`.
 
     Notes
     -----
@@ -382,13 +562,36 @@ def identify_mass(
         )
     reps = checked_repeats(data)
     R = reps[0].R
-    terms = [(1.0, system_matrix("K", K, n=R), 0)]
+    K = system_matrix("K", K, n=R)
+    C = None if C is None else system_matrix("C", C, n=R)
+    D = None if D is None else system_matrix("D", D, n=R)
+    terms = [(1.0, K, 0)]
     if C is not None:
-        terms.append((1j, system_matrix("C", C, n=R), 1))  # Eq. (23): i C X Ω
+        terms.append((1j, C, 1))  # Eq. (23): i C X Ω
     if D is not None:
-        terms.append((1j, system_matrix("D", D, n=R), 0))  # Eq. (24): i D X
+        terms.append((1j, D, 0))  # Eq. (24): i D X
     require_nonzero_omega(reps[0], "Eqs. (23)-(24) (mass)")
-    cols, basis, iv, check = prepare(reps, weighting, noise, return_basis)
-    # [i C X Ω + (K + iD) X - F] Ω⁻² X⁺
-    A = real_symmetric_part(bracket_pinv(basis, cols, -1.0, terms, power=-2, iv=iv))
-    return _with_basis(A, check, return_basis)
+
+    def linear(reps, weighting, noise, check):
+        cols, basis, iv, _ = prepare(reps, weighting, noise, check=check)
+        # [i C X Ω + (K + iD) X - F] Ω⁻² X⁺
+        return real_symmetric_part(bracket_pinv(basis, cols, -1.0, terms, power=-2, iv=iv))
+
+    def known(w):
+        Z = np.broadcast_to(K.astype(complex), (w.size, R, R)).copy()
+        if C is not None:
+            Z += 1j * w[:, None, None] * C[None]
+        if D is not None:
+            Z += 1j * D[None]
+        return Z
+
+    problem = Problem(
+        quantity="mass", model=None, known_impedance=known,
+        unknowns=(("M", lambda w: -(w**2) + 0j, lambda s: s**2),),
+        linear=linear, system=lambda A: System(A, K, C=C, D=D),
+        checks=(("K", K, False),), rescalable=C is not None,
+    )
+    return identify_with_evidence(
+        problem, reps, weighting=weighting, noise=noise, refine=refine,
+        full_output=full_output, variance=variance, elements=elements, psd=psd,
+        noise_floor=noise_floor, measure=measure, return_basis=return_basis)

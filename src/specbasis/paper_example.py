@@ -119,7 +119,7 @@ def _complex_stiffness_study(system: System, level: float, rng) -> dict:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", NonUniqueWarning)
             # The paper's own estimator, as the example is about the paper.
-            Kc = identify_complex_stiffness(data, system.M, weighting="none")
+            Kc = identify_complex_stiffness(data, system.M, weighting="none", refine=False)
         basis = spectral_basis(data.X, load_case=data.load_case)
         out[name] = {
             "band_rad_s": list(band),

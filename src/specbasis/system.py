@@ -19,6 +19,7 @@ first, shape ``(n_freq, n_out, n_in)``.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
@@ -29,7 +30,7 @@ from .edits import apply_changes
 from .errors import MatrixPropertyError, ShapeError, SpecbasisError
 from .sweep import SweepResult, check_method, run_sweep
 
-__all__ = ["System"]
+__all__ = ["DampedModes", "System"]
 
 # Largest sparse model whose FRF at all coordinates is formed (the result is dense).
 _MAX_FULL_SPARSE = 4096
@@ -41,6 +42,32 @@ _MAX_DENSE_EIG = 2000
 # A generalized eigenvalue below -_NEG_EIG_RTOL * max|lambda| cannot be a rounded rigid-body
 # mode: K is then indefinite and the model has no real undamped natural frequencies.
 _NEG_EIG_RTOL = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class DampedModes:
+    """Complex modes of a damped model (:meth:`System.damped_modes`).
+
+    Attributes
+    ----------
+    eigenvalues : numpy.ndarray, complex, shape (n,)
+        Poles ``λ_r`` of ``det(λ² M + λ C + K + iD) = 0``, one per mode (the one
+        with a positive imaginary part), by increasing ``|λ|``. Free response:
+        ``exp(λ t)``.
+    natural_frequencies : numpy.ndarray, shape (n,)
+        ``|λ_r|``, rad/s: the undamped natural frequency of each damped mode.
+    damping_ratios : numpy.ndarray, shape (n,)
+        ``ζ_r = -Re λ_r / |λ_r|``; for hysteretic damping ``η_r / 2`` to first
+        order (``η`` the loss factor). Negative: the mode is unstable.
+    shapes : numpy.ndarray, complex, shape (n, n)
+        Column ``r`` is the mode shape ``ψ_r``, scaled to unit norm with its
+        largest entry real and positive.
+    """
+
+    eigenvalues: np.ndarray
+    natural_frequencies: np.ndarray
+    damping_ratios: np.ndarray
+    shapes: np.ndarray
 
 
 class System:
@@ -383,6 +410,77 @@ class System:
         # eigh's signs are arbitrary; fix them so results are reproducible across LAPACKs.
         peak = psi[np.argmax(np.abs(psi), axis=0), np.arange(psi.shape[1])]
         return freqs, psi * np.where(peak < 0, -1.0, 1.0)
+
+    def damped_modes(self) -> DampedModes:
+        """Complex modes of the damped model: poles, natural frequencies, damping ratios.
+
+        Returns
+        -------
+        DampedModes
+
+        Raises
+        ------
+        MatrixPropertyError
+            ``M`` is singular.
+        SpecbasisError
+            The model is sparse with ``n > 2000`` (densifying it is refused).
+
+        Notes
+        -----
+        The state-space matrix ``[[0, I], [-M⁻¹(K + iD), -M⁻¹C]]`` is decomposed
+        (``2n`` eigenvalues). For a viscous model they come in conjugate pairs; a
+        hysteretic one (``K + iD`` complex) gives ``±λ`` pairs whose
+        ``-λ`` twin, growing in time, is an artefact of the frequency-domain
+        model. Either way the mode is the eigenvalue with ``Im λ > 0``; an
+        overdamped mode (real ``λ``) is reported by its slower root with
+        ``ζ = 1``.
+
+        Examples
+        --------
+        >>> from specbasis.examples import chain
+        >>> s = chain([1.0], [100.0], viscous=[2.0])        # ω_n = 10 rad/s, ζ = c / (2 m ω_n)
+        >>> m = s.damped_modes()
+        >>> float(m.natural_frequencies[0].round(6)), float(m.damping_ratios[0].round(6))
+        (10.0, 0.1)
+        """
+        if self.is_sparse and self.n > _MAX_DENSE_EIG:
+            raise SpecbasisError(
+                f"damped_modes: the sparse model has n = {self.n} > {_MAX_DENSE_EIG} "
+                "coordinates, too many to densify"
+            )
+        M, K, C, D = (None if a is None else (a.toarray() if sp.issparse(a) else a)
+                      for a in (self.M, self.K, self.C, self.D))
+        n = self.n
+        Kc = K + 1j * D if D is not None else K.astype(complex)
+        try:
+            Minv_K = np.linalg.solve(M, Kc)
+            Minv_C = np.linalg.solve(M, C) if C is not None else np.zeros((n, n))
+        except np.linalg.LinAlgError:
+            raise MatrixPropertyError("M: is singular; the damped modes need M⁻¹") from None
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv_K, -Minv_C]])
+        lam, vec = np.linalg.eig(A)
+        scale = max(np.abs(lam).max(), np.finfo(float).tiny)
+        upper = lam.imag > 1e-12 * scale
+        chosen = list(np.flatnonzero(upper))
+        if len(chosen) < n:
+            # Overdamped modes: real pairs; keep the slower root of each.
+            real = np.flatnonzero(~upper & (lam.imag > -1e-12 * scale))
+            real = real[np.argsort(np.abs(lam[real]))]
+            chosen += list(real[: n - len(chosen)])
+        chosen = np.asarray(chosen[:n])
+        order = np.argsort(np.abs(lam[chosen]))
+        chosen = chosen[order]
+        poles = lam[chosen]
+        shapes = vec[:n, chosen]
+        shapes = shapes / np.linalg.norm(shapes, axis=0)
+        peak = shapes[np.argmax(np.abs(shapes), axis=0), np.arange(n)]
+        shapes = shapes * (np.abs(peak) / peak)
+        wn = np.abs(poles)
+        zeta = np.where(np.abs(poles.imag) > 1e-12 * scale, -poles.real / np.maximum(wn, 1e-300),
+                        1.0)
+        for arr in (poles, wn, zeta, shapes):
+            arr.setflags(write=False)
+        return DampedModes(poles, wn, zeta, shapes)
 
     # ----------------------------------------------------------- modifications
 

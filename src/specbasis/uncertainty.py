@@ -313,6 +313,11 @@ def bootstrap_identify(
     """
     fn = _identify_function(quantity)
     _check_common(ci, n_resamples, method, block_length, interval)
+    # The bootstrap resamples the linear estimators (its fast path is their weighted fit);
+    # a refined estimate is identified again on every resample, which costs its time.
+    kwargs.setdefault("refine", False)
+    if kwargs.get("full_output"):
+        raise SpecbasisError("full_output: the bootstrap needs the matrix; pass full_output=False")
     gen = _generator(rng)
     reps = as_repeats(data)
     weighting = _resolve(kwargs.get("weighting", _default_of(fn, "weighting")), len(reps))
@@ -345,7 +350,7 @@ def bootstrap_identify(
     units, strata, label = resampling_units(reps[0], method)
     counts = unit_counts(gen, units.max() + 1, strata, n_resamples, block_length)
     generic = dict(method=method, block_length=block_length, counts=(units, counts, label), **run)
-    if weighting not in _FAST:
+    if weighting not in _FAST or kwargs["refine"]:
         return _generic(fn, data, matrices, kwargs, estimate, **generic)
 
     reg = Regression.build(fn, reps, matrices, kwargs, _FAST[weighting])

@@ -448,14 +448,16 @@ def uniqueness_study(
             return _pick(quantity, M, Dm, K)
         if quantity == "damping":
             return identify_damping(
-                data, mats["M"], mats["K"], model=model, weighting=weighting, noise=rank_noise
+                data, mats["M"], mats["K"], model=model, weighting=weighting, noise=rank_noise,
+                refine=False,
             )
         if quantity == "complex_stiffness":
             return identify_complex_stiffness(
-                data, mats["M"], weighting=weighting, noise=rank_noise
+                data, mats["M"], weighting=weighting, noise=rank_noise, refine=False
             )
         known = {"C": damping_true} if model == "viscous" else {"D": damping_true}
-        return identify_mass(data, mats["K"], **known, weighting=weighting, noise=rank_noise)
+        return identify_mass(data, mats["K"], **known, weighting=weighting, noise=rank_noise,
+                             refine=False)
 
     estimates, run_exc, run_seed, run_warn = [], [], [], []
     for seed in seed_list:

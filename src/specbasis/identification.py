@@ -1,0 +1,618 @@
+"""Identification with its evidence: the linear start, the refinement, the verdict, the errors.
+
+Every identify function (:mod:`specbasis.identify`) runs the same pipeline on its
+:class:`Problem` — the known part of the dynamic stiffness and the unknown
+matrices with their frequency factors:
+
+1. the uniqueness check of the data (Eq. 19), and checks of the given matrices
+   and of the frequency units (:mod:`specbasis.suspects`);
+2. the linear spectral-basis estimators (``weighting=``), each scored by its
+   weighted FRF misfit; the best is the start;
+3. the maximum-likelihood refinement (:func:`specbasis.refine.fit_output_error`),
+   with the noise variances given, from repeats, or multiplicative;
+4. the verdict (:mod:`specbasis.verdict`); on model error, the fit is made again
+   in the user's measure (plain relative FRF misfit), and other readings of the
+   input are tried;
+5. the standard deviations from the Fisher information and the damped modes with
+   theirs (first-order perturbation of the poles).
+
+With ``full_output=True`` the result is an :class:`Identification` that carries all
+of it.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validate import choice, finite_array, real_number, system_matrix
+from .data import ResponseData
+from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
+from .estimators import mean_of, resolve_weighting, uniqueness_check
+from .outputerror import Lines, OutputErrorModel, Unknown
+from .refine import (
+    HESSIAN_BUDGET,
+    MAX_PARAMETERS,
+    NoiseModel,
+    fit_output_error,
+    hessian_sample,
+    inverse_normal,
+)
+from .suspects import (
+    alternative_readings,
+    check_known_matrix,
+    frequency_unit_suspicion,
+    warn_suspect,
+)
+from .system import System
+from .verdict import residual_statistics, verdict
+
+__all__ = ["MEASURES", "Identification", "Modal", "Problem", "identify_with_evidence"]
+
+#: The quantity in which the FRF misfit is measured, and its power of ``iω``.
+MEASURES = {"receptance": 0, "mobility": 1, "accelerance": 2}
+
+#: Default noise floor of the refinement, as a fraction of each FRF's peak (100 dB).
+DEFAULT_NOISE_FLOOR = 1e-5
+
+# Linear estimators tried for the start of a refinement (those that apply to the data).
+_STARTS = ("column-norm", "none", "lag-iv", "iv")
+
+
+@dataclass(frozen=True, eq=False)
+class Modal:
+    """The damped modes of the identified model, with their standard deviations.
+
+    Attributes
+    ----------
+    natural_frequencies : numpy.ndarray, shape (R,)
+        ``|λ_r|``, rad/s, ascending.
+    damping_ratios : numpy.ndarray, shape (R,)
+        ``-Re λ_r / |λ_r|``.
+    eigenvalues : numpy.ndarray, complex, shape (R,)
+        The poles ``λ_r`` (positive imaginary part).
+    natural_frequency_std, damping_ratio_std : numpy.ndarray, shape (R,)
+        Their standard deviations from the Fisher information (first order).
+    """
+
+    natural_frequencies: np.ndarray
+    damping_ratios: np.ndarray
+    eigenvalues: np.ndarray
+    natural_frequency_std: np.ndarray
+    damping_ratio_std: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Identification:
+    """An identified matrix with the evidence for (or against) it.
+
+    Attributes
+    ----------
+    matrix : numpy.ndarray, shape (R, R)
+        The identified matrix: real symmetric ``C``, ``D`` or ``M``, or complex
+        symmetric ``K + iD``.
+    std : numpy.ndarray, shape (R, R)
+        Standard deviation of each entry (for ``K + iD``: ``std(K) + 1j std(D)``),
+        from the Fisher information at the estimate, scaled by the noise level.
+        For a linear estimator (``refine=False``) it is the Cramér–Rao bound, below
+        that estimator's actual scatter (use :func:`specbasis.bootstrap_identify`).
+    estimator : str
+        What produced ``matrix`` (``"refined (multiplicative noise)"``,
+        ``"refined (least squares in receptance, model error)"``, ``"column-norm"``...).
+    start : str
+        The linear estimator the refinement started from (the one with the lowest
+        weighted misfit), or the estimator itself when not refined.
+    modal : Modal
+        Natural frequencies, damping ratios and poles of the identified model.
+    frf_error : float
+        ``‖H_model - H_measured‖_F / ‖H_measured‖_F`` over the band, in ``measure``
+        (what :func:`specbasis.validate` reports on the same FRFs).
+    noise_level : float
+        Relative rms noise of the data fitted (the mean of the repeats): the known
+        one (``noise=``, variances, repeats) or the white part of the residual.
+    verdict : {"consistent", "model-error", "non-unique"}
+        ``"consistent"``: the misfit is at the noise; ``"model-error"``: well above it
+        and smooth across lines — the known matrices do not describe the structure
+        (``reasons`` says by how much); ``"non-unique"``: the dynamical rank of the
+        data is below ``R`` (Eq. 19).
+    reasons : tuple of str
+        The verdict in words.
+    quantity : str
+        ``"damping"``, ``"complex_stiffness"`` or ``"mass"``.
+    model : str or None
+        ``"viscous"`` or ``"hysteretic"`` for the damping.
+    measure : str
+        The FRF quantity of ``frf_error``.
+    noise_estimated : bool
+        ``noise_level`` comes from the residual (not given, nor from repeats).
+    whiteness : float
+        Lag-1 correlation of the normalised residual along the lines.
+    chi2 : float
+        Weighted misfit per degree of freedom (1 for a known, right variance).
+    iterations : int
+        Gauss–Newton steps of the refinement (0 when not refined).
+    converged : bool
+    linear_frf_errors : dict
+        ``frf_error`` of each linear estimator tried.
+    covariance : numpy.ndarray, shape (P, P)
+        Covariance of the parameters (the upper triangle of the matrix row by row,
+        or the coefficients of ``elements``; for ``K + iD`` those of ``K`` then ``D``).
+    basis : SpectralBasis
+        The uniqueness check of the data.
+    warnings : tuple of str
+        The warnings issued on the way (also issued as warnings).
+    """
+
+    matrix: np.ndarray
+    std: np.ndarray
+    estimator: str
+    start: str
+    modal: Modal
+    frf_error: float
+    noise_level: float
+    verdict: str
+    reasons: tuple
+    quantity: str
+    model: str | None
+    measure: str
+    noise_estimated: bool
+    whiteness: float
+    chi2: float
+    iterations: int
+    converged: bool
+    linear_frf_errors: dict
+    covariance: np.ndarray
+    basis: object
+    warnings: tuple = field(default=())
+
+    @property
+    def damping_ratios(self) -> np.ndarray:
+        """The damping ratios of the identified model's modes (``modal.damping_ratios``)."""
+        return self.modal.damping_ratios
+
+    def to_dict(self) -> dict:
+        """The result as plain lists, floats and str (for :func:`json.dump`)."""
+        def plain(a):
+            a = np.asarray(a)
+            if np.iscomplexobj(a):
+                return {"real": a.real.tolist(), "imag": a.imag.tolist()}
+            return a.tolist()
+
+        return {
+            "quantity": self.quantity, "model": self.model, "estimator": self.estimator,
+            "start": self.start, "verdict": self.verdict, "reasons": list(self.reasons),
+            "frf_error": self.frf_error, "measure": self.measure,
+            "noise_level": self.noise_level, "noise_estimated": self.noise_estimated,
+            "whiteness": self.whiteness, "chi2": self.chi2, "iterations": self.iterations,
+            "converged": self.converged, "linear_frf_errors": dict(self.linear_frf_errors),
+            "matrix": plain(self.matrix), "std": plain(self.std),
+            "natural_frequencies": plain(self.modal.natural_frequencies),
+            "natural_frequency_std": plain(self.modal.natural_frequency_std),
+            "damping_ratios": plain(self.modal.damping_ratios),
+            "damping_ratio_std": plain(self.modal.damping_ratio_std),
+            "dynamic_rank": int(self.basis.rank), "warnings": list(self.warnings),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """One identification: what is known and what is sought.
+
+    Attributes
+    ----------
+    quantity : str
+        ``"damping"``, ``"complex_stiffness"`` or ``"mass"``.
+    model : str or None
+        The damping model.
+    known_impedance : callable
+        ``omega (L,) -> Z0 (L, R, R)``, the known part of ``Z(ω)``.
+    unknowns : tuple of (str, callable, callable)
+        ``(name, c(ω), c(s))`` of each unknown matrix: its factor in ``Z(ω)`` and in
+        the Laplace-domain ``Z(s)`` (``iω`` and ``s`` for ``C``).
+    linear : callable
+        ``(reps, weighting, noise, check) -> matrix``: the linear estimator.
+    system : callable
+        ``matrix -> System``: the identified model.
+    checks : tuple of (str, ndarray, bool)
+        Known matrices to check (name, matrix, positive definite expected).
+    natural_frequencies : numpy.ndarray or None
+        Of the given ``M`` and ``K`` (damping only), for the frequency-unit check.
+    swapped : callable or None
+        ``() -> Problem`` with ``M`` and ``K`` exchanged (damping only).
+    rescalable : bool
+        Whether a frequency axis off by 2π would show in the fit (not for a mass
+        without viscous damping, which absorbs it: ``(2πω)² M = ω² (4π² M)``).
+    """
+
+    quantity: str
+    model: str | None
+    known_impedance: Callable
+    unknowns: tuple
+    linear: Callable
+    system: Callable
+    checks: tuple = ()
+    natural_frequencies: np.ndarray | None = None
+    swapped: Callable | None = None
+    rescalable: bool = True
+
+    def split(self, matrix: np.ndarray) -> list[np.ndarray]:
+        if len(self.unknowns) == 2:
+            return [np.real(matrix), np.imag(matrix)]
+        return [np.real(matrix)]
+
+    def join(self, mats) -> np.ndarray:
+        if len(mats) == 2:
+            return mats[0] + 1j * mats[1]
+        return mats[0]
+
+
+def _options(refine, full_output, psd, measure, noise_floor):
+    for name, flag in (("refine", refine), ("full_output", full_output), ("psd", psd)):
+        if not isinstance(flag, bool | np.bool_):
+            raise SpecbasisError(f"{name}: expected True or False, got {flag!r}")
+    measure = choice("measure", measure, tuple(MEASURES), "FRF quantity")
+    floor = real_number("noise_floor", noise_floor, minimum=0.0)
+    return measure, floor
+
+
+def _elements(elements, R: int):
+    if elements is None:
+        return None
+    try:
+        items = list(elements)
+    except TypeError:
+        raise SpecbasisError(
+            "elements: expected a sequence of (R, R) element matrices") from None
+    if not items:
+        raise SpecbasisError("elements: is empty; give at least one element matrix")
+    return np.stack([system_matrix(f"elements[{k}]", B, n=R) for k, B in enumerate(items)])
+
+
+def _variance(variance, reps, lines: Lines):
+    """The variance of the mean of the repeats, in the line layout (validated)."""
+    R, N = reps[0].X.shape
+    v = finite_array("variance", variance)
+    try:
+        v = np.broadcast_to(v, (R, N))
+    except ValueError:
+        raise SpecbasisError(
+            f"variance: shape {np.shape(variance)} does not broadcast to X's ({R}, {N})"
+        ) from None
+    if np.iscomplexobj(v) or np.any(v < 0):
+        raise SpecbasisError("variance: expected real variances >= 0")
+    return lines.from_columns(np.asarray(v, dtype=float) / len(reps))
+
+
+def _repeat_level(reps, lines: Lines, floor: float) -> float:
+    """Relative rms noise of the mean of the repeats, from their scatter."""
+    p = len(reps)
+    Xm, _ = mean_of(reps)
+    scatter = sum(np.abs(d.X - Xm) ** 2 for d in reps) / (p * (p - 1))
+    s = lines.from_columns(scatter)
+    ref = np.abs(lines.X) ** 2 + (floor * lines.peaks()) ** 2
+    ok = np.broadcast_to(lines.present[:, None, :], ref.shape) & (ref > 0)
+    return math.sqrt(float(np.mean(s[ok] / ref[ok])))
+
+
+def _std_of(model: OutputErrorModel, cov: np.ndarray) -> list[np.ndarray]:
+    out = []
+    for k in range(len(model.unknowns)):
+        a, b = model.offsets[k], model.offsets[k + 1]
+        E = model.element_matrices(k).reshape(b - a, -1)  # (P_k, R²)
+        var = np.einsum("pi,pq,qi->i", E, cov[a:b, a:b], E)
+        R = model.lines.R
+        out.append(np.sqrt(np.clip(var, 0, None)).reshape(R, R))
+    return out
+
+
+def _modal(problem: Problem, model: OutputErrorModel, system: System, cov) -> Modal:
+    """Damped modes and their standard deviations by first-order perturbation of the poles."""
+    modes = system.damped_modes()
+    lam, psi = modes.eigenvalues, modes.shapes
+    M = system.M
+    C = system.C if system.C is not None else np.zeros_like(M)
+    # dλ = -ψᵀ dZ(λ) ψ / ψᵀ Z'(λ) ψ, Z(s) = M s² + C s + K + iD.
+    denom = np.array([psi[:, r] @ ((2 * lam[r]) * M + C) @ psi[:, r] for r in range(lam.size)])
+    grads = []
+    for k, (_, _, laplace) in enumerate(problem.unknowns):
+        E = model.element_matrices(k)  # (P_k, R, R)
+        quad = np.einsum("pij,ir,jr->pr", E, psi, psi)  # ψᵀ B_p ψ
+        grads.append(-laplace(lam)[None, :] * quad / denom[None, :])
+    dlam = np.concatenate(grads, axis=0)  # (P, R)
+    x, y = lam.real, lam.imag
+    mag = np.abs(lam)
+    dz = (-(y**2) * dlam.real + x * y * dlam.imag) / mag**3
+    dw = (x * dlam.real + y * dlam.imag) / mag
+    var_z = np.einsum("pr,pq,qr->r", dz, cov, dz)
+    var_w = np.einsum("pr,pq,qr->r", dw, cov, dw)
+    return Modal(modes.natural_frequencies, modes.damping_ratios, modes.eigenvalues,
+                 np.sqrt(np.clip(var_w, 0, None)), np.sqrt(np.clip(var_z, 0, None)))
+
+
+def _misfits(model: OutputErrorModel, theta, lines: Lines, floor: float, power: int):
+    """(weighted misfit with the data's multiplicative weights, FRF error) of ``theta``."""
+    try:
+        _, Xh = model.predict(theta)
+    except np.linalg.LinAlgError:
+        return math.inf, math.inf
+    present = np.broadcast_to(lines.present[:, None, :], Xh.shape)
+    E = np.where(present, lines.X - Xh, 0.0)
+    S = np.abs(lines.X) ** 2 + (floor * lines.peaks()) ** 2
+    W = np.where(present & (S > 0), 1.0 / np.where(S > 0, S, 1.0), 0.0)
+    return float(np.sum(W * np.abs(E) ** 2)), residual_statistics(
+        lines, Xh, power, floor).frf_error
+
+
+def _definiteness(problem: Problem, matrix, issued: list) -> None:
+    """Warn when an identified matrix is not positive (semi-)definite."""
+    for name, A in zip((u[0] for u in problem.unknowns), problem.split(matrix), strict=True):
+        lam = np.linalg.eigvalsh((A + A.T) / 2)
+        scale = max(float(np.abs(lam).max()), np.finfo(float).tiny)
+        strict = problem.quantity == "mass"
+        if (lam.min() <= 0 if strict else lam.min() < -1e-8 * scale):
+            what = "positive definite" if strict else "positive semi-definite"
+            message = (f"the identified {name} is not {what} (eigenvalues {lam.min():.3g} .. "
+                       f"{lam.max():.3g}): not a physical matrix; psd=True constrains it")
+            # Stack: warnings.warn <- here <- identify_with_evidence <- identify_* <- caller.
+            warnings.warn(message, NotPositiveDefiniteWarning, stacklevel=4)
+            issued.append(message)
+
+
+def _covariance_at(model: OutputErrorModel, theta, noise: NoiseModel, stats) -> np.ndarray:
+    """The Fisher covariance at ``theta`` (a linear estimate): the Cramér–Rao bound there."""
+    lines = model.lines
+    H, Xh = model.predict(theta)
+    S = noise.shape(model, Xh, lines.peaks())
+    present = np.broadcast_to(lines.present[:, None, :], Xh.shape)
+    W = np.where(present, 1.0 / S, 0.0)
+    sample, weights = hessian_sample(model, model.line_information(H, Xh, W),
+                                     4 * HESSIAN_BUDGET)
+    if sample is not None:
+        line_w = np.zeros(lines.L)
+        line_w[sample] = weights
+        N = model.normal(H, Xh, W * line_w[:, None, None], lines=sample)
+    else:
+        N = model.normal(H, Xh, W)
+    scale = 1.0 if noise.kind == "variance" else stats.noise_fit**2
+    return scale * inverse_normal(N)
+
+
+def _determined(model: OutputErrorModel, theta, cov) -> float:
+    """The largest relative standard deviation ``‖std(Θ_k)‖ / ‖Θ_k‖`` of the unknowns."""
+    worst = 0.0
+    for std, Th in zip(_std_of(model, cov), model.matrices(theta), strict=True):
+        norm = np.linalg.norm(Th)
+        worst = max(worst, np.linalg.norm(std) / norm if norm > 0 else math.inf)
+    return worst
+
+
+def _refine(model: OutputErrorModel, starts: dict, scores: dict, problem: Problem,
+            noise: NoiseModel, psd: bool, floor: float):
+    """The refined fit, and the start it came from.
+
+    Stage 1 fits with the data's own multiplicative weights (fixed: the same objective
+    for every start, robust to a poor one) from the best start — from every start when
+    that is cheap, keeping the lowest misfit, since a poor linear estimate (the paper's,
+    at high noise) can lead to another minimum. Stage 2 iterates the weights of
+    ``noise`` from there.
+    """
+    order = sorted(starts, key=lambda n: scores[n][0])
+    cheap = model.lines.L * model.normal_cost() * len(order) <= HESSIAN_BUDGET
+    tried = order if cheap else order[:1]
+    data_weights = NoiseModel("data", floor) if noise.kind == "multiplicative" else noise
+    best = None
+    for name in tried:
+        theta0 = model.parameters(problem.split(starts[name]))
+        try:
+            stage1 = fit_output_error(model, theta0, data_weights, psd=psd, max_iter=40)
+        except SpecbasisError:
+            continue
+        objective = stage1.chi2
+        if best is None or objective < best[0]:
+            best = (objective, name, stage1)
+    if best is None:
+        raise SpecbasisError("refine: every linear start makes the impedance singular")
+    _, name, stage1 = best
+    if data_weights is noise:
+        return stage1, name
+    return fit_output_error(model, stage1.theta, noise, psd=psd), name
+
+
+def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=True,
+                           full_output=False, variance=None, elements=None, psd=False,
+                           noise_floor=DEFAULT_NOISE_FLOOR, measure="receptance",
+                           return_basis=False):
+    """Run the identification pipeline (module notes) for ``problem`` on the repeats ``reps``."""
+    measure, floor = _options(refine, full_output, psd, measure, noise_floor)
+    power = MEASURES[measure]
+    R = reps[0].R
+    issued = []
+    # Stack: warnings.warn <- warn_suspect <- here <- identify_* <- the caller.
+    for name, A, definite in problem.checks:
+        message = check_known_matrix(name, A, definite)
+        if message:
+            issued.append(warn_suspect(message, stacklevel=4))
+    # Eq. (19) on the data, as the paper judges it; the verdict adds the fit's information.
+    check = uniqueness_check(reps, noise, stacklevel=5)
+    Xm, Fm = mean_of(reps)
+    mean = reps[0] if len(reps) == 1 else ResponseData(Xm, Fm, reps[0].omega,
+                                                        reps[0].load_case)
+    lines = Lines.from_data(mean)
+    if problem.natural_frequencies is not None:
+        # Response power per unit force power, line by line: the FRFs' peaks whatever the
+        # forces were.
+        force = np.sum(np.abs(lines.F) ** 2, axis=1)  # (L, n)
+        ratio = np.sum(np.abs(lines.X) ** 2, axis=1) / np.where(force > 0, force, np.inf)
+        spectrum = ratio.sum(axis=1)
+        message = frequency_unit_suspicion(lines.omega, spectrum, problem.natural_frequencies)
+        if message:
+            issued.append(warn_suspect(message, stacklevel=4))
+
+    E = _elements(elements, R)
+    model = OutputErrorModel(
+        lines, problem.known_impedance(lines.omega).astype(complex),
+        [Unknown(name, coef(lines.omega).astype(complex), E)
+         for name, coef, _ in problem.unknowns])
+
+    # Linear estimates: the one asked for, or (refining from "auto") every one that applies.
+    p = len(reps)
+    if refine and weighting == "auto":
+        names = [w for w in _STARTS if w != "iv" or p >= 2]
+    else:
+        names = [resolve_weighting(weighting, p)]
+    starts = {}
+    for name in names:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                starts[name] = problem.linear(reps, name, noise, check)
+        except SpecbasisError:
+            if len(names) == 1:
+                raise
+    scores = {n: _misfits(model, model.parameters(problem.split(A)), lines, floor, power)
+              for n, A in starts.items()}
+    start = min(scores, key=lambda n: scores[n][0])
+    linear_errors = {n: s[1] for n, s in scores.items()}
+    theta = model.parameters(problem.split(starts[start]))
+
+    known_level = None
+    if variance is not None:
+        nm = NoiseModel("variance", floor, _variance(variance, reps, lines))
+    else:
+        nm = NoiseModel("multiplicative", floor)
+        if p >= 2:
+            known_level = _repeat_level(reps, lines, floor)
+        elif noise is not None:
+            known_level = float(noise)
+
+    fit = None
+    estimator = start
+    if refine and model.n_params <= MAX_PARAMETERS:
+        fit, start = _refine(model, starts, scores, problem, nm, psd, floor)
+        theta = fit.theta
+        estimator = f"refined ({nm.kind} noise)"
+    elif refine:
+        issued.append(warn_suspect(
+            f"refine: {model.n_params} parameters exceed the {MAX_PARAMETERS} a refinement "
+            f"forms; the linear estimate ({start}) is returned unrefined", stacklevel=4))
+    if not refine and not full_output:
+        # The linear estimator as it is: its checks, no verdict to make.
+        _definiteness(problem, starts[start], issued)
+        return (starts[start], check) if return_basis else starts[start]
+    _, Xh = model.predict(theta)
+    stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
+    if nm.kind == "variance":
+        ref = np.abs(lines.X) ** 2 + (floor * lines.peaks()) ** 2
+        ok = np.broadcast_to(lines.present[:, None, :], ref.shape) & (ref > 0)
+        known_level = math.sqrt(float(np.median(nm.variance[ok] / ref[ok])))
+    cov = None
+    if fit is not None:
+        cov = fit.covariance()
+    elif full_output and model.n_params <= MAX_PARAMETERS:
+        cov = _covariance_at(model, theta, nm, stats)
+    determined = None if cov is None else _determined(model, theta, cov)
+    outcome, reasons, noise_level = verdict(
+        stats, rank=check.rank, R=R, known_noise=known_level, data_noise=check.noise,
+        determined=determined)
+    if outcome == "non-unique" and check.rank == R:
+        # Full rank, yet the fit leaves the matrix undetermined (the basis check is silent).
+        warnings.warn(f"{reasons[0]}; the identified matrix is not unique to the structure",
+                      NonUniqueWarning, stacklevel=3)
+
+    if not refine:
+        reasons = reasons + (
+            f"this is the linear estimate ({start}): its misfit holds the estimator's own "
+            "error too (refine=True separates it from model error)",)
+    if refine and outcome == "model-error":
+        nominal = min(linear_errors.values())
+        readings = _readings(problem, reps, noise, check, power, floor)
+        message = alternative_readings(nominal, readings)
+        if message:
+            issued.append(warn_suspect(message, stacklevel=4))
+        if fit is not None:
+            # Where no weighting is right, fit in the user's measure.
+            fit = fit_output_error(model, theta, NoiseModel("uniform", floor, power=power),
+                                   psd=psd)
+            theta = fit.theta
+            cov = fit.covariance()
+            estimator = f"refined (least squares in {measure}, model error)"
+            _, Xh = model.predict(theta)
+            stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
+
+    mats = model.matrices(theta)
+    if E is None and fit is None:
+        matrix = starts[start]
+    else:
+        matrix = problem.join(mats)
+    _definiteness(problem, matrix, issued)
+    if not full_output:
+        return (matrix, check) if return_basis else matrix
+
+    if fit is not None:
+        chi2, iterations, converged = fit.chi2, fit.iterations, fit.converged
+    else:
+        chi2, iterations, converged = stats.noise_fit**2, 0, True
+    if cov is None:
+        P = model.n_params
+        cov = np.full((P, P), np.nan)
+    std = problem.join(_std_of(model, cov))
+    try:
+        modal = _modal(problem, model, problem.system(matrix), cov)
+    except (SpecbasisError, np.linalg.LinAlgError):
+        nan = np.full(R, np.nan)
+        modal = Modal(nan, nan, nan + 0j, nan, nan)
+    result = Identification(
+        matrix=matrix, std=std, estimator=estimator, start=start, modal=modal,
+        frf_error=stats.frf_error, noise_level=float(noise_level), verdict=outcome,
+        reasons=reasons, quantity=problem.quantity, model=problem.model, measure=measure,
+        noise_estimated=known_level is None, whiteness=stats.whiteness, chi2=float(chi2),
+        iterations=iterations, converged=converged, linear_frf_errors=linear_errors,
+        covariance=cov, basis=check, warnings=tuple(issued),
+    )
+    return (result, check) if return_basis else result
+
+
+def _readings(problem: Problem, reps, noise, check, power: int, floor: float):
+    """Alternative readings of the input, each with a function fitting it (linear)."""
+
+    def misfit(prob, new_reps):
+        Xm, Fm = mean_of(new_reps)
+        mean = ResponseData(Xm, Fm, new_reps[0].omega, new_reps[0].load_case)
+        lines = Lines.from_data(mean)
+        model = OutputErrorModel(
+            lines, prob.known_impedance(lines.omega).astype(complex),
+            [Unknown(name, coef(lines.omega).astype(complex)) for name, coef, _ in
+             prob.unknowns])
+        best = math.inf
+        # Two linear estimators: neither alone fits every case well (the paper's is biased
+        # by noise, the column-normalised one can miss a lightly damped peak).
+        for weighting in ("none", "column-norm"):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                A = prob.linear(new_reps, weighting, None, None)
+            best = min(best, _misfits(model, model.parameters(prob.split(A)), lines, floor,
+                                      power)[1])
+        return best
+
+    def scaled(X_factor=None, w_factor=1.0):
+        out = []
+        for d in reps:
+            X = d.X if X_factor is None else d.X / X_factor(d.omega)[None, :]
+            out.append(ResponseData(X, d.forces, d.omega * w_factor, d.load_case))
+        return out
+
+    yield ("the data are mobility (velocity per force), passed as receptance",
+           lambda: misfit(problem, scaled(lambda w: 1j * w)))
+    yield ("the data are accelerance (acceleration per force), passed as receptance",
+           lambda: misfit(problem, scaled(lambda w: -(w**2))))
+    if problem.rescalable:
+        yield ("the frequencies are in Hz, passed as rad/s",
+               lambda: misfit(problem, scaled(w_factor=2 * math.pi)))
+        yield ("the frequencies were divided by 2π once too often",
+               lambda: misfit(problem, scaled(w_factor=1 / (2 * math.pi))))
+    if problem.swapped is not None:
+        yield ("M and K are swapped", lambda: misfit(problem.swapped(), reps))

@@ -1,0 +1,417 @@
+"""The output-error model of forced responses: predicted FRFs, their Jacobian and normal matrix.
+
+The identifications of Eqs. (20)–(24) fit one unknown real symmetric matrix (or two,
+``K`` and ``D``) in the dynamic stiffness
+
+.. math::
+
+    Z(\\omega) = Z_0(\\omega) + \\sum_k c_k(\\omega)\\, \\Theta_k ,
+
+``Z_0`` the known part (``K - ω²M`` for the damping, ``-ω²M`` for the complex
+stiffness, ``K + iωC + iD`` for the mass) and ``c_k`` the frequency factor of each
+unknown (``iω`` for viscous damping, ``i`` for hysteretic, ``1`` for stiffness,
+``-ω²`` for mass). Here the model predicts the responses themselves,
+``x̂_f = Z(ω_f)⁻¹ f_f``, so that a fit minimises the misfit of the FRFs
+(output error) rather than of the equations of motion. Its Jacobian is
+analytic,
+
+.. math::
+
+    \\partial \\hat x_f / \\partial \\theta_p = -c_k(\\omega_f)\\, H_f B_p \\hat x_f ,
+    \\qquad H_f = Z(\\omega_f)^{-1},
+
+``B_p`` the element matrix of parameter ``p`` (a unit symmetric pair ``e_i e_jᵀ +
+e_j e_iᵀ`` for a full symmetric unknown, or a user's element such as a damper
+between two coordinates).
+
+:class:`Lines` regroups the columns of :class:`~specbasis.ResponseData` by frequency
+line (``(L, R, n)`` arrays, ``n`` the load cases of a line), so that ``Z`` is built
+and inverted once per line; :class:`OutputErrorModel` predicts, and forms the
+gradient and the Gauss–Newton normal matrix for element-wise weights ``w = 1/σ²``:
+
+- exactly, as ``Σ_f Σ_{r,c} w_rc (h̄_r h_rᵀ) ⊗ (x̄_c x_cᵀ)`` by blocks of lines with
+  one real GEMM each, ``O(L n R⁴)`` operations (``L`` lines, ``n`` load cases);
+- or with each line's weights replaced by their best separable (row × column)
+  approximation in the logarithm, which makes every line's term one Kronecker
+  product, ``O(L R⁴)`` in all, for large ``R`` (a preconditioner: the gradient is
+  always exact, so a fit still converges to the exact optimum).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .data import ResponseData
+from .errors import SpecbasisError
+
+__all__ = ["Lines", "OutputErrorModel", "Unknown", "full_symmetric_elements"]
+
+# Bytes of complex temporaries per block of lines in the normal matrix (U and WV blocks).
+_BLOCK_BYTES = 2**26
+
+
+@dataclass(frozen=True)
+class Unknown:
+    """One unknown real symmetric matrix of ``Z(ω)``.
+
+    Attributes
+    ----------
+    name : str
+        ``"C"``, ``"D"``, ``"K"`` or ``"M"``.
+    coef : numpy.ndarray, complex, shape (L,)
+        Its factor ``c(ω)`` at each line: ``iω`` (viscous damping), ``i``
+        (hysteretic damping), ``1`` (stiffness) or ``-ω²`` (mass).
+    elements : numpy.ndarray, shape (P, R, R), or None
+        Real symmetric element matrices: the unknown is ``Σ_p θ_p B_p``. None:
+        a full symmetric matrix, ``R(R+1)/2`` parameters.
+    """
+
+    name: str
+    coef: np.ndarray
+    elements: np.ndarray | None = None
+
+
+def full_symmetric_elements(R: int) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column of each parameter of a full symmetric ``R × R`` matrix (upper triangle)."""
+    return np.triu_indices(R)
+
+
+@dataclass(frozen=True, eq=False)
+class Lines:
+    """The columns of forced-response data regrouped by frequency line.
+
+    Attributes
+    ----------
+    omega : numpy.ndarray, shape (L,)
+        The distinct angular frequencies, rad/s, ascending.
+    X, F : numpy.ndarray, complex, shape (L, R, n)
+        Measured responses and forces; slot ``j`` of a line holds its ``j``-th
+        column in load-case order, zero where a line has fewer columns.
+    present : numpy.ndarray of bool, shape (L, n)
+        Which slots hold a column.
+    load_case : numpy.ndarray of int, shape (L, n)
+        Load case of each slot (-1 where empty).
+    column : numpy.ndarray of int, shape (L, n)
+        Column of the original data of each slot (-1 where empty).
+    """
+
+    omega: np.ndarray
+    X: np.ndarray
+    F: np.ndarray
+    present: np.ndarray
+    load_case: np.ndarray
+    column: np.ndarray
+
+    @classmethod
+    def from_data(cls, data: ResponseData, X: np.ndarray | None = None) -> Lines:
+        """Group the columns of ``data`` (responses ``X`` instead of ``data.X`` if given)."""
+        X = data.X if X is None else X
+        w, lc = data.omega, data.load_case
+        lines, line = np.unique(w, return_inverse=True)
+        order = np.lexsort((lc, line))
+        sorted_line = line[order]
+        start = np.flatnonzero(np.r_[True, sorted_line[1:] != sorted_line[:-1]])
+        counts = np.diff(np.r_[start, sorted_line.size])
+        slot = np.empty(order.size, dtype=np.intp)
+        slot[order] = np.arange(order.size) - np.repeat(start, counts)
+        L, n, R = lines.size, int(counts.max()), data.R
+        Xl = np.zeros((L, R, n), dtype=complex)
+        Fl = np.zeros((L, R, n), dtype=complex)
+        Xl[line, :, slot] = X.T
+        Fl[line, :, slot] = data.forces.T
+        present = np.zeros((L, n), dtype=bool)
+        present[line, slot] = True
+        lcl = np.full((L, n), -1, dtype=np.intp)
+        lcl[line, slot] = lc
+        col = np.full((L, n), -1, dtype=np.intp)
+        col[line, slot] = np.arange(w.size)
+        return cls(lines, Xl, Fl, present, lcl, col)
+
+    @property
+    def L(self) -> int:
+        return self.omega.size
+
+    @property
+    def R(self) -> int:
+        return self.X.shape[1]
+
+    @property
+    def n(self) -> int:
+        return self.X.shape[2]
+
+    @property
+    def n_observations(self) -> int:
+        """Complex values measured: ``R`` per present column."""
+        return int(self.present.sum()) * self.R
+
+    def to_columns(self, A: np.ndarray) -> np.ndarray:
+        """An ``(L, R, n)`` array back in the column layout ``(R, N)`` of the data."""
+        N = int(self.present.sum())
+        out = np.empty((self.R, N), dtype=A.dtype)
+        u, j = np.nonzero(self.present)
+        out[:, self.column[u, j]] = A[u, :, j].T
+        return out
+
+    def from_columns(self, A) -> np.ndarray:
+        """An ``(R, N)`` array (or broadcastable) in the line layout ``(L, R, n)``."""
+        N = int(self.present.sum())
+        A = np.broadcast_to(np.asarray(A), (self.R, N))
+        out = np.zeros((self.L, self.R, self.n), dtype=A.dtype)
+        u, j = np.nonzero(self.present)
+        out[u, :, j] = A[:, self.column[u, j]].T
+        return out
+
+    def peaks(self) -> np.ndarray:
+        """Largest ``|x|`` of each FRF (row and load case) over the lines, in the line layout."""
+        lc = np.where(self.present, self.load_case, 0)
+        n_cases = int(lc.max()) + 1
+        peak = np.zeros((self.R, n_cases))
+        mag = np.abs(self.X) * self.present[:, None, :]
+        for j in range(self.n):
+            np.maximum.at(peak.T, lc[:, j], mag[:, :, j])
+        return np.transpose(peak[:, lc], (1, 0, 2)) * self.present[:, None, :]
+
+
+class OutputErrorModel:
+    """Predicted responses of ``Z(ω) = Z0(ω) + Σ_k c_k(ω) Θ_k`` and their derivatives.
+
+    Parameters
+    ----------
+    lines : Lines
+        The data, by frequency line.
+    Z0 : numpy.ndarray, complex, shape (L, R, R)
+        The known part of the dynamic stiffness at each line.
+    unknowns : sequence of Unknown
+        The unknown matrices; the parameter vector ``θ`` is theirs concatenated.
+    """
+
+    def __init__(self, lines: Lines, Z0: np.ndarray, unknowns):
+        self.lines = lines
+        self.Z0 = Z0
+        self.unknowns = tuple(unknowns)
+        R = lines.R
+        self._iu, self._ju = full_symmetric_elements(R)
+        self._maps = []  # (R², P_k) sparse map θ_k -> vec(Θ_k)
+        sizes = []
+        for u in self.unknowns:
+            if u.elements is None:
+                P = self._iu.size
+                rows = np.r_[self._iu * R + self._ju, self._ju * R + self._iu]
+                cols = np.r_[np.arange(P), np.arange(P)]
+                keep = np.r_[np.ones(P, bool), self._iu != self._ju]
+                Lm = sp.csr_array((np.ones(keep.sum()), (rows[keep], cols[keep])),
+                                  shape=(R * R, P))
+            else:
+                P = u.elements.shape[0]
+                Lm = sp.csr_array(u.elements.reshape(P, R * R).T)
+            self._maps.append(Lm)
+            sizes.append(P)
+        self.sizes = tuple(sizes)
+        self.offsets = np.r_[0, np.cumsum(sizes)]
+
+    @property
+    def n_params(self) -> int:
+        return int(self.offsets[-1])
+
+    def normal_cost(self) -> float:
+        """Complex multiply-adds of the exact normal matrix per line, ``R⁴ (R + n)``."""
+        R, n = self.lines.R, self.lines.n
+        return float(R) ** 4 * (R + n)
+
+    def line_information(self, H: np.ndarray, Xh: np.ndarray, W: np.ndarray) -> np.ndarray:
+        """Trace of each line's share of the normal matrix (full symmetric basis), ``(L,)``.
+
+        ``Σ_{r,c} w_rc ‖h_r‖² ‖x_c‖² |c(ω)|²``: where the data say most about the
+        unknowns (the resonances, for damping).
+        """
+        Hn = np.sum(np.abs(H) ** 2, axis=2)
+        Xn = np.sum(np.abs(Xh) ** 2, axis=1)
+        coef = sum(np.abs(u.coef) ** 2 for u in self.unknowns)
+        return np.einsum("frc,fr,fc->f", W, Hn, Xn) * coef
+
+    # ------------------------------------------------------------------ parameters
+
+    def matrices(self, theta: np.ndarray) -> list[np.ndarray]:
+        """The unknown matrices ``Θ_k`` of the parameters ``θ``."""
+        R = self.lines.R
+        return [(Lm @ theta[a:b]).reshape(R, R)
+                for Lm, a, b in zip(self._maps, self.offsets[:-1], self.offsets[1:], strict=True)]
+
+    def parameters(self, matrices) -> np.ndarray:
+        """Parameters whose matrices are closest (Frobenius) to ``matrices`` (exact if in span)."""
+        return np.concatenate([self.unknown_parameters(k, A) for k, A in enumerate(matrices)])
+
+    def unknown_parameters(self, k: int, A) -> np.ndarray:
+        """Parameters of unknown ``k`` closest (Frobenius) to the matrix ``A``."""
+        A = np.asarray(A, dtype=float)
+        if self.unknowns[k].elements is None:
+            S = (A + A.T) / 2
+            return S[self._iu, self._ju]
+        return np.linalg.lstsq(self._maps[k].toarray(), A.ravel(), rcond=None)[0]
+
+    def element_matrices(self, k: int) -> np.ndarray:
+        """``(P_k, R, R)``: the element matrix of each parameter of unknown ``k``."""
+        R = self.lines.R
+        return self._maps[k].toarray().T.reshape(-1, R, R)
+
+    # ------------------------------------------------------------------ model
+
+    def impedance(self, theta: np.ndarray) -> np.ndarray:
+        Z = self.Z0.copy()
+        for u, Th in zip(self.unknowns, self.matrices(theta), strict=True):
+            Z += u.coef[:, None, None] * Th[None, :, :]
+        return Z
+
+    def predict(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(H, X̂)``: receptance ``Z⁻¹`` (L, R, R) and predicted responses ``H F`` (L, R, n).
+
+        Raises
+        ------
+        numpy.linalg.LinAlgError
+            ``Z`` is singular at some line (an undamped model at a natural
+            frequency); callers treat it as a step to reject.
+        """
+        H = np.linalg.inv(self.impedance(theta))
+        if not np.isfinite(H).all():
+            raise np.linalg.LinAlgError("singular impedance")
+        return H, H @ self.lines.F
+
+    def jvp(self, H: np.ndarray, Xh: np.ndarray, direction: np.ndarray) -> np.ndarray:
+        """``J δ``: the change of ``X̂`` (L, R, n) along the parameter direction ``δ``."""
+        return self.linearize(H, Xh, None).jvp(direction)
+
+    def rhs(self, H: np.ndarray, Xh: np.ndarray, W: np.ndarray, E: np.ndarray) -> np.ndarray:
+        """``2 Re Jᴴ W e`` (minus half the gradient of ``Σ w |e|²``) for ``e = X - X̂``."""
+        return self.linearize(H, Xh, W).rhs(E)
+
+    def linearize(self, H: np.ndarray, Xh: np.ndarray, W: np.ndarray | None) -> Linearization:
+        """The Jacobian at ``(H, X̂)`` with weights ``W``, for repeated products."""
+        return Linearization(self, H, Xh, W)
+
+    def normal(self, H: np.ndarray, Xh: np.ndarray, W: np.ndarray,
+               method: str = "exact", lines=None) -> np.ndarray:
+        """Gauss–Newton normal matrix ``2 Re Jᴴ W J`` (P, P).
+
+        ``method="exact"`` uses the weights ``W`` (L, R, n) as they are;
+        ``"separable"`` replaces each line's by ``u_r v_c`` fitted to
+        ``log W`` (an approximation for large ``R``). ``lines``: only these
+        lines (indices), e.g. a sample whose ``W`` carries the sampling weights.
+        """
+        if lines is not None:
+            H, Xh, W = H[lines], Xh[lines], W[lines]
+        R = self.lines.R
+        # Coefficient products conj(c_a) c_b; unknowns whose products are proportional over
+        # the lines share one pass (the complex stiffness: 1, i, -i, 1).
+        coefs = [u.coef if lines is None else u.coef[lines] for u in self.unknowns]
+        base = coefs[0]
+        ratios = []
+        for coef in coefs:
+            ratio = coef / np.where(base == 0, 1, base)
+            if not np.allclose(ratio, ratio[0], rtol=1e-12, atol=0):
+                raise SpecbasisError("unknowns: coefficients must be proportional to each other")
+            ratios.append(complex(ratio[0]))
+        weight = np.abs(base) ** 2
+        if method == "exact":
+            T = self._kernel_exact(H, Xh, W, weight)
+        elif method == "separable":
+            present = self.lines.present if lines is None else self.lines.present[lines]
+            T = self._kernel_separable(H, Xh, W, weight, present)
+        else:
+            raise SpecbasisError(f"method: {method!r} is not 'exact' or 'separable'")
+        # T is indexed [(i, k), (j, l)]; the entries of Θ pair as (i, j) and (k, l).
+        T = T.reshape(R, R, R, R).transpose(0, 2, 1, 3).reshape(R * R, R * R)
+        blocks = [[None] * len(self.unknowns) for _ in self.unknowns]
+        for a, (La, ra) in enumerate(zip(self._maps, ratios, strict=True)):
+            for b, (Lb, rb) in enumerate(zip(self._maps, ratios, strict=True)):
+                full = 2.0 * np.real(np.conj(ra) * rb * T)
+                blocks[a][b] = np.asarray(La.T @ (Lb.T @ full.T).T)
+        return np.block(blocks)
+
+    def _kernel_exact(self, H, Xh, W, weight):
+        """``Σ_f weight_f Σ_{r,c} w_rc (h̄_r ⊗ h_r)(x̄_c ⊗ x_c)ᵀ``, blocks of lines, a GEMM each."""
+        L, R, n = Xh.shape
+        per_line = 16 * R * R * (2 * R + n)
+        step = max(1, _BLOCK_BYTES // per_line)
+        T = np.zeros((R * R, R * R), dtype=complex)
+        for a in range(0, L, step):
+            b = min(L, a + step)
+            Hb, Xb = H[a:b], Xh[a:b]
+            Wb = (W[a:b] * weight[a:b, None, None]).astype(complex)
+            # U[f, r, (i,k)] = conj(H_ri) H_rk ; V[f, c, (j,l)] = conj(X_jc) X_lc
+            U = (np.conj(Hb)[:, :, :, None] * Hb[:, :, None, :]).reshape((b - a) * R, R * R)
+            Xt = Xb.transpose(0, 2, 1)
+            V = (np.conj(Xt)[:, :, :, None] * Xt[:, :, None, :]).reshape(b - a, n, R * R)
+            WV = (Wb @ V).reshape((b - a) * R, R * R)  # (f, r, (j,l))
+            T += U.T @ WV
+        return T
+
+    def _kernel_separable(self, H, Xh, W, weight, present):
+        """The same with each line's ``w_rc`` replaced by ``u_r v_c`` (least squares in log)."""
+        L, R, n = Xh.shape
+        logW = np.log(np.maximum(W, np.finfo(float).tiny))
+        slots = present
+        present = present[:, None, :] & np.ones((1, R, 1), dtype=bool)
+        # Two-way fit log w_rc ≈ α_r + β_c over the present slots (one sweep of row then
+        # column means is exact for full slots and close otherwise).
+        cnt_c = np.maximum(present.sum(axis=1), 1)
+        beta = (logW * present).sum(axis=1) / cnt_c  # (L, n)
+        resid = np.where(present, logW - beta[:, None, :], 0.0)
+        cnt_r = np.maximum(present.sum(axis=2), 1)
+        alpha = resid.sum(axis=2) / cnt_r  # (L, R)
+        u = np.exp(alpha) * weight[:, None]
+        v = np.exp(beta) * slots
+        Hh = np.conj(np.swapaxes(H, 1, 2))
+        P = Hh @ (u[:, :, None] * H)  # (L, R, R): Σ_r u_r conj(H_ri) H_rk
+        Q = (np.conj(Xh) * v[:, None, :]) @ np.swapaxes(Xh, 1, 2)  # Σ_c v_c conj(X_jc) X_lc
+        P2 = P.reshape(L, R * R)
+        Q2 = Q.reshape(L, R * R)
+        T = P2.real.T @ Q2.real - P2.imag.T @ Q2.imag
+        Ti = P2.real.T @ Q2.imag + P2.imag.T @ Q2.real
+        return T + 1j * Ti
+
+
+class Linearization:
+    """Products with the Jacobian ``J`` of :class:`OutputErrorModel` at one point.
+
+    What every product needs (the stacked conjugates of ``H`` and ``X̂``) is formed
+    once, so that conjugate gradients on ``2 Re Jᴴ W J`` cost two batched and two
+    plain matrix products per step.
+    """
+
+    def __init__(self, model: OutputErrorModel, H: np.ndarray, Xh: np.ndarray, W):
+        self.model = model
+        self.H, self.Xh, self.W = H, Xh, W
+        L, R, n = Xh.shape
+        self._flat = np.ascontiguousarray(Xh.transpose(1, 0, 2)).reshape(R, L * n)
+        self._XhH = np.ascontiguousarray(np.conj(np.swapaxes(Xh, 1, 2)))
+        self._Hs = np.conj(H).reshape(L * R, R)
+
+    def jvp(self, direction: np.ndarray) -> np.ndarray:
+        """``J δ``, shape (L, R, n)."""
+        L, R, n = self.Xh.shape
+        # Σ_k c_k(ω) Δ_k X̂: one GEMM per unknown over all lines at once, then the per-line H.
+        VX = np.zeros((L, R, n), dtype=complex)
+        for u, Dk in zip(self.model.unknowns, self.model.matrices(direction), strict=True):
+            VX += u.coef[:, None, None] * (Dk @ self._flat).reshape(R, L, n).transpose(1, 0, 2)
+        out = self.H @ VX
+        out *= -1.0
+        return out
+
+    def rhs(self, E: np.ndarray) -> np.ndarray:
+        """``2 Re Jᴴ W e`` for a residual ``e`` (L, R, n)."""
+        L, R, n = self.Xh.shape
+        B = (self.W * E) @ self._XhH  # (L, R, R)
+        out = []
+        for u, Lm in zip(self.model.unknowns, self.model._maps, strict=True):
+            # Σ_f conj(c_f) H_fᴴ B_f is one GEMM of the stacked H_f against the stacked B_f.
+            Bs = (np.conj(u.coef)[:, None, None] * B).reshape(L * R, R)
+            G = -2.0 * np.real(self._Hs.T @ Bs)
+            out.append(Lm.T @ G.ravel())
+        return np.concatenate(out)
+
+    def normal_apply(self, direction: np.ndarray) -> np.ndarray:
+        """``2 Re Jᴴ W J δ``."""
+        return self.rhs(self.jvp(direction))

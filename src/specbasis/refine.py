@@ -1,0 +1,412 @@
+"""Maximum-likelihood (output-error) refinement: Levenberg–Marquardt on the weighted FRF misfit.
+
+Minimises ``Σ |x - x̂(θ)|² / σ²`` over the parameters of the unknown matrix
+(:mod:`specbasis.outputerror`), each value weighted by its noise variance:
+
+``"multiplicative"`` (default)
+    ``σ² = a² (|x̂|² + (floor · peak)²)``: each value's error is a fraction ``a`` of
+    the value, as the paper's noise model and most measured FRFs have it, down to
+    a noise floor at ``floor`` times the largest magnitude of that FRF over the band
+    (an analyser's dynamic range: ``floor = 1e-5`` is 100 dB). The weights follow the
+    model's prediction ``x̂``, updated after every step (iteratively reweighted), and
+    ``a`` is estimated from the residual.
+``"data"``
+    As multiplicative, but with the measured ``|x|`` in place of the model's and
+    fixed: the same weights for every candidate, so that fits from several starts
+    can be compared (and the first stage of a refinement is robust to a poor
+    start); it is biased a little (the noise enters the weights), which the
+    multiplicative stage then removes.
+``"variance"``
+    ``σ²`` known for every value (from coherence, repeats or the user): fixed weights,
+    and ``a = 1``.
+``"uniform"``
+    The same weight for every value of a line, ``|ω|^(2k)`` (``k`` = 1 for mobility,
+    2 for accelerance): the plain relative misfit ``‖x̂ − x‖_F / ‖x‖_F`` that
+    :func:`specbasis.validate` reports — the fit in the user's measure when the model
+    does not describe the structure and no weighting is right.
+
+Each iteration is a Gauss–Newton step with the exact gradient, damped
+(Levenberg–Marquardt, Jacobi-scaled) until it lowers the misfit with the current
+weights; the normal matrix is exact while it is affordable (``O(L n R⁴)``) and
+otherwise the separable approximation, which slows the convergence but not its
+limit. At the optimum the inverse of the normal matrix, times ``a²``, is the
+covariance of the parameters (the Cramér–Rao bound for Gaussian noise of that
+variance).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from .errors import SpecbasisError
+from .outputerror import OutputErrorModel
+
+__all__ = [
+    "HESSIAN_BUDGET", "MAX_PARAMETERS", "NOISE_MODELS", "Fit", "NoiseModel", "fit_output_error",
+    "hessian_sample", "inverse_normal",
+]
+
+#: Noise models of the refinement.
+NOISE_MODELS = ("multiplicative", "data", "variance", "uniform")
+
+#: Complex multiply-adds a normal matrix may cost (~4 s here); above, a sample of lines.
+HESSIAN_BUDGET = 4e10
+# Largest number of parameters whose dense normal matrix is formed (8 P² bytes: 290 MB).
+MAX_PARAMETERS = 6000
+
+
+@dataclass(frozen=True, eq=False)
+class NoiseModel:
+    """How the variance of each measured value is modelled (see the module notes).
+
+    Attributes
+    ----------
+    kind : {"multiplicative", "data", "variance", "uniform"}
+    floor : float
+        Multiplicative: the noise floor, as a fraction of each FRF's largest
+        magnitude over the band.
+    variance : numpy.ndarray, shape (L, R, n), or None
+        Variance: ``σ²`` of every value in the line layout.
+    power : int
+        Uniform: the weight of a line is ``|ω|^(2 power)``.
+    """
+
+    kind: str = "multiplicative"
+    floor: float = 1e-5
+    variance: np.ndarray | None = None
+    power: int = 0
+
+    @property
+    def iterative(self) -> bool:
+        return self.kind == "multiplicative"
+
+    def shape(self, model: OutputErrorModel, Xh: np.ndarray, peaks: np.ndarray) -> np.ndarray:
+        """``σ²`` of every value up to the factor ``a²``: ``(L, R, n)``, inf where absent."""
+        lines = model.lines
+        if self.kind == "multiplicative":
+            s = np.abs(Xh) ** 2 + (self.floor * peaks) ** 2
+        elif self.kind == "data":
+            s = np.abs(lines.X) ** 2 + (self.floor * peaks) ** 2
+        elif self.kind == "variance":
+            s = np.array(self.variance, dtype=float)
+        else:
+            s = np.broadcast_to(np.abs(lines.omega)[:, None, None] ** (-2.0 * self.power),
+                                Xh.shape).copy()
+        s[~np.broadcast_to(lines.present[:, None, :], s.shape)] = np.inf
+        # A value of zero variance (exact zero response and no floor) would get infinite
+        # weight; give it the smallest positive variance seen instead.
+        bad = ~(s > 0)
+        if bad.any():
+            finite = s[np.isfinite(s) & (s > 0)]
+            s[bad] = finite.min() if finite.size else 1.0
+        return s
+
+
+@dataclass(frozen=True, eq=False)
+class Fit:
+    """Result of :func:`fit_output_error`.
+
+    Attributes
+    ----------
+    theta : numpy.ndarray, shape (P,)
+        The parameters at the optimum.
+    H, Xh : numpy.ndarray
+        Receptance (L, R, R) and predicted responses (L, R, n) there.
+    sigma2 : numpy.ndarray, shape (L, R, n)
+        ``σ²`` of every value up to ``scale`` (inf where absent).
+    scale : float
+        ``a²``: estimated (multiplicative, uniform) or 1 (known variance).
+    chi2 : float
+        ``Σ |x - x̂|² / σ²`` over the degrees of freedom ``n_obs - P/2`` (1 when the
+        residual is the modelled noise, for a known variance).
+    normal : numpy.ndarray, shape (P, P)
+        The Gauss–Newton normal matrix ``2 Re Jᴴ Σ⁻¹ J`` at the optimum, with ``σ²``
+        up to ``scale``: the covariance of ``theta`` is ``scale · normal⁻¹``.
+    hessian : str
+        ``"exact"`` or ``"separable"``: how the normal matrix was formed.
+    iterations : int
+    converged : bool
+    history : tuple of float
+        The weighted misfit after each accepted step.
+    """
+
+    theta: np.ndarray
+    H: np.ndarray
+    Xh: np.ndarray
+    sigma2: np.ndarray
+    scale: float
+    chi2: float
+    normal: np.ndarray
+    hessian: str
+    iterations: int
+    converged: bool
+    history: tuple = field(default=())
+
+    def covariance(self) -> np.ndarray:
+        """Covariance of the parameters, ``scale · normal⁻¹`` (pseudo-inverse if singular)."""
+        return self.scale * inverse_normal(self.normal)
+
+
+def inverse_normal(N: np.ndarray) -> np.ndarray:
+    """``N⁻¹`` of a normal matrix (Jacobi-scaled; a pseudo-inverse where it is singular)."""
+    d = np.sqrt(np.clip(np.diag(N), np.finfo(float).tiny, None))
+    Ns = N / np.outer(d, d)
+    lam, V = np.linalg.eigh((Ns + Ns.T) / 2)
+    keep = lam > lam.max() * 1e-13
+    inv = (V[:, keep] / lam[keep]) @ V[:, keep].T
+    return inv / np.outer(d, d)
+
+
+def _solve(N: np.ndarray, b: np.ndarray, lam: float) -> np.ndarray:
+    """``(N + λ diag N)⁻¹ b`` on the Jacobi-scaled system."""
+    d = np.sqrt(np.clip(np.diag(N), np.finfo(float).tiny, None))
+    A = N / np.outer(d, d)
+    A[np.diag_indices_from(A)] += lam
+    try:
+        return sla.solve(A, b / d, assume_a="pos", check_finite=False) / d
+    except (np.linalg.LinAlgError, sla.LinAlgError, ValueError):
+        lamv, V = np.linalg.eigh((A + A.T) / 2)
+        keep = lamv > max(lamv.max(), 0) * 1e-13
+        return (V[:, keep] @ ((V[:, keep].T @ (b / d)) / lamv[keep])) / d
+
+
+def _pcg(apply, b, precond, tol: float = 1e-3, max_iter: int = 30) -> np.ndarray:
+    """Preconditioned conjugate gradients for ``A x = b`` (``A`` symmetric positive definite)."""
+    x = np.zeros_like(b)
+    r = b.copy()
+    z = precond(r)
+    p = z.copy()
+    rz = float(r @ z)
+    stop = tol * np.linalg.norm(b)
+    for _ in range(max_iter):
+        Ap = apply(p)
+        denom = float(p @ Ap)
+        if not denom > 0:
+            break
+        alpha = rz / denom
+        x += alpha * p
+        r -= alpha * Ap
+        if np.linalg.norm(r) <= stop:
+            break
+        z = precond(r)
+        rz_new = float(r @ z)
+        p = z + (rz_new / rz) * p
+        rz = rz_new
+    return x
+
+
+def _preconditioner(N: np.ndarray, lam: float):
+    """``v -> (N + λ diag N)⁻¹ v`` by a Cholesky factor of the Jacobi-scaled matrix."""
+    d = np.sqrt(np.clip(np.diag(N), np.finfo(float).tiny, None))
+    A = N / np.outer(d, d)
+    A[np.diag_indices_from(A)] += lam
+    try:
+        c = sla.cho_factor(A, check_finite=False)
+        return lambda v: sla.cho_solve(c, v / d, check_finite=False) / d
+    except (np.linalg.LinAlgError, sla.LinAlgError):
+        return lambda v: _solve(N, v, lam)
+
+
+def hessian_sample(model: OutputErrorModel, information: np.ndarray,
+                   budget: float = HESSIAN_BUDGET):
+    """The lines of the normal matrix: all of them while affordable, else a weighted sample.
+
+    A systematic sample with probabilities proportional to each line's
+    ``information`` (see :meth:`OutputErrorModel.line_information`), in
+    frequency order so that every part of the band is represented: a line is
+    kept with probability ``π_f = min(1, m s_f / Σ s)`` for the ``m`` lines the
+    budget affords and weighted by ``1 / π_f``, so that the sampled matrix
+    estimates the whole one (Horvitz–Thompson); the most informative lines
+    (``π_f = 1``) are always in.
+
+    Returns
+    -------
+    lines : numpy.ndarray of int or None
+        The sampled lines, ascending (None: all).
+    weights : numpy.ndarray or None
+        The weight ``1 / π_f`` of each.
+    """
+    L = model.lines.L
+    m = int(budget // max(model.normal_cost(), 1.0))
+    if m >= L:
+        return None, None
+    m = max(m, min(L, 8))
+    s = np.maximum(np.asarray(information, dtype=float), 0.0)
+    s = s + 1e-12 * max(s.max(), np.finfo(float).tiny)  # every line may be drawn
+    pi = np.zeros(L)
+    free = np.ones(L, dtype=bool)
+    for _ in range(L):  # certainties first: lines whose share exceeds one draw
+        quota = m - np.count_nonzero(~free)
+        pi[free] = quota * s[free] / s[free].sum()
+        over = free & (pi >= 1.0)
+        if not over.any():
+            break
+        pi[over] = 1.0
+        free &= ~over
+    cum = np.cumsum(pi)
+    marks = np.arange(0.5, cum[-1], 1.0)
+    picked = np.unique(np.searchsorted(cum, marks))
+    picked = np.union1d(picked, np.flatnonzero(pi >= 1.0))
+    return picked, 1.0 / pi[picked]
+
+
+def _line_weights(weights, L, sample):
+    out = np.zeros(L)
+    out[sample] = weights
+    return out[:, None, None]
+
+
+def _project_psd(model: OutputErrorModel, theta: np.ndarray) -> np.ndarray:
+    """``θ`` with every unknown made positive semi-definite (elements: ``θ ≥ 0``)."""
+    out = theta.copy()
+    for k, (u, Th) in enumerate(zip(model.unknowns, model.matrices(theta), strict=True)):
+        a, b = model.offsets[k], model.offsets[k + 1]
+        if u.elements is not None:
+            out[a:b] = np.maximum(out[a:b], 0.0)
+        else:
+            lam, V = np.linalg.eigh((Th + Th.T) / 2)
+            out[a:b] = model.unknown_parameters(k, (V * np.maximum(lam, 0.0)) @ V.T)
+    return out
+
+
+def fit_output_error(
+    model: OutputErrorModel,
+    theta0: np.ndarray,
+    noise: NoiseModel,
+    *,
+    psd: bool = False,
+    max_iter: int = 60,
+    rtol: float = 1e-9,
+    hessian: str | None = None,
+) -> Fit:
+    """Levenberg–Marquardt fit of the output-error model from ``theta0``.
+
+    Parameters
+    ----------
+    model : OutputErrorModel
+    theta0 : numpy.ndarray, shape (P,)
+        The start (a linear estimate).
+    noise : NoiseModel
+    psd : bool
+        Keep every unknown positive semi-definite (projected steps).
+    max_iter : int
+        Most Gauss–Newton steps.
+    rtol : float
+        Converged when a step changes ``θ`` by less than ``rtol`` (relative) or the
+        misfit by less than ``rtol²``.
+    hessian : {"exact", "separable"}, optional
+        How each line's part of the normal matrix is formed (default ``"exact"``);
+        the lines are all of them or, when they cost more than
+        :data:`HESSIAN_BUDGET`, a sample (:func:`hessian_sample`).
+
+    Returns
+    -------
+    Fit
+
+    Raises
+    ------
+    SpecbasisError
+        The start makes the impedance singular at a line, or there are more
+        parameters than :data:`MAX_PARAMETERS`.
+    """
+    if model.n_params > MAX_PARAMETERS:
+        raise SpecbasisError(
+            f"refine: {model.n_params} parameters are more than the {MAX_PARAMETERS} whose "
+            "normal matrix is formed"
+        )
+    lines = model.lines
+    method = hessian or "exact"
+    peaks = lines.peaks()
+    theta = np.array(theta0, dtype=float)
+    if psd:
+        theta = _project_psd(model, theta)
+    try:
+        H, Xh = model.predict(theta)
+    except np.linalg.LinAlgError:
+        raise SpecbasisError(
+            "refine: the start makes the impedance singular at a frequency line"
+        ) from None
+    present = np.broadcast_to(lines.present[:, None, :], Xh.shape)
+    S = noise.shape(model, Xh, peaks)
+    W = np.where(present, 1.0 / S, 0.0)
+    sample, sample_weights = hessian_sample(model, model.line_information(H, Xh, W))
+    # A normal matrix that costs little is formed at every step (Gauss–Newton); a costly
+    # one while the steps are large, then kept (the gradient stays exact, so the limit is
+    # the same; the convergence becomes linear).
+    cheap = sample is None and lines.L * model.normal_cost() <= HESSIAN_BUDGET / 4
+
+    def normal_matrix(H, Xh, W):
+        if sample is None:
+            return model.normal(H, Xh, W, method)
+        return model.normal(H, Xh, W * _line_weights(sample_weights, W.shape[0], sample),
+                            method, lines=sample)
+
+    lam = 1e-4
+    history = []
+    converged = False
+    N = None
+    change = math.inf
+    it = 0
+    for it in range(1, max_iter + 1):
+        E = np.where(present, lines.X - Xh, 0.0)
+        phi = float(np.sum(W * (E.real**2 + E.imag**2)))
+        lin = model.linearize(H, Xh, W)
+        b = lin.rhs(E)
+        if N is None or cheap or (sample is None and change > 1e-2):
+            N = normal_matrix(H, Xh, W)
+        while True:
+            if sample is None:
+                step = _solve(N, b, lam)
+            else:
+                # The sampled matrix preconditions conjugate gradients on the exact one.
+                damp = lam * np.clip(np.diag(N), np.finfo(float).tiny, None)
+
+                def apply(v, lin=lin, damp=damp):
+                    return lin.normal_apply(v) + damp * v
+
+                # Inexact Newton: a loose solve while the steps are large, tighter near the end.
+                step = _pcg(apply, b, _preconditioner(N, lam),
+                            tol=min(0.1, max(1e-4, 0.5 * change)))
+            trial = theta + step
+            if psd:
+                trial = _project_psd(model, trial)
+            try:
+                H_t, Xh_t = model.predict(trial)
+                E_t = np.where(present, lines.X - Xh_t, 0.0)
+                phi_t = float(np.sum(W * (E_t.real**2 + E_t.imag**2)))
+            except np.linalg.LinAlgError:
+                phi_t = math.inf
+            if phi_t <= phi:
+                lam = max(lam / 4, 1e-12)
+                break
+            lam *= 8
+            if lam > 1e12:
+                phi_t, trial, H_t, Xh_t = phi, theta, H, Xh
+                break
+        change = np.linalg.norm(trial - theta) / max(np.linalg.norm(trial), np.finfo(float).tiny)
+        drop = (phi - phi_t) / max(phi, np.finfo(float).tiny)
+        theta, H, Xh = trial, H_t, Xh_t
+        history.append(phi_t)
+        if noise.iterative:
+            S = noise.shape(model, Xh, peaks)
+            W = np.where(present, 1.0 / S, 0.0)
+        # With a sampled matrix each step costs conjugate gradients: stop at an optimisation
+        # error far below any statistical one.
+        enough = rtol if sample is None else max(rtol, 1e-6)
+        if change < enough or (drop < enough**2 and it > 1) or lam > 1e12:
+            converged = change < enough or drop < enough**2
+            break
+    E = np.where(present, lines.X - Xh, 0.0)
+    phi = float(np.sum(W * (E.real**2 + E.imag**2)))
+    dof = max(lines.n_observations - model.n_params / 2, 1.0)
+    chi2 = phi / dof
+    scale = 1.0 if noise.kind == "variance" else chi2
+    if sample is not None and lines.L * model.normal_cost() <= 4 * HESSIAN_BUDGET:
+        sample = None  # the covariance deserves the exact matrix when it is within reach
+    normal = normal_matrix(H, Xh, W)
+    return Fit(theta=theta, H=H, Xh=Xh, sigma2=S, scale=scale, chi2=chi2, normal=normal,
+               hessian=method, iterations=it, converged=converged, history=tuple(history))

@@ -1,0 +1,207 @@
+"""Whether an identified model is to be trusted: the misfit, its whiteness and the verdict.
+
+After a fit, the residual ``e = x - x̂`` between the measured and the model's
+responses says what is left: measurement noise, or something the model cannot
+describe. Two things tell them apart (as system identification's residual tests
+do):
+
+- **level** — the misfit against the noise: ``a_fit``, the residual's relative rms
+  (each value's error over its magnitude, the multiplicative noise model), against
+  the noise level when it is known (``noise=``, variances, repeats);
+- **structure** — noise is white from line to line, model error is smooth: the
+  lag-1 correlation ``ρ`` of the normalised residual along the frequency lines of
+  each FRF, and the white part's level ``a_white`` from the differences of
+  neighbouring lines, which a smooth error hardly enters (unlike differences of the
+  data themselves, which a lightly damped peak a few lines wide inflates).
+
+:func:`verdict` turns them into ``"consistent"``, ``"model-error"`` or
+``"non-unique"`` with the reasons in words.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .outputerror import Lines
+
+__all__ = ["VERDICTS", "ResidualStatistics", "residual_statistics", "verdict"]
+
+#: The verdicts of an identification.
+VERDICTS = ("consistent", "model-error", "non-unique")
+
+# A misfit below this is rounding: the data are the model's own.
+_EXACT = 1e-8
+# Smooth power above this fraction of the residual's (lag-1 correlation): model error.
+_SMOOTH = 0.5
+# Misfit above this multiple of the known noise level: model error.
+_LEVEL = 1.5
+# Relative standard deviation of the identified matrix above which a rank below R means
+# non-unique, and above which it does whatever the rank.
+_UNDETERMINED = 0.1
+_UNKNOWN = 0.5
+
+
+@dataclass(frozen=True)
+class ResidualStatistics:
+    """What the residual of a fit says (see the module notes).
+
+    Attributes
+    ----------
+    frf_error : float
+        ``‖x̂ - x‖ / ‖x‖`` over the band in the measure's quantity (receptance,
+        mobility or accelerance: each line weighted by ``|ω|^power``).
+    noise_fit : float
+        Relative rms of the residual, ``sqrt(mean |e|² / (|x̂|² + floor²))``.
+    noise_white : float
+        The same from the differences of neighbouring lines: the white part.
+    whiteness : float
+        Lag-1 correlation ``ρ`` of the normalised residual along the lines (0:
+        white; 1: smooth).
+    n_pairs : int
+        Neighbouring-line pairs behind ``noise_white`` and ``whiteness``.
+    """
+
+    frf_error: float
+    noise_fit: float
+    noise_white: float
+    whiteness: float
+    n_pairs: int
+
+
+def residual_statistics(lines: Lines, Xh: np.ndarray, power: int = 0,
+                        floor: float = 1e-5, dof_used: float = 0.0) -> ResidualStatistics:
+    """Misfit, noise level and whiteness of the residual ``lines.X - Xh``.
+
+    Parameters
+    ----------
+    lines : Lines
+    Xh : numpy.ndarray, complex, shape (L, R, n)
+        The model's responses.
+    power : int
+        The measure: 0 receptance, 1 mobility, 2 accelerance.
+    floor : float
+        The noise floor of the normalisation, as a fraction of each FRF's peak.
+    dof_used : float
+        Real parameters fitted (the misfit's degrees of freedom are reduced by half
+        of them per complex value).
+    """
+    present = np.broadcast_to(lines.present[:, None, :], Xh.shape)
+    E = np.where(present, lines.X - Xh, 0.0)
+    scale = np.abs(lines.omega)[:, None, None] ** (2 * power)
+    num = float(np.sum(scale * (E.real**2 + E.imag**2)))
+    den = float(np.sum(scale * np.abs(np.where(present, lines.X, 0.0)) ** 2))
+    frf_error = math.sqrt(num / den) if den > 0 else (0.0 if num == 0 else math.inf)
+    norm = np.abs(Xh) ** 2 + (floor * lines.peaks()) ** 2
+    norm = np.where(present & (norm > 0), norm, np.inf)
+    Z = E / np.sqrt(norm)
+    n_obs = max(lines.n_observations - dof_used / 2, 1.0)
+    noise_fit = math.sqrt(float(np.sum(np.abs(Z) ** 2)) / n_obs)
+    both = present[1:] & present[:-1]
+    dZ = np.where(both, Z[1:] - Z[:-1], 0.0)
+    pair_power = np.where(both, np.abs(Z[1:]) ** 2 + np.abs(Z[:-1]) ** 2, 0.0)
+    n_pairs = int(both.sum())
+    diff = float(np.sum(np.abs(dZ) ** 2))
+    total = float(np.sum(pair_power))
+    noise_white = math.sqrt(diff / (2 * n_pairs)) if n_pairs else math.nan
+    whiteness = 1.0 - diff / total if total > 0 else 0.0
+    return ResidualStatistics(frf_error, noise_fit, noise_white, whiteness, n_pairs)
+
+
+def verdict(stats: ResidualStatistics, *, rank: int, R: int,
+            known_noise: float | None = None, data_noise: float | None = None,
+            determined: float | None = None):
+    """``(verdict, reasons, noise_level)`` of an identification.
+
+    Parameters
+    ----------
+    stats : ResidualStatistics
+        Of the fit.
+    rank, R : int
+        Dynamical rank of the data (the spectral basis of the unweighted ``X``)
+        and the model order.
+    known_noise : float, optional
+        The relative noise level of the data the model was fitted to, when known
+        (given, from variances or repeats).
+    data_noise : float, optional
+        The line-difference estimate from the data (:func:`estimate_noise_level`),
+        which errs high near sharp peaks: a misfit far above even it is model error.
+    determined : float, optional
+        The largest relative standard deviation of the identified matrices (Fisher
+        information): how well the data determine them.
+
+    Returns
+    -------
+    verdict : {"consistent", "model-error", "non-unique"}
+    reasons : tuple of str
+    noise_level : float
+        The noise level the verdict judged by: the known one, else the white part of
+        the residual.
+
+    Notes
+    -----
+    Model error is judged first: a misfit far above the noise means the known
+    matrices do not describe the structure, unique or not. Against a known noise
+    level the misfit must exceed it 1.5 times and be smooth, or exceed it 3
+    times; against the residual's own white part, be smooth (lag-1 correlation
+    above 0.5). Then uniqueness
+    (Eq. 19): ``"non-unique"`` when the spectral basis finds fewer dynamical
+    coordinates than ``R`` and the fit leaves the matrix undetermined to more
+    than 10 % (relative standard deviation), or whatever the rank when it leaves
+    it undetermined to more than 50 %. A rank below ``R`` with a well determined
+    matrix (a weak mode under the unweighted basis's threshold, whose
+    information the weighted fit still uses) is reported in the reasons.
+    """
+    noise = known_noise if known_noise is not None else stats.noise_white
+    reasons = []
+    if stats.frf_error <= _EXACT:
+        reasons.append(f"the model reproduces the data to {stats.frf_error:.1g}")
+        if rank < R:
+            reasons.append(f"the spectral basis finds rank {rank} < R = {R}, at round-off level")
+        return "consistent", tuple(reasons), noise
+    ratio = stats.noise_fit / noise if noise and noise > 0 else math.inf
+    smooth = stats.whiteness >= _SMOOTH
+    if known_noise is not None:
+        # A level alone may be a rough guess (noise= is often given for the rank check):
+        # well above it, or above it and smooth.
+        bad = ratio > _LEVEL and (smooth or ratio > 2 * _LEVEL)
+        how = f"the known noise level {known_noise:.3g}"
+    else:
+        bad = smooth and ratio > math.sqrt(1 + _SMOOTH)
+        how = f"the residual's white part {stats.noise_white:.3g}"
+    if data_noise is not None and data_noise > 0 and stats.noise_fit > 3 * data_noise:
+        bad = True
+    if bad:
+        reasons.append(
+            f"the FRF misfit is {stats.frf_error:.3g} and the residual's relative rms "
+            f"{stats.noise_fit:.3g} is {ratio:.3g} x {how}"
+            + (f"; it is smooth across the lines (lag-1 correlation {stats.whiteness:.2f}), "
+               "as model error is, where noise is white" if smooth else "")
+            + ": the known matrices do not describe the structure over this band"
+        )
+        return "model-error", tuple(reasons), noise
+    loose = determined is None or determined > _UNDETERMINED
+    if (rank < R and loose) or (determined is not None and determined > _UNKNOWN):
+        reasons.append(
+            f"the data support {rank} degrees of freedom over the band but the model has "
+            f"R = {R} (Eq. 19)"
+            + ("" if determined is None else
+               f"; the fit determines the matrix only to {determined:.2g} (relative standard "
+               "deviation)")
+            + ": another data set would give another matrix that fits as well"
+        )
+        return "non-unique", tuple(reasons), noise
+    if rank < R:
+        reasons.append(
+            f"the spectral basis of the unweighted X finds rank {rank} < R = {R} (a weak "
+            "mode under its noise threshold), but the weighted fit determines the matrix to "
+            f"{determined:.2g} (relative standard deviation): unique for these data"
+        )
+    reasons.append(
+        f"the residual (relative rms {stats.noise_fit:.3g}, lag-1 correlation "
+        f"{stats.whiteness:.2f}) is at the level of {how}: the model explains the data to "
+        "their noise"
+    )
+    return "consistent", tuple(reasons), noise
