@@ -373,7 +373,7 @@ def test_json_has_every_warning_and_the_estimator_used(files, capsys):
     H = _accelerance(vis, w)
     path = write_frf(files["dir"] / "zero.uff", FRFData(H, w, "accelerance", LABELS, LABELS))
     r = run_json(capsys, "identify", "damping", path, "--mass", files["M"], "--stiffness",
-                 files["K"], "--out", files["dir"] / "C0.npy")
+                 files["K"], "--out", files["dir"] / "C0.npy", "--no-refine")
     assert any(w.startswith("FRFReadWarning") and "0 Hz" in w for w in r["warnings"])
     assert r["weighting"] == "auto" and r["estimator"] == "column-norm"
     assert r["n_lines"] == OMEGA.size
@@ -423,7 +423,7 @@ def test_identify_from_repeated_measurements_uses_instrumental_variables(files, 
                                                   "accelerance", LABELS, LABELS))
              for k in range(2)]
     r = run_json(capsys, "identify", "damping", *paths, "--mass", files["M"], "--stiffness",
-                 files["K"], "--out", d / "C_iv.npy")
+                 files["K"], "--out", d / "C_iv.npy", "--no-refine")
     assert r["repeats"] == 2 and r["estimator"] == "iv"
     C = np.asarray(r["matrix"])
     assert np.linalg.norm(C - vis.C) / np.linalg.norm(vis.C) < 0.1
@@ -582,3 +582,43 @@ def test_predict_addresses_a_labelled_condensed_model_by_label(tmp_path, capsys)
     rc, _, err = run(capsys, "predict", "--model", tmp_path / "r.npz", "--add-mass",
                      "99:+Z:0.1", "--band", "1:40")
     assert rc == 2 and "99:+Z" in err
+
+
+def test_identify_json_carries_the_verdict_and_the_uncertainty(files, capsys):
+    r = run_json(capsys, "identify", "damping", files["vis_noisy"], "--mass", files["M"],
+                 "--stiffness", files["K"], "--out", files["dir"] / "C_v.npy")
+    assert r["verdict"] == "consistent" and r["refined"]
+    assert r["estimator"].startswith("refined") and r["start"] in r["linear_frf_errors"]
+    # 1 % uniform noise on the file's accelerance: an rms of 0.82 %, the misfit's level.
+    assert 0.006 < r["noise_level"] < 0.011 and 0.006 < r["frf_error"] < 0.011
+    assert r["measure"] == "accelerance"
+    std, C, C_true = np.asarray(r["std"]), np.asarray(r["matrix"]), files["viscous"].C
+    assert std.shape == (4, 4) and np.all(std > 0)
+    assert np.all(np.abs(C - C_true) < 5 * std)
+    zeta = files["viscous"].damped_modes().damping_ratios
+    np.testing.assert_allclose(r["damping_ratios"], zeta, rtol=0.05)
+    assert len(r["damping_ratio_std"]) == 4
+
+
+def test_identify_elements_fit_dampers_between_labelled_coordinates(files, capsys):
+    r = run_json(capsys, "identify", "damping", files["vis_exact"], "--mass", files["M"],
+                 "--stiffness", files["K"], "--out", files["dir"] / "C_e.npy",
+                 "--elements", "1:+Z,1:+Z-2:+Z,2:+Z-3:+Z,3:+Z-4:+Z")
+    # The chain's four dashpots (ground-1, 1-2, 2-3, 3-4) are exactly these elements.
+    np.testing.assert_allclose(r["matrix"], files["viscous"].C, atol=1e-8)
+    rc, _, err = run(capsys, "identify", "damping", files["vis_exact"], "--mass", files["M"],
+                     "--stiffness", files["K"], "--out", files["dir"] / "x.npy",
+                     "--elements", "1:+Z-1:+Z")
+    assert rc == 2 and "itself" in err
+
+
+def test_identify_names_frequencies_in_hz_read_as_rad_s(files, capsys):
+    vis, d = files["viscous"], files["dir"]
+    # An .npz written with omega in Hz: the peaks sit 2π below the model's.
+    H = _accelerance(vis, OMEGA)
+    path = write_frf(d / "hz.npz", FRFData(H * 1.0, OMEGA / (2 * np.pi), "accelerance",
+                                           LABELS, LABELS))
+    r = run_json(capsys, "identify", "damping", path, "--mass", files["M"], "--stiffness",
+                 files["K"], "--out", d / "C_hz.npy")
+    assert r["verdict"] == "model-error"
+    assert any(w.startswith("SuspectInputWarning") and "Hz" in w for w in r["warnings"])

@@ -185,10 +185,12 @@ class Identification:
         return {
             "quantity": self.quantity, "model": self.model, "estimator": self.estimator,
             "start": self.start, "verdict": self.verdict, "reasons": list(self.reasons),
-            "frf_error": self.frf_error, "measure": self.measure,
-            "noise_level": self.noise_level, "noise_estimated": self.noise_estimated,
-            "whiteness": self.whiteness, "chi2": self.chi2, "iterations": self.iterations,
-            "converged": self.converged, "linear_frf_errors": dict(self.linear_frf_errors),
+            "frf_error": float(self.frf_error), "measure": self.measure,
+            "noise_level": float(self.noise_level),
+            "noise_estimated": bool(self.noise_estimated), "whiteness": float(self.whiteness),
+            "chi2": float(self.chi2), "iterations": int(self.iterations),
+            "converged": bool(self.converged),
+            "linear_frf_errors": {k: float(v) for k, v in self.linear_frf_errors.items()},
             "matrix": plain(self.matrix), "std": plain(self.std),
             "natural_frequencies": plain(self.modal.natural_frequencies),
             "natural_frequency_std": plain(self.modal.natural_frequency_std),
@@ -530,7 +532,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     if refine and outcome == "model-error":
         nominal = min(linear_errors.values())
         readings = _readings(problem, reps, noise, check, power, floor)
-        message = alternative_readings(nominal, readings)
+        message = alternative_readings(nominal, readings, stats.noise_white)
         if message:
             issued.append(warn_suspect(message, stacklevel=4))
         if fit is not None:
@@ -570,7 +572,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         frf_error=stats.frf_error, noise_level=float(noise_level), verdict=outcome,
         reasons=reasons, quantity=problem.quantity, model=problem.model, measure=measure,
         noise_estimated=known_level is None, whiteness=stats.whiteness, chi2=float(chi2),
-        iterations=iterations, converged=converged, linear_frf_errors=linear_errors,
+        iterations=int(iterations), converged=bool(converged), linear_frf_errors=linear_errors,
         covariance=cov, basis=check, warnings=tuple(issued),
     )
     return (result, check) if return_basis else result

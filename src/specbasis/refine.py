@@ -122,7 +122,8 @@ class Fit:
         ``a²``: estimated (multiplicative, uniform) or 1 (known variance).
     chi2 : float
         ``Σ |x - x̂|² / σ²`` over the degrees of freedom ``n_obs - P/2`` (1 when the
-        residual is the modelled noise, for a known variance).
+        residual is the modelled noise, for a known variance); for a multiplicative
+        model over the values above the noise floor.
     normal : numpy.ndarray, shape (P, P)
         The Gauss–Newton normal matrix ``2 Re Jᴴ Σ⁻¹ J`` at the optimum, with ``σ²``
         up to ``scale``: the covariance of ``theta`` is ``scale · normal⁻¹``.
@@ -212,7 +213,7 @@ def _preconditioner(N: np.ndarray, lam: float):
 
 
 def hessian_sample(model: OutputErrorModel, information: np.ndarray,
-                   budget: float = HESSIAN_BUDGET):
+                   budget: float | None = None):
     """The lines of the normal matrix: all of them while affordable, else a weighted sample.
 
     A systematic sample with probabilities proportional to each line's
@@ -223,6 +224,8 @@ def hessian_sample(model: OutputErrorModel, information: np.ndarray,
     estimates the whole one (Horvitz–Thompson); the most informative lines
     (``π_f = 1``) are always in.
 
+    ``budget``: complex multiply-adds allowed (default :data:`HESSIAN_BUDGET`).
+
     Returns
     -------
     lines : numpy.ndarray of int or None
@@ -231,6 +234,7 @@ def hessian_sample(model: OutputErrorModel, information: np.ndarray,
         The weight ``1 / π_f`` of each.
     """
     L = model.lines.L
+    budget = HESSIAN_BUDGET if budget is None else budget
     m = int(budget // max(model.normal_cost(), 1.0))
     if m >= L:
         return None, None
@@ -401,9 +405,20 @@ def fit_output_error(
             converged = change < enough or drop < enough**2
             break
     E = np.where(present, lines.X - Xh, 0.0)
-    phi = float(np.sum(W * (E.real**2 + E.imag**2)))
-    dof = max(lines.n_observations - model.n_params / 2, 1.0)
-    chi2 = phi / dof
+    r2 = W * (E.real**2 + E.imag**2)
+    if noise.kind in ("multiplicative", "data"):
+        # a² from the values the multiplicative model describes: above the floor, where an
+        # error is a fraction of the value (below, a simulated relative error would be
+        # smaller than the floor says and bias a² low).
+        ref = np.abs(Xh if noise.kind == "multiplicative" else lines.X)
+        counted = present & (ref > noise.floor * peaks)
+        if not counted.any():
+            counted = present
+    else:
+        counted = present
+    n_counted = int(counted.sum())
+    dof = max(n_counted - model.n_params / 2 * n_counted / max(int(present.sum()), 1), 1.0)
+    chi2 = float(np.sum(np.where(counted, r2, 0.0))) / dof
     scale = 1.0 if noise.kind == "variance" else chi2
     if sample is not None and lines.L * model.normal_cost() <= 4 * HESSIAN_BUDGET:
         sample = None  # the covariance deserves the exact matrix when it is within reach

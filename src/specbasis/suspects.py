@@ -33,9 +33,9 @@ __all__ = [
 ]
 
 # An alternative reading is named when its misfit is below this fraction of the given
-# reading's and below _ALTERNATIVE_MAX in absolute terms.
+# reading's and at the noise (at least _ALTERNATIVE_MAX is allowed for it).
 _ALTERNATIVE_RATIO = 0.2
-_ALTERNATIVE_MAX = 0.3
+_ALTERNATIVE_MAX = 0.02
 # Relative distance within which a natural frequency "sits at" a peak.
 _PEAK_MATCH = 0.05
 
@@ -143,8 +143,13 @@ def frequency_unit_suspicion(omega: np.ndarray, spectrum: np.ndarray,
     return None
 
 
-def alternative_readings(nominal_error: float, readings) -> str | None:
+def alternative_readings(nominal_error: float, readings, noise_level: float = 0.0) -> str | None:
     """The best of the alternative readings when it fits far better than the given one.
+
+    An alternative is named when its misfit is below a fifth of the given reading's
+    and at the data's noise: below ``max(3 noise_level, 0.02)`` (a mistaken input,
+    once read right, fits to the noise; a model that merely fits less badly under
+    another reading is model error, not a mistake).
 
     Parameters
     ----------
@@ -154,6 +159,9 @@ def alternative_readings(nominal_error: float, readings) -> str | None:
         ``(what, misfit)``: a description of the alternative ("the data are
         mobility ...") and a function returning the misfit of a linear fit under
         it (raising ``ValueError`` when the reading does not apply).
+
+    noise_level : float
+        Relative noise level of the data.
 
     Returns
     -------
@@ -172,7 +180,9 @@ def alternative_readings(nominal_error: float, readings) -> str | None:
     if best is None:
         return None
     what, err = best
-    if err < _ALTERNATIVE_RATIO * nominal_error and err < _ALTERNATIVE_MAX:
+    near_noise = max(3.0 * noise_level, _ALTERNATIVE_MAX) if math.isfinite(noise_level) else \
+        _ALTERNATIVE_MAX
+    if err < _ALTERNATIVE_RATIO * nominal_error and err < near_noise:
         return (f"data: the FRF misfit is {nominal_error:.3g} as given but {err:.3g} if "
                 f"{what}; check the input")
     return None

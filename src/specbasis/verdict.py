@@ -54,7 +54,8 @@ class ResidualStatistics:
         ``‖x̂ - x‖ / ‖x‖`` over the band in the measure's quantity (receptance,
         mobility or accelerance: each line weighted by ``|ω|^power``).
     noise_fit : float
-        Relative rms of the residual, ``sqrt(mean |e|² / (|x̂|² + floor²))``.
+        Relative rms of the residual, ``sqrt(mean |e|² / (|x̂|² + floor²))`` over the
+        values above the noise floor.
     noise_white : float
         The same from the differences of neighbouring lines: the white part.
     whiteness : float
@@ -94,11 +95,19 @@ def residual_statistics(lines: Lines, Xh: np.ndarray, power: int = 0,
     num = float(np.sum(scale * (E.real**2 + E.imag**2)))
     den = float(np.sum(scale * np.abs(np.where(present, lines.X, 0.0)) ** 2))
     frf_error = math.sqrt(num / den) if den > 0 else (0.0 if num == 0 else math.inf)
-    norm = np.abs(Xh) ** 2 + (floor * lines.peaks()) ** 2
-    norm = np.where(present & (norm > 0), norm, np.inf)
+    # The noise level is that of the values the multiplicative model holds for: those
+    # above the noise floor (below it the error is the floor's, not a fraction of them).
+    level = floor * lines.peaks()
+    above = present & (np.abs(Xh) > level)
+    if not above.any():
+        above = present
+    norm = np.abs(Xh) ** 2 + level**2
+    norm = np.where(above & (norm > 0), norm, np.inf)
     Z = E / np.sqrt(norm)
-    n_obs = max(lines.n_observations - dof_used / 2, 1.0)
+    n_above = int(above.sum())
+    n_obs = max(n_above - dof_used / 2 * n_above / max(present.sum(), 1), 1.0)
     noise_fit = math.sqrt(float(np.sum(np.abs(Z) ** 2)) / n_obs)
+    present = above
     both = present[1:] & present[:-1]
     dZ = np.where(both, Z[1:] - Z[:-1], 0.0)
     pair_power = np.where(both, np.abs(Z[1:]) ** 2 + np.abs(Z[:-1]) ** 2, 0.0)

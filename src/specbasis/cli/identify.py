@@ -19,6 +19,7 @@ from .common import (
     load_frf,
     load_matrices,
     matrix_inputs,
+    resolve,
 )
 
 HELP = "identify the damping, complex stiffness or mass matrix from FRFs (Eqs. 20-24)"
@@ -34,8 +35,20 @@ known, at the measured coordinates (paper Eqs. 20-24):
 The FRFs are converted to receptance; every reference must also be a response (its
 driving-point FRF measured). Matrix files with coordinate labels are matched to the
 FRF responses by label, others must be at the measured coordinates in the file's
-order. The identified matrix is unique to the structure only when the dynamical
-rank of the data equals the number of coordinates; otherwise a warning says so."""
+order.
+
+By default the linear estimate is refined to the maximum-likelihood one (the FRFs
+fitted with weights from their noise: multiplicative, down to a noise floor), and
+the answer comes with its evidence: the FRF misfit in the file's quantity, the
+noise level, the standard deviation of every entry, the damping ratios of the
+identified model with theirs, and a verdict:
+  consistent   the misfit is at the noise: the model explains the data
+  model-error  the misfit is well above the noise and smooth across lines: the
+               known matrices do not describe the structure (the fit is then made
+               in the plain FRF misfit, the measure the report and validate use)
+  non-unique   the data support fewer degrees of freedom than coordinates (Eq. 19)
+Inputs that look like a mistake (frequencies in Hz, accelerance read as
+receptance, M and K swapped) are named in a warning."""
 
 EPILOG = """\
 examples:
@@ -43,7 +56,11 @@ examples:
   specbasis identify damping test.uff --mass M.mtx --stiffness K.mtx \\
       --model hysteretic --out D.npy --band 20:400 --hz --report damping.html
   specbasis identify damping run1.uff run2.uff run3.uff --mass M.mtx --stiffness K.mtx \\
-      --out C.mtx                      # repeats: instrumental variables, less noise bias
+      --out C.mtx                      # repeats: their scatter gives the noise level
+  specbasis identify damping test.uff --mass M.mtx --stiffness K.mtx --out C.npy \\
+      --elements 1:+Z-2:+Z,3:+Z --psd  # two dampers: between 1 and 2, 3 to ground
+  specbasis identify damping test.uff --mass M.mtx --stiffness K.mtx --out C.npy \\
+      --no-refine --weighting none     # the paper's estimator, Eq. (20), as it is
   specbasis identify stiffness test.uff --mass M.mtx --out K.mtx --out-damping D.mtx
   specbasis identify mass test.uff --stiffness K.mtx --damping C.mtx --out M.mtx --json"""
 
@@ -67,10 +84,24 @@ def add_parser(sub):
     p.add_argument("--out-damping", type=Path, default=None, metavar="D_OUT_FILE",
                    help="identify stiffness: the hysteretic damping D = Im(K + iD)")
     p.add_argument("--weighting", choices=WEIGHTINGS, default="auto",
-                   help="estimator (default: auto = 'iv' with repeated measurements, "
-                   "'column-norm' with one; 'none' is the paper's exactly)")
+                   help="linear estimator: the start of the refinement (default: auto = "
+                   "the one of lowest misfit) or, with --no-refine, the answer (auto = "
+                   "'iv' with repeated measurements, 'column-norm' with one; 'none' is the "
+                   "paper's exactly)")
+    p.add_argument("--no-refine", dest="refine", action="store_false",
+                   help="return the linear estimate as it is (no maximum-likelihood fit)")
+    p.add_argument("--psd", action="store_true",
+                   help="constrain the identified matrix to be positive semi-definite")
+    p.add_argument("--elements", default=None, metavar="SPEC",
+                   help="identify coefficients of element matrices instead of a full "
+                   "matrix: I-J (an element between coordinates I and J) or I (to ground), "
+                   "comma-separated, by index or label, e.g. 1:+Z-2:+Z,3:+Z")
+    p.add_argument("--noise-floor", type=float, default=1e-5, metavar="F",
+                   help="noise floor of the refinement, as a fraction of each FRF's peak "
+                   "(default: %(default)g, 100 dB)")
     p.add_argument("--noise", type=float, default=None, metavar="EPS",
-                   help="relative rms noise for the rank check (default: estimated)")
+                   help="relative rms noise of one measurement, for the rank check and the "
+                   "verdict (default: estimated)")
     add_frf_options(p)
     add_output_options(p)
     p.set_defaults(func=run)
@@ -119,12 +150,13 @@ def run(args) -> int:
         identify_complex_stiffness,
         identify_damping,
         identify_mass,
-        resolve_weighting,
     )
     from ..io import write_matrix
     from ..io.matrix import carries_labels
 
     _check_options(args)
+    if not args.noise_floor >= 0:
+        raise SpecbasisError(f"--noise-floor: expected a fraction >= 0, got {args.noise_floor}")
     inputs = matrix_inputs(args)
     inputs.update({f"FRF_FILE {p}": p for p in args.frf})
     check_outputs(
@@ -143,30 +175,33 @@ def run(args) -> int:
     labels = list(frf.responses)
     q = args.quantity
     out.stage(f"identify {q} at {R} coordinates from {data.N} columns")
+    elements = None if args.elements is None else _element_matrices(args.elements, labels)
+    options = dict(weighting=args.weighting, noise=noise, refine=args.refine,
+                   full_output=True, return_basis=True, elements=elements, psd=args.psd,
+                   noise_floor=args.noise_floor, measure=frf.kind)
     with catching_warnings() as caught:
         M, K = mats.get("mass"), mats.get("stiffness")
         C, D = mats.get("damping"), mats.get("hysteretic")
         extra = {}
         if q == "damping":
             # The basis of the uniqueness check (the mean of the repeats) comes back too.
-            A, basis = identify_damping(given, M, K, model=args.model,
-                                        weighting=args.weighting, noise=noise,
-                                        return_basis=True)
+            ident, basis = identify_damping(given, M, K, model=args.model, **options)
+            A = ident.matrix
             what = "C (viscous, Eq. 20)" if args.model == "viscous" else "D (hysteretic, Eq. 21)"
             C, D = (A, None) if args.model == "viscous" else (None, A)
         elif q == "stiffness":
-            Kc, basis = identify_complex_stiffness(given, M, weighting=args.weighting,
-                                                   noise=noise, return_basis=True)
-            A, D = Kc.real.copy(), Kc.imag.copy()
+            ident, basis = identify_complex_stiffness(given, M, **options)
+            A, D = ident.matrix.real.copy(), ident.matrix.imag.copy()
             K = A
             extra["D"] = D
             what = "K = Re(K + iD) (Eq. 22)"
         else:
-            A, basis = identify_mass(given, K, C=C, D=D, weighting=args.weighting,
-                                     noise=noise, return_basis=True)
-            M = A
+            ident, basis = identify_mass(given, K, C=C, D=D, **options)
+            A = M = ident.matrix
             what = "M (Eqs. 23-24)"
         residual = fit_error(data, M, K, C, D)
+    # The given matrices' definiteness is reported above, naming their options.
+    caught = [w for w in caught if not str(w.message).startswith(("M: is not", "K: is not"))]
     model = args.model if q == "damping" else ("hysteretic" if q == "stiffness" else
                                               "hysteretic" if D is not None else
                                               "viscous" if C is not None else "undamped")
@@ -194,20 +229,37 @@ def run(args) -> int:
         "references": list(frf.references),
         "dynamic_rank": int(basis.rank),
         "residuals": basis.residuals,
-        "noise_level": float(basis.noise),
+        "basis_noise_level": float(basis.noise),
+        "noise_estimated": bool(basis.noise_estimated),
         "threshold": float(basis.threshold),
         "redundant": [labels[i] for i in basis.redundant],
-        "unique": bool(basis.rank == R),
+        "unique": bool(ident.verdict != "non-unique"),
         "cond_A": float(np.linalg.cond(basis.A)),
         "eigenvalues": eig,
         "fit_error": residual,
         "weighting": args.weighting,
-        "estimator": resolve_weighting(args.weighting, len(frfs)),
+        "refined": bool(args.refine),
+        "estimator": ident.estimator,
+        "start": ident.start,
+        "verdict": ident.verdict,
+        "reasons": list(ident.reasons),
+        "frf_error": ident.frf_error,
+        "measure": ident.measure,
+        "noise_level": ident.noise_level,
+        "whiteness": ident.whiteness,
+        "iterations": ident.iterations,
+        "std": ident.std.real if q == "stiffness" else ident.std,
+        "natural_frequencies": ident.modal.natural_frequencies,
+        "natural_frequency_std": ident.modal.natural_frequency_std,
+        "damping_ratios": ident.modal.damping_ratios,
+        "damping_ratio_std": ident.modal.damping_ratio_std,
+        "linear_frf_errors": dict(ident.linear_frf_errors),
         "repeats": len(frfs),
         "out": written["out"],
     }
     if "D" in extra:
         result["damping_matrix"] = extra["D"]
+        result["damping_matrix_std"] = ident.std.imag
     _print(out, result, A, extra.get("D"))
     out.warn(caught)
     result["warnings"] = out.warnings
@@ -274,8 +326,41 @@ def _matrix_lines(A, labels, digits=4) -> list[str]:
     return rows
 
 
+def _element_matrices(spec: str, labels) -> list[np.ndarray]:
+    """``--elements``: ``I-J`` (between two coordinates) or ``I`` (to ground), comma-separated."""
+    import re
+
+    R = len(labels)
+    out = []
+    for token in (t.strip() for t in spec.split(",")):
+        if not token:
+            raise SpecbasisError(f"--elements: {spec!r} holds an empty entry")
+        # The dash joining two coordinates is followed by a node number (or "="): the one
+        # of a direction ("12:-Z") is not.
+        joined = re.match(r"^(.+?)-(?=[0-9=])(.+)$", token)
+        parts = [joined.group(1), joined.group(2)] if joined else [token]
+        idx = [resolve(part, labels, R, "--elements")[0] for part in parts]
+        B = np.zeros((R, R))
+        if len(idx) == 1:
+            B[idx[0], idx[0]] = 1.0
+        elif idx[0] == idx[1]:
+            raise SpecbasisError(f"--elements: {token!r} joins a coordinate to itself")
+        else:
+            i, j = idx
+            B[i, i] = B[j, j] = 1.0
+            B[i, j] = B[j, i] = -1.0
+        out.append(B)
+    return out
+
+
 def _print(out: Output, r: dict, A, D) -> None:
     lo, hi = r["band_rad_s"]
+    verdict = {
+        "consistent": "consistent: the model explains the data to their noise",
+        "model-error": "MODEL ERROR: the known matrices do not describe the structure",
+        "non-unique": "NOT unique: the data support fewer degrees of freedom than "
+                      "coordinates",
+    }[r["verdict"]]
     out.say(
         f"{r['file']}: {r['R']} coordinates, {len(r['references'])} load "
         f"case{'s' if len(r['references']) != 1 else ''}, "
@@ -284,11 +369,17 @@ def _print(out: Output, r: dict, A, D) -> None:
         f"  dynamical rank {r['dynamic_rank']} of R = {r['R']}: "
         + ("unique to the structure" if r["unique"] else
            "NOT unique (the data support fewer degrees of freedom than coordinates)"),
-        f"  identified {r['identified']}, estimator {r['estimator']!r}"
+        f"  verdict: {verdict}",
+        *(f"    {reason}" for reason in r["reasons"]),
+        f"  FRF misfit {r['frf_error']:.3g} ({r['measure']}), noise level "
+        f"{r['noise_level']:.3g}",
+        f"  identified {r['identified']}, estimator {r['estimator']}"
+        + (f" from {r['start']!r}" if r["refined"] else "")
         + (" (auto)" if r["weighting"] == "auto" else "") + ":",
     )
     if r["R"] <= 12:
         out.say(*_matrix_lines(A, r["labels"]))
+        out.say("  standard deviations:", *_matrix_lines(np.asarray(r["std"]), r["labels"], 2))
         if D is not None:
             out.say("  D = Im(K + iD):", *_matrix_lines(D, r["labels"]))
     ev = r["eigenvalues"]
@@ -297,4 +388,11 @@ def _print(out: Output, r: dict, A, D) -> None:
         f"  eigenvalues of {name}: {ev.min():.4g} .. {ev.max():.4g}"
         + ("" if ev.min() > 0 else "  (not positive definite)"),
         f"  equation-of-motion residual ||Z X - F|| / ||F|| = {r['fit_error']:.3g}",
+        f"  {'mode':>4}  {'f (Hz)':>10}  {'damping ratio':>13}  {'std':>9}",
     )
+    for k, (wn, z, sz) in enumerate(zip(r["natural_frequencies"], r["damping_ratios"],
+                                         r["damping_ratio_std"], strict=True)):
+        if k >= 24:
+            out.say(f"  ... {len(r['damping_ratios']) - 24} more (see --json or --report)")
+            break
+        out.say(f"  {k + 1:>4}  {hz_text(wn):>10}  {z:>13.4g}  {sz:>9.2g}")

@@ -17,7 +17,7 @@ def _diagnostics(page: HtmlReport, r: dict, labels) -> None:
     R = len(labels)
     page.key_values({
         "dynamical rank": f"{r['dynamic_rank']} of {R} coordinates",
-        "noise level": f"{r['noise_level']:.3g}"
+        "noise level": f"{r.get('basis_noise_level', r['noise_level']):.3g}"
         + (" (estimated from the data)" if r.get("noise_estimated", True) else " (given)"),
         "threshold": f"{r['threshold']:.3g} (3 × noise, or the round-off floor of "
                      "noise-free data)",
@@ -138,6 +138,25 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
         "estimator": r["estimator"] + (" (auto)" if r["weighting"] == "auto" else ""),
         "output": r["out"],
     })
+    page.heading("Verdict")
+    level = {"consistent": "info", "model-error": "warning", "non-unique": "warning"}
+    page.note(f"{r['verdict']}: " + " ".join(r["reasons"]), level=level[r["verdict"]])
+    page.key_values({
+        "estimator": r["estimator"] + (f" (started from {r['start']})" if r["refined"]
+                                       else ""),
+        f"FRF misfit ‖H_model − H_measured‖ / ‖H_measured‖ ({r['measure']})":
+            f"{r['frf_error']:.3g}",
+        "noise level of the data": f"{r['noise_level']:.3g}",
+        "lag-1 correlation of the residual (0 white, 1 smooth)": f"{r['whiteness']:.2f}",
+        "linear estimators' FRF misfits": ", ".join(
+            f"{k}: {v:.3g}" for k, v in r["linear_frf_errors"].items()),
+    })
+    rows = [[k + 1, f"{hz_text(wn)}", f"{z:.4g}", f"{sz:.2g}"] for k, (wn, z, sz) in enumerate(
+        zip(r["natural_frequencies"], r["damping_ratios"], r["damping_ratio_std"],
+            strict=True))]
+    page.table(rows[:_MAX_TABLE_ROWS], header=["mode", "f (Hz)", "damping ratio", "std"],
+               caption="damped modes of the identified model (standard deviations from the "
+               "Fisher information)")
     page.heading("Diagnostics")
     _diagnostics(page, r, labels)
     _warnings(page, r.get("warnings"))
@@ -149,6 +168,7 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
     })
     page.heading("Identified matrix")
     _matrix(page, A, labels, r["identified"])
+    page.matrix(np.asarray(r["std"]), labels=labels, caption="standard deviation of each entry")
     if D_extra is not None:
         _matrix(page, D_extra, labels, "D = Im(K + iD)")
     page.heading("Known matrices")

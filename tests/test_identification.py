@@ -1,0 +1,349 @@
+"""Identification with its evidence: refined answers, verdicts, uncertainties, caught mistakes."""
+
+from __future__ import annotations
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+import specbasis as sb
+from helpers import rel
+from specbasis import (
+    MatrixPropertyError,
+    NonUniqueWarning,
+    NotPositiveDefiniteWarning,
+    ResponseData,
+    SuspectInputWarning,
+    add_noise,
+    identify_complex_stiffness,
+    identify_damping,
+    identify_mass,
+)
+from specbasis.examples import beam_translations, chain, clamped_beam, fabunmi_1988
+from specbasis.identification import Identification
+
+RMS = np.sqrt(2 / 3)  # rms of add_noise's uniform complex error per unit level
+
+CHAIN = dict(masses=[1.0, 1.2, 0.8, 1.0], springs=[40.0, 30.0, 35.0, 25.0],
+             viscous=[1.2, 0.6, 0.3, 0.3])
+
+
+def quiet(fn, *args, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return fn(*args, **kwargs)
+
+
+def strict(fn, *args, **kwargs):
+    """Call with every SpecbasisError warning but NonUnique an error: no false alarm."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SuspectInputWarning)
+        warnings.simplefilter("error", NotPositiveDefiniteWarning)
+        warnings.simplefilter("ignore", NonUniqueWarning)
+        return fn(*args, **kwargs)
+
+
+@pytest.fixture(scope="module")
+def viscous_chain():
+    s = chain(CHAIN["masses"], CHAIN["springs"], viscous=CHAIN["viscous"])
+    w = np.linspace(0.5, 12.0, 600)
+    return s, w
+
+
+# --------------------------------------------------------------------------- the result
+
+
+def test_full_output_carries_the_evidence(viscous_chain):
+    s, w = viscous_chain
+    data = ResponseData.from_frf(add_noise(s.frf(w), 0.02, rng=1), w)
+    r = strict(identify_damping, data, s.M, s.K, full_output=True)
+    assert isinstance(r, Identification)
+    assert r.verdict == "consistent" and r.estimator.startswith("refined")
+    assert r.start in r.linear_frf_errors and r.iterations >= 1 and r.converged
+    # The misfit is the noise: uniform errors of 2 % have an rms of 1.63 %.
+    assert r.noise_level == pytest.approx(0.02 * RMS, rel=0.05)
+    assert r.frf_error == pytest.approx(0.02 * RMS, rel=0.1)
+    assert r.noise_estimated and abs(r.whiteness) < 0.1
+    assert r.std.shape == (4, 4) and np.all(r.std > 0)
+    assert rel(r.matrix, s.C) < 5 * np.linalg.norm(r.std) / np.linalg.norm(s.C)
+    np.testing.assert_allclose(r.damping_ratios, s.damped_modes().damping_ratios, rtol=0.05)
+    assert np.all(r.modal.damping_ratio_std > 0)
+    json.dumps(r.to_dict())  # plain types only
+
+
+def test_refine_false_is_the_linear_estimator_as_it_is(viscous_chain):
+    s, w = viscous_chain
+    data = ResponseData.from_frf(add_noise(s.frf(w), 0.02, rng=2), w)
+    for weighting in ("none", "column-norm", "lag-iv"):
+        plain = quiet(identify_damping, data, s.M, s.K, weighting=weighting, refine=False)
+        full = quiet(identify_damping, data, s.M, s.K, weighting=weighting, refine=False,
+                     full_output=True)
+        np.testing.assert_array_equal(full.matrix, plain)
+        assert full.estimator == weighting and full.iterations == 0
+
+
+def test_refinement_beats_every_linear_estimator(viscous_chain):
+    s, w = viscous_chain
+    errors = {"refined": [], "none": [], "column-norm": [], "lag-iv": []}
+    for seed in range(5):
+        data = ResponseData.from_frf(add_noise(s.frf(w), 0.05, rng=20 + seed), w)
+        errors["refined"].append(rel(quiet(identify_damping, data, s.M, s.K), s.C))
+        for k in ("none", "column-norm", "lag-iv"):
+            errors[k].append(rel(quiet(identify_damping, data, s.M, s.K, weighting=k,
+                                       refine=False), s.C))
+    best_linear = min(np.median(v) for k, v in errors.items() if k != "refined")
+    assert np.median(errors["refined"]) < best_linear / 3, errors
+
+
+@pytest.mark.parametrize("quantity", ["damping", "stiffness", "mass"])
+def test_every_quantity_is_refined_and_exact_on_noise_free_data(quantity):
+    s = fabunmi_1988()
+    w = np.linspace(0.1, 8.0, 400)
+    data = ResponseData.from_frf(s.frf(w), w)
+    if quantity == "damping":
+        r = strict(identify_damping, data, s.M, s.K, "hysteretic", full_output=True)
+        truth = s.D
+    elif quantity == "stiffness":
+        r = strict(identify_complex_stiffness, data, s.M, full_output=True)
+        truth = s.K + 1j * s.D
+    else:
+        r = strict(identify_mass, data, s.K, D=s.D, full_output=True)
+        truth = s.M
+    assert r.verdict == "consistent" and r.frf_error < 1e-10
+    assert rel(r.matrix, truth) < 1e-9
+    np.testing.assert_allclose(r.modal.natural_frequencies, s.damped_modes().natural_frequencies,
+                               rtol=1e-9)
+
+
+def test_element_matrices_cut_the_error_as_the_bound_says():
+    """Three dashpots instead of six entries: the Fisher bound predicts the error ratio."""
+    s = chain([1.0, 1.2, 0.8], [50.0, 40.0, 30.0], viscous=[0.3, 0.2, 0.5])
+    w = np.linspace(1.0, 14.0, 300)
+    B = np.zeros((3, 3, 3))
+    B[0, 0, 0] = 1.0
+    for k, (i, j) in enumerate(((0, 1), (1, 2)), start=1):
+        B[k, i, i] = B[k, j, j] = 1.0
+        B[k, i, j] = B[k, j, i] = -1.0
+    err, std = {"full": [], "elements": []}, {"full": [], "elements": []}
+    for seed in range(12):
+        data = ResponseData.from_frf(add_noise(s.frf(w), 0.05, rng=seed), w)
+        for key, kw in (("full", {}), ("elements", {"elements": B})):
+            r = quiet(identify_damping, data, s.M, s.K, full_output=True, **kw)
+            err[key].append(np.linalg.norm(r.matrix - s.C) ** 2)
+            std[key].append(np.linalg.norm(r.std) ** 2)
+    observed = np.sqrt(np.mean(err["full"]) / np.mean(err["elements"]))
+    bound = np.sqrt(np.mean(std["full"]) / np.mean(std["elements"]))
+    assert bound > 1.5  # 1.77 here: the errors nearly halve
+    # 12 seeds: the observed ratio of rms errors scatters by ~25 % around the bound's.
+    assert 0.65 * bound <= observed <= 1.5 * bound
+
+
+# --------------------------------------------------------------------------- the verdict
+
+
+def test_a_band_without_every_resonance_gives_a_non_unique_damping():
+    s = fabunmi_1988()
+    w = np.linspace(0.1, 3.0, 100)  # the paper's band: 2 of 3 resonances
+    data = ResponseData.from_frf(add_noise(s.frf(w), 0.05, rng=1300), w)
+    with pytest.warns(NonUniqueWarning):
+        r = identify_damping(data, s.M, s.K, "hysteretic", full_output=True)
+    assert r.verdict == "non-unique"
+    assert np.linalg.norm(r.std) > 0.1 * np.linalg.norm(r.matrix)  # the data say so
+
+
+def test_a_weak_mode_below_the_basis_threshold_still_gives_a_unique_fit():
+    s = fabunmi_1988()
+    w = np.linspace(0.1, 8.0, 1000)
+    data = ResponseData.from_frf(add_noise(s.frf(w), 0.05, rng=3), w)
+    with pytest.warns(NonUniqueWarning):  # the unweighted basis: rank 2 of 3
+        r = identify_damping(data, s.M, s.K, "hysteretic", full_output=True)
+    assert r.basis.rank == 2 and r.verdict == "consistent"
+    assert "unique for these data" in " ".join(r.reasons)
+    assert rel(r.matrix, s.D) < 0.01
+
+
+@pytest.fixture(scope="module")
+def condensed_beam():
+    """A damped cantilever SEREP-condensed to four translations: test data of the full
+    model, M and K of the reduced one (model error, noise-free)."""
+    beam = clamped_beam(40)
+    M, K = beam.M, beam.K
+    tr = beam_translations(40)
+    C = 2e-3 * K + 0.5 * M
+    C[tr[20], tr[20]] += 0.2
+    full = sb.System(M, K, C=C)
+    r = tr[[9, 19, 29, 39]]
+    wn = full.natural_frequencies()
+    w = np.linspace(0.5 * wn[0], 1.1 * wn[3], 400)
+    H = full.frf(w, coordinates=r)
+    reduced = quiet(sb.condense, M, K, r, w, method="serep")
+    _, psi = sla.eigh(K, M, subset_by_index=[0, 3])
+    T = psi @ np.linalg.inv(psi[r])
+    projected = (T.T @ C @ T + (T.T @ C @ T).T) / 2
+    return full, reduced, w, H, projected
+
+
+def test_model_error_is_detected_and_the_fit_is_made_in_the_users_measure(condensed_beam):
+    full, reduced, w, H, projected = condensed_beam
+    data = ResponseData.from_frf(H, w)
+    r = quiet(identify_damping, data, reduced.M, reduced.K, full_output=True)
+    assert r.verdict == "model-error" and "do not describe the structure" in r.reasons[0]
+    assert r.estimator == "refined (least squares in receptance, model error)"
+    truth_misfit = np.linalg.norm(sb.System(reduced.M, reduced.K, C=projected).frf(w) - H) \
+        / np.linalg.norm(H)
+    # The refined damping reproduces the measured FRFs at least as well as the truth does.
+    assert r.frf_error <= truth_misfit * (1 + 1e-6)
+    assert r.frf_error < 0.5 * min(r.linear_frf_errors.values()) or \
+        r.frf_error <= min(r.linear_frf_errors.values())
+    np.testing.assert_allclose(r.damping_ratios, full.damped_modes().damping_ratios[:4],
+                               rtol=0.05)
+
+
+def test_repeats_give_a_measured_noise_level(viscous_chain):
+    s, w = viscous_chain
+    H = s.frf(w)
+    reps = [ResponseData.from_frf(add_noise(H, 0.02, rng=40 + k), w) for k in range(3)]
+    r = quiet(identify_damping, reps, s.M, s.K, full_output=True)
+    assert not r.noise_estimated and r.verdict == "consistent"
+    # The mean of 3 repeats: 0.02 * rms / sqrt(3), from their scatter (2 dof per value).
+    assert r.noise_level == pytest.approx(0.02 * RMS / np.sqrt(3), rel=0.1)
+
+
+def test_given_variances_weight_the_fit(viscous_chain):
+    s, w = viscous_chain
+    data = ResponseData.from_frf(add_noise(s.frf(w), 0.02, rng=7), w)
+    variance = (0.02 * RMS * np.abs(data.X)) ** 2
+    r = quiet(identify_damping, data, s.M, s.K, variance=variance, full_output=True)
+    assert r.estimator == "refined (variance noise)" and not r.noise_estimated
+    assert r.verdict == "consistent" and r.chi2 == pytest.approx(1.0, abs=0.15)
+
+
+# --------------------------------------------------------------------------- uncertainty
+
+
+@pytest.fixture(scope="module")
+def coverage_runs():
+    s = chain([1.0, 1.2, 0.8], [40.0, 30.0, 35.0], viscous=[1.2, 0.6, 0.3])
+    w = np.linspace(0.5, 10.0, 250)
+    H = s.frf(w)
+    iu = np.triu_indices(3)
+    runs = []
+    for seed in range(60):
+        data = ResponseData.from_frf(add_noise(H, 0.03, rng=500 + seed), w)
+        r = quiet(identify_damping, data, s.M, s.K, full_output=True)
+        runs.append(r)
+    zeta = s.damped_modes().damping_ratios
+    entry_hits = np.array([np.abs(r.matrix[iu] - s.C[iu]) <= 1.96 * r.std[iu] for r in runs])
+    zeta_hits = np.array([np.abs(r.damping_ratios - zeta) <= 1.96 * r.modal.damping_ratio_std
+                          for r in runs])
+    return entry_hits, zeta_hits
+
+
+def test_fisher_intervals_cover_the_true_entries_at_their_nominal_rate(coverage_runs):
+    entry_hits, _ = coverage_runs
+    # 60 data sets x 6 entries: the coverage of a 95 % interval is estimated to +-2.8 %.
+    assert 0.88 <= entry_hits.mean() <= 0.99, entry_hits.mean(axis=0)
+
+
+def test_fisher_intervals_cover_the_true_damping_ratios(coverage_runs):
+    _, zeta_hits = coverage_runs
+    assert 0.86 <= zeta_hits.mean() <= 0.99, zeta_hits.mean(axis=0)
+
+
+# --------------------------------------------------------------------------- mistakes
+
+
+def test_frequencies_in_hz_are_named():
+    s = fabunmi_1988()
+    w = np.linspace(0.1, 8.0, 400)
+    data = ResponseData.from_frf(s.frf(w), w / (2 * np.pi))
+    with pytest.warns(SuspectInputWarning, match="look in Hz|in Hz, passed as rad/s"):
+        r = quiet_except_suspect(identify_damping, data, s.M, s.K, "hysteretic",
+                                 full_output=True)
+    assert r.verdict == "model-error"
+
+
+def quiet_except_suspect(fn, *args, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        warnings.simplefilter("always", SuspectInputWarning)
+        return fn(*args, **kwargs)
+
+
+@pytest.mark.parametrize("kind, factor", [("mobility", lambda w: 1j * w),
+                                          ("accelerance", lambda w: -(w**2))])
+def test_accelerance_or_mobility_read_as_receptance_is_named(viscous_chain, kind, factor):
+    s, w = viscous_chain
+    data = ResponseData.from_frf(factor(w)[:, None, None] * s.frf(w), w)
+    with pytest.warns(SuspectInputWarning, match=f"the data are {kind}"):
+        quiet_except_suspect(identify_damping, data, s.M, s.K)
+
+
+def test_swapped_mass_and_stiffness_are_named():
+    s = fabunmi_1988()
+    w = np.linspace(0.1, 8.0, 400)
+    data = ResponseData.from_frf(add_noise(s.frf(w), 0.02, rng=1), w)
+    with pytest.warns(SuspectInputWarning, match="M and K are swapped"):
+        quiet_except_suspect(identify_damping, data, s.K, s.M, "hysteretic")
+
+
+def test_a_negative_definite_mass_is_refused_and_an_indefinite_stiffness_named(viscous_chain):
+    s, w = viscous_chain
+    data = ResponseData.from_frf(s.frf(w), w)
+    with pytest.raises(MatrixPropertyError, match="M: is negative definite"):
+        identify_damping(data, -s.M, s.K)
+    K_bad = s.K - 30.0 * np.eye(4)
+    with pytest.warns(SuspectInputWarning, match="K: is not positive semi-definite"):
+        quiet_except_suspect(identify_damping, data, s.M, K_bad)
+
+
+def test_an_indefinite_identified_damping_warns_and_psd_fixes_it():
+    s = chain([1.0, 1.0, 1.0], [50.0, 40.0, 30.0], viscous=[0.0, 0.0, 0.4])
+    w = np.linspace(1.0, 14.0, 200)
+    data = ResponseData.from_frf(add_noise(s.frf(w), 0.02, rng=1), w)
+    with pytest.warns(NotPositiveDefiniteWarning, match="identified C is not positive"):
+        quiet_except(identify_damping, NotPositiveDefiniteWarning, data, s.M, s.K)
+    C = strict(identify_damping, data, s.M, s.K, psd=True)
+    assert np.linalg.eigvalsh(C).min() >= -1e-12
+
+
+def quiet_except(fn, category, *args, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        warnings.simplefilter("always", category)
+        return fn(*args, **kwargs)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_no_false_alarm_on_correct_noisy_data(viscous_chain, seed):
+    s, w = viscous_chain
+    data = ResponseData.from_frf(add_noise(s.frf(w), 0.03, rng=700 + seed), w)
+    r = strict(identify_damping, data, s.M, s.K, full_output=True)
+    assert r.verdict == "consistent" and not r.warnings
+    strict(identify_complex_stiffness, data, s.M)
+    strict(identify_mass, data, s.K, C=s.C)
+
+
+def test_bad_options_are_refused(viscous_chain):
+    s, w = viscous_chain
+    data = ResponseData.from_frf(s.frf(w), w)
+    for kwargs, match in (({"refine": "yes"}, "refine"), ({"measure": "velocity"}, "measure"),
+                          ({"noise_floor": -1.0}, "noise_floor"),
+                          ({"elements": []}, "elements"),
+                          ({"variance": np.ones(3)}, "variance")):
+        with pytest.raises(sb.SpecbasisError, match=match):
+            identify_damping(data, s.M, s.K, **kwargs)
+
+
+def test_damped_modes_of_one_mass_are_the_closed_form():
+    m, k, c = 2.0, 800.0, 4.0
+    modes = chain([m], [k], viscous=[c]).damped_modes()
+    assert modes.natural_frequencies[0] == pytest.approx(np.sqrt(k / m), rel=1e-12)
+    assert modes.damping_ratios[0] == pytest.approx(c / (2 * np.sqrt(k * m)), rel=1e-12)
+    # Hysteretic: λ² = -(k / m)(1 + iη), so ζ = sin(arctan(η) / 2) (η / 2 to first order).
+    eta = 0.1
+    hys = sb.System(np.array([[m]]), np.array([[k]]), D=np.array([[eta * k]])).damped_modes()
+    assert hys.damping_ratios[0] == pytest.approx(np.sin(np.arctan(eta) / 2), rel=1e-12)

@@ -1,0 +1,202 @@
+"""The maximum-likelihood refinement: exact on noise-free data, efficient under noise.
+
+Efficiency is measured against the Cramér–Rao bound computed at the truth with the
+true noise variance (``add_noise``'s uniform errors have variance ``level² · 2/3``
+per complex value): ``bound / observed mean-square error``. With 40 seeds the
+observed mean-square error of 6 parameters has a relative standard error of about
+1/sqrt(40 · 6 / 2) ≈ 9 %, so an efficient estimator lies within 0.75–1.3 of the
+bound almost surely; the linear estimators lie 10–200 times below.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import specbasis.refine as rf
+from helpers import rel
+from specbasis import ResponseData, add_noise
+from specbasis.examples import chain, fabunmi_1988, random_system
+from specbasis.outputerror import Lines, OutputErrorModel, Unknown
+from specbasis.refine import NoiseModel, fit_output_error, inverse_normal
+
+
+def _problem(system, w, quantity, X=None):
+    data = ResponseData.from_frf(system.frf(w) if X is None else X, w)
+    lines = Lines.from_data(data)
+    wl = lines.omega
+    M, K, C, D = system.M, system.K, system.C, system.D
+    one = np.ones(wl.size) + 0j
+    if quantity == "viscous":
+        Z0, unknowns, truth = K - 0j - (wl**2)[:, None, None] * M, [Unknown("C", 1j * wl)], [C]
+        if D is not None:
+            Z0 = Z0 + 1j * D
+    elif quantity == "hysteretic":
+        Z0, unknowns, truth = K - 0j - (wl**2)[:, None, None] * M, [Unknown("D", 1j * one)], [D]
+    elif quantity == "stiffness":
+        Z0 = -(wl**2)[:, None, None] * M + 0j
+        unknowns, truth = [Unknown("K", one), Unknown("D", 1j * one)], [K, D]
+    else:  # mass
+        Z0 = np.broadcast_to(K + 1j * D, (wl.size,) + K.shape).copy()
+        unknowns, truth = [Unknown("M", -(wl**2) + 0j)], [M]
+    model = OutputErrorModel(lines, Z0, unknowns)
+    return model, model.parameters(truth)
+
+
+@pytest.mark.parametrize("quantity", ["viscous", "hysteretic", "stiffness", "mass"])
+def test_noise_free_data_are_fitted_exactly_from_a_rough_start(quantity):
+    system = random_system(4, rng=5, damping="viscous" if quantity == "viscous" else "hysteretic")
+    wn = system.natural_frequencies()
+    w = np.linspace(0.5 * wn[0], 1.3 * wn[-1], 300)
+    model, truth = _problem(system, w, quantity)
+    start = truth * (1 + 0.15 * np.random.default_rng(0).standard_normal(truth.size))
+    fit = fit_output_error(model, start, NoiseModel())
+    assert fit.converged
+    # Rounding in the solves, ~1e-14, amplified by cond of the normal matrix (~1e4 here).
+    assert np.linalg.norm(fit.theta - truth) <= 1e-8 * np.linalg.norm(truth)
+
+
+def test_the_multiplicative_noise_level_is_estimated_from_the_residual():
+    system = fabunmi_1988()
+    w = np.linspace(0.1, 8.0, 600)
+    X = add_noise(system.frf(w), 0.05, rng=2)
+    model, truth = _problem(system, w, "hysteretic", X)
+    fit = fit_output_error(model, truth, NoiseModel())
+    # 3 x 3 x 600 values: the variance estimate's relative error is ~1/sqrt(5400) ≈ 1.4 %.
+    assert np.sqrt(fit.scale) == pytest.approx(0.05 * np.sqrt(2 / 3), rel=0.05)
+
+
+def _crb_mse(model, truth, sigma_rel):
+    H, Xh = model.predict(truth)
+    W = 1.0 / (sigma_rel**2 * np.abs(Xh) ** 2)
+    return float(np.trace(model.element_matrices(0).reshape(truth.size, -1).T
+                          @ inverse_normal(model.normal(H, Xh, W))
+                          @ model.element_matrices(0).reshape(truth.size, -1)))
+
+
+@pytest.fixture(scope="module")
+def paper_monte_carlo():
+    system = fabunmi_1988()
+    w = np.linspace(0.1, 8.0, 300)
+    model, truth = _problem(system, w, "hysteretic")
+    bound = _crb_mse(model, truth, 0.05 * np.sqrt(2 / 3))
+    refined, linear = [], []
+    for seed in range(40):
+        X = add_noise(system.frf(w), 0.05, rng=100 + seed)
+        m, _ = _problem(system, w, "hysteretic", X)
+        data = ResponseData.from_frf(X, w)
+        from specbasis import identify_damping
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            lin = identify_damping(data, system.M, system.K, "hysteretic",
+                                   weighting="column-norm", refine=False)
+        fit = fit_output_error(m, m.parameters([lin]), NoiseModel())
+        refined.append(np.sum((m.matrices(fit.theta)[0] - system.D) ** 2))
+        linear.append(np.sum((lin - system.D) ** 2))
+    return bound, np.mean(refined), np.mean(linear)
+
+
+def test_refined_damping_attains_the_cramer_rao_bound(paper_monte_carlo):
+    bound, refined, linear = paper_monte_carlo
+    assert 0.7 <= bound / refined <= 1.4, bound / refined
+    assert bound / linear < 0.1  # the linear estimator is far from efficient
+
+
+def test_a_sampled_normal_matrix_converges_to_the_same_optimum(monkeypatch):
+    system = random_system(6, rng=2, damping="viscous")
+    wn = system.natural_frequencies()
+    w = np.linspace(0.5 * wn[0], 1.2 * wn[-1], 400)
+    X = add_noise(system.frf(w), 0.02, rng=4)
+    model, truth = _problem(system, w, "viscous", X)
+    exact = fit_output_error(model, truth, NoiseModel())
+    # A budget of ~40 lines: the sampled matrix preconditions conjugate gradients.
+    monkeypatch.setattr(rf, "HESSIAN_BUDGET", 40 * model.normal_cost())
+    sample, _ = rf.hessian_sample(model, np.ones(w.size), rf.HESSIAN_BUDGET)
+    assert sample is not None and 30 <= sample.size <= 50
+    sampled = fit_output_error(model, truth, NoiseModel())
+    assert sampled.converged
+    assert np.linalg.norm(sampled.theta - exact.theta) <= 1e-5 * np.linalg.norm(exact.theta)
+
+
+def test_hessian_sample_keeps_the_most_informative_lines_and_weights_the_rest():
+    system = random_system(3, rng=2, damping="viscous")
+    model, _ = _problem(system, np.linspace(0.2, 5.0, 500), "viscous")
+    info = np.ones(500)
+    info[[100, 250]] = 1e6  # two dominant lines
+    lines, weights = rf.hessian_sample(model, info, 50 * model.normal_cost())
+    assert {100, 250} <= set(lines.tolist())
+    assert weights[list(lines).index(100)] == 1.0
+    # Horvitz–Thompson: the weighted sample sums the information of all lines.
+    assert np.sum(info[lines] * weights) == pytest.approx(info.sum(), rel=0.02)
+
+
+def test_the_psd_constraint_keeps_the_damping_positive_semi_definite():
+    # A chain with one dashpot: C has rank 1, so noise makes the free estimate indefinite.
+    system = chain([1.0, 1.0, 1.0], [50.0, 40.0, 30.0], viscous=[0.0, 0.0, 0.4])
+    w = np.linspace(1.0, 14.0, 200)
+    X = add_noise(system.frf(w), 0.02, rng=1)
+    model, truth = _problem(system, w, "viscous", X)
+    free = fit_output_error(model, truth, NoiseModel())
+    constrained = fit_output_error(model, truth, NoiseModel(), psd=True)
+    assert np.linalg.eigvalsh(model.matrices(free.theta)[0]).min() < 0
+    assert np.linalg.eigvalsh(model.matrices(constrained.theta)[0]).min() >= -1e-12
+    assert constrained.chi2 >= free.chi2 * (1 - 1e-9)  # a constraint cannot fit better
+
+
+def test_element_matrices_are_fitted_as_coefficients():
+    system = chain([1.0, 1.2, 0.8], [50.0, 40.0, 30.0], viscous=[0.3, 0.2, 0.5])
+    w = np.linspace(1.0, 14.0, 300)
+    data = ResponseData.from_frf(system.frf(w), w)
+    lines = Lines.from_data(data)
+    B = np.zeros((3, 3, 3))  # the three dashpots of the chain: ground-1, 1-2, 2-3
+    B[0, 0, 0] = 1.0
+    for k, (i, j) in enumerate(((0, 1), (1, 2)), start=1):
+        B[k, i, i] = B[k, j, j] = 1.0
+        B[k, i, j] = B[k, j, i] = -1.0
+    Z0 = system.K - 0j - (lines.omega**2)[:, None, None] * system.M
+    model = OutputErrorModel(lines, Z0, [Unknown("C", 1j * lines.omega, B)])
+    fit = fit_output_error(model, np.ones(3), NoiseModel())
+    np.testing.assert_allclose(fit.theta, [0.3, 0.2, 0.5], rtol=1e-9)
+    assert rel(model.matrices(fit.theta)[0], system.C) < 1e-9
+
+
+def test_a_known_variance_gives_a_chi_square_of_one():
+    system = fabunmi_1988()
+    w = np.linspace(0.1, 8.0, 400)
+    H = system.frf(w)
+    gen = np.random.default_rng(3)
+    sigma = 0.01 * np.abs(H)  # complex Gaussian noise of known variance per value
+    X = H + sigma * (gen.standard_normal(H.shape) + 1j * gen.standard_normal(H.shape)) / np.sqrt(2)
+    model, truth = _problem(system, w, "hysteretic", X)
+    variance = model.lines.from_columns(ResponseData.from_frf(sigma**2, w).X.real)
+    fit = fit_output_error(model, truth, NoiseModel("variance", variance=variance))
+    # 3,600 values: chi2 / dof has a standard deviation of ~ sqrt(1/3600) ≈ 1.7 %.
+    assert fit.chi2 == pytest.approx(1.0, abs=0.08)
+    assert fit.scale == 1.0
+
+
+def test_a_start_that_makes_the_impedance_singular_is_refused():
+    system = chain([1.0], [100.0])  # undamped: singular exactly at 10 rad/s
+    w = np.array([5.0, 10.0, 15.0])
+    data = ResponseData.from_frf(np.full((3, 1, 1), 1e-3 + 0j), w)
+    lines = Lines.from_data(data)
+    model = OutputErrorModel(lines, system.K - 0j - (w**2)[:, None, None] * system.M,
+                             [Unknown("C", 1j * w)])
+    with pytest.raises(rf.SpecbasisError, match="singular"):
+        fit_output_error(model, np.zeros(1), NoiseModel())
+
+
+def test_the_sampled_path_runs_conjugate_gradients(monkeypatch):
+    system = random_system(5, rng=2, damping="viscous")
+    wn = system.natural_frequencies()
+    w = np.linspace(0.5 * wn[0], 1.2 * wn[-1], 300)
+    model, truth = _problem(system, w, "viscous", add_noise(system.frf(w), 0.02, rng=4))
+    calls = []
+    monkeypatch.setattr(rf, "HESSIAN_BUDGET", 30 * model.normal_cost())
+    original = rf._pcg
+    monkeypatch.setattr(rf, "_pcg", lambda *a, **k: calls.append(1) or original(*a, **k))
+    fit = fit_output_error(model, truth, NoiseModel())
+    assert calls and fit.converged
