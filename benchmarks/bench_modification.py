@@ -57,9 +57,16 @@ from specbasis.plots import new_figure, save_figure
 
 RESULTS = Path(__file__).parent / "results"
 
-#: The estimators of identify.WEIGHTINGS that work with one measurement ("auto" is
-#: "column-norm" then, so it is not repeated).
-ESTIMATORS = [w for w in WEIGHTINGS if w not in REPEAT_WEIGHTINGS and w != "auto"]
+#: The linear estimators of identify.WEIGHTINGS that work with one measurement ("auto" is
+#: "column-norm" then, so it is not repeated), and "refined": the default (refine=True).
+ESTIMATORS = [w for w in WEIGHTINGS if w not in REPEAT_WEIGHTINGS and w != "auto"] + [
+    "refined"]
+
+
+def how(wt: str) -> dict:
+    """The identify keywords of an estimator label."""
+    return {"weighting": "auto", "refine": True} if wt == "refined" else {
+        "weighting": wt, "refine": False}
 
 CHAIN_W = np.linspace(0.5, 8.0, 200)
 DRIVEN = [0, 2]
@@ -117,16 +124,16 @@ def chain_sources(truth: sb.System, model: str, H: np.ndarray):
     for wt in ESTIMATORS:
         if model == "viscous":
             C, flag = quiet(sb.identify_damping, data, truth.M, truth.K, model="viscous",
-                            weighting=wt)
+                            **how(wt))
             out[f"spectral C given M, K ({wt})"] = (sb.System(truth.M, truth.K, C=C), flag)
         else:
-            Kc, flag = quiet(sb.identify_complex_stiffness, data, truth.M, weighting=wt)
+            Kc, flag = quiet(sb.identify_complex_stiffness, data, truth.M, **how(wt))
             out[f"spectral K + iD given M ({wt})"] = (
                 sb.System(truth.M, Kc.real, D=Kc.imag), flag)
     if model == "hysteretic":
         for wt in ESTIMATORS:
             D, flag = quiet(sb.identify_damping, data, truth.M, truth.K, model="hysteretic",
-                            weighting=wt)
+                            **how(wt))
             out[f"spectral D given M, K ({wt})"] = (sb.System(truth.M, truth.K, D=D), flag)
     (M, Dm, K), flag = quiet(mck_least_squares, data, model=model)
     name = "C" if model == "viscous" else "D"
@@ -297,7 +304,7 @@ def paper_table(seeds, store) -> list[str]:
         dense = np.linspace(*band, 400 if band[1] < 5 else 1000)
         true = [mod.apply(truth).frf(dense) for mod in PAPER_MODS.values()]
         H0 = truth.frf(w)
-        for weighting in ("none", "column-norm"):
+        for weighting in ("none", "column-norm", "refined"):
             for noise in (0.0, 0.02, 0.05):
                 if noise == 0.0 and weighting != "none":
                     continue
@@ -306,7 +313,7 @@ def paper_table(seeds, store) -> list[str]:
                     H = sb.add_noise(H0, noise, rng=seed) if noise else H0
                     data = sb.ResponseData.from_frf(H, w)
                     Kc, flag = quiet(sb.identify_complex_stiffness, data, truth.M,
-                                     weighting=weighting, noise=None if noise else 0.0)
+                                     noise=None if noise else 0.0, **how(weighting))
                     flagged += int(flag)
                     kerr.append(rel(Kc.real, truth.K))
                     derr.append(rel(Kc.imag, truth.D))

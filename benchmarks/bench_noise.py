@@ -61,14 +61,16 @@ RESULTS = Path(__file__).resolve().parent / "results"
 NOISE_LEVELS = (0.01, 0.02, 0.05)
 LINES = (30, 100, 1_000, 10_000)
 
-#: (label, number of repeats used, weighting)
+#: (label, number of repeats used, weighting, refine)
 ESTIMATORS = (
-    ("none", 1, "none"),
-    ("column-norm", 1, "column-norm"),
-    ("lag-iv", 1, "lag-iv"),
-    ("none, mean of 2", 2, "none"),
-    ("column-norm, mean of 2", 2, "column-norm"),
-    ("iv (2 repeats)", 2, "iv"),
+    ("none", 1, "none", False),
+    ("column-norm", 1, "column-norm", False),
+    ("lag-iv", 1, "lag-iv", False),
+    ("refined", 1, "auto", True),
+    ("none, mean of 2", 2, "none", False),
+    ("column-norm, mean of 2", 2, "column-norm", False),
+    ("iv (2 repeats)", 2, "iv", False),
+    ("refined (2 repeats)", 2, "auto", True),
 )
 
 CHAIN_MASSES = (1.0, 1.2, 0.8, 1.0, 1.5, 0.7)
@@ -102,27 +104,26 @@ def rel(a, b):
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
-def identify_all(system, key, reps, weighting, noise):
+def identify_all(system, key, reps, weighting, noise, refine):
     """The three estimates of one (repeats, estimator) and their relative errors."""
     M, K = system.M, system.K
     data = _unwrap(reps)
+    kw = dict(weighting=weighting, noise=noise, refine=refine)
     if key == "paper":
         D = system.D
-        yield "damping", lambda: rel(
-            identify_damping(data, M, K, "hysteretic", weighting=weighting, noise=noise), D)
-        yield "complex stiffness", lambda: rel(
-            identify_complex_stiffness(data, M, weighting=weighting, noise=noise), K + 1j * D)
-        yield "mass", lambda: rel(identify_mass(data, K, D=D, weighting=weighting, noise=noise), M)
+        yield "damping", lambda: rel(identify_damping(data, M, K, "hysteretic", **kw), D)
+        yield "complex stiffness", lambda: rel(identify_complex_stiffness(data, M, **kw),
+                                               K + 1j * D)
+        yield "mass", lambda: rel(identify_mass(data, K, D=D, **kw), M)
     else:
         C = system.C
-        yield "damping", lambda: rel(
-            identify_damping(data, M, K, "viscous", weighting=weighting, noise=noise), C)
+        yield "damping", lambda: rel(identify_damping(data, M, K, "viscous", **kw), C)
         # The known viscous force i ω C X moved to the force side: Eq. (22) then fits K + 0i.
+        # (The refinement's output error sees that force as a known load, not as damping.)
         folded = _unwrap([ResponseData(d.X, d.forces - 1j * (C @ d.X) * d.omega, d.omega,
                                        d.load_case) for d in reps])
-        yield "complex stiffness", lambda: rel(
-            identify_complex_stiffness(folded, M, weighting=weighting, noise=noise), K)
-        yield "mass", lambda: rel(identify_mass(data, K, C=C, weighting=weighting, noise=noise), M)
+        yield "complex stiffness", lambda: rel(identify_complex_stiffness(folded, M, **kw), K)
+        yield "mass", lambda: rel(identify_mass(data, K, C=C, **kw), M)
 
 
 def run_case(case):
@@ -134,14 +135,15 @@ def run_case(case):
     omega = np.linspace(lo, hi, n_lines)
     H = system.frf(omega)
     rms = level * np.sqrt(2.0 / 3.0)  # rms of the add_noise factor's error
-    errors = {(e, q): np.full(seeds, np.nan) for e, _, _ in ESTIMATORS for q in QUANTITIES}
-    warned = {e: np.zeros(seeds, dtype=bool) for e, _, _ in ESTIMATORS}
+    errors = {(e, q): np.full(seeds, np.nan) for e, *_ in ESTIMATORS for q in QUANTITIES}
+    warned = {e: np.zeros(seeds, dtype=bool) for e, *_ in ESTIMATORS}
     failures = {}
     for seed in range(seeds):
         rng = np.random.default_rng([case_id, seed])
         reps = [ResponseData.from_frf(add_noise(H, level, rng), omega) for _ in range(2)]
-        for label, n_rep, weighting in ESTIMATORS:
-            for quantity, compute in identify_all(system, key, reps[:n_rep], weighting, rms):
+        for label, n_rep, weighting, refine in ESTIMATORS:
+            for quantity, compute in identify_all(system, key, reps[:n_rep], weighting, rms,
+                                                  refine):
                 with warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always", NonUniqueWarning)
                     try:
@@ -191,22 +193,25 @@ def markdown(results, seeds, seconds, jobs):
         "viscous chain with the known viscous force moved to the force side, truth K); mass is "
         "Eq. (24) given K, D, or Eq. (23) given K, C.",
         "",
-        "Estimators (`weighting=`): `none` = the paper's estimator; `column-norm` = columns "
-        "divided by the norm of the column of X; `lag-iv` = instrumental variables with the "
-        "neighbouring lines as instruments (one measurement); `iv` = instrumental variables "
-        "with an independent repeat as instrument (two measurements); `mean of 2` = the "
-        "estimator applied to the mean of two repeats. `non-unique` = percentage of draws that "
+        "Estimators: the linear ones (`weighting=`, `refine=False`): `none` = the paper's "
+        "estimator; `column-norm` = columns divided by the norm of the column of X; `lag-iv` = "
+        "instrumental variables with the neighbouring lines as instruments (one measurement); "
+        "`iv` = instrumental variables with an independent repeat as instrument (two "
+        "measurements); `mean of 2` = the estimator applied to the mean of two repeats; and "
+        "`refined` = the default, `refine=True`: the maximum-likelihood (output-error) fit "
+        "from the best linear start (see `refine.md`). `non-unique` = percentage of draws that "
         "raised NonUniqueWarning (the check is on the unweighted data, so it is the same for "
         "every estimator given the same data: one measurement / mean of two).",
         "",
-        "Default of the identify functions: `weighting=\"auto\"` = `iv` given two or more "
-        "repeats, `column-norm` given one measurement (see the last section: `column-norm` "
-        "is the robust single-measurement choice when lines are coarse; `lag-iv` wins when "
+        "Default of the identify functions: `refine=True` (the refined rows). With "
+        "`refine=False`, `weighting=\"auto\"` = `iv` given two or more repeats, "
+        "`column-norm` given one measurement (see the last section: `column-norm` is the "
+        "robust single-measurement linear choice when lines are coarse; `lag-iv` wins when "
         "they are dense).",
         "",
     ]
     by = {(r["key"], r["band"], r["level"], r["lines"]): r for r in results}
-    labels = [e for e, _, _ in ESTIMATORS]
+    labels = [e for e, *_ in ESTIMATORS]
     # Headline: 5 % noise, 1,000 lines, all resonances in band.
     out += ["## Headline: 5 % noise, 1,000 lines, all resonances in the band", ""]
     for key, spec in SYSTEMS.items():
@@ -250,8 +255,8 @@ def markdown(results, seeds, seconds, jobs):
 
 def regret_summary(results):
     """How far each estimator is from the best one available with the same data, per cell."""
-    groups = (("one measurement", [e for e, n, _ in ESTIMATORS if n == 1]),
-              ("two repeats", [e for e, n, _ in ESTIMATORS if n == 2]))
+    groups = (("one measurement", [e for e, n, *_ in ESTIMATORS if n == 1]),
+              ("two repeats", [e for e, n, *_ in ESTIMATORS if n == 2]))
     out = ["## Choice of the default: ratio to the best estimator with the same data", "",
            "For every cell (system, band, noise, lines, quantity): median error of the "
            "estimator divided by the smallest median error among the estimators that use the "
@@ -292,13 +297,14 @@ def plot(results, path):
     fig = Figure(figsize=(12, 7), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(2, 3, squeeze=False)
-    colors = ("tab:red", "tab:blue", "tab:purple", "tab:orange", "tab:cyan", "tab:green")
+    colors = ("tab:red", "tab:blue", "tab:purple", "k", "tab:orange", "tab:cyan", "tab:green",
+              "0.5")
     by = {(r["key"], r["band"], r["level"], r["lines"]): r for r in results}
     for i, (key, spec) in enumerate(SYSTEMS.items()):
         band = next(iter(spec["bands"]))
         for j, q in enumerate(QUANTITIES):
             ax = axes[i, j]
-            for (label, _, _), color in zip(ESTIMATORS, colors, strict=True):
+            for (label, *_), color in zip(ESTIMATORS, colors, strict=True):
                 rows = [(n, *stats(by[key, band, 0.05, n]["errors"][label, q]))
                         for n in LINES if (key, band, 0.05, n) in by]
                 if not rows:

@@ -301,12 +301,14 @@ def _repeat_level(reps, lines: Lines, floor: float) -> float:
 
 
 def _std_of(model: OutputErrorModel, cov: np.ndarray) -> list[np.ndarray]:
+    """Standard deviation of every entry of each unknown: ``sqrt(diag(L cov Lᵀ))``."""
     out = []
+    R = model.lines.R
     for k in range(len(model.unknowns)):
         a, b = model.offsets[k], model.offsets[k + 1]
-        E = model.element_matrices(k).reshape(b - a, -1)  # (P_k, R²)
-        var = np.einsum("pi,pq,qi->i", E, cov[a:b, a:b], E)
-        R = model.lines.R
+        Lm = model.parameter_map(k)  # sparse (R², P_k)
+        LC = Lm @ cov[a:b, a:b]  # (R², P_k)
+        var = np.asarray((Lm.multiply(LC)).sum(axis=1)).ravel()
         out.append(np.sqrt(np.clip(var, 0, None)).reshape(R, R))
     return out
 
@@ -320,17 +322,18 @@ def _modal(problem: Problem, model: OutputErrorModel, system: System, cov) -> Mo
     # dλ = -ψᵀ dZ(λ) ψ / ψᵀ Z'(λ) ψ, Z(s) = M s² + C s + K + iD.
     denom = np.array([psi[:, r] @ ((2 * lam[r]) * M + C) @ psi[:, r] for r in range(lam.size)])
     grads = []
+    R = lam.size
+    outer = (psi[:, None, :] * psi[None, :, :]).reshape(R * R, R)  # vec(ψ_r ψ_rᵀ)
     for k, (_, _, laplace) in enumerate(problem.unknowns):
-        E = model.element_matrices(k)  # (P_k, R, R)
-        quad = np.einsum("pij,ir,jr->pr", E, psi, psi)  # ψᵀ B_p ψ
+        quad = model.parameter_map(k).T @ outer  # ψ_rᵀ B_p ψ_r, (P_k, R)
         grads.append(-laplace(lam)[None, :] * quad / denom[None, :])
     dlam = np.concatenate(grads, axis=0)  # (P, R)
     x, y = lam.real, lam.imag
     mag = np.abs(lam)
     dz = (-(y**2) * dlam.real + x * y * dlam.imag) / mag**3
     dw = (x * dlam.real + y * dlam.imag) / mag
-    var_z = np.einsum("pr,pq,qr->r", dz, cov, dz)
-    var_w = np.einsum("pr,pq,qr->r", dw, cov, dw)
+    var_z = np.sum(dz * (cov @ dz), axis=0)
+    var_w = np.sum(dw * (cov @ dw), axis=0)
     return Modal(modes.natural_frequencies, modes.damping_ratios, modes.eigenvalues,
                  np.sqrt(np.clip(var_w, 0, None)), np.sqrt(np.clip(var_z, 0, None)))
 
@@ -396,18 +399,31 @@ def _refine(model: OutputErrorModel, starts: dict, scores: dict, problem: Proble
             noise: NoiseModel, psd: bool, floor: float):
     """The refined fit, and the start it came from.
 
-    Stage 1 fits with the data's own multiplicative weights (fixed: the same objective
-    for every start, robust to a poor one) from the best start — from every start when
-    that is cheap, keeping the lowest misfit, since a poor linear estimate (the paper's,
-    at high noise) can lead to another minimum. Stage 2 iterates the weights of
-    ``noise`` from there.
+    When that is cheap (small models), stage 1 fits with the data's own multiplicative
+    weights (fixed: the same objective for every start, robust to a poor one) from
+    every linear start, keeping the lowest misfit, since a poor linear estimate (the
+    paper's, at high noise) can lead to another minimum; stage 2 iterates the weights
+    of ``noise`` from there. Otherwise one fit from the best start (the next one if it
+    does not converge).
     """
     order = sorted(starts, key=lambda n: scores[n][0])
-    cheap = model.lines.L * model.normal_cost() * len(order) <= HESSIAN_BUDGET
-    tried = order if cheap else order[:1]
+    cost = model.lines.L * model.normal_cost()
+    if cost * len(order) > HESSIAN_BUDGET / 8 and noise.kind == "multiplicative":
+        # Not cheap: one stage from the best start, the next start only if it fails.
+        for name in order[:2]:
+            theta0 = model.parameters(problem.split(starts[name]))
+            try:
+                fit = fit_output_error(model, theta0, noise, psd=psd)
+            except SpecbasisError:
+                continue
+            if fit.converged:
+                return fit, name
+        if "fit" in locals():
+            return fit, name
+        raise SpecbasisError("refine: every linear start makes the impedance singular")
     data_weights = NoiseModel("data", floor) if noise.kind == "multiplicative" else noise
     best = None
-    for name in tried:
+    for name in order:
         theta0 = model.parameters(problem.split(starts[name]))
         try:
             stage1 = fit_output_error(model, theta0, data_weights, psd=psd, max_iter=40)
@@ -514,6 +530,11 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     cov = None
     if fit is not None:
         cov = fit.covariance()
+        if fit.hessian == "separable":
+            message = (f"std: the standard deviations come from an approximate normal "
+                       f"matrix (R = {R}: separable weights), within a factor of a few")
+            warnings.warn(message, RuntimeWarning, stacklevel=3)
+            issued.append(message)
     elif full_output and model.n_params <= MAX_PARAMETERS:
         cov = _covariance_at(model, theta, nm, stats)
     determined = None if cov is None else _determined(model, theta, cov)

@@ -128,7 +128,9 @@ def identify_damping(
     Returns
     -------
     ndarray, float, shape (R, R)
-        The real symmetric part ¼(C + C̄ + Cᵀ + C^H) of the estimate.
+        The damping matrix: the refined (maximum-likelihood) estimate, or with
+        ``refine=False`` the real symmetric part ¼(C + C̄ + Cᵀ + C^H) of the linear
+        one.
     Identification
         Instead, with ``full_output=True``.
     SpectralBasis
@@ -237,6 +239,32 @@ def identify_damping(
 
     The noise study ``benchmarks/bench_noise.py``
     (``benchmarks/results/noise_study.md``) measures all of them.
+
+    **Refinement** (``refine=True``, the default). Every linear estimator trades one
+    error for another (``"column-norm"`` has the smallest matrix error but can miss
+    the damping of a lightly damped mode, which dominates the band's FRF;
+    ``"none"`` gets that mode and misses others), and all sit far above the
+    Cramér–Rao bound. The refinement minimises the output error
+    ``Σ |x - x̂(Θ)|² / σ²`` over the unknown matrix, where ``x̂ = Z(ω)⁻¹ f`` is the
+    model's response (Levenberg–Marquardt with the analytic Jacobian
+    ``∂x̂/∂θ_p = -c_p(ω) H B_p x̂``; :mod:`specbasis.refine`). The variances
+    are multiplicative, ``σ² ∝ |x̂|² + (noise_floor · peak)²``, updated after every
+    step, unless given (``variance=``); with repeats their scatter gives the
+    noise level. It starts from the linear estimate of lowest weighted misfit
+    (from each of them when that is cheap, keeping the best fit). Measured
+    (``benchmarks/bench_refine.py``, ``benchmarks/results/refine.md``): at the
+    Cramér–Rao bound on systems without model error (efficiency near 1), and on
+    model error — detected from the residual, which is then smooth across the
+    lines and far above the noise — the fit is made again in the plain FRF misfit
+    of ``measure``, where it reproduces the measured FRFs at least as well as the
+    true damping projected on the coordinates does.
+
+    **Verdict** (``full_output=True``): ``"consistent"`` when the residual is at the
+    noise (known, or the white part of the residual), ``"model-error"`` when it is
+    well above it and smooth, ``"non-unique"`` when the data support fewer degrees
+    of freedom than ``R`` (Eq. 19) and the fit leaves the matrix undetermined
+    (relative standard deviation above 10 %); see :mod:`specbasis.verdict`.
+    Standard deviations come from the Fisher information at the estimate.
 
     Examples
     --------

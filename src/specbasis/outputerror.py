@@ -252,6 +252,10 @@ class OutputErrorModel:
             return S[self._iu, self._ju]
         return np.linalg.lstsq(self._maps[k].toarray(), A.ravel(), rcond=None)[0]
 
+    def parameter_map(self, k: int) -> sp.csr_array:
+        """The sparse map ``θ_k -> vec(Θ_k)`` of unknown ``k``, shape ``(R², P_k)``."""
+        return self._maps[k]
+
     def element_matrices(self, k: int) -> np.ndarray:
         """``(P_k, R, R)``: the element matrix of each parameter of unknown ``k``."""
         R = self.lines.R
@@ -405,7 +409,8 @@ class Linearization:
         L, R, n = self.Xh.shape
         B = (self.W * E) @ self._XhH  # (L, R, R)
         out = []
-        for u, Lm in zip(self.model.unknowns, self.model._maps, strict=True):
+        for k, u in enumerate(self.model.unknowns):
+            Lm = self.model.parameter_map(k)
             # Σ_f conj(c_f) H_fᴴ B_f is one GEMM of the stacked H_f against the stacked B_f.
             Bs = (np.conj(u.coef)[:, None, None] * B).reshape(L * R, R)
             G = -2.0 * np.real(self._Hs.T @ Bs)

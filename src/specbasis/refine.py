@@ -44,6 +44,7 @@ import scipy.linalg as sla
 
 from .errors import SpecbasisError
 from .outputerror import OutputErrorModel
+from .sweep.runner import Progress
 
 __all__ = [
     "HESSIAN_BUDGET", "MAX_PARAMETERS", "NOISE_MODELS", "Fit", "NoiseModel", "fit_output_error",
@@ -128,7 +129,9 @@ class Fit:
         The Gauss–Newton normal matrix ``2 Re Jᴴ Σ⁻¹ J`` at the optimum, with ``σ²``
         up to ``scale``: the covariance of ``theta`` is ``scale · normal⁻¹``.
     hessian : str
-        ``"exact"`` or ``"separable"``: how the normal matrix was formed.
+        ``"exact"`` (every line or a sample of them) or ``"separable"`` (the weights'
+        separable approximation: for large ``R``, and then ``normal`` — hence the
+        covariance — is approximate).
     iterations : int
     converged : bool
     history : tuple of float
@@ -286,6 +289,7 @@ def fit_output_error(
     max_iter: int = 60,
     rtol: float = 1e-9,
     hessian: str | None = None,
+    progress: bool | None = None,
 ) -> Fit:
     """Levenberg–Marquardt fit of the output-error model from ``theta0``.
 
@@ -306,6 +310,9 @@ def fit_output_error(
         How each line's part of the normal matrix is formed (default ``"exact"``);
         the lines are all of them or, when they cost more than
         :data:`HESSIAN_BUDGET`, a sample (:func:`hessian_sample`).
+    progress : bool or None
+        A progress line on stderr: None shows it on a terminal once the fit has
+        taken 2 s; True always; False never.
 
     Returns
     -------
@@ -342,9 +349,14 @@ def fit_output_error(
     # one while the steps are large, then kept (the gradient stays exact, so the limit is
     # the same; the convergence becomes linear).
     cheap = sample is None and lines.L * model.normal_cost() <= HESSIAN_BUDGET / 4
+    # Too few lines to sample for a good matrix (large R): the separable approximation
+    # over every line, O(L R⁴), as the preconditioner instead.
+    separable = sample is not None and sample.size < max(8, 2 * lines.R)
+    if separable:
+        method = "separable"
 
     def normal_matrix(H, Xh, W):
-        if sample is None:
+        if sample is None or separable:
             return model.normal(H, Xh, W, method)
         return model.normal(H, Xh, W * _line_weights(sample_weights, W.shape[0], sample),
                             method, lines=sample)
@@ -355,7 +367,10 @@ def fit_output_error(
     N = None
     change = math.inf
     it = 0
+    bar = Progress(progress)
     for it in range(1, max_iter + 1):
+        bar.stage(f"refine: step {it}, relative change {change:.1e}, {model.n_params} "
+                  f"parameters, {lines.L} lines")
         E = np.where(present, lines.X - Xh, 0.0)
         phi = float(np.sum(W * (E.real**2 + E.imag**2)))
         lin = model.linearize(H, Xh, W)
@@ -399,11 +414,12 @@ def fit_output_error(
             S = noise.shape(model, Xh, peaks)
             W = np.where(present, 1.0 / S, 0.0)
         # With a sampled matrix each step costs conjugate gradients: stop at an optimisation
-        # error far below any statistical one.
-        enough = rtol if sample is None else max(rtol, 1e-6)
+        # error far below any statistical one (relative errors of 1e-3 and more at this size).
+        enough = rtol if sample is None else max(rtol, 1e-5 if not separable else 1e-4)
         if change < enough or (drop < enough**2 and it > 1) or lam > 1e12:
             converged = change < enough or drop < enough**2
             break
+    bar.close()
     E = np.where(present, lines.X - Xh, 0.0)
     r2 = W * (E.real**2 + E.imag**2)
     if noise.kind in ("multiplicative", "data"):
