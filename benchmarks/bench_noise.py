@@ -73,6 +73,10 @@ ESTIMATORS = (
     ("refined (2 repeats)", 2, "auto", True),
 )
 
+# The refined estimator is run up to this many lines (at 10,000 lines its 50 seeds x 2 bands
+# x 3 noise levels would take hours on 2 cores; refine.md measures it at scale).
+REFINED_MAX_LINES = 1000
+
 CHAIN_MASSES = (1.0, 1.2, 0.8, 1.0, 1.5, 0.7)
 CHAIN_SPRINGS = (40.0, 30.0, 35.0, 25.0, 30.0, 20.0)
 CHAIN_DASHPOTS = (1.2, 0.6, 0.3, 0.3, 0.2, 0.15)
@@ -142,6 +146,8 @@ def run_case(case):
         rng = np.random.default_rng([case_id, seed])
         reps = [ResponseData.from_frf(add_noise(H, level, rng), omega) for _ in range(2)]
         for label, n_rep, weighting, refine in ESTIMATORS:
+            if refine and n_lines > REFINED_MAX_LINES:
+                continue  # left NaN: "not run"
             for quantity, compute in identify_all(system, key, reps[:n_rep], weighting, rms,
                                                   refine):
                 with warnings.catch_warnings(record=True) as caught:
@@ -175,6 +181,8 @@ def pct(x):
 
 
 def cell(values):
+    if np.all(np.isnan(values)):
+        return "not run"
     med, p90 = stats(values)
     return f"{pct(med)} / {pct(p90)}"
 
@@ -199,7 +207,12 @@ def markdown(results, seeds, seconds, jobs):
         "`iv` = instrumental variables with an independent repeat as instrument (two "
         "measurements); `mean of 2` = the estimator applied to the mean of two repeats; and "
         "`refined` = the default, `refine=True`: the maximum-likelihood (output-error) fit "
-        "from the best linear start (see `refine.md`). `non-unique` = percentage of draws that "
+        "from the best linear start (see `refine.md`; run up to 1,000 lines, \"not run\" "
+        "beyond: its cost over 50 seeds). For the chain's complex stiffness the known viscous "
+        "force is moved to the force side with the measured X, so the forces carry the noise: "
+        "the refinement's output-error model, which takes the forces as exact, is then "
+        "misspecified, and that column is no measure of it. `non-unique` = percentage of draws "
+        "that "
         "raised NonUniqueWarning (the check is on the unweighted data, so it is the same for "
         "every estimator given the same data: one measurement / mean of two).",
         "",
@@ -274,6 +287,8 @@ def regret_summary(results):
                         continue
                     for q in QUANTITIES:
                         med = {e: stats(r["errors"][e, q])[0] for e in labels}
+                        if any(np.isnan(v) for v in med.values()):
+                            continue  # an estimator not run here: no fair comparison
                         best = min(med.values())
                         for e in labels:
                             rows[e].append((med[e] / best, f"{r['key']}, {q}, "

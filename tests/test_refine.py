@@ -196,7 +196,8 @@ def test_the_sampled_path_runs_conjugate_gradients(monkeypatch):
     model, truth = _problem(system, w, "viscous", add_noise(system.frf(w), 0.02, rng=4))
     calls = []
     monkeypatch.setattr(rf, "HESSIAN_BUDGET", 30 * model.normal_cost())
-    original = rf._pcg
-    monkeypatch.setattr(rf, "_pcg", lambda *a, **k: calls.append(1) or original(*a, **k))
+    original = rf.conjugate_gradients
+    monkeypatch.setattr(rf, "conjugate_gradients",
+                        lambda *a, **k: calls.append(1) or original(*a, **k))
     fit = fit_output_error(model, truth, NoiseModel())
     assert calls and fit.converged

@@ -30,6 +30,7 @@ from .errors import (
     SuspectInputWarning,
     ZeroFrequencyError,
 )
+from .identification import Identification
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
 from .io import read_frf, write_frf
 from .modify import Modification, modified, predict_modification
@@ -48,6 +49,7 @@ __all__ = [
     "FRFFileNotFoundError",
     "FRFReadWarning",
     "FRFWriteWarning",
+    "Identification",
     "MatrixFileNotFoundError",
     "MatrixPropertyError",
     "Modification",

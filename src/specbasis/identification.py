@@ -33,14 +33,13 @@ from ._validate import choice, finite_array, real_number, system_matrix
 from .data import ResponseData
 from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
 from .estimators import mean_of, resolve_weighting, uniqueness_check
+from .fisher import Modal, covariance_at, damped_modes_with_std, determined, entry_std
 from .outputerror import Lines, OutputErrorModel, Unknown
 from .refine import (
     HESSIAN_BUDGET,
     MAX_PARAMETERS,
     NoiseModel,
     fit_output_error,
-    hessian_sample,
-    inverse_normal,
 )
 from .suspects import (
     alternative_readings,
@@ -48,7 +47,6 @@ from .suspects import (
     frequency_unit_suspicion,
     warn_suspect,
 )
-from .system import System
 from .verdict import residual_statistics, verdict
 
 __all__ = ["MEASURES", "Identification", "Modal", "Problem", "identify_with_evidence"]
@@ -61,29 +59,6 @@ DEFAULT_NOISE_FLOOR = 1e-5
 
 # Linear estimators tried for the start of a refinement (those that apply to the data).
 _STARTS = ("column-norm", "none", "lag-iv", "iv")
-
-
-@dataclass(frozen=True, eq=False)
-class Modal:
-    """The damped modes of the identified model, with their standard deviations.
-
-    Attributes
-    ----------
-    natural_frequencies : numpy.ndarray, shape (R,)
-        ``|λ_r|``, rad/s, ascending.
-    damping_ratios : numpy.ndarray, shape (R,)
-        ``-Re λ_r / |λ_r|``.
-    eigenvalues : numpy.ndarray, complex, shape (R,)
-        The poles ``λ_r`` (positive imaginary part).
-    natural_frequency_std, damping_ratio_std : numpy.ndarray, shape (R,)
-        Their standard deviations from the Fisher information (first order).
-    """
-
-    natural_frequencies: np.ndarray
-    damping_ratios: np.ndarray
-    eigenvalues: np.ndarray
-    natural_frequency_std: np.ndarray
-    damping_ratio_std: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -300,44 +275,6 @@ def _repeat_level(reps, lines: Lines, floor: float) -> float:
     return math.sqrt(float(np.mean(s[ok] / ref[ok])))
 
 
-def _std_of(model: OutputErrorModel, cov: np.ndarray) -> list[np.ndarray]:
-    """Standard deviation of every entry of each unknown: ``sqrt(diag(L cov Lᵀ))``."""
-    out = []
-    R = model.lines.R
-    for k in range(len(model.unknowns)):
-        a, b = model.offsets[k], model.offsets[k + 1]
-        Lm = model.parameter_map(k)  # sparse (R², P_k)
-        LC = Lm @ cov[a:b, a:b]  # (R², P_k)
-        var = np.asarray((Lm.multiply(LC)).sum(axis=1)).ravel()
-        out.append(np.sqrt(np.clip(var, 0, None)).reshape(R, R))
-    return out
-
-
-def _modal(problem: Problem, model: OutputErrorModel, system: System, cov) -> Modal:
-    """Damped modes and their standard deviations by first-order perturbation of the poles."""
-    modes = system.damped_modes()
-    lam, psi = modes.eigenvalues, modes.shapes
-    M = system.M
-    C = system.C if system.C is not None else np.zeros_like(M)
-    # dλ = -ψᵀ dZ(λ) ψ / ψᵀ Z'(λ) ψ, Z(s) = M s² + C s + K + iD.
-    denom = np.array([psi[:, r] @ ((2 * lam[r]) * M + C) @ psi[:, r] for r in range(lam.size)])
-    grads = []
-    R = lam.size
-    outer = (psi[:, None, :] * psi[None, :, :]).reshape(R * R, R)  # vec(ψ_r ψ_rᵀ)
-    for k, (_, _, laplace) in enumerate(problem.unknowns):
-        quad = model.parameter_map(k).T @ outer  # ψ_rᵀ B_p ψ_r, (P_k, R)
-        grads.append(-laplace(lam)[None, :] * quad / denom[None, :])
-    dlam = np.concatenate(grads, axis=0)  # (P, R)
-    x, y = lam.real, lam.imag
-    mag = np.abs(lam)
-    dz = (-(y**2) * dlam.real + x * y * dlam.imag) / mag**3
-    dw = (x * dlam.real + y * dlam.imag) / mag
-    var_z = np.sum(dz * (cov @ dz), axis=0)
-    var_w = np.sum(dw * (cov @ dw), axis=0)
-    return Modal(modes.natural_frequencies, modes.damping_ratios, modes.eigenvalues,
-                 np.sqrt(np.clip(var_w, 0, None)), np.sqrt(np.clip(var_z, 0, None)))
-
-
 def _misfits(model: OutputErrorModel, theta, lines: Lines, floor: float, power: int):
     """(weighted misfit with the data's multiplicative weights, FRF error) of ``theta``."""
     try:
@@ -365,34 +302,6 @@ def _definiteness(problem: Problem, matrix, issued: list) -> None:
             # Stack: warnings.warn <- here <- identify_with_evidence <- identify_* <- caller.
             warnings.warn(message, NotPositiveDefiniteWarning, stacklevel=4)
             issued.append(message)
-
-
-def _covariance_at(model: OutputErrorModel, theta, noise: NoiseModel, stats) -> np.ndarray:
-    """The Fisher covariance at ``theta`` (a linear estimate): the Cramér–Rao bound there."""
-    lines = model.lines
-    H, Xh = model.predict(theta)
-    S = noise.shape(model, Xh, lines.peaks())
-    present = np.broadcast_to(lines.present[:, None, :], Xh.shape)
-    W = np.where(present, 1.0 / S, 0.0)
-    sample, weights = hessian_sample(model, model.line_information(H, Xh, W),
-                                     4 * HESSIAN_BUDGET)
-    if sample is not None:
-        line_w = np.zeros(lines.L)
-        line_w[sample] = weights
-        N = model.normal(H, Xh, W * line_w[:, None, None], lines=sample)
-    else:
-        N = model.normal(H, Xh, W)
-    scale = 1.0 if noise.kind == "variance" else stats.noise_fit**2
-    return scale * inverse_normal(N)
-
-
-def _determined(model: OutputErrorModel, theta, cov) -> float:
-    """The largest relative standard deviation ``‖std(Θ_k)‖ / ‖Θ_k‖`` of the unknowns."""
-    worst = 0.0
-    for std, Th in zip(_std_of(model, cov), model.matrices(theta), strict=True):
-        norm = np.linalg.norm(Th)
-        worst = max(worst, np.linalg.norm(std) / norm if norm > 0 else math.inf)
-    return worst
 
 
 def _refine(model: OutputErrorModel, starts: dict, scores: dict, problem: Problem,
@@ -536,11 +445,11 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
             warnings.warn(message, RuntimeWarning, stacklevel=3)
             issued.append(message)
     elif full_output and model.n_params <= MAX_PARAMETERS:
-        cov = _covariance_at(model, theta, nm, stats)
-    determined = None if cov is None else _determined(model, theta, cov)
+        cov = covariance_at(model, theta, nm, stats.noise_fit)
+    relative_std = None if cov is None else determined(model, theta, cov)
     outcome, reasons, noise_level = verdict(
         stats, rank=check.rank, R=R, known_noise=known_level, data_noise=check.noise,
-        determined=determined)
+        determined=relative_std)
     if outcome == "non-unique" and check.rank == R:
         # Full rank, yet the fit leaves the matrix undetermined (the basis check is silent).
         warnings.warn(f"{reasons[0]}; the identified matrix is not unique to the structure",
@@ -582,9 +491,9 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     if cov is None:
         P = model.n_params
         cov = np.full((P, P), np.nan)
-    std = problem.join(_std_of(model, cov))
+    std = problem.join(entry_std(model, cov))
     try:
-        modal = _modal(problem, model, problem.system(matrix), cov)
+        modal = damped_modes_with_std(problem.unknowns, model, problem.system(matrix), cov)
     except (SpecbasisError, np.linalg.LinAlgError):
         nan = np.full(R, np.nan)
         modal = Modal(nan, nan, nan + 0j, nan, nan)

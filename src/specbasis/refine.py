@@ -48,7 +48,7 @@ from .sweep.runner import Progress
 
 __all__ = [
     "HESSIAN_BUDGET", "MAX_PARAMETERS", "NOISE_MODELS", "Fit", "NoiseModel", "fit_output_error",
-    "hessian_sample", "inverse_normal",
+    "conjugate_gradients", "hessian_sample", "inverse_normal",
 ]
 
 #: Noise models of the refinement.
@@ -178,7 +178,7 @@ def _solve(N: np.ndarray, b: np.ndarray, lam: float) -> np.ndarray:
         return (V[:, keep] @ ((V[:, keep].T @ (b / d)) / lamv[keep])) / d
 
 
-def _pcg(apply, b, precond, tol: float = 1e-3, max_iter: int = 30) -> np.ndarray:
+def conjugate_gradients(apply, b, precond, tol: float = 1e-3, max_iter: int = 30) -> np.ndarray:
     """Preconditioned conjugate gradients for ``A x = b`` (``A`` symmetric positive definite)."""
     x = np.zeros_like(b)
     r = b.copy()
@@ -388,7 +388,7 @@ def fit_output_error(
                     return lin.normal_apply(v) + damp * v
 
                 # Inexact Newton: a loose solve while the steps are large, tighter near the end.
-                step = _pcg(apply, b, _preconditioner(N, lam),
+                step = conjugate_gradients(apply, b, _preconditioner(N, lam),
                             tol=min(0.1, max(1e-4, 0.5 * change)))
             trial = theta + step
             if psd:
