@@ -319,17 +319,18 @@ def _refine(model: OutputErrorModel, starts: dict, scores: dict, problem: Proble
     cost = model.lines.L * model.normal_cost()
     if cost * len(order) > HESSIAN_BUDGET / 8 and noise.kind == "multiplicative":
         # Not cheap: one stage from the best start, the next start only if it fails.
+        last = None
         for name in order[:2]:
             theta0 = model.parameters(problem.split(starts[name]))
             try:
-                fit = fit_output_error(model, theta0, noise, psd=psd)
+                last = (fit_output_error(model, theta0, noise, psd=psd), name)
             except SpecbasisError:
                 continue
-            if fit.converged:
-                return fit, name
-        if "fit" in locals():
-            return fit, name
-        raise SpecbasisError("refine: every linear start makes the impedance singular")
+            if last[0].converged:
+                break
+        if last is None:
+            raise SpecbasisError("refine: every linear start makes the impedance singular")
+        return last
     data_weights = NoiseModel("data", floor) if noise.kind == "multiplicative" else noise
     best = None
     for name in order:
@@ -366,18 +367,25 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     # Eq. (19) on the data, as the paper judges it; the verdict adds the fit's information.
     check = uniqueness_check(reps, noise, stacklevel=5)
     Xm, Fm = mean_of(reps)
-    mean = reps[0] if len(reps) == 1 else ResponseData(Xm, Fm, reps[0].omega,
-                                                        reps[0].load_case)
-    lines = Lines.from_data(mean)
     if problem.natural_frequencies is not None:
         # Response power per unit force power, line by line: the FRFs' peaks whatever the
         # forces were.
-        force = np.sum(np.abs(lines.F) ** 2, axis=1)  # (L, n)
-        ratio = np.sum(np.abs(lines.X) ** 2, axis=1) / np.where(force > 0, force, np.inf)
-        spectrum = ratio.sum(axis=1)
-        message = frequency_unit_suspicion(lines.omega, spectrum, problem.natural_frequencies)
+        omega, line = np.unique(reps[0].omega, return_inverse=True)
+        force = np.sum(np.abs(Fm) ** 2, axis=0)
+        power_ratio = np.sum(np.abs(Xm) ** 2, axis=0) / np.where(force > 0, force, np.inf)
+        spectrum = np.bincount(line, weights=power_ratio, minlength=omega.size)
+        message = frequency_unit_suspicion(omega, spectrum, problem.natural_frequencies)
         if message:
             issued.append(warn_suspect(message, stacklevel=4))
+    p = len(reps)
+    if not refine and not full_output:
+        # The linear estimator as it is: its checks, no verdict to make.
+        matrix = problem.linear(reps, resolve_weighting(weighting, p), noise, check)
+        _definiteness(problem, matrix, issued)
+        return (matrix, check) if return_basis else matrix
+    mean = reps[0] if len(reps) == 1 else ResponseData(Xm, Fm, reps[0].omega,
+                                                        reps[0].load_case)
+    lines = Lines.from_data(mean)
 
     E = _elements(elements, R)
     model = OutputErrorModel(
@@ -386,7 +394,6 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
          for name, coef, _ in problem.unknowns])
 
     # Linear estimates: the one asked for, or (refining from "auto") every one that applies.
-    p = len(reps)
     if refine and weighting == "auto":
         names = [w for w in _STARTS if w != "iv" or p >= 2]
     else:
@@ -423,13 +430,10 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         theta = fit.theta
         estimator = f"refined ({nm.kind} noise)"
     elif refine:
-        issued.append(warn_suspect(
-            f"refine: {model.n_params} parameters exceed the {MAX_PARAMETERS} a refinement "
-            f"forms; the linear estimate ({start}) is returned unrefined", stacklevel=4))
-    if not refine and not full_output:
-        # The linear estimator as it is: its checks, no verdict to make.
-        _definiteness(problem, starts[start], issued)
-        return (starts[start], check) if return_basis else starts[start]
+        message = (f"refine: {model.n_params} parameters exceed the {MAX_PARAMETERS} a "
+                   f"refinement forms; the linear estimate ({start}) is returned unrefined")
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+        issued.append(message)
     _, Xh = model.predict(theta)
     stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
     if nm.kind == "variance":

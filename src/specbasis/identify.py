@@ -105,9 +105,10 @@ def identify_damping(
         weights by it instead of the multiplicative model. With repeats it is that
         of each repeat.
     elements : sequence of array_like, optional
-        Element matrices ``B_p`` (R, R), real symmetric: the unknown is sought as
-        ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of a full
-        symmetric matrix; fewer unknowns, smaller errors.
+        Element matrices ``B_p`` (R, R), real symmetric: the refinement seeks the
+        unknown as ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of
+        a full symmetric matrix; fewer unknowns, smaller errors (the linear start
+        is projected on them; ``refine=False`` ignores them).
     psd : bool
         Constrain the refined matrix to be positive semi-definite (with
         ``elements``: every coefficient ``>= 0``).
@@ -381,9 +382,10 @@ def identify_complex_stiffness(
         weights by it instead of the multiplicative model. With repeats it is that
         of each repeat.
     elements : sequence of array_like, optional
-        Element matrices ``B_p`` (R, R), real symmetric: the unknown is sought as
-        ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of a full
-        symmetric matrix; fewer unknowns, smaller errors.
+        Element matrices ``B_p`` (R, R), real symmetric: the refinement seeks the
+        unknown as ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of
+        a full symmetric matrix; fewer unknowns, smaller errors (the linear start
+        is projected on them; ``refine=False`` ignores them).
     psd : bool
         Constrain the refined matrix to be positive semi-definite (with
         ``elements``: every coefficient ``>= 0``).
@@ -522,9 +524,10 @@ def identify_mass(
         weights by it instead of the multiplicative model. With repeats it is that
         of each repeat.
     elements : sequence of array_like, optional
-        Element matrices ``B_p`` (R, R), real symmetric: the unknown is sought as
-        ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of a full
-        symmetric matrix; fewer unknowns, smaller errors.
+        Element matrices ``B_p`` (R, R), real symmetric: the refinement seeks the
+        unknown as ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of
+        a full symmetric matrix; fewer unknowns, smaller errors (the linear start
+        is projected on them; ``refine=False`` ignores them).
     psd : bool
         Constrain the refined matrix to be positive semi-definite (with
         ``elements``: every coefficient ``>= 0``).

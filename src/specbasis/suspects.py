@@ -86,12 +86,26 @@ def check_known_matrix(name: str, A: np.ndarray, definite: bool) -> str | None:
 
 
 def _peaks(omega: np.ndarray, spectrum: np.ndarray) -> np.ndarray:
-    """Frequencies of the prominent peaks of a power spectrum (factor 2 above the valleys)."""
-    from scipy.signal import find_peaks
+    """Frequencies of the prominent peaks of a power spectrum.
 
-    logs = np.log(np.maximum(spectrum, np.finfo(float).tiny))
-    idx, _ = find_peaks(logs, prominence=math.log(2.0))
-    return omega[idx]
+    A line is a peak when it is a local maximum and rises a factor 2 above the lowest
+    line on each side within ``k = max(3, L / 25)`` lines (a windowed prominence).
+    """
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    s = np.maximum(np.asarray(spectrum, dtype=float), np.finfo(float).tiny)
+    L = s.size
+    k = max(3, L // 25)
+    if L < 2 * k + 1:
+        return omega[:0]
+    pad = np.pad(s, k, mode="edge")
+    windows = sliding_window_view(pad, k)  # windows[j] = pad[j : j + k]
+    left = windows[:L].min(axis=1)  # the k lines before each (edge-padded)
+    right = windows[k + 1 : k + 1 + L].min(axis=1)  # the k lines after each
+    prev = np.r_[s[0], s[:-1]]
+    nxt = np.r_[s[1:], s[-1]]
+    peak = (s > prev) & (s >= nxt) & (s >= 2 * left) & (s >= 2 * right)
+    return omega[np.flatnonzero(peak)]
 
 
 def _matched(targets: np.ndarray, peaks: np.ndarray) -> float:
