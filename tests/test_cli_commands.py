@@ -622,3 +622,23 @@ def test_identify_names_frequencies_in_hz_read_as_rad_s(files, capsys):
                  files["K"], "--out", d / "C_hz.npy")
     assert r["verdict"] == "model-error"
     assert any(w.startswith("SuspectInputWarning") and "Hz" in w for w in r["warnings"])
+
+
+def test_identify_free_free_article_names_its_rigid_body_mode(files, capsys):
+    d = files["dir"]
+    free = chain([1.0, 1.5, 1.0], [30.0, 20.0], viscous=[0.6, 0.4], grounded=False)
+    w = np.linspace(0.5, 12.0, 500)
+    labels = LABELS[:3]
+    path = write_frf(d / "free.uff", FRFData(_accelerance(free, w), w, "accelerance",
+                                             labels, labels), binary=True)
+    mats = [write_matrix(d / f"free_{k}.mtx", A) for k, A in (("M", free.M), ("K", free.K))]
+    argv = ["identify", "damping", path, "--mass", mats[0], "--stiffness", mats[1],
+            "--out", d / "C_free.npy"]
+    r = run_json(capsys, *argv)
+    np.testing.assert_allclose(r["matrix"], free.C, atol=1e-8)
+    assert r["natural_frequencies"][0] == 0
+    assert r["damping_ratios"][0] is None and r["damping_ratio_std"][0] is None
+    assert r["damping_ratios"][1] == pytest.approx(0.01 * r["natural_frequencies"][1], rel=1e-6)
+    rc, out, err = run(capsys, *argv)
+    assert rc == 0, err
+    assert "rigid body" in out and "nan" not in out.lower()

@@ -347,3 +347,26 @@ def test_damped_modes_of_one_mass_are_the_closed_form():
     eta = 0.1
     hys = sb.System(np.array([[m]]), np.array([[k]]), D=np.array([[eta * k]])).damped_modes()
     assert hys.damping_ratios[0] == pytest.approx(np.sin(np.arctan(eta) / 2), rel=1e-12)
+
+
+def test_free_free_model_reports_its_rigid_body_mode_without_a_damping_ratio():
+    # Dampers only between masses: the rigid-body mode (λ = 0) has no damping ratio.
+    free = chain([1.0, 1.5, 1.0], [30.0, 20.0], viscous=[0.6, 0.4], grounded=False)
+    modes = free.damped_modes()
+    assert modes.eigenvalues[0] == 0 and modes.natural_frequencies[0] == 0
+    assert np.isnan(modes.damping_ratios[0])
+    # C = 0.02 K is proportional: |λ| of each elastic mode is its undamped frequency.
+    wn = np.sqrt(sla.eigh(free.K, free.M, eigvals_only=True)[1:])
+    np.testing.assert_allclose(modes.natural_frequencies[1:], wn, rtol=1e-10)
+    np.testing.assert_allclose(modes.damping_ratios[1:], 0.01 * wn, rtol=1e-10)
+
+    w = np.linspace(0.5, 10.0, 400)
+    data = ResponseData.from_frf(free.frf(w), w)
+    r = strict(identify_damping, data, free.M, free.K, full_output=True)
+    assert rel(r.matrix, free.C) < 1e-6
+    assert r.verdict == "consistent"
+    assert np.isnan(r.damping_ratios[0]) and np.isnan(r.modal.damping_ratio_std[0])
+    assert np.all(np.isfinite(r.modal.damping_ratio_std[1:]))
+    # JSON has no NaN: undefined is null.
+    d = json.loads(json.dumps(r.to_dict(), allow_nan=False))
+    assert d["damping_ratios"][0] is None and d["damping_ratio_std"][0] is None

@@ -104,6 +104,8 @@ def damped_modes_with_std(unknowns, model: OutputErrorModel, system: System, cov
     C = system.C if system.C is not None else np.zeros_like(M)
     # dλ = -ψᵀ dZ(λ) ψ / ψᵀ Z'(λ) ψ, Z(s) = M s² + C s + K + iD.
     denom = np.array([psi[:, r] @ ((2 * lam[r]) * M + C) @ psi[:, r] for r in range(lam.size)])
+    rigid = modes.natural_frequencies == 0
+    denom[rigid] = 1.0
     grads = []
     R = lam.size
     outer = (psi[:, None, :] * psi[None, :, :]).reshape(R * R, R)  # vec(ψ_r ψ_rᵀ)
@@ -112,10 +114,14 @@ def damped_modes_with_std(unknowns, model: OutputErrorModel, system: System, cov
         grads.append(-laplace(lam)[None, :] * quad / denom[None, :])
     dlam = np.concatenate(grads, axis=0)  # (P, R)
     x, y = lam.real, lam.imag
-    mag = np.abs(lam)
+    # A rigid-body mode (λ = 0) has no damping ratio and a double root the first-order
+    # perturbation does not describe: its std is left undefined.
+    mag = np.where(rigid, 1.0, np.abs(lam))
     dz = (-(y**2) * dlam.real + x * y * dlam.imag) / mag**3
     dw = (x * dlam.real + y * dlam.imag) / mag
-    var_z = np.sum(dz * (cov @ dz), axis=0)
-    var_w = np.sum(dw * (cov @ dw), axis=0)
+    std_z = np.sqrt(np.clip(np.sum(dz * (cov @ dz), axis=0), 0, None))
+    std_w = np.sqrt(np.clip(np.sum(dw * (cov @ dw), axis=0), 0, None))
+    std_z[rigid] = np.nan
+    std_w[rigid] = np.nan
     return Modal(modes.natural_frequencies, modes.damping_ratios, modes.eigenvalues,
-                 np.sqrt(np.clip(var_w, 0, None)), np.sqrt(np.clip(var_z, 0, None)))
+                 std_w, std_z)

@@ -150,12 +150,17 @@ class Identification:
         return self.modal.damping_ratios
 
     def to_dict(self) -> dict:
-        """The result as plain lists, floats and str (for :func:`json.dump`)."""
+        """The result as plain lists, floats and str (for :func:`json.dump`).
+
+        Undefined values (the damping ratio of a rigid-body mode, NaN) are ``None``.
+        """
         def plain(a):
             a = np.asarray(a)
             if np.iscomplexobj(a):
-                return {"real": a.real.tolist(), "imag": a.imag.tolist()}
-            return a.tolist()
+                return {"real": plain(a.real), "imag": plain(a.imag)}
+            out = a.astype(object)
+            out[~np.isfinite(a)] = None
+            return out.tolist()
 
         return {
             "quantity": self.quantity, "model": self.model, "estimator": self.estimator,

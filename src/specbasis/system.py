@@ -38,6 +38,7 @@ _MAX_FULL_SPARSE = 4096
 # Largest sparse order densified for the eigenproblem: a dense (2000, 2000) eigh takes about a
 # second and 64 MB; beyond that a band-limited sparse eigensolver is the right tool.
 _MAX_DENSE_EIG = 2000
+_RIGID_TOL = 1e-6  # |λ| below this fraction of the highest ω_n: a rigid-body mode
 
 # A generalized eigenvalue below -_NEG_EIG_RTOL * max|lambda| cannot be a rounded rigid-body
 # mode: K is then indefinite and the model has no real undamped natural frequencies.
@@ -58,7 +59,8 @@ class DampedModes:
         ``|λ_r|``, rad/s: the undamped natural frequency of each damped mode.
     damping_ratios : numpy.ndarray, shape (n,)
         ``ζ_r = -Re λ_r / |λ_r|``; for hysteretic damping ``η_r / 2`` to first
-        order (``η`` the loss factor). Negative: the mode is unstable.
+        order (``η`` the loss factor). Negative: the mode is unstable. NaN for a
+        rigid-body mode (``λ = 0``).
     shapes : numpy.ndarray, complex, shape (n, n)
         Column ``r`` is the mode shape ``ψ_r``, scaled to unit norm with its
         largest entry real and positive.
@@ -68,6 +70,17 @@ class DampedModes:
     natural_frequencies: np.ndarray
     damping_ratios: np.ndarray
     shapes: np.ndarray
+
+
+def _fastest_frequency(M, K) -> float:
+    """``sqrt(max eig(K, M))`` in rad/s (0 when ``M`` is not positive definite)."""
+    n = M.shape[0]
+    try:
+        top = sla.eigh((K + K.T) / 2, (M + M.T) / 2, eigvals_only=True,
+                       subset_by_index=[n - 1, n - 1])[0]
+    except (np.linalg.LinAlgError, ValueError):
+        return 0.0
+    return float(np.sqrt(max(top, 0.0)))
 
 
 class System:
@@ -433,7 +446,9 @@ class System:
         ``-λ`` twin, growing in time, is an artefact of the frequency-domain
         model. Either way the mode is the eigenvalue with ``Im λ > 0``; an
         overdamped mode (real ``λ``) is reported by its slower root with
-        ``ζ = 1``.
+        ``ζ = 1``. A rigid-body mode (free–free model: ``|λ|`` below ``1e-6`` of the
+        model's highest undamped natural frequency, where rounding alone puts it) is
+        reported with ``λ = 0``, frequency 0 and ``ζ = NaN``.
 
         Examples
         --------
@@ -476,8 +491,17 @@ class System:
         peak = shapes[np.argmax(np.abs(shapes), axis=0), np.arange(n)]
         shapes = shapes * (np.abs(peak) / peak)
         wn = np.abs(poles)
+        # A rigid-body mode's double root at 0 comes out of eig as a pair of roots of size
+        # ~sqrt(eps)·ω_max, ω_max² = max eig(K, M) (rounding of the damping moves it by
+        # only ~eps·max eig(C, M)); its frequency is 0 and its damping ratio undefined.
+        # ω_max is free of units (a matrix norm mixing translations and rotations is not)
+        # and of the fast real roots of heavily damped FE models (which inflate max |λ|).
+        rigid = wn < _RIGID_TOL * _fastest_frequency(M, K)
+        poles[rigid] = 0.0
+        wn[rigid] = 0.0
         zeta = np.where(np.abs(poles.imag) > 1e-12 * scale, -poles.real / np.maximum(wn, 1e-300),
                         1.0)
+        zeta[rigid] = np.nan
         for arr in (poles, wn, zeta, shapes):
             arr.setflags(write=False)
         return DampedModes(poles, wn, zeta, shapes)

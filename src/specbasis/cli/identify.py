@@ -395,4 +395,7 @@ def _print(out: Output, r: dict, A, D) -> None:
         if k >= 24:
             out.say(f"  ... {len(r['damping_ratios']) - 24} more (see --json or --report)")
             break
-        out.say(f"  {k + 1:>4}  {hz_text(wn):>10}  {z:>13.4g}  {sz:>9.2g}")
+        if wn == 0:
+            out.say(f"  {k + 1:>4}  {hz_text(wn):>10}  {'rigid body':>13}")
+        else:
+            out.say(f"  {k + 1:>4}  {hz_text(wn):>10}  {z:>13.4g}  {sz:>9.2g}")

@@ -151,7 +151,8 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
         "linear estimators' FRF misfits": ", ".join(
             f"{k}: {v:.3g}" for k, v in r["linear_frf_errors"].items()),
     })
-    rows = [[k + 1, f"{hz_text(wn)}", f"{z:.4g}", f"{sz:.2g}"] for k, (wn, z, sz) in enumerate(
+    rows = [[k + 1, f"{hz_text(wn)}", "rigid body" if wn == 0 else f"{z:.4g}",
+             "" if wn == 0 else f"{sz:.2g}"] for k, (wn, z, sz) in enumerate(
         zip(r["natural_frequencies"], r["damping_ratios"], r["damping_ratio_std"],
             strict=True))]
     page.table(rows[:_MAX_TABLE_ROWS], header=["mode", "f (Hz)", "damping ratio", "std"],
