@@ -85,6 +85,20 @@ def test_serep_with_fewer_modes_than_coordinates_keeps_those_modes(chain10):
         assert np.min(abs(found - target)) < 1e-6 * target
 
 
+def test_serep_refuses_coordinates_at_which_modes_look_alike():
+    # Two uncoupled oscillators, masses 0-1 and 2-3 (the second 1.3x stiffer): the lowest
+    # modes are a1, b1, a2 with a1, a2 moving only 0 and 1, b1 only 2 and 3.
+    one = chain([1.0, 1.0], [100.0, 60.0])
+    M, K = sla.block_diag(one.M, one.M), sla.block_diag(one.K, 1.3 * one.K)
+    with pytest.raises(RedundantCoordinateError, match="rank 1"):
+        condense(M, K, [0, 1], method="serep")  # b1 is invisible at 0 and 1
+    assert quiet(condense, M, K, [0, 2], method="serep").n == 2
+    # At 0, 2, 3 the two a-modes share one row: rank 2; 2 and 3 see the same mode b1.
+    with pytest.raises(RedundantCoordinateError, match="rank 2") as err:
+        condense(M, K, [0, 2, 3], method="serep")
+    assert len(err.value.coordinates) == 1 and err.value.coordinates[0] in (2, 3)
+
+
 def test_iterated_irs_converges_to_the_lowest_modes(chain10):
     M, K, wn = chain10
     r = [1, 4, 7, 9]

@@ -299,6 +299,11 @@ def _iterated_irs(part: Partition, max_iter=200, tol=1e-10, info=None, **_):
     return Mr, Kr
 
 
+# Ψ_R with a singular value below this fraction of its largest is rank deficient: its
+# pseudoinverse would be built from rounding.
+_SEREP_RCOND = 1e-8
+
+
 def _serep(part: Partition, n_modes=None, **_):
     m = part.R if n_modes is None else int(n_modes)
     if not 1 <= m <= part.R:
@@ -307,6 +312,20 @@ def _serep(part: Partition, n_modes=None, **_):
         )
     _, psi = _eigh_lowest(part.M, part.K, m)
     psi_r = psi[part.r]
+    sv = np.linalg.svd(psi_r, compute_uv=False)
+    if sv[-1] <= _SEREP_RCOND * sv[0]:
+        # Which coordinates: those a pivoted QR of Ψ_Rᵀ leaves last (the least independent).
+        rank = int(np.sum(sv > _SEREP_RCOND * sv[0]))
+        piv = sla.qr(psi_r.T, pivoting=True, mode="r")[1]
+        bad = sorted(int(part.r[i]) for i in piv[rank:]) if m == part.R else []
+        raise RedundantCoordinateError(
+            f"retained: the first {m} modes are not independent at the retained coordinates "
+            f"(Ψ_R has rank {rank}, singular values {sv[-1]:.2g} .. {sv[0]:.2g}): some mode "
+            "vanishes at all of them or two modes look alike there (symmetry), so SEREP's "
+            "T = Ψ Ψ_R⁺ is undefined. Retain coordinates where every mode of the band moves"
+            + (f"; the least independent: {bad}" if bad else ""),
+            bad,
+        )
     # T = Ψ Ψ_R⁺: exact for the retained modes whatever the other coordinates do.
     T = psi @ np.linalg.pinv(psi_r)
     return part.project(T)
@@ -484,7 +503,8 @@ def condense(
     SingularPartitionError
         K_SS (or Z_SS for Kidder) singular: rigid-body motion not restrained.
     RedundantCoordinateError
-        Spectral: X_R singular (a retained coordinate is redundant).
+        Spectral: X_R singular (a retained coordinate is redundant). SEREP: the
+        retained modes are not independent at the retained coordinates.
     SpecbasisError
         Bad arguments.
 
@@ -574,7 +594,8 @@ def _condensation(reduced: System, info: dict) -> Condensation:
 def _diagnose(M, K, part, w, Mr, Kr, method, info):
     """Eq. (19) counts and definiteness of the reduced matrices, as warnings."""
     ev_m = np.linalg.eigvalsh(Mr)
-    if ev_m.min() <= 0:
+    # Rounding can leave a barely positive eigenvalue that Cholesky still refuses.
+    if ev_m.min() <= 1e-13 * max(abs(ev_m).max(), 1e-300):
         warnings.warn(
             f"the reduced mass M_R of method {method!r} is not positive definite (smallest "
             f"eigenvalue {ev_m.min():.3g}, largest {ev_m.max():.3g}): it is not a physical "
@@ -594,7 +615,10 @@ def _diagnose(M, K, part, w, Mr, Kr, method, info):
         return
     w_top = float(w.max())
     n1, wn_full = _count_modes_below(M, K, w_top, start=part.R + 2)
-    lam_r = sla.eigvalsh(Kr, Mr) if ev_m.min() > 0 else np.full(part.R, np.nan)
+    try:
+        lam_r = sla.eigvalsh(Kr, Mr)
+    except np.linalg.LinAlgError:  # M_R not positive definite: warned above
+        lam_r = np.full(part.R, np.nan)
     info.update(
         modes_below_band_top=n1,
         band_rad_s=[float(w.min()), w_top],
