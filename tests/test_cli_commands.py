@@ -588,7 +588,7 @@ def test_identify_json_carries_the_verdict_and_the_uncertainty(files, capsys):
     r = run_json(capsys, "identify", "damping", files["vis_noisy"], "--mass", files["M"],
                  "--stiffness", files["K"], "--out", files["dir"] / "C_v.npy")
     assert r["verdict"] == "consistent" and r["refined"]
-    assert r["estimator"].startswith("refined") and r["start"] in r["linear_frf_errors"]
+    assert r["estimator"].startswith("refined") and r["start"] in r["start_frf_errors"]
     # 1 % uniform noise on the file's accelerance: an rms of 0.82 %, the misfit's level.
     assert 0.006 < r["noise_level"] < 0.011 and 0.006 < r["frf_error"] < 0.011
     assert r["measure"] == "accelerance"

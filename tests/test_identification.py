@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 import pytest
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 import specbasis as sb
 from helpers import rel
@@ -22,8 +23,17 @@ from specbasis import (
     identify_damping,
     identify_mass,
 )
-from specbasis.examples import beam_translations, chain, clamped_beam, fabunmi_1988
+from specbasis.examples import (
+    beam_translations,
+    chain,
+    clamped_beam,
+    fabunmi_1988,
+    grid_frame,
+    grid_frame_dof,
+)
 from specbasis.identification import Identification
+from specbasis.outputerror import Lines
+from specbasis.starts import band_modes
 
 RMS = np.sqrt(2 / 3)  # rms of add_noise's uniform complex error per unit level
 
@@ -62,7 +72,7 @@ def test_full_output_carries_the_evidence(viscous_chain):
     r = strict(identify_damping, data, s.M, s.K, full_output=True)
     assert isinstance(r, Identification)
     assert r.verdict == "consistent" and r.estimator.startswith("refined")
-    assert r.start in r.linear_frf_errors and r.iterations >= 1 and r.converged
+    assert r.start in r.start_frf_errors and r.iterations >= 1 and r.converged
     # The misfit is the noise: uniform errors of 2 % have an rms of 1.63 %.
     assert r.noise_level == pytest.approx(0.02 * RMS, rel=0.05)
     assert r.frf_error == pytest.approx(0.02 * RMS, rel=0.1)
@@ -196,10 +206,114 @@ def test_model_error_is_detected_and_the_fit_is_made_in_the_users_measure(conden
         / np.linalg.norm(H)
     # The refined damping reproduces the measured FRFs at least as well as the truth does.
     assert r.frf_error <= truth_misfit * (1 + 1e-6)
-    assert r.frf_error < 0.5 * min(r.linear_frf_errors.values()) or \
-        r.frf_error <= min(r.linear_frf_errors.values())
+    assert r.frf_error < 0.5 * min(r.start_frf_errors.values()) or \
+        r.frf_error <= min(r.start_frf_errors.values())
     np.testing.assert_allclose(r.damping_ratios, full.damped_modes().damping_ratios[:4],
                                rtol=0.05)
+
+
+@pytest.fixture(scope="module")
+def condensed_plate():
+    """A clamped plate-like frame (588 DOFs, Rayleigh damping of 1 % at modes 1 and 4
+    and one discrete damper) SEREP-condensed to four coordinates where no mode
+    vanishes: test data of the full model, noise-free, the issue's case in small."""
+    nx = ny = 14
+    g = grid_frame(nx + 1, ny, support="clamped-edge", sparse=False)
+    M, K = g.M, g.K
+    wn = g.natural_frequencies()
+    a, b = np.linalg.solve([[1 / (2 * wn[0]), wn[0] / 2], [1 / (2 * wn[3]), wn[3] / 2]],
+                           [0.01, 0.01])
+    C = a * M + b * K
+    d = grid_frame_dof(nx + 1, ny, nx // 2 + 1, ny - 1, "v", "clamped-edge")
+    C[d, d] += 0.5
+    r = [grid_frame_dof(nx + 1, ny, i + 1, j, c, "clamped-edge")
+         for i, j, c in [(nx - 1, 3, "v"), (nx - 1, ny - 5, "u"), (nx // 2, ny // 3, "v"),
+                         (2 * nx // 3, 2 * ny // 3, "u")]]
+    full = sb.System(M, K, C=C)
+    w = np.linspace(0.5 * wn[0], 0.5 * (wn[3] + wn[4]), 400)
+    Ms, Ks = sp.csr_array(M), sp.csr_array(K)
+    H = sb.System(Ms, Ks, C=sp.csr_array(C)).frf(w, coordinates=r)
+    # The same plate with hysteretic damping: loss factor 0.02 and the damper's d = 0.5.
+    D = 0.02 * K
+    D[d, d] += 0.5
+    H_hys = sb.System(Ms, Ks, D=sp.csr_array(D)).frf(w, coordinates=r)
+    reduced = quiet(sb.condense, M, K, r, w, method="serep")
+    _, psi = sla.eigh(K, M, subset_by_index=[0, 3])
+    T = psi @ np.linalg.inv(psi[r])
+    return dict(full=full, reduced=reduced, w=w, H=H, C=T.T @ C @ T, H_hys=H_hys,
+                D=T.T @ D @ T)
+
+
+def _misfit(system, w, H):
+    return np.linalg.norm(system.frf(w) - H) / np.linalg.norm(H)
+
+
+def test_model_error_with_poor_linear_starts_is_fitted_from_the_modal_start(condensed_plate):
+    p = condensed_plate
+    full, reduced, w, H, projected = p["full"], p["reduced"], p["w"], p["H"], p["C"]
+    data = ResponseData.from_frf(H, w)
+    r = strict(identify_damping, data, reduced.M, reduced.K, full_output=True)
+    assert r.verdict == "model-error"
+    truth_misfit = _misfit(sb.System(reduced.M, reduced.K, C=projected), w, H)
+    # Every linear estimate misses the FRFs by 5x the truth's misfit or more, and the
+    # minimum near each of them is a local one (15 % and worse, measured); the modal
+    # start leads to the best fit, which the projected truth's misfit bounds.
+    assert min(v for k, v in r.start_frf_errors.items() if k != "modal") > 4 * truth_misfit
+    assert r.start == "modal"
+    assert r.frf_error <= truth_misfit * (1 + 1e-6)
+    assert rel(r.matrix, projected) < 0.1
+    # The full model's damping ratios, to first order φᵀCφ / 2ω (mass-normalised φ;
+    # off by O(ζ²) ~ 1e-4 relative here); the model error's share measured 1e-3.
+    lam, phi = sla.eigh(full.K, full.M, subset_by_index=[0, 3])
+    zeta = np.einsum("ir,ij,jr->r", phi, full.C, phi) / (2 * np.sqrt(lam))
+    np.testing.assert_allclose(r.damping_ratios, zeta, rtol=5e-3)
+    assert np.linalg.eigvalsh(r.matrix).min() > 0  # strict(): no NotPositiveDefinite either
+
+
+def test_complex_stiffness_and_mass_under_model_error_fit_as_well_as_the_truth(
+        condensed_plate):
+    """The modes the FRFs show start the fits of K + iD (given M) and of M (given K, C):
+    every linear start leads to a local minimum (measured 8 % and 15 % misfit against
+    the truth's 5.2 %)."""
+    p = condensed_plate
+    reduced, w = p["reduced"], p["w"]
+    data = ResponseData.from_frf(p["H_hys"], w)
+    r = strict(identify_complex_stiffness, data, reduced.M, full_output=True)
+    truth = sb.System(reduced.M, reduced.K, D=p["D"])
+    assert r.verdict == "model-error" and r.start == "modal"
+    assert r.frf_error <= _misfit(truth, w, p["H_hys"]) * (1 + 1e-6)
+    assert rel(r.matrix, reduced.K + 1j * p["D"]) < 0.05
+    np.testing.assert_allclose(r.damping_ratios, truth.damped_modes().damping_ratios,
+                               rtol=0.05)
+
+    data = ResponseData.from_frf(p["H"], w)
+    r = strict(identify_mass, data, reduced.K, C=p["C"], full_output=True)
+    truth = sb.System(reduced.M, reduced.K, C=p["C"])
+    assert r.verdict == "model-error" and r.start == "modal"
+    assert r.frf_error <= _misfit(truth, w, p["H"]) * (1 + 1e-6)
+    assert rel(r.matrix, reduced.M) < 0.05
+    np.testing.assert_allclose(r.modal.natural_frequencies, truth.damped_modes().
+                               natural_frequencies, rtol=1e-3)
+
+
+def test_band_modes_are_the_modes_of_noise_free_frfs(viscous_chain):
+    s, w = viscous_chain
+    lines = Lines.from_data(ResponseData.from_frf(s.frf(w), w))
+    wn, zeta, phi = band_modes(lines)
+    modes = s.damped_modes()
+    # CMIF peaks sit near the damped frequencies, shifted by O(ζ²) and the line spacing.
+    np.testing.assert_allclose(wn, np.abs(modes.eigenvalues.imag), rtol=0.01)
+    # Half-power widths are exact for separated modes (1, 2 and 4); mode 3 (ζ = 0.09)
+    # overlaps mode 4, whose flank widens its half-power band: a start only, within 2.5×.
+    sep = [0, 1, 3]
+    np.testing.assert_allclose(zeta[sep], modes.damping_ratios[sep], rtol=0.05)
+    assert 1 / 2.5 < zeta[2] / modes.damping_ratios[2] < 2.5
+    # Residues φ_r φ_rᵀ of mass-normalised shapes: ΦᵀMΦ = I where ζ is right.
+    G = phi.T @ s.M @ phi
+    np.testing.assert_allclose(G[np.ix_(sep, sep)], np.eye(3), atol=0.02)
+    # Too few resonances in the band (two of four): no modes.
+    low = w < 0.5 * (modes.natural_frequencies[1] + modes.natural_frequencies[2])
+    assert band_modes(Lines.from_data(ResponseData.from_frf(s.frf(w[low]), w[low]))) is None
 
 
 def test_repeats_give_a_measured_noise_level(viscous_chain):

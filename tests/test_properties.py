@@ -167,6 +167,10 @@ def test_exact_recovery_hysteretic(n, seed, omega, loading, weighting):
 # --------------------------------------------------------------------------- (c) invariance
 
 INVARIANT = 2 * EXACT
+# The complex stiffness of viscous data is a model-error fit: an iterative minimum,
+# located to the refinement's step tolerance (1e-9) times the conditioning of the
+# misfit's flat directions, not an exact solve (measured differences up to 6e-8).
+MODEL_ERROR_INVARIANT = 1e-6
 
 
 def _identify_all(data, system, weighting):
@@ -200,7 +204,7 @@ def test_permutation_invariance(n, seed, omega, loading, weighting, perm_seed):
     assert rel(Mp, Mi[P]) < INVARIANT
     Kc = identify_complex_stiffness(data, system.M, weighting=weighting, noise=0)
     Kcp = identify_complex_stiffness(permuted, system.M[P], weighting=weighting, noise=0)
-    assert rel(Kcp, Kc[P]) < INVARIANT
+    assert rel(Kcp, Kc[P]) < MODEL_ERROR_INVARIANT
 
 
 @SETTINGS
@@ -230,7 +234,7 @@ def test_unit_invariance(n, seed, omega, loading, weighting, log_a, log_b):
         Kc = identify_complex_stiffness(data, system.M, weighting=weighting, noise=0)
     assert rel(Cs, s * C) < INVARIANT
     assert rel(Ms, s * system.M) < EXACT
-    assert rel(Kcs, s * Kc) < INVARIANT
+    assert rel(Kcs, s * Kc) < MODEL_ERROR_INVARIANT
 
 
 # --------------------------------------------------------------------------- (d) condensation

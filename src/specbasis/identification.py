@@ -6,13 +6,13 @@ matrices with their frequency factors:
 
 1. the uniqueness check of the data (Eq. 19), and checks of the given matrices
    and of the frequency units (:mod:`specbasis.suspects`);
-2. the linear spectral-basis estimators (``weighting=``), each scored by its
-   weighted FRF misfit; the best is the start;
-3. the maximum-likelihood refinement (:func:`specbasis.refine.fit_output_error`),
-   with the noise variances given, from repeats, or multiplicative;
+2. the linear spectral-basis estimators (``weighting=``) and a modal fit
+   (:mod:`specbasis.starts`), each scored by its weighted FRF misfit;
+3. the maximum-likelihood refinement (:func:`specbasis.refine.fit_output_error`)
+   from the starts, with the noise variances given, from repeats, or multiplicative;
 4. the verdict (:mod:`specbasis.verdict`); on model error, the fit is made again
-   in the user's measure (plain relative FRF misfit), and other readings of the
-   input are tried;
+   in the user's measure (plain relative FRF misfit) from the candidates that
+   reproduce the FRFs best, and other readings of the input are tried;
 5. the standard deviations from the Fisher information and the damped modes with
    theirs (first-order perturbation of the poles).
 
@@ -41,6 +41,7 @@ from .refine import (
     NoiseModel,
     fit_output_error,
 )
+from .starts import modal_fit
 from .suspects import (
     alternative_readings,
     check_known_matrix,
@@ -79,8 +80,9 @@ class Identification:
         What produced ``matrix`` (``"refined (multiplicative noise)"``,
         ``"refined (least squares in receptance, model error)"``, ``"column-norm"``...).
     start : str
-        The linear estimator the refinement started from (the one with the lowest
-        weighted misfit), or the estimator itself when not refined.
+        Where the refinement started: a linear estimator or ``"modal"`` (the fit of
+        a modal model: one coefficient per mode, :mod:`specbasis.starts`), whichever
+        led to the lowest misfit; the estimator itself when not refined.
     modal : Modal
         Natural frequencies, damping ratios and poles of the identified model.
     frf_error : float
@@ -111,8 +113,8 @@ class Identification:
     iterations : int
         Gauss–Newton steps of the refinement (0 when not refined).
     converged : bool
-    linear_frf_errors : dict
-        ``frf_error`` of each linear estimator tried.
+    start_frf_errors : dict
+        ``frf_error`` of each start tried (linear estimators, ``"modal"``).
     covariance : numpy.ndarray, shape (P, P)
         Covariance of the parameters (the upper triangle of the matrix row by row,
         or the coefficients of ``elements``; for ``K + iD`` those of ``K`` then ``D``).
@@ -139,7 +141,7 @@ class Identification:
     chi2: float
     iterations: int
     converged: bool
-    linear_frf_errors: dict
+    start_frf_errors: dict
     covariance: np.ndarray
     basis: object
     warnings: tuple = field(default=())
@@ -170,7 +172,7 @@ class Identification:
             "noise_estimated": bool(self.noise_estimated), "whiteness": float(self.whiteness),
             "chi2": float(self.chi2), "iterations": int(self.iterations),
             "converged": bool(self.converged),
-            "linear_frf_errors": {k: float(v) for k, v in self.linear_frf_errors.items()},
+            "start_frf_errors": {k: float(v) for k, v in self.start_frf_errors.items()},
             "matrix": plain(self.matrix), "std": plain(self.std),
             "natural_frequencies": plain(self.modal.natural_frequencies),
             "natural_frequency_std": plain(self.modal.natural_frequency_std),
@@ -203,6 +205,9 @@ class Problem:
         Known matrices to check (name, matrix, positive definite expected).
     natural_frequencies : numpy.ndarray or None
         Of the given ``M`` and ``K`` (damping only), for the frequency-unit check.
+    modal : callable or None
+        ``(lines, matrices of the best linear start) -> [(elements, c0)]`` per unknown
+        or None: the modal model the ``"modal"`` start fits (:mod:`specbasis.starts`).
     swapped : callable or None
         ``() -> Problem`` with ``M`` and ``K`` exchanged (damping only).
     rescalable : bool
@@ -218,6 +223,7 @@ class Problem:
     system: Callable
     checks: tuple = ()
     natural_frequencies: np.ndarray | None = None
+    modal: Callable | None = None
     swapped: Callable | None = None
     rescalable: bool = True
 
@@ -294,6 +300,43 @@ def _misfits(model: OutputErrorModel, theta, lines: Lines, floor: float, power: 
         lines, Xh, power, floor).frf_error
 
 
+def _refit_in_measure(model: OutputErrorModel, problem: Problem, starts: dict, refined,
+                      spec, uniform: NoiseModel, psd: bool):
+    """The least-squares fit in the user's measure, and the start it came from.
+
+    The candidates are the refined fit, every start and (with ``spec``) the modal
+    model fitted in the same measure; the fit is run from those that reproduce the
+    FRFs best (all when that is cheap, else two) and the lowest misfit is kept: the
+    misfit has several minima, and a weighted fit's may not be near the measure's.
+    """
+    theta, name = refined
+    power, floor = uniform.power, uniform.floor
+    candidates = {n: model.parameters(problem.split(A)) for n, A in starts.items()}
+    candidates[None] = theta  # the refined fit, which came from ``name``
+    if spec is not None:
+        try:
+            candidates["modal"] = model.parameters(modal_fit(model, spec, uniform, psd=psd))
+        except SpecbasisError:
+            pass
+    error = {n: _misfits(model, th, model.lines, floor, power)[1]
+             for n, th in candidates.items()}
+    order = sorted(error, key=error.get)
+    if model.lines.L * model.normal_cost() * len(order) > HESSIAN_BUDGET / 8:
+        order = order[:2]
+    best = None
+    for n in order:
+        try:
+            fit = fit_output_error(model, candidates[n], uniform, psd=psd)
+        except SpecbasisError:
+            continue
+        e = _misfits(model, fit.theta, model.lines, floor, power)[1]
+        if best is None or e < best[0]:
+            best = (e, fit, n)
+    if best is None:
+        raise SpecbasisError("refine: every start makes the impedance singular")
+    return best[1], name if best[2] is None else best[2]
+
+
 def _definiteness(problem: Problem, matrix, issued: list) -> None:
     """Warn when an identified matrix is not positive (semi-)definite."""
     for name, A in zip((u[0] for u in problem.unknowns), problem.split(matrix), strict=True):
@@ -344,7 +387,11 @@ def _refine(model: OutputErrorModel, starts: dict, scores: dict, problem: Proble
             stage1 = fit_output_error(model, theta0, data_weights, psd=psd, max_iter=40)
         except SpecbasisError:
             continue
-        objective = stage1.chi2
+        # Relative weights have a trivial minimum under model error: a model that
+        # predicts almost nothing leaves every entry a 100 % error, chi2 ~ 1. A fit
+        # that leaves more than half the response unexplained ranks after the others.
+        useless = _misfits(model, stage1.theta, model.lines, floor, 0)[1] > 0.5
+        objective = (useless, stage1.chi2)
         if best is None or objective < best[0]:
             best = (objective, name, stage1)
     if best is None:
@@ -415,8 +462,6 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     scores = {n: _misfits(model, model.parameters(problem.split(A)), lines, floor, power)
               for n, A in starts.items()}
     start = min(scores, key=lambda n: scores[n][0])
-    linear_errors = {n: s[1] for n, s in scores.items()}
-    theta = model.parameters(problem.split(starts[start]))
 
     known_level = None
     if variance is not None:
@@ -427,6 +472,23 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
             known_level = _repeat_level(reps, lines, floor)
         elif noise is not None:
             known_level = float(noise)
+    spec = None
+    if refine and E is None and problem.modal is not None:
+        try:
+            spec = problem.modal(lines, problem.split(starts[start]))
+        except SpecbasisError:
+            pass  # M not positive definite: checked and reported on its own
+    if spec is not None:
+        weights = NoiseModel("data", floor) if nm.kind == "multiplicative" else nm
+        try:
+            starts["modal"] = problem.join(modal_fit(model, spec, weights, psd=psd))
+            scores["modal"] = _misfits(model, model.parameters(problem.split(starts["modal"])),
+                                       lines, floor, power)
+        except SpecbasisError:
+            pass  # a modal start that makes Z singular is no start
+        start = min(scores, key=lambda n: scores[n][0])
+    start_errors = {n: s[1] for n, s in scores.items()}
+    theta = model.parameters(problem.split(starts[start]))
 
     fit = None
     estimator = start
@@ -455,10 +517,37 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
             issued.append(message)
     elif full_output and model.n_params <= MAX_PARAMETERS:
         cov = covariance_at(model, theta, nm, stats.noise_fit)
-    relative_std = None if cov is None else determined(model, theta, cov)
-    outcome, reasons, noise_level = verdict(
-        stats, rank=check.rank, R=R, known_noise=known_level, data_noise=check.noise,
-        determined=relative_std)
+
+    def judge():
+        relative_std = None if cov is None else determined(model, theta, cov)
+        return verdict(stats, rank=check.rank, R=R, known_noise=known_level,
+                       data_noise=check.noise, determined=relative_std)
+
+    outcome, reasons, noise_level = judge()
+    if refine and outcome == "model-error" and fit is not None:
+        # Where no weighting is right, fit in the user's measure; judge that fit (a
+        # weighted fit that missed its minimum looks like model error too).
+        fit, start = _refit_in_measure(model, problem, starts, (theta, start), spec,
+                                       NoiseModel("uniform", floor, power=power), psd)
+        estimator = f"refined (least squares in {measure}, model error)"
+        theta, cov = fit.theta, fit.covariance()
+        _, Xh = model.predict(theta)
+        stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
+        outcome, reasons, noise_level = judge()
+        if outcome != "model-error":
+            kept = (fit, estimator, theta, cov, stats, outcome, reasons, noise_level)
+            try:
+                fit = fit_output_error(model, theta, nm, psd=psd)
+            except SpecbasisError:
+                fit = None
+            if fit is not None:
+                estimator = f"refined ({nm.kind} noise)"
+                theta, cov = fit.theta, fit.covariance()
+                _, Xh = model.predict(theta)
+                stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
+                outcome, reasons, noise_level = judge()
+            if fit is None or outcome == "model-error":  # the weights lead away: keep it
+                fit, estimator, theta, cov, stats, outcome, reasons, noise_level = kept
     if outcome == "non-unique" and check.rank == R:
         # Full rank, yet the fit leaves the matrix undetermined (the basis check is silent).
         warnings.warn(f"{reasons[0]}; the identified matrix is not unique to the structure",
@@ -469,20 +558,11 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
             f"this is the linear estimate ({start}): its misfit holds the estimator's own "
             "error too (refine=True separates it from model error)",)
     if refine and outcome == "model-error":
-        nominal = min(linear_errors.values())
+        nominal = min(v for n, v in start_errors.items() if n != "modal")
         readings = _readings(problem, reps, noise, check, power, floor)
         message = alternative_readings(nominal, readings, stats.noise_white)
         if message:
             issued.append(warn_suspect(message, stacklevel=4))
-        if fit is not None:
-            # Where no weighting is right, fit in the user's measure.
-            fit = fit_output_error(model, theta, NoiseModel("uniform", floor, power=power),
-                                   psd=psd)
-            theta = fit.theta
-            cov = fit.covariance()
-            estimator = f"refined (least squares in {measure}, model error)"
-            _, Xh = model.predict(theta)
-            stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
 
     mats = model.matrices(theta)
     if E is None and fit is None:
@@ -511,7 +591,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         frf_error=stats.frf_error, noise_level=float(noise_level), verdict=outcome,
         reasons=reasons, quantity=problem.quantity, model=problem.model, measure=measure,
         noise_estimated=known_level is None, whiteness=stats.whiteness, chi2=float(chi2),
-        iterations=int(iterations), converged=bool(converged), linear_frf_errors=linear_errors,
+        iterations=int(iterations), converged=bool(converged), start_frf_errors=start_errors,
         covariance=cov, basis=check, warnings=tuple(issued),
     )
     return (result, check) if return_basis else result

@@ -27,6 +27,7 @@ from .estimators import (
     resolve_weighting,
 )
 from .identification import DEFAULT_NOISE_FLOOR, Identification, Problem, identify_with_evidence
+from .starts import modal_mass, proportional_damping, proportional_stiffness
 from .system import System
 
 __all__ = [
@@ -252,13 +253,20 @@ def identify_damping(
     are multiplicative, ``σ² ∝ |x̂|² + (noise_floor · peak)²``, updated after every
     step, unless given (``variance=``); with repeats their scatter gives the
     noise level. It starts from the linear estimate of lowest weighted misfit
-    (from each of them when that is cheap, keeping the best fit). Measured
+    (from each of them when that is cheap, keeping the best fit), and from a
+    modal start (:mod:`specbasis.starts`: light damping proportional on the
+    modes of ``M`` and ``K``, fitted; for the complex stiffness and the mass the
+    shapes of the modes the FRFs' peaks show) — the one that finds the right
+    minimum when the linear estimates are far off, as for a reduced model tested
+    against the full structure. Measured
     (``benchmarks/bench_refine.py``, ``benchmarks/results/refine.md``): at the
     Cramér–Rao bound on systems without model error (efficiency near 1), and on
     model error — detected from the residual, which is then smooth across the
     lines and far above the noise — the fit is made again in the plain FRF misfit
-    of ``measure``, where it reproduces the measured FRFs at least as well as the
-    true damping projected on the coordinates does.
+    of ``measure`` from every start, keeping the lowest misfit, where it
+    reproduces the measured FRFs at least as well as the true damping projected
+    on the coordinates does (4,107-DOF plate reduced by SEREP to 4 coordinates:
+    misfit 0.0782 against the truth's 0.0782, damping ratios exact).
 
     **Verdict** (``full_output=True``): ``"consistent"`` when the residual is at the
     noise (known, or the white part of the residual), ``"model-error"`` when it is
@@ -315,6 +323,7 @@ def _damping_problem(M, K, model: str) -> Problem:
         unknowns=unknowns, linear=linear, system=system,
         checks=(("M", M, True), ("K", K, False)),
         natural_frequencies=_natural_frequencies(M, K),
+        modal=lambda lines, _: proportional_damping(M, K, model),
         swapped=lambda: _damping_problem(K, M, model),
     )
 
@@ -454,6 +463,7 @@ def identify_complex_stiffness(
                   ("D", lambda w: 1j * np.ones_like(w), lambda s: 1j * np.ones_like(s))),
         linear=linear, system=lambda A: System(M, np.real(A), D=np.imag(A)),
         checks=(("M", M, True),),
+        modal=lambda lines, start: proportional_stiffness(M, start[0], lines),
     )
     return identify_with_evidence(
         problem, reps, weighting=weighting, noise=noise, refine=refine,
@@ -621,6 +631,7 @@ def identify_mass(
         unknowns=(("M", lambda w: -(w**2) + 0j, lambda s: s**2),),
         linear=linear, system=lambda A: System(A, K, C=C, D=D),
         checks=(("K", K, False),), rescalable=C is not None,
+        modal=lambda lines, _: modal_mass(K, lines),
     )
     return identify_with_evidence(
         problem, reps, weighting=weighting, noise=noise, refine=refine,

@@ -253,7 +253,7 @@ def run(args) -> int:
         "natural_frequency_std": ident.modal.natural_frequency_std,
         "damping_ratios": ident.modal.damping_ratios,
         "damping_ratio_std": ident.modal.damping_ratio_std,
-        "linear_frf_errors": dict(ident.linear_frf_errors),
+        "start_frf_errors": dict(ident.start_frf_errors),
         "repeats": len(frfs),
         "out": written["out"],
     }

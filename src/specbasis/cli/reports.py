@@ -148,8 +148,8 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
             f"{r['frf_error']:.3g}",
         "noise level of the data": f"{r['noise_level']:.3g}",
         "lag-1 correlation of the residual (0 white, 1 smooth)": f"{r['whiteness']:.2f}",
-        "linear estimators' FRF misfits": ", ".join(
-            f"{k}: {v:.3g}" for k, v in r["linear_frf_errors"].items()),
+        "FRF misfits of the starts": ", ".join(
+            f"{k}: {v:.3g}" for k, v in r["start_frf_errors"].items()),
     })
     rows = [[k + 1, f"{hz_text(wn)}", "rigid body" if wn == 0 else f"{z:.4g}",
              "" if wn == 0 else f"{sz:.2g}"] for k, (wn, z, sz) in enumerate(
