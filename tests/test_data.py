@@ -292,3 +292,50 @@ def test_from_frf_refuses_repeated_or_unsorted_lines(omega):
     H = np.ones((3, 1, 1), dtype=complex)
     with pytest.raises(ShapeError, match="strictly increasing"):
         ResponseData.from_frf(H, omega)
+
+
+# --------------------------------------------------------------------------- coherence, variance
+
+
+def _measured(kind="accelerance"):
+    w = np.linspace(1.0, 10.0, 30)
+    H = chain([1.0, 2.0], [50.0, 30.0], viscous=[0.5, 0.2]).frf(w)
+    rng = np.random.default_rng(3)
+    coherence = rng.uniform(0.5, 1.0, H.shape)
+    variance = (1 - coherence) * np.abs(H) ** 2 / (10 * coherence)
+    frf = specbasis.FRFData(H, w, coherence=coherence, variance=variance)
+    return frf.as_kind(kind) if kind != "receptance" else frf
+
+
+def test_coherence_and_variance_follow_selection_folding_and_kind():
+    frf = _measured("receptance")
+    sub = frf.select(responses=[1], band=(2.0, 6.0))
+    lines = (frf.omega >= 2.0) & (frf.omega <= 6.0)
+    np.testing.assert_array_equal(sub.coherence, frf.coherence[lines][:, [1]])
+    np.testing.assert_array_equal(sub.variance, frf.variance[lines][:, [1]])
+    # Accelerance is -ω² times receptance: its variance is ω⁴ times, the coherence the same.
+    acc = frf.as_kind("accelerance")
+    np.testing.assert_allclose(acc.variance, frf.variance * frf.omega[:, None, None] ** 4)
+    np.testing.assert_array_equal(acc.coherence, frf.coherence)
+    # Back in receptance units and X's layout: the variance of X, column j·n_freq + f.
+    V = acc.response_variance()
+    expected = np.concatenate([frf.variance[:, :, j].T for j in range(2)], axis=1)
+    assert V.shape == frf.to_response_data().X.shape
+    np.testing.assert_allclose(V, expected, rtol=1e-12)
+    flipped = specbasis.FRFData(frf.H, frf.omega, "receptance", ["1:-Z", "2:+Z"],
+                                ["1:-Z", "2:+Z"], variance=frf.variance).fold_directions()
+    np.testing.assert_array_equal(flipped.variance, frf.variance)
+    assert specbasis.FRFData(frf.H, frf.omega).response_variance() is None
+
+
+@pytest.mark.parametrize("name, value, match", [
+    ("coherence", 1.2, r"coherence: values must lie in \[0, 1\]"),
+    ("variance", -1.0, r"variance: values must lie in \[0, inf\]"),
+])
+def test_coherence_and_variance_out_of_range_are_refused(name, value, match):
+    frf = _measured("receptance")
+    bad = np.full(frf.H.shape, value)
+    with pytest.raises(SpecbasisError, match=match):
+        specbasis.FRFData(frf.H, frf.omega, **{name: bad})
+    with pytest.raises(ShapeError, match=rf"{name}: has shape \(30, 2, 1\)"):
+        specbasis.FRFData(frf.H, frf.omega, **{name: np.ones((30, 2, 1))})

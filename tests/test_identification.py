@@ -335,6 +335,25 @@ def test_given_variances_weight_the_fit(viscous_chain):
     assert r.verdict == "consistent" and r.chi2 == pytest.approx(1.0, abs=0.15)
 
 
+def test_frf_data_carry_their_variance_into_the_fit(viscous_chain):
+    s, w = viscous_chain
+    H = add_noise(s.frf(w), 0.02, rng=7)
+    variance = (0.02 * RMS * np.abs(H)) ** 2
+    frf = sb.FRFData(H, w, variance=variance)  # receptance: the variance of X itself
+    r = quiet(identify_damping, frf, s.M, s.K, full_output=True)
+    data = frf.to_response_data()
+    given = quiet(identify_damping, data, s.M, s.K, variance=frf.response_variance(),
+                  full_output=True)
+    assert r.estimator == "refined (variance noise)" and not r.noise_estimated
+    np.testing.assert_allclose(r.matrix, given.matrix, rtol=1e-12)
+    # In accelerance the variance scales by ω⁴; converted back, the same fit.
+    acc = quiet(identify_damping, frf.as_kind("accelerance"), s.M, s.K, full_output=True)
+    np.testing.assert_allclose(acc.matrix, r.matrix, rtol=1e-8)
+    # An explicit variance wins over the data's own.
+    plain = quiet(identify_damping, frf, s.M, s.K, variance=variance.mean(), full_output=True)
+    assert not np.allclose(plain.matrix, r.matrix, rtol=1e-9)
+
+
 # --------------------------------------------------------------------------- uncertainty
 
 

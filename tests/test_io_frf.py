@@ -143,10 +143,10 @@ def test_missing_pair_is_named_and_filled_by_reciprocity(tmp_path):
     # responses 1, 2 x references 1, 2 with (1, 2) missing; (2, 1) holds its transpose.
     data = {(1, 1): 1.0, (2, 1): 2.0, (2, 2): 3.0}
     sets = [record(r, s, data=np.full(10, v + 1j)) for (r, s), v in data.items()]
-    sets.insert(1, record(1, 2, func_type=6))  # a coherence record is skipped, not used
+    sets.insert(1, record(1, 2, func_type=2))  # an auto spectrum is skipped, not used
     path = write_uff(tmp_path / "gap.uff", sets)
     with pytest.warns(FRFReadWarning, match="skipped 1 record of dataset 58 with function "
-                      "type 6 \\(coherence\\)"):
+                      "type 2 \\(auto spectrum\\)"):
         with pytest.raises(SpecbasisError, match=r"no FRF for 1 .* \(1:\+X, 2:\+X\)"):
             read_frf(path)
     with pytest.warns(FRFReadWarning) as caught:
@@ -362,3 +362,63 @@ def test_ascii_uff_warns_when_its_six_digit_axis_moves_the_lines(tmp_path):
     moved = float(str(record[0].message).split("up to ")[1].split(" ")[0])
     back = read_frf(tmp_path / "inexact.uff").omega
     assert np.max(np.abs(back - inexact)) / inexact[-1] <= 1.05 * moved
+
+
+# --- coherence, variance, kind override ---------------------------------------------------
+
+def _with_coherence():
+    w = np.linspace(2.0, 40.0, 25)
+    H = examples.fabunmi_1988().frf(w)
+    coherence = np.random.default_rng(5).uniform(0.6, 1.0, H.shape)
+    variance = (1 - coherence) * np.abs(H) ** 2 / (8 * coherence)
+    labels = ["1:+Z", "2:+Z", "3:+Z"]
+    return FRFData(H, w, "receptance", labels, labels, coherence=coherence, variance=variance)
+
+
+def test_npz_round_trip_keeps_coherence_and_variance(tmp_path):
+    frf = _with_coherence()
+    back = read_frf(write_frf(tmp_path / "c.npz", frf))
+    np.testing.assert_array_equal(back.coherence, frf.coherence)
+    np.testing.assert_array_equal(back.variance, frf.variance)
+    plain = read_frf(write_frf(tmp_path / "p.npz", FRFData(frf.H, frf.omega)))
+    assert plain.coherence is None and plain.variance is None
+
+
+@pytest.mark.parametrize("binary", [False, True])
+def test_uff_coherence_records_with_averages_give_the_variance(tmp_path, binary):
+    frf = _with_coherence()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # ASCII abscissa precision
+        back = read_frf(write_frf(tmp_path / "c.uff", frf, binary=binary, averages=8))
+    np.testing.assert_allclose(back.coherence, frf.coherence, rtol=1e-10)
+    # Bendat & Piersol: (1 - γ²)|H|²/(n γ²), with n = 8 from ID line 4.
+    np.testing.assert_allclose(back.variance, frf.variance, rtol=1e-9)
+    # Without the number of averages the coherence alone comes back.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        alone = read_frf(write_frf(tmp_path / "n.uff", frf, binary=True))
+    assert alone.variance is None and alone.coherence is not None
+
+
+def test_incomplete_coherence_records_are_dropped_with_a_warning(tmp_path):
+    f = np.arange(1.0, 11.0)
+    sets = [record(1, 1, f), record(2, 1, f), record(1, 1, f, data=np.full(10, 0.9),
+                                                    func_type=6)]
+    path = write_uff(tmp_path / "part.uff", sets)
+    with pytest.warns(FRFReadWarning, match=r"coherence records do not cover .*\(2:\+X, 1:\+X\)"):
+        frf = read_frf(path)
+    assert frf.coherence is None
+
+
+def test_nonstandard_ordinate_codes_are_read_with_an_explicit_kind():
+    # pyuff's test file: ordinate "general" over "unknown", units (1/N)*(m/s²).
+    path = Path(__file__).parent / "data" / "pyuff" / "non_ascii_header.uff"
+    with pytest.raises(SpecbasisError, match=r"say accelerance: .*kind='accelerance'.*"
+                       r"--file-kind accelerance"):
+        read_frf(path)
+    with pytest.warns(FRFReadWarning, match="dropped the 0 Hz line"):
+        frf = read_frf(path, kind="accelerance")
+    assert frf.kind == "accelerance" and frf.H.shape == (5, 1, 1)
+    assert frf.omega[0] == pytest.approx(2 * np.pi * 0.195313)
+    with pytest.raises(SpecbasisError, match="kind: 'force' is not one of"):
+        read_frf(path, kind="force")

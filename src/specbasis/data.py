@@ -21,7 +21,7 @@ from .coordinates import resolve_coordinates
 from .errors import EmptyDataError, ShapeError, SpecbasisError, ZeroFrequencyError
 from .labels import fold_directions
 
-__all__ = ["FRF_KINDS", "FRFData", "ResponseData", "to_receptance"]
+__all__ = ["FRF_KINDS", "FRFData", "ResponseData", "to_receptance", "x_layout"]
 
 #: FRF kinds accepted by :meth:`ResponseData.from_frf`.
 FRF_KINDS = ("receptance", "mobility", "accelerance")
@@ -174,9 +174,7 @@ class ResponseData:
 
         H = to_receptance(H, w, kind)
 
-        # (n_freq, n_out, n_in) -> (n_out, n_in, n_freq) -> (n_out, n_in * n_freq):
-        # columns load case by load case, the layout the noise estimator expects.
-        X = np.ascontiguousarray(H.transpose(1, 2, 0).reshape(n_out, n_in * n_freq))
+        X = x_layout(H)
         check_finite("H converted to receptance", X)
         F = np.zeros((n_out, n_in * n_freq))
         cols = np.arange(n_in * n_freq)
@@ -223,6 +221,16 @@ def to_receptance(H: np.ndarray, omega: np.ndarray, kind: str) -> np.ndarray:
     return H / factor.reshape((-1,) + (1,) * (H.ndim - 1))
 
 
+def x_layout(A: np.ndarray) -> np.ndarray:
+    """``A[f, i, j]`` as ``X``'s layout: ``(n_out, n_in · n_freq)``, load case by load case.
+
+    The layout of :meth:`ResponseData.from_frf` (and the one the noise estimator
+    expects): column ``j·n_freq + f`` holds line ``f`` of load case ``j``.
+    """
+    n_freq, n_out, n_in = A.shape
+    return np.ascontiguousarray(A.transpose(1, 2, 0).reshape(n_out, n_in * n_freq))
+
+
 def require_nonzero_omega(data: ResponseData, equation: str) -> None:
     """Refuse 0 rad/s columns for equations with 1/omega (Eqs. 20, 23, 24, 32)."""
     zero = data.omega == 0
@@ -267,6 +275,14 @@ class FRFData:
         Unique labels, ``"node:direction"`` such as ``"12:+Z"`` where they
         come from a UFF file. Default (square ``H`` only): ``"1:+X"``,
         ``"2:+X"``, ... for both, so input ``j`` drives output ``j``.
+    coherence : array_like, real, shape (n_freq, n_out, n_in), optional
+        Ordinary coherence ``γ²`` of each FRF estimate, in [0, 1] (from
+        :func:`specbasis.estimate_frf` or a file's coherence records).
+    variance : array_like, real, shape (n_freq, n_out, n_in), optional
+        Variance ``E|Ĥ - H|²`` of each value, in the units of ``H`` squared
+        (from coherence and the number of averages, or the scatter of
+        repeats). Where given, the spectral basis takes its noise threshold
+        and the identification its weights from it.
 
     Raises
     ------
@@ -279,6 +295,8 @@ class FRFData:
     kind: str = "receptance"
     responses: tuple = field(default=None)
     references: tuple = field(default=None)
+    coherence: np.ndarray | None = None
+    variance: np.ndarray | None = None
 
     def __post_init__(self):
         if self.kind not in FRF_KINDS:
@@ -303,6 +321,21 @@ class FRFData:
                 f"responses, references: H is {n_out} x {n_in} (not square), so both label "
                 "lists must be given"
             )
+        for name, lo, hi in (("coherence", 0.0, 1.0), ("variance", 0.0, np.inf)):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            value = np.array(finite_array(name, value, ndim=3), dtype=float)
+            if value.shape != H.shape:
+                raise ShapeError(f"{name}: has shape {value.shape}, expected that of H, {H.shape}")
+            # Estimates rounded in a file may stray just outside [0, 1].
+            if value.min() < lo - 1e-9 or value.max() > hi + 1e-9:
+                raise SpecbasisError(
+                    f"{name}: values must lie in [{lo:g}, {hi:g}], got [{value.min():.6g}, "
+                    f"{value.max():.6g}]")
+            value = np.clip(value, lo, hi)
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
         H.setflags(write=False)
         w.setflags(write=False)
         object.__setattr__(self, "H", H)
@@ -333,6 +366,32 @@ class FRFData:
     def to_response_data(self) -> ResponseData:
         """The FRFs as receptance :class:`~specbasis.ResponseData` (via ``from_frf``)."""
         return ResponseData.from_frf(self.H, self.omega, inputs=self.inputs, kind=self.kind)
+
+    def response_variance(self) -> np.ndarray | None:
+        """:attr:`variance` in receptance units, laid out as the ``X`` of :meth:`to_response_data`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_out, n_in · n_freq), or None
+            ``variance / |i ω|^(2p)`` (``p`` = 1 for mobility, 2 for accelerance),
+            column ``j·n_freq + f`` for line ``f`` of load case ``j``; None when
+            the FRFs carry no variance.
+        """
+        if self.variance is None:
+            return None
+        power = 2 * _POWER_OF_I_OMEGA[self.kind]
+        with np.errstate(divide="ignore"):
+            scale = np.abs(self.omega) ** -power if power else np.ones_like(self.omega)
+        if not np.all(np.isfinite(scale)):
+            raise ZeroFrequencyError(
+                f"omega: a 0 rad/s line, where the variance of {self.kind} cannot be "
+                "converted to receptance; drop it first (select(band=(low, None)))")
+        return x_layout(self.variance * scale[:, None, None])
+
+    def _extras(self, index) -> dict:
+        """``coherence`` and ``variance`` indexed like ``H`` (for derived FRFData)."""
+        return {k: None if getattr(self, k) is None else index(getattr(self, k))
+                for k in ("coherence", "variance")}
 
     def select(self, responses=None, references=None, band=None) -> FRFData:
         """A subset of the FRFs: some responses, some references, a frequency band.
@@ -385,11 +444,14 @@ class FRFData:
             else resolve_coordinates(references, self.references, "references")
         )
         lines = slice(None) if band is None else self._band_lines(band)
-        H = self.H[lines][:, rows][:, :, cols]
+        def index(A):
+            return A[lines][:, rows][:, :, cols]
+
         return FRFData(
-            H, self.omega[lines], self.kind,
+            index(self.H), self.omega[lines], self.kind,
             np.asarray(self.responses, dtype=object)[rows].tolist(),
             np.asarray(self.references, dtype=object)[cols].tolist(),
+            **self._extras(index),
         )
 
     def _band_lines(self, band) -> np.ndarray:
@@ -445,7 +507,9 @@ class FRFData:
         responses, s = fold_directions(self.responses, "responses")
         references, t = fold_directions(self.references, "references")
         H = self.H * s[None, :, None] * t[None, None, :]
-        return FRFData(H, self.omega, self.kind, responses, references)
+        # A sign changes neither the coherence nor the variance.
+        return FRFData(H, self.omega, self.kind, responses, references,
+                       **self._extras(lambda A: A))
 
     def as_kind(self, kind: str) -> FRFData:
         """The FRFs converted to receptance, mobility or accelerance.
@@ -486,7 +550,11 @@ class FRFData:
                     f"{kind} (division by omega); drop the 0 Hz line first, e.g. with "
                     "select(band=(low, None)) and low > 0"
                 ) from None
-        return FRFData(H, self.omega, kind, self.responses, self.references)
+        variance = None
+        if self.variance is not None:
+            variance = self.variance * (np.abs(self.omega) ** (2 * step))[:, None, None]
+        return FRFData(H, self.omega, kind, self.responses, self.references,
+                       coherence=self.coherence, variance=variance)
 
     def __repr__(self) -> str:
         n_freq, n_out, n_in = self.H.shape

@@ -11,7 +11,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 __all__ = [
+    "CoherentReferencesError",
     "CoordinateNotRetainedError",
+    "DoubleHitWarning",
     "EmptyDataError",
     "FRFFileNotFoundError",
     "FRFReadWarning",
@@ -27,6 +29,8 @@ __all__ = [
     "ShapeError",
     "SpecbasisError",
     "SuspectInputWarning",
+    "TimeFileNotFoundError",
+    "TimeReadWarning",
     "ZeroFrequencyError",
 ]
 
@@ -143,4 +147,26 @@ class SuspectInputWarning(UserWarning):
     receptance, ``M`` and ``K`` swapped (the fit is much better with the other
     reading), or a known mass or stiffness matrix that is not definite. The message
     names the suspicion and what would fix it; nothing is changed.
+    """
+
+
+class TimeFileNotFoundError(SpecbasisError, FileNotFoundError):
+    """The time-data file does not exist (both a SpecbasisError and a FileNotFoundError)."""
+
+
+class TimeReadWarning(UserWarning):
+    """A file's time records were read, but something was dropped, skipped or filled in."""
+
+
+class DoubleHitWarning(UserWarning):
+    """An impact was rejected (or kept, as asked) because the hammer struck twice."""
+
+
+class CoherentReferencesError(SpecbasisError):
+    """The excitation signals are coherent with each other: a MIMO FRF is undetermined.
+
+    ``H = G_yx G_xx⁻¹`` needs the cross-spectral matrix of the references ``G_xx``
+    to be invertible at every line; references driven by one source (or one hammer
+    hitting two places at once) make it singular. The message names the references
+    and the lines.
     """

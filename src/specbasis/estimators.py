@@ -21,7 +21,7 @@ import numpy as np
 from ._linalg import column_norms
 from ._validate import real_number
 from .basis import spectral_basis
-from .data import ResponseData
+from .data import FRFData, ResponseData
 from .errors import EmptyDataError, NonUniqueWarning, ShapeError, SpecbasisError
 
 __all__ = [
@@ -107,6 +107,23 @@ class Columns:
     @property
     def R(self) -> int:
         return self.X.shape[0]
+
+
+def measured(data, variance):
+    """``data`` as ResponseData (FRFData converted), and the variance to weight by.
+
+    FRFData carry their own variance (from coherence or repeats), which is used
+    unless ``variance`` is given: for repeats, the mean of theirs (that of one
+    repeat, as ``variance=`` is read).
+    """
+    items = [data] if isinstance(data, FRFData) else data
+    if not (isinstance(items, list | tuple) and items
+            and all(isinstance(d, FRFData) for d in items)):
+        return data, variance
+    converted = [d.to_response_data() for d in items]
+    if variance is None and all(d.variance is not None for d in items):
+        variance = np.mean([d.response_variance() for d in items], axis=0)
+    return (converted[0] if isinstance(data, FRFData) else converted), variance
 
 
 def checked_repeats(data) -> tuple[ResponseData, ...]:

@@ -23,6 +23,7 @@ from .estimators import (
     WEIGHTINGS,
     bracket_pinv,
     checked_repeats,
+    measured,
     prepare,
     resolve_weighting,
 )
@@ -66,7 +67,7 @@ def identify_damping(
 
     Parameters
     ----------
-    data : ResponseData or sequence of ResponseData
+    data : ResponseData, FRFData or a sequence of either
         Receptance responses ``X`` (R, N), forces ``F`` (R, N) and ``omega``
         (N,) rad/s; or independent repeated measurements of the same test
         (same shape, ``omega`` and ``load_case`` column by column; the forces
@@ -104,7 +105,7 @@ def identify_damping(
         Noise variance of every value of ``X`` (shape ``(R, N)`` or broadcastable:
         ``(N,)`` per column, a scalar), e.g. from coherence; the refinement then
         weights by it instead of the multiplicative model. With repeats it is that
-        of each repeat.
+        of each repeat. Default: the ``variance`` of :class:`FRFData` input, if any.
     elements : sequence of array_like, optional
         Element matrices ``B_p`` (R, R), real symmetric: the refinement seeks the
         unknown as ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of
@@ -288,6 +289,7 @@ def identify_damping(
     """
     if model not in DAMPING_MODELS:
         raise SpecbasisError(f"model: {model!r} is not one of {DAMPING_MODELS}")
+    data, variance = measured(data, variance)
     reps = checked_repeats(data)
     R = reps[0].R
     M = system_matrix("M", M, n=R)
@@ -355,7 +357,7 @@ def identify_complex_stiffness(
 
     Parameters
     ----------
-    data : ResponseData or sequence of ResponseData
+    data : ResponseData, FRFData or a sequence of either
         Receptance responses ``X`` (R, N), forces ``F`` (R, N) and ``omega``
         (N,) rad/s; or independent repeated measurements of the same test
         (same shape, ``omega`` and ``load_case`` column by column; the forces
@@ -389,7 +391,7 @@ def identify_complex_stiffness(
         Noise variance of every value of ``X`` (shape ``(R, N)`` or broadcastable:
         ``(N,)`` per column, a scalar), e.g. from coherence; the refinement then
         weights by it instead of the multiplicative model. With repeats it is that
-        of each repeat.
+        of each repeat. Default: the ``variance`` of :class:`FRFData` input, if any.
     elements : sequence of array_like, optional
         Element matrices ``B_p`` (R, R), real symmetric: the refinement seeks the
         unknown as ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of
@@ -448,6 +450,7 @@ def identify_complex_stiffness(
     >>> bool(np.allclose(Kc.real, s.K, atol=1e-9) and np.allclose(Kc.imag, s.D, atol=1e-9))
     True
     """
+    data, variance = measured(data, variance)
     reps = checked_repeats(data)
     M = system_matrix("M", M, n=reps[0].R)
 
@@ -492,7 +495,7 @@ def identify_mass(
 
     Parameters
     ----------
-    data : ResponseData or sequence of ResponseData
+    data : ResponseData, FRFData or a sequence of either
         Receptance responses ``X`` (R, N), forces ``F`` (R, N) and ``omega``
         (N,) rad/s; or independent repeated measurements of the same test
         (same shape, ``omega`` and ``load_case`` column by column; the forces
@@ -532,7 +535,7 @@ def identify_mass(
         Noise variance of every value of ``X`` (shape ``(R, N)`` or broadcastable:
         ``(N,)`` per column, a scalar), e.g. from coherence; the refinement then
         weights by it instead of the multiplicative model. With repeats it is that
-        of each repeat.
+        of each repeat. Default: the ``variance`` of :class:`FRFData` input, if any.
     elements : sequence of array_like, optional
         Element matrices ``B_p`` (R, R), real symmetric: the refinement seeks the
         unknown as ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of
@@ -601,6 +604,7 @@ def identify_mass(
             "C, D: give the viscous damping C (Eq. 23) or the hysteretic damping D (Eq. 24), "
             "not both"
         )
+    data, variance = measured(data, variance)
     reps = checked_repeats(data)
     R = reps[0].R
     K = system_matrix("K", K, n=R)

@@ -123,7 +123,7 @@ def add_output_options(parser, report: bool = True) -> None:
 
 
 def add_frf_options(p) -> None:
-    """``--band``, ``--hz``, ``--coordinates``, ``--reciprocity``: which FRFs are used."""
+    """``--band``, ``--hz``, ``--coordinates``, ``--reciprocity``, ``--file-kind``."""
     p.add_argument("--band", default=None, metavar="LO:HI",
                    help="frequency band kept (rad/s, or Hz with --hz); default: all lines")
     p.add_argument("--hz", action="store_true", help="--band is in Hz")
@@ -132,6 +132,10 @@ def add_frf_options(p) -> None:
                    "e.g. 0,3-5 or 12:+Z,13:+Z (default: all, in the file's order)")
     p.add_argument("--reciprocity", action="store_true",
                    help="fill FRF pairs missing from a UFF file by H_ij = H_ji")
+    p.add_argument("--file-kind", default=None, dest="file_kind",
+                   choices=("receptance", "mobility", "accelerance"),
+                   help="what the FRF file holds, overriding its own codes (for UFF files "
+                   "whose ordinate codes are non-standard but whose units say FRF)")
 
 
 #: The matrix-file options of identify and validate: attribute -> (metavar, what it holds).
@@ -323,7 +327,8 @@ def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
     path = args.frf if path is None else path
     out.stage(f"reading {path}")
     with catching_warnings() as caught, reading("FRF_FILE"):
-        frf = read_frf(path, reciprocity=getattr(args, "reciprocity", False))
+        frf = read_frf(path, reciprocity=getattr(args, "reciprocity", False),
+                       kind=getattr(args, "file_kind", None))
     out.warn(caught)
     band = band_rad_s(args)
     clipped = band is not None and (band[0] < frf.omega[0] or band[1] > frf.omega[-1])

@@ -169,7 +169,10 @@ def run(args) -> int:
     mats = load_matrices(args, frf, out)
     _check_definite(out, mats)
     data = frf.to_response_data()  # the mean of the repeats
-    given = data if len(frfs) == 1 else [f.to_response_data() for f in frfs]
+    # FRFData, so that variances the files carry (coherence, repeats) weight the fit.
+    given = frfs[0] if len(frfs) == 1 else frfs
+    if all(f.variance is not None for f in frfs):
+        out.stage("weights from the variances the FRF file(s) carry")
     noise = args.noise
     R = data.R
     labels = list(frf.responses)
@@ -314,7 +317,11 @@ def _mean(frfs, paths):
     if len(frfs) == 1:
         return first
     H = np.mean([f.H for f in frfs], axis=0)
-    return FRFData(H, first.omega, first.kind, first.responses, first.references)
+    variance = None
+    if all(f.variance is not None for f in frfs):
+        variance = np.mean([f.variance for f in frfs], axis=0) / len(frfs)
+    return FRFData(H, first.omega, first.kind, first.responses, first.references,
+                   variance=variance)
 
 
 def _matrix_lines(A, labels, digits=4) -> list[str]:

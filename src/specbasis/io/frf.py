@@ -17,7 +17,7 @@ from types import MappingProxyType
 import numpy as np
 
 from .._atomic import atomic_path
-from ..data import FRFData
+from ..data import FRF_KINDS, FRFData
 from ..errors import (
     EmptyDataError,
     FRFFileNotFoundError,
@@ -50,9 +50,14 @@ def _hz(w) -> str:
     return ", ".join(f"{x / (2 * np.pi):.6g}" for x in w[:10]) + (" ..." if len(w) > 10 else "")
 
 
-def _usable_lines(path, H, omega, kind):
+def _usable_lines(path, H, omega, kind, extras):
     """Drop NaN/Inf lines and, for mobility/accelerance, the 0 Hz line, with a warning."""
     H, omega = np.asarray(H), np.asarray(omega)
+    extras = {k: None if v is None else np.asarray(v) for k, v in extras.items()}
+    for name, v in extras.items():
+        if v is not None and v.shape != H.shape:
+            raise ShapeError(f"path: {quoted(path)} holds {name} of shape {v.shape}, "
+                             f"not that of H, {H.shape}")
     if not (np.issubdtype(H.dtype, np.number) and np.issubdtype(omega.dtype, np.number)):
         raise ShapeError(f"path: {quoted(path)} holds non-numeric H or omega")
     if H.ndim != 3 or omega.shape != H.shape[:1]:
@@ -63,6 +68,9 @@ def _usable_lines(path, H, omega, kind):
     if np.iscomplexobj(omega):
         raise ShapeError(f"path: {quoted(path)} holds complex omega; expected rad/s")
     keep = np.isfinite(H).all(axis=(1, 2)) & np.isfinite(omega)
+    for v in extras.values():
+        if v is not None:
+            keep &= np.isfinite(v).all(axis=(1, 2))
     if (~keep).any():
         warnings.warn(
             f"{quoted(path)}: dropped {int((~keep).sum())} frequency line(s) holding NaN or "
@@ -80,10 +88,10 @@ def _usable_lines(path, H, omega, kind):
             keep &= ~zero
     if not keep.any():
         raise EmptyDataError(f"path: {quoted(path)} has no usable frequency line left")
-    return H[keep], omega[keep]
+    return H[keep], omega[keep], {k: None if v is None else v[keep] for k, v in extras.items()}
 
 
-def read_frf(path, *, reciprocity: bool = False) -> FRFData:
+def read_frf(path, *, reciprocity: bool = False, kind: str | None = None) -> FRFData:
     """Read FRFs from a file; the suffix picks the format.
 
     Parameters
@@ -96,11 +104,18 @@ def read_frf(path, *, reciprocity: bool = False) -> FRFData:
         UFF only: fill a missing ``H[response a, reference b]`` from the
         record of response ``b`` to reference ``a`` (Maxwell–Betti), with a
         :class:`FRFReadWarning` naming the filled pairs.
+    kind : {"receptance", "mobility", "accelerance"}, optional
+        What the file holds, overriding what it says: for files whose UFF
+        ordinate codes are not the standard ones (e.g. "general" over
+        "unknown") but whose units say FRF. Default: the file's own.
 
     Returns
     -------
     FRFData
-        Frequencies in rad/s (UFF stores Hz: ``omega = 2 pi f``).
+        Frequencies in rad/s (UFF stores Hz: ``omega = 2 pi f``); with
+        ``coherence`` (UFF coherence records, or ``.npz``) and ``variance``
+        (``.npz``, or UFF coherence with the number of averages in ID line 4)
+        where the file holds them.
 
     Warns
     -----
@@ -127,7 +142,10 @@ def read_frf(path, *, reciprocity: bool = False) -> FRFData:
     except IsADirectoryError as exc:
         raise SpecbasisError(f"path: is a folder, expected an FRF file ({exc})") from None
     try:
-        H, omega, kind, responses, references = fmt.read(path, reciprocity=reciprocity)
+        if kind is not None and kind not in FRF_KINDS:
+            raise SpecbasisError(f"kind: {kind!r} is not one of {FRF_KINDS}")
+        H, omega, kind, responses, references, extras = fmt.read(
+            path, reciprocity=reciprocity, kind=kind)
     except SpecbasisError:
         raise
     except _READ_ERRORS as exc:
@@ -135,11 +153,11 @@ def read_frf(path, *, reciprocity: bool = False) -> FRFData:
             f"path: {quoted(path)} cannot be read as {fmt.DESCRIPTION}: "
             f"{type(exc).__name__}: {exc}"
         ) from exc
-    H, omega = _usable_lines(path, H, omega, kind)
-    return FRFData(H, omega, kind, responses, references)
+    H, omega, extras = _usable_lines(path, H, omega, kind, extras)
+    return FRFData(H, omega, kind, responses, references, **extras)
 
 
-def write_frf(path, frf: FRFData, *, binary: bool = False) -> Path:
+def write_frf(path, frf: FRFData, *, binary: bool = False, averages: int | None = None) -> Path:
     """Write FRFs to a file atomically; the suffix picks the format.
 
     Parameters
@@ -152,6 +170,10 @@ def write_frf(path, frf: FRFData, *, binary: bool = False) -> Path:
         UFF only: write dataset 58b (binary doubles, frequencies exact)
         instead of ASCII 58 (values to 12, frequencies to 6 significant
         digits, the format's limit).
+    averages : int, optional
+        UFF only: the number of averages behind ``frf.coherence``, written to
+        each record's ID line 4 so that :func:`read_frf` recovers the variance
+        (``.npz`` stores the variance itself).
 
     Returns
     -------
@@ -184,5 +206,5 @@ def write_frf(path, frf: FRFData, *, binary: bool = False) -> Path:
     if binary and fmt is not uff:
         raise SpecbasisError(f"binary: only UFF files have a binary variant, not {path.suffix}")
     with atomic_path(path) as tmp:
-        fmt.write(tmp, frf, binary=binary)
+        fmt.write(tmp, frf, binary=binary, averages=averages)
     return path

@@ -1,7 +1,8 @@
 """FRFs in a NumPy ``.npz`` archive of ``H``, ``omega``, ``kind``, ``responses``, ``references``.
 
 ``H`` is complex ``(n_freq, n_out, n_in)``, ``omega`` in rad/s, ``kind`` a 0-d
-string array, the labels 1-D string arrays. Files are opened with
+string array, the labels 1-D string arrays; optional real ``coherence`` and
+``variance`` of the shape of ``H``. Files are opened with
 ``allow_pickle=False``: one holding Python objects is refused, never unpickled.
 
 Use :func:`specbasis.io.read_frf` / :func:`~specbasis.io.write_frf`; the functions
@@ -18,10 +19,15 @@ from ._common import check_npy_claims, labels_from_strings, quoted
 SUFFIXES = (".npz",)
 DESCRIPTION = "NumPy archive of FRFs (H, omega, kind, responses, references)"
 KEYS = ("H", "omega", "kind", "responses", "references")
+OPTIONAL = ("coherence", "variance")
 
 
-def read(path, reciprocity=False):
-    """``(H, omega, kind, responses, references)`` as stored, unvalidated."""
+def read(path, reciprocity=False, kind=None):
+    """``(H, omega, kind, responses, references, extras)`` as stored, unvalidated.
+
+    ``kind``, when given, replaces the stored kind; ``extras`` holds the optional
+    arrays (None where absent).
+    """
     try:
         check_npy_claims(path)
         archive = np.load(path, allow_pickle=False)
@@ -41,30 +47,35 @@ def read(path, reciprocity=False):
             )
         try:
             arrays = {k: archive[k] for k in KEYS}
+            extras = {k: archive[k] if k in archive.files else None for k in OPTIONAL}
         except ValueError as exc:
             raise SpecbasisError(
                 f"path: {quoted(path)} holds pickled Python objects ({exc}); specbasis never "
                 "unpickles files"
             ) from None
-    kind = arrays["kind"]
+    override, kind = kind, arrays["kind"]
     if kind.dtype.kind not in "US" or kind.size != 1:
         raise SpecbasisError(f"path: {quoted(path)} has a 'kind' that is not one string")
-    kind = labels_from_strings(kind, path)[0]
+    kind = labels_from_strings(kind, path)[0] if override is None else override
     H, omega = arrays["H"], arrays["omega"]
-    for name, arr in (("H", H), ("omega", omega)):
-        if not np.issubdtype(arr.dtype, np.number):
+    for name, arr in (("H", H), ("omega", omega), *extras.items()):
+        if arr is not None and not np.issubdtype(arr.dtype, np.number):
             raise SpecbasisError(
                 f"path: {quoted(path)} has {name!r} of dtype {arr.dtype}; expected numbers"
             )
     return (H, omega, kind, labels_from_strings(arrays["responses"], path),
-            labels_from_strings(arrays["references"], path))
+            labels_from_strings(arrays["references"], path), extras)
 
 
-def write(path, frf, binary=False):
-    """Write ``frf`` (an :class:`~specbasis.FRFData`) to ``path`` as given."""
+def write(path, frf, binary=False, averages=None):
+    """Write ``frf`` (an :class:`~specbasis.FRFData`) to ``path`` as given.
+
+    ``averages`` is not stored: the variance itself is.
+    """
+    extras = {k: getattr(frf, k) for k in OPTIONAL if getattr(frf, k) is not None}
     with open(path, "wb") as fh:
         np.savez(
             fh, H=frf.H, omega=frf.omega, kind=np.array(frf.kind),
             responses=np.array(frf.responses, dtype=str),
-            references=np.array(frf.references, dtype=str),
+            references=np.array(frf.references, dtype=str), **extras,
         )

@@ -16,12 +16,19 @@ taken as Hz too, since the function type says the record is an FRF. All
 records must share one frequency axis (to 1e-5 of its largest frequency, the
 precision of ASCII abscissae).
 
-Records of other function types beside the FRFs (coherence, say) are skipped
-with a warning; a file with no FRF record is refused with a message counting
-what it holds. Truncation is caught where it shows: a record with fewer values
-than its header announces, or bytes after the last complete dataset. A
-reference label is matched to a response label exactly: ``"3:-Z"`` and
-``"3:+Z"`` are different coordinates here.
+Coherence records (function type 6) of the same pairs and lines are read into
+``coherence``; an ID line 4 of ``"averages N"`` (as :func:`write` puts it) gives
+the number of averages, and with it the variance of each value from the
+coherence (Bendat & Piersol: ``(1 - γ²) |H|² / (N γ²)``). Records of other
+function types are skipped with a warning; a file with no FRF record is
+refused with a message counting what it holds. Ordinate codes that do not say
+displacement, velocity or acceleration over force (some analysers write
+"general" over "unknown") are refused, naming the kind the units label
+suggests, unless the kind is given (``read_frf(path, kind=...)``). Truncation
+is caught where it shows: a record with fewer values than its header
+announces, or bytes after the last complete dataset. A reference label is
+matched to a response label exactly: ``"3:-Z"`` and ``"3:+Z"`` are different
+coordinates here.
 
 Writing emits one record per (response, reference) pair, Hz abscissa (type
 18). ASCII records hold values to 12 significant digits but the abscissa to 6
@@ -61,6 +68,7 @@ FUNCTION_TYPES = {
     26: "multiple coherence", 27: "order function",
 }
 FRF_FUNCTION_TYPE = 4
+COHERENCE_FUNCTION_TYPE = 6
 
 #: What the UFF dataset numbers hold (for messages about files without FRFs).
 DATASETS = {
@@ -151,8 +159,11 @@ def _describe(types, records) -> str:
     return _counts(counts)
 
 
-def read(path, reciprocity=False):
-    """``(H, omega, kind, responses, references)`` assembled from the FRF records."""
+def read(path, reciprocity=False, kind=None):
+    """``(H, omega, kind, responses, references, extras)`` from the FRF records.
+
+    ``extras`` holds ``coherence`` and ``variance`` (arrays like ``H``, or None).
+    """
     types, records = _read_records(path)
     frfs = [r for r in records if int(r.get("func_type", -1)) == FRF_FUNCTION_TYPE]
     if not frfs:
@@ -160,7 +171,9 @@ def read(path, reciprocity=False):
             f"path: {quoted(path)} holds {_describe(types, records)}; expected FRFs "
             f"(dataset 58 with function type {FRF_FUNCTION_TYPE})"
         )
-    others = [r for r in records if int(r.get("func_type", -1)) != FRF_FUNCTION_TYPE]
+    coherent = [r for r in records if int(r.get("func_type", -1)) == COHERENCE_FUNCTION_TYPE]
+    others = [r for r in records if int(r.get("func_type", -1))
+              not in (FRF_FUNCTION_TYPE, COHERENCE_FUNCTION_TYPE)]
     if others:
         warnings.warn(
             f"{quoted(path)}: skipped {_describe([], others)} beside the "
@@ -190,7 +203,7 @@ def read(path, reciprocity=False):
                 f"{where} holds {data.size} values where its header announces {num_pts}; the "
                 "file is truncated or corrupted"
             )
-        kinds.add(_kind(where, codes))
+        kinds.add(kind if kind is not None else _kind(where, codes, r))
         if freq is None:
             freq, first = x, (rsp, ref)
         elif x.shape != freq.shape or not np.allclose(
@@ -242,7 +255,62 @@ def read(path, reciprocity=False):
     for i, a in enumerate(responses):
         for j, b in enumerate(references):
             H[:, i, j] = by_pair[(a, b)]
-    return H, 2 * np.pi * freq, kinds.pop(), responses, references
+    coherence = _coherence(path, coherent, freq, responses, references) if coherent else None
+    variance = None
+    averages = _averages(frfs)
+    if coherence is not None and averages:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            variance = np.where(coherence > 0, (1 - coherence) * np.abs(H) ** 2
+                                / (averages * coherence), np.inf)
+        if not np.isfinite(variance).all():
+            warnings.warn(
+                f"{quoted(path)}: zero coherence at some values, whose variance is "
+                "unbounded; the variance is not used", FRFReadWarning, stacklevel=3)
+            variance = None
+    return (H, 2 * np.pi * freq, kinds.pop(), responses, references,
+            {"coherence": coherence, "variance": variance})
+
+
+def _averages(records) -> int | None:
+    """The number of averages from ID line 4 (``"averages N"``), if every FRF says one."""
+    found = set()
+    for r in records:
+        words = str(r.get("id4", "")).split()
+        if len(words) == 2 and words[0].lower() == "averages" and words[1].isdigit():
+            found.add(int(words[1]))
+        else:
+            return None
+    return found.pop() if len(found) == 1 and min(found) > 0 else None
+
+
+def _coherence(path, records, freq, responses, references):
+    """``coherence[f, i, j]`` from coherence records, or None (with a warning) if incomplete."""
+    by_pair = {}
+    for r in records:
+        try:
+            pair = (label(r["rsp_node"], r["rsp_dir"]), label(r["ref_node"], r["ref_dir"]))
+            x, data = np.asarray(r["x"], dtype=float), np.asarray(r["data"])
+        except (KeyError, TypeError, ValueError):
+            continue
+        if x.shape == freq.shape and np.allclose(x, freq, rtol=0,
+                                                 atol=1e-5 * np.max(np.abs(freq))):
+            by_pair[pair] = np.real(data).astype(float)
+    missing = [(a, b) for a in responses for b in references if (a, b) not in by_pair]
+    if missing:
+        warnings.warn(
+            f"{quoted(path)}: the coherence records do not cover every FRF on its lines "
+            f"(missing or on other lines: {_pairs(missing)}); coherence not read",
+            FRFReadWarning, stacklevel=4)
+        return None
+    C = np.empty((freq.size, len(responses), len(references)))
+    for i, a in enumerate(responses):
+        for j, b in enumerate(references):
+            C[:, i, j] = by_pair[(a, b)]
+    if C.min() < -1e-6 or C.max() > 1 + 1e-6 or not np.isfinite(C).all():
+        warnings.warn(f"{quoted(path)}: coherence values outside [0, 1]; coherence not read",
+                      FRFReadWarning, stacklevel=4)
+        return None
+    return np.clip(C, 0.0, 1.0)
 
 
 def _pairs(pairs, limit=20) -> str:
@@ -250,7 +318,19 @@ def _pairs(pairs, limit=20) -> str:
     return text + (f" and {len(pairs) - limit} more" if len(pairs) > limit else "")
 
 
-def _kind(where, codes) -> str:
+#: Units labels (ordinate, lower case, spaces removed) that name the FRF kind.
+_UNIT_HINTS = (("m/s^2", "accelerance"), ("m/s²", "accelerance"), ("m/s2", "accelerance"),
+               ("/s�", "accelerance"), ("g/n", "accelerance"), ("m/s", "mobility"),
+               ("m/n", "receptance"))
+
+
+def _kind_of_units(record) -> str | None:
+    units = " ".join(str(record.get(k, "")) for k in
+                     ("ordinate_axis_units_lab", "ordinate_axis_lab")).lower().replace(" ", "")
+    return next((kind for text, kind in _UNIT_HINTS if text in units), None)
+
+
+def _kind(where, codes, record=None) -> str:
     abscissa, ordinate, denominator = codes
     if abscissa not in (FREQUENCY, 0):
         raise SpecbasisError(
@@ -258,11 +338,17 @@ def _kind(where, codes) -> str:
             f" expected frequency in Hz ({FREQUENCY})"
         )
     if ordinate not in KIND_OF_ORDINATE or denominator != FORCE:
+        hint = _kind_of_units(record or {})
+        said = (f"; its units ({record.get('ordinate_axis_units_lab', '').strip()!r}) say "
+                f"{hint}: give the kind to read it (read_frf(path, kind={hint!r}), command "
+                f"line --file-kind {hint})" if hint else
+                "; if the file holds FRFs of a known kind, give it (read_frf(path, "
+                "kind=...), command line --file-kind)")
         raise SpecbasisError(
             f"{where} has ordinate type {ordinate} "
             f"({SPEC_DATA_TYPES.get(ordinate, 'unknown')}) over denominator type {denominator} "
             f"({SPEC_DATA_TYPES.get(denominator, 'unknown')}); expected displacement (8), "
-            f"velocity (11) or acceleration (12) over excitation force ({FORCE})"
+            f"velocity (11) or acceleration (12) over excitation force ({FORCE}){said}"
         )
     return KIND_OF_ORDINATE[ordinate]
 
@@ -286,8 +372,14 @@ def _warn_ascii_abscissa(f, step, even) -> None:
         )
 
 
-def write(path, frf, binary=False):
-    """One dataset-58 record per (response, reference) pair of ``frf``, to ``path`` as given."""
+def write(path, frf, binary=False, averages=None):
+    """One dataset-58 record per (response, reference) pair of ``frf``, to ``path`` as given.
+
+    With ``frf.coherence``, a coherence record (function type 6) follows each FRF;
+    ``averages`` goes to ID line 4 (``"averages N"``), so that a reader recovers
+    the variance from the coherence. A variance that is not that of the coherence
+    has no place in UFF (write ``.npz`` to keep it).
+    """
     pyuff = _pyuff()
 
     rsp = [node_direction(s) for s in frf.responses]
@@ -301,17 +393,24 @@ def write(path, frf, binary=False):
     if not binary:
         _warn_ascii_abscissa(f, step, even)
     sets = []
+    common = dict(binary=int(binary), rsp_ent_name="specbasis", ref_ent_name="specbasis",
+                  abscissa_spacing=int(even), abscissa_spec_data_type=FREQUENCY,
+                  abscissa_axis_units_lab="Hz", x=f,
+                  id4=f"averages {int(averages)}" if averages else "NONE")
     for i, (rn, rd) in enumerate(rsp):
         for j, (fn, fd) in enumerate(ref):
+            pair = dict(rsp_node=rn, rsp_dir=rd, ref_node=fn, ref_dir=fd)
             sets.append(pyuff.prepare_58(
-                binary=int(binary), func_type=FRF_FUNCTION_TYPE, rsp_node=rn, rsp_dir=rd,
-                ref_node=fn, ref_dir=fd, data=np.ascontiguousarray(frf.H[:, i, j]), x=f,
-                id1=f"specbasis {frf.kind}", rsp_ent_name="specbasis",
-                ref_ent_name="specbasis", abscissa_spacing=int(even),
-                abscissa_spec_data_type=FREQUENCY, abscissa_axis_units_lab="Hz",
-                ordinate_spec_data_type=ORDINATE_OF_KIND[frf.kind],
-                orddenom_spec_data_type=FORCE,
+                func_type=FRF_FUNCTION_TYPE, data=np.ascontiguousarray(frf.H[:, i, j]),
+                id1=f"specbasis {frf.kind}", ordinate_spec_data_type=ORDINATE_OF_KIND[frf.kind],
+                orddenom_spec_data_type=FORCE, **pair, **common,
             ))
+            if frf.coherence is not None:
+                sets.append(pyuff.prepare_58(
+                    func_type=COHERENCE_FUNCTION_TYPE, id1="specbasis coherence",
+                    data=np.ascontiguousarray(frf.coherence[:, i, j], dtype=float),
+                    ordinate_spec_data_type=1, orddenom_spec_data_type=0, **pair, **common,
+                ))
     try:
         # "add" to the empty temporary file: pyuff's "overwrite" truncates its own 58b header.
         pyuff.UFF(str(path)).write_sets(sets, mode="add")
