@@ -408,3 +408,76 @@ def test_spectral_basis_needs_two_dimensional_X():
 def test_spectral_basis_refuses_negative_or_nonfinite_noise(X, noise):
     with pytest.raises(SpecbasisError, match="noise"):
         spectral_basis(X, noise=noise)
+
+
+# --------------------------------------------------------------------------- noise-only FRFs
+
+
+def _bending_and_axial(floor=1e-5, level=0.01, seed=0):
+    """Two decoupled chains (bending: 3 DOF, axial: 2 DOF) seen by 4 sensors.
+
+    Sensors 0-1 bending (1 the tip), 2-3 axial: the cross FRFs between the two
+    are exactly zero in the model, so measured they are the analyser's noise floor.
+    """
+    import scipy.linalg as sla
+
+    from specbasis import System, add_noise
+    from specbasis.examples import chain
+
+    b = chain([1.0, 1.0, 1.0], [100.0, 80.0, 60.0], viscous=[0.3, 0.2, 0.2])
+    a = chain([2.0, 1.0], [400.0, 300.0], viscous=[0.5, 0.3])
+    s = System(sla.block_diag(b.M, a.M), sla.block_diag(b.K, a.K),
+               C=sla.block_diag(b.C, a.C))
+    w = np.linspace(1.0, 30.0, 800)
+    sensors = [1, 2, 3, 4]
+    H = s.frf(w)[:, sensors][:, :, sensors]
+    rng = np.random.default_rng(seed)
+    noisy = add_noise(H, level, rng=rng)
+    noisy = noisy + floor * np.abs(H).max() * (
+        rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) / np.sqrt(2)
+    return H, noisy, w
+
+
+def test_noise_only_cross_frfs_are_named_and_do_not_inflate_the_noise():
+    from specbasis import ResponseData
+    from specbasis.basis import frf_noise_levels
+
+    _, noisy, w = _bending_and_axial()
+    d = ResponseData.from_frf(noisy, w)
+    levels = frf_noise_levels(d.X, d.load_case)
+    cross = {(i, j) for i in range(4) for j in range(4) if (i < 2) != (j < 2)}
+    # White noise alone gives sqrt(1/ln 2) = 1.2 (the ratio's median is ln 2).
+    np.testing.assert_allclose([levels[i, j] for i, j in sorted(cross)], 1.2, rtol=0.15)
+    b = spectral_basis(d.X, load_case=d.load_case)
+    assert set(b.noise_only) == cross
+    # 1 % uniform noise has rms 0.82 %; pooled with the eight noise-only FRFs the
+    # median would sit near the 1.2 of those. Left out, the level is the signal's.
+    assert 0.006 < b.noise < 0.016
+    assert b.rank == 4 and b.redundant == ()
+    # Rows hold their noise-only FRFs as noise whole: thresholds at or above 3 ε.
+    assert np.all(b.thresholds >= 3 * b.noise * (1 - 1e-12))
+
+
+def test_measured_variance_sets_each_coordinates_threshold():
+    from specbasis import ResponseData
+
+    H, _, w = _bending_and_axial()
+    rng = np.random.default_rng(4)
+    sigma = 0.01 * np.abs(H) + 1e-6 * np.abs(H).max()
+    noisy = H + sigma * (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) \
+        / np.sqrt(2)
+    d = ResponseData.from_frf(noisy, w)
+    V = ResponseData.from_frf(sigma.astype(complex) ** 2, w).X.real  # X's layout
+    b = spectral_basis(d.X, variance=V)
+    assert not b.noise_estimated and b.rank == 4
+    np.testing.assert_allclose(b.row_noise, np.sqrt(V.sum(axis=1)) / b.row_norms)
+    assert b.noise == pytest.approx(np.sqrt(V.sum() / (b.row_norms**2).sum()))
+    # A fifth sensor that is a combination of two others is redundant at that noise.
+    X5 = np.vstack([d.X, (d.X[0] + d.X[2]) / 2 + 0.005 * np.abs(d.X[0])])
+    V5 = np.vstack([V, (V[0] + V[2]) / 4])
+    b5 = spectral_basis(X5, variance=V5)
+    assert b5.redundant == (4,) and b5.rank == 4
+    with pytest.raises(SpecbasisError, match="noise, variance: give one"):
+        spectral_basis(d.X, noise=0.01, variance=V)
+    with pytest.raises(ShapeError, match="variance: shape"):
+        spectral_basis(d.X, variance=V[:, :10])

@@ -642,3 +642,76 @@ def test_identify_free_free_article_names_its_rigid_body_mode(files, capsys):
     rc, out, err = run(capsys, *argv)
     assert rc == 0, err
     assert "rigid body" in out and "nan" not in out.lower()
+
+
+# -- basis: repeats, roving hammer, noise-only FRFs, measured variance ------------------------
+
+
+def _repeat_files(d, system, level, n, seed):
+    from specbasis import add_noise
+
+    H = _accelerance(system, OMEGA)
+    rng = np.random.default_rng(seed)
+    return [write_frf(d / f"rep{seed}_{k}.uff", FRFData(add_noise(H, level, rng), OMEGA,
+                                                        "accelerance", LABELS, LABELS),
+                      binary=True) for k in range(n)]
+
+
+def test_basis_of_repeats_takes_the_noise_from_their_scatter(files, capsys):
+    paths = _repeat_files(files["dir"], files["viscous"], 0.02, 3, seed=11)
+    r = run_json(capsys, "basis", *paths)
+    assert r["repeats"] == 3 and r["noise_source"] == "repeats" and not r["noise_estimated"]
+    # Uniform ±2 % in re and im: rms 0.02·sqrt(2/3) per value, of the mean of 3 repeats.
+    assert r["noise_level"] == pytest.approx(0.02 * np.sqrt(2 / 3) / np.sqrt(3), rel=0.1)
+    assert r["dynamic_rank"] == 4
+    # --references keeps load cases: two of the four.
+    r2 = run_json(capsys, "basis", *paths, "--references", "1:+Z,3:+Z")
+    assert r2["references"] == ["1:+Z", "3:+Z"] and r2["dynamic_rank"] == 4
+
+
+def test_basis_turns_a_roving_hammer_file_by_reciprocity(files, capsys):
+    H = _accelerance(files["viscous"], OMEGA)[:, [3], :]  # one sensor (the tip) x 4 impacts
+    path = write_frf(files["dir"] / "roving.uff",
+                     FRFData(H, OMEGA, "accelerance", ["4:+Z"], LABELS), binary=True)
+    rc, text, err = run(capsys, "basis", path)
+    assert rc == 0 and "RovingHammer: 1 response(s) x 4 references" in text + err
+    r = run_json(capsys, "basis", path, "--noise", "1e-6")
+    # Four impact points as coordinates, one load case at the sensor: all four modes.
+    assert r["responses"] == LABELS and r["references"] == ["4:+Z"]
+    assert r["dynamic_rank"] == 4
+
+
+def test_basis_names_noise_only_frfs(tmp_path, capsys):
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_basis import _bending_and_axial
+
+    _, noisy, w = _bending_and_axial()
+    labels = ["2:+Z", "3:+Z", "4:+X", "5:+X"]
+    path = write_frf(tmp_path / "plate.npz", FRFData(noisy, w, "receptance", labels, labels))
+    r = run_json(capsys, "basis", path)
+    assert r["dynamic_rank"] == 4 and r["redundant"] == []
+    assert "3:+Z / 4:+X" in r["noise_only"] and len(r["noise_only"]) == 8
+    rc, text, _ = run(capsys, "basis", path)
+    assert "noise-only FRFs" in text and "2:+Z / 5:+X" in text
+    assert set(r["rank_by_kind"]) == {"receptance", "mobility", "accelerance"}
+
+
+def test_basis_uses_the_variance_an_frf_file_carries(files, capsys):
+    from specbasis import add_noise
+
+    H = _accelerance(files["viscous"], OMEGA)
+    noisy = add_noise(H, 0.01, np.random.default_rng(8))
+    variance = (0.01 * np.sqrt(2 / 3) * np.abs(H)) ** 2
+    path = write_frf(files["dir"] / "var.npz",
+                     FRFData(noisy, OMEGA, "accelerance", LABELS, LABELS, variance=variance))
+    r = run_json(capsys, "basis", path)
+    assert r["noise_source"] == "file variance"
+    # Σ var / Σ |x|² with the noisy |x|: the level to the noise on |x|², 1e-3.
+    assert r["noise_level"] == pytest.approx(0.01 * np.sqrt(2 / 3), rel=1e-3)
+    # Near the same in every kind: the relative level is the same at every value, and
+    # the pooled ratio weights the values by the kind (to the noise on |x|², 1e-3).
+    assert run_json(capsys, "basis", path, "--kind", "file")["noise_level"] == pytest.approx(
+        r["noise_level"], rel=1e-3)

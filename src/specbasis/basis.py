@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from functools import cached_property
 from math import comb, log
 
@@ -12,7 +13,7 @@ from ._linalg import row_norms
 from ._validate import finite_array, real_number
 from .errors import EmptyDataError, RedundantCoordinateError, ShapeError, SpecbasisError
 
-__all__ = ["SpectralBasis", "spectral_basis", "estimate_noise_level"]
+__all__ = ["SpectralBasis", "spectral_basis", "estimate_noise_level", "frf_noise_levels"]
 
 #: A basis function counts as dynamical when its Gram–Schmidt residual exceeds
 #: this many times the relative noise level (see :func:`spectral_basis`).
@@ -20,6 +21,11 @@ RANK_THRESHOLD = 3.0
 
 #: Order of the finite differences along frequency used to estimate noise.
 NOISE_DIFF_ORDER = 6
+
+#: An FRF whose estimated relative noise exceeds this is judged noise only: a
+#: smooth FRF gives the level of its noise, white noise alone about 1.2
+#: (ρ² ≈ 1 over ln 2), so the noise of structural FRFs up to 50 % stays below.
+NOISE_ONLY_LEVEL = 0.5
 
 # Elements per column block when streaming products over N (2**18 complex
 # values, 4 MiB): temporaries stay small however large N is, each block is
@@ -91,6 +97,46 @@ def estimate_noise_level(
     the estimate is too high (use ``noise=`` then).
     """
     X = finite_array("X", X, ndim=2) if check_finite else np.asarray(X)
+    rho2, group, n_groups = _noise_ratios(X, load_case, order)
+    if not np.isfinite(rho2).any():
+        raise EmptyDataError("X: all values are zero; nothing to estimate a noise level from")
+    # FRFs that are noise only (near-zero cross FRFs of decoupled coordinates) hold
+    # no smooth trend; pooled with the others they would inflate the level.
+    signal = ~(_group_levels(rho2, group, n_groups) > NOISE_ONLY_LEVEL)
+    values = rho2[signal[:, group] & np.isfinite(rho2)] if signal.any() else rho2
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        values = rho2[np.isfinite(rho2)]
+    return float(np.sqrt(np.median(values) / log(2.0)))
+
+
+def frf_noise_levels(X, load_case=None, order: int = NOISE_DIFF_ORDER,
+                     check_finite: bool = True) -> np.ndarray:
+    """Relative rms noise of each FRF: row ``i`` of ``X`` in load case ``j``.
+
+    Parameters
+    ----------
+    X, load_case, order, check_finite
+        As for :func:`estimate_noise_level`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (R, n_load_cases)
+        The estimate of :func:`estimate_noise_level` from the windows of one
+        FRF alone, load cases in ascending order of their number; NaN where an
+        FRF has fewer than 8 windows or is zero. Above
+        :data:`NOISE_ONLY_LEVEL` (0.5) the FRF is noise only: white noise
+        alone gives about 1.2, a smooth FRF the level of its noise.
+    """
+    X = finite_array("X", X, ndim=2) if check_finite else np.asarray(X)
+    return _group_levels(*_noise_ratios(X, load_case, order))
+
+
+def _noise_ratios(X, load_case, order):
+    """``ρ²`` of every (row, difference window), NaN for zero windows; each window's group.
+
+    The group is the load case's rank among the load cases (0, 1, ...).
+    """
     R, N = X.shape
     if order < 1:
         raise SpecbasisError(f"order: must be a positive integer, got {order}")
@@ -116,17 +162,33 @@ def estimate_noise_level(
     # A few hundred thousand windows fix the median to well under 1 %; taking
     # evenly spaced ones keeps the cost independent of the size of X.
     starts = starts[:: max(1, R * starts.size // _NOISE_WINDOWS)]
+    if load_case is not None:
+        names, rank = np.unique(lc, return_inverse=True)
+        group, n_groups = rank[starts], names.size
+    else:
+        group, n_groups = np.zeros(starts.size, dtype=int), 1
     d = np.zeros((R, starts.size), dtype=complex)
     s2 = np.zeros((R, starts.size))
     for j, cj in enumerate(c):
         seg = X[:, cols[starts + j]]
         d += cj * seg
         s2 += cj**2 * (seg.real**2 + seg.imag**2)
-    ok = s2 > 0
-    rho2 = (d.real**2 + d.imag**2)[ok] / s2[ok]
-    if rho2.size == 0:
-        raise EmptyDataError("X: all values are zero; nothing to estimate a noise level from")
-    return float(np.sqrt(np.median(rho2) / log(2.0)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rho2 = np.where(s2 > 0, (d.real**2 + d.imag**2) / s2, np.nan)
+    return rho2, group, n_groups
+
+
+def _group_levels(rho2: np.ndarray, group: np.ndarray, n_groups: int) -> np.ndarray:
+    """``sqrt(median ρ² / ln 2)`` per (row, group), NaN with fewer than 8 windows."""
+    out = np.full((rho2.shape[0], n_groups), np.nan)
+    for g in range(n_groups):
+        block = rho2[:, group == g]
+        count = np.isfinite(block).sum(axis=1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # rows of NaN only
+            med = np.nanmedian(block, axis=1)
+        out[:, g] = np.where(count >= 8, np.sqrt(med / log(2.0)), np.nan)
+    return out
 
 
 class SpectralBasis:
@@ -147,11 +209,23 @@ class SpectralBasis:
     row_norms : ndarray, float, shape (R,)
         Euclidean norm of each row of ``X``.
     noise : float
-        Relative rms noise level used for the rank criterion.
+        Relative rms noise level used for the rank criterion (pooled over
+        the FRFs that are not noise only).
     noise_estimated : bool
         True when ``noise`` was estimated from the data.
+    row_noise : ndarray, float, shape (R,)
+        Relative noise of each coordinate's row, ``|δx_i| / ||x_i||``: ``noise``
+        where every FRF of the row carries signal; where some are noise only
+        (or the noise is measured, ``variance=``) the row's own.
+    noise_only : tuple of (int, int)
+        ``(coordinate, load case)`` of each FRF judged to be noise only (its
+        estimated relative noise above :data:`NOISE_ONLY_LEVEL`); load cases
+        counted 0, 1, ... in ascending order of their number. Only when the
+        noise is estimated.
     threshold : float
-        Residual above which a basis function is dynamical.
+        Residual above which a basis function is dynamical, at ``noise``.
+    thresholds : ndarray, float, shape (R,)
+        The threshold of each coordinate, at its ``row_noise``.
     dynamical : ndarray of bool, shape (R,)
         Whether basis function ``i`` (row ``i`` of ``φ``) carries dynamics.
     rank : int
@@ -163,7 +237,8 @@ class SpectralBasis:
         precision (A singular); a subset of ``redundant``.
     """
 
-    def __init__(self, X, reflectors, tau, signs, A, row_norms, noise, noise_estimated):
+    def __init__(self, X, reflectors, tau, signs, A, row_norms, noise, noise_estimated,
+                 row_noise=None, noise_only=()):
         self._X = X
         self._reflectors = reflectors
         self._tau = tau
@@ -177,7 +252,11 @@ class SpectralBasis:
         self.noise_estimated = bool(noise_estimated)
         tol = _singular_tol(R, N)
         self.threshold = max(RANK_THRESHOLD * self.noise, tol)
-        self.dynamical = self.residuals > self.threshold
+        self.row_noise = (np.full(R, self.noise) if row_noise is None
+                          else np.asarray(row_noise, dtype=float))
+        self.noise_only = tuple((int(i), int(j)) for i, j in noise_only)
+        self.thresholds = np.maximum(RANK_THRESHOLD * self.row_noise, tol)
+        self.dynamical = self.residuals > self.thresholds
         self.rank = int(self.dynamical.sum())
         self.redundant = tuple(int(i) for i in np.flatnonzero(~self.dynamical))
         self.singular = tuple(int(i) for i in np.flatnonzero(self.residuals <= tol))
@@ -343,7 +422,7 @@ def _column_slices(R: int, N: int):
 
 
 def spectral_basis(
-    X, noise: float | None = None, load_case=None, check_finite: bool = True
+    X, noise: float | None = None, load_case=None, check_finite: bool = True, variance=None
 ) -> SpectralBasis:
     """Orthonormal spectral basis of forced responses, ``X = A φ`` (Eq. 7).
 
@@ -366,6 +445,12 @@ def spectral_basis(
     check_finite : bool
         Check ``X`` for NaN/Inf. Skip only for data already checked (a
         :class:`ResponseData` is checked when it is built).
+    variance : array_like, real, shape (R, N) or broadcastable, optional
+        Measured noise variance ``E|δx|²`` of every value (from coherence or
+        the scatter of repeats: :attr:`FRFData.variance`,
+        :meth:`FRFData.response_variance`). Then each coordinate's threshold
+        comes from it, ``3 sqrt(Σ var_i) / ||x_i||``, and ``noise`` is the
+        pooled ``sqrt(Σ var / Σ |x|²)``; ``noise`` must not be given too.
 
     Returns
     -------
@@ -433,8 +518,27 @@ def spectral_basis(
             f"X: has {R} coordinates (rows) but only {N} columns; a right pseudoinverse "
             "needs at least as many frequency lines × load cases as coordinates"
         )
-    if noise is None:
+    norms = row_norms(X)
+    row_noise, noise_only = None, ()
+    if variance is not None:
+        if noise is not None:
+            raise SpecbasisError("noise, variance: give one of them, not both")
+        v = finite_array("variance", variance)
+        try:
+            v = np.broadcast_to(np.asarray(v), X.shape)
+        except ValueError:
+            raise ShapeError(f"variance: shape {np.shape(variance)} does not broadcast to "
+                             f"X's {X.shape}") from None
+        if np.iscomplexobj(v) or np.any(v < 0):
+            raise SpecbasisError("variance: expected real variances >= 0")
+        total = v.sum(axis=1)
+        level = float(np.sqrt(total.sum() / max(float(np.sum(norms**2)), np.finfo(float).tiny)))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            row_noise = np.where(norms > 0, np.sqrt(total) / norms, 0.0)
+        estimated = False
+    elif noise is None:
         level, estimated = estimate_noise_level(X, load_case, check_finite=False), True
+        row_noise, noise_only = _row_noise(X, load_case, level, norms)
     else:
         level, estimated = real_number("noise", noise, minimum=0.0), False
     X = np.asarray(X, dtype=complex)
@@ -447,4 +551,28 @@ def spectral_basis(
     d = np.diag(Rq).real
     signs = np.where(d < 0, -1.0, 1.0)
     A = Rq.conj().T * signs  # column i of A times s_i, row i of φ times s_i
-    return SpectralBasis(X, reflectors, tau, signs, A, row_norms(X), level, estimated)
+    return SpectralBasis(X, reflectors, tau, signs, A, norms, level, estimated,
+                         row_noise=row_noise, noise_only=noise_only)
+
+
+def _row_noise(X, load_case, level: float, norms):
+    """Each row's relative noise, counting its noise-only FRFs as noise whole.
+
+    A row's noise is ``level`` on its FRFs that carry signal and the whole of
+    those that are noise only: ``sqrt(level² ||x_sig||² + ||x_noise||²) / ||x||``.
+    """
+    try:
+        levels = frf_noise_levels(X, load_case, check_finite=False)
+    except EmptyDataError:
+        return None, ()
+    only = levels > NOISE_ONLY_LEVEL
+    if not only.any():
+        return None, ()
+    group = (np.zeros(X.shape[1], dtype=int) if load_case is None
+             else np.unique(np.asarray(load_case), return_inverse=True)[1])
+    power = np.zeros(only.shape)
+    np.add.at(power.T, group, (X.real**2 + X.imag**2).T)
+    noise2 = np.where(only, power, level**2 * power).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rows = np.where(norms > 0, np.sqrt(noise2) / norms, 0.0)
+    return rows, tuple(zip(*np.nonzero(only), strict=True))

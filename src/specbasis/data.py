@@ -388,6 +388,20 @@ class FRFData:
                 "converted to receptance; drop it first (select(band=(low, None)))")
         return x_layout(self.variance * scale[:, None, None])
 
+    def transposed(self) -> FRFData:
+        """The FRFs by reciprocity, ``H_ij = H_ji``: responses and references exchanged.
+
+        For a roving-hammer test (one or a few sensors, many impact points), the
+        transpose is the response × reference matrix of the impact points as
+        coordinates, one load case per sensor (Maxwell–Betti: a linear, passive
+        structure has a symmetric receptance).
+        """
+        def swap(A):
+            return np.swapaxes(A, 1, 2)
+
+        return FRFData(swap(self.H), self.omega, self.kind, self.references, self.responses,
+                       **self._extras(swap))
+
     def _extras(self, index) -> dict:
         """``coherence`` and ``variance`` indexed like ``H`` (for derived FRFData)."""
         return {k: None if getattr(self, k) is None else index(getattr(self, k))

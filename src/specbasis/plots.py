@@ -214,6 +214,11 @@ def plot_residuals(basis, labels=None, title=None):
     ax.set_axisbelow(True)  # grid lines behind the bars
     ax.axhline(threshold, color="tab:red", ls="--", lw=1.0,
                label=f"threshold {threshold:.3g} (dynamical above)")
+    own = np.asarray(getattr(basis, "thresholds", np.full(R, threshold)), dtype=float)
+    if not np.allclose(own, threshold, rtol=1e-9, atol=0):
+        # Coordinates with noise-only FRFs (or measured noise) have their own threshold.
+        ax.scatter(x, own, marker="_", s=300, color="tab:red", zorder=3,
+                   label="threshold of the coordinate")
     ax.set_ylim(floor / 2, max(1.0, heights.max()) * 1.6)
     # Every tick labelled up to 40 bars; beyond, every step-th so they stay legible.
     step = -(-R // 40)

@@ -16,6 +16,7 @@ from .common import (
     frf_matrix,
     hz,
     load_frf,
+    mean_of_repeats,
 )
 
 HELP = "spectral basis of measured FRFs: dynamical rank, residuals, redundant sensors"
@@ -26,13 +27,22 @@ Eq. 7), rows in the file's response order, and tell how many degrees of freedom 
 data support over the band (the dynamical rank: basis functions whose Gram-Schmidt
 residual exceeds 3 x the relative noise level, estimated from the data unless
 --noise is given), which sensors add nothing above the noise (redundant), the
-condition of A and the Moore-Penrose check of the pseudoinverse."""
+condition of A and the Moore-Penrose check of the pseudoinverse.
+
+The noise: from the scatter of repeated measurements when several files are
+given (their mean is decomposed), else the variances the file carries (coherence,
+FRF estimation), else estimated from the FRFs themselves, FRF by FRF: FRFs that are
+noise only (near-zero cross FRFs of decoupled coordinates) are named, left out of
+the pooled level and counted as noise whole in their coordinate's threshold.
+A roving-hammer file (fewer responses than references) is turned by reciprocity
+into the impact points x sensors matrix the basis needs."""
 
 EPILOG = """\
 examples:
   specbasis basis test.uff
   specbasis basis test.uff --band 40:160 --hz --plot basis.png --report basis.html
   specbasis basis test.uff --coordinates 1:+Z,4:+Z,7:+Z --noise 0.02 --json
+  specbasis basis run1.uff run2.uff run3.uff --references 1:+Z   (repeats: noise from scatter)
 
 FRF files: UFF 58/58b (.uff, .unv), .npz. Coordinates: zero-based indices, ranges
 (0-3) or labels (12:+Z; 12:-Z is folded to 12:+Z with the sign changed)."""
@@ -41,13 +51,20 @@ FRF files: UFF 58/58b (.uff, .unv), .npz. Coordinates: zero-based indices, range
 def add_parser(sub):
     p = sub.add_parser("basis", help=HELP, description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=HELP_FORMATTER)
-    p.add_argument("frf", type=Path, metavar="FRF_FILE", help="measured FRFs (.uff, .unv, .npz)")
+    p.add_argument("frf", type=Path, nargs="+", metavar="FRF_FILE",
+                   help="measured FRFs (.uff, .unv, .npz); several files are repeated "
+                   "measurements of one test")
     add_frf_options(p)
+    p.add_argument("--references", default=None, metavar="SPEC",
+                   help="load cases (references) kept: indices, ranges or labels "
+                   "(default: all)")
     p.add_argument("--kind", choices=("receptance", "mobility", "accelerance", "file"),
                    default="receptance",
                    help="quantity whose basis is formed (default: receptance, the paper's "
-                   "X; 'file': as measured). The rank does not depend on it, the residuals "
-                   "do: each weights the band differently")
+                   "X; 'file': as measured). The residuals depend on it (each weights the "
+                   "band differently); the rank can too, when a basis function sits near "
+                   "the threshold: the rank of every kind is computed and a note says when "
+                   "they differ")
     p.add_argument("--noise", type=float, default=None, metavar="EPS",
                    help="relative rms noise of one value (0.02 for 2 %%); default: estimated")
     p.add_argument("--plot", type=Path, default=None, metavar="BASIS.png",
@@ -60,7 +77,6 @@ def add_parser(sub):
 
 
 def run(args) -> int:
-    from ..basis import spectral_basis
     from ..selection import select_coordinates
 
     if args.noise is not None and not args.noise >= 0:
@@ -70,16 +86,16 @@ def run(args) -> int:
     check_outputs(
         {"--plot": (args.plot, "figure"), "--residual-plot": (args.residual_plot, "figure"),
          "--report": (args.report, "html")},
-        {"FRF_FILE": args.frf},
+        {f"FRF_FILE {p}": p for p in args.frf},
     )
     out = Output(args)
-    frf = load_frf(args, out)
+    frf, source = _measured(args, out)
     kind = frf.kind if args.kind == "file" else args.kind
     X, load_case = frf_matrix(frf, kind)
     R, N = X.shape
     out.stage(f"spectral basis of X ({R} x {N})")
     with catching_warnings() as caught:
-        basis = spectral_basis(X, noise=args.noise, load_case=load_case)
+        basis = _basis(frf, kind, args.noise)
         # A sensor that is a combination of others (A singular) is a finding here, not an
         # error: X has no unique pseudoinverse, and the output says which sensor it is.
         mp = basis.moore_penrose_errors() if not basis.singular else None
@@ -89,8 +105,12 @@ def run(args) -> int:
     # rank-many, chosen by pivoted QR of the dominant subspace, in file order.
     chosen = (np.sort(select_coordinates(X, R=basis.rank)) if basis.rank >= 1
               else np.array([], dtype=int))
+    ranks = {k: int(_basis(frf, k, args.noise).rank) if k != kind else int(basis.rank)
+             for k in ("receptance", "mobility", "accelerance")}
     result = {
-        "file": str(args.frf),
+        "file": ", ".join(str(p) for p in args.frf),
+        "repeats": len(args.frf),
+        "noise_source": source if args.noise is None else "given",
         "kind": kind,
         "file_kind": frf.kind,
         "n_lines": int(frf.omega.size),
@@ -105,6 +125,10 @@ def run(args) -> int:
         "noise_level": float(basis.noise),
         "noise_estimated": bool(basis.noise_estimated),
         "threshold": float(basis.threshold),
+        "row_noise": basis.row_noise,
+        "thresholds": basis.thresholds,
+        "noise_only": [f"{labels[i]} / {frf.references[j]}" for i, j in basis.noise_only],
+        "rank_by_kind": ranks,
         "redundant": [labels[i] for i in basis.redundant],
         "redundant_indices": list(basis.redundant),
         "suggested": [labels[i] for i in chosen],
@@ -115,6 +139,13 @@ def run(args) -> int:
     }
     _print(out, result)
     out.warn(caught)
+    if len(set(ranks.values())) > 1:
+        out.note(
+            "RankDependsOnKind: the dynamical rank is "
+            + ", ".join(f"{v} in {k}" for k, v in ranks.items())
+            + ": a basis function sits near the noise threshold, where weighting the band "
+            "differently (accelerance stresses the top, receptance the bottom) tips it; the "
+            "modes it carries are weakly excited in the band")
     if basis.rank == 0:
         out.note(
             f"NoDynamicsWarning: no basis function is above the threshold "
@@ -124,6 +155,47 @@ def run(args) -> int:
     result["warnings"] = out.warnings
     files = _write_outputs(args, out, frf, basis, result)
     return out.finish(result, files)
+
+
+def _measured(args, out: Output):
+    """The FRFs the basis is formed of (the mean of repeats), and where their noise is from."""
+    from ..coordinates import resolve_coordinates
+
+    frfs = []
+    for path in args.frf:
+        frf = load_frf(args, out, path=path)
+        if args.references:
+            cols, _ = resolve_coordinates(args.references, frf.references, "--references",
+                                          n=len(frf.references), signs=True)
+            frf = frf.select(references=cols)
+        frfs.append(frf)
+    frf = mean_of_repeats(frfs, args.frf, scatter=True)
+    if len(frfs) > 1:
+        out.stage(f"mean of {len(frfs)} repeats; noise from their scatter")
+    n_out, n_in = frf.H.shape[1:]
+    # Fewer responses than references in the file itself (not by --coordinates): a
+    # roving hammer, whose coordinates are the impact points.
+    if n_out < n_in and not args.coordinates:
+        frf = frf.transposed()
+        out.note(
+            f"RovingHammer: {n_out} response(s) x {n_in} references: by reciprocity "
+            "(H_ij = H_ji) the basis is formed of the impact points as coordinates, one "
+            f"load case per sensor ({', '.join(frf.references)})")
+    source = ("repeats" if len(frfs) > 1 else
+              "file variance" if frf.variance is not None else "estimated")
+    return frf, source
+
+
+def _basis(frf, kind: str, noise):
+    """The spectral basis of ``frf`` as ``kind``, its noise given, measured or estimated."""
+    from ..basis import spectral_basis
+    from ..data import x_layout
+
+    X, load_case = frf_matrix(frf, kind)
+    variance = None
+    if noise is None and frf.variance is not None:
+        variance = x_layout((frf if kind == frf.kind else frf.as_kind(kind)).variance)
+    return spectral_basis(X, noise=noise, load_case=load_case, variance=variance)
 
 
 def _count(items, noun: str) -> str:
@@ -137,17 +209,25 @@ def _print(out: Output, r: dict) -> None:
         f"{_count(r['references'], 'reference')}, "
         f"{r['n_lines']} lines in {lo:.6g}-{hi:.6g} Hz ({r['file_kind']}; basis of the "
         f"{r['kind']})",
-        f"  noise level ({'estimated' if r['noise_estimated'] else 'given'}): "
+        f"  noise level ({_SOURCES[r['noise_source']]}): "
         f"{r['noise_level']:.3g} -> threshold {r['threshold']:.3g}",
         f"  dynamical rank : {r['dynamic_rank']} of {len(r['responses'])} "
         f"(numerical rank {r['numerical_rank']})",
         f"  {'basis':>5}  {'starts at':<12}  {'residual':>10}  verdict",
     )
+    own = not np.allclose(r["thresholds"], r["threshold"], rtol=1e-9, atol=0)
     for i, (label, res, dyn) in enumerate(
         zip(r["responses"], r["residuals"], r["dynamical"], strict=True)
     ):
         verdict = "dynamical" if dyn else "noise level: redundant sensor"
+        if own:
+            verdict += f" (threshold {r['thresholds'][i]:.3g})"
         out.say(f"  {i + 1:>5}  {label:<12}  {res:10.3g}  {verdict}")
+    if r["noise_only"]:
+        shown = r["noise_only"][:12]
+        more = f" and {len(r['noise_only']) - 12} more" if len(r["noise_only"]) > 12 else ""
+        out.say(f"  noise-only FRFs (left out of the noise level, counted as noise in their "
+                f"coordinate's threshold): {', '.join(shown)}{more}")
     red = ", ".join(r["redundant"]) or "none"
     out.say(f"  redundant sensors (each given the ones before it): {red}")
     if r["dynamic_rank"] < len(r["responses"]) and r["suggested"]:
@@ -163,6 +243,11 @@ def _print(out: Output, r: dict) -> None:
                 f"{r['moore_penrose_max_error']:.2g}")
 
 
+_SOURCES = {"estimated": "estimated from the FRFs", "given": "given",
+            "repeats": "from the scatter of the repeats", "file variance":
+            "from the variances in the file"}
+
+
 def _write_outputs(args, out: Output, frf, basis, result) -> dict:
     from ..plots import plot_basis, plot_residuals, save_figure
 
@@ -171,7 +256,7 @@ def _write_outputs(args, out: Output, frf, basis, result) -> dict:
     labels = list(frf.responses)
     need_basis = args.plot is not None or args.report is not None
     need_res = args.residual_plot is not None or args.report is not None
-    title = f"{Path(args.frf).name}: {result['kind']}"
+    title = f"{Path(args.frf[0]).name}: {result['kind']}"
     # The basis functions of the first load case carry the frequency axis.
     n_freq = omega.size
     if need_basis:

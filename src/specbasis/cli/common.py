@@ -17,8 +17,8 @@ from ..errors import EmptyDataError, SpecbasisError
 __all__ = [
     "HELP_FORMATTER", "MATRIX_OPTIONS", "Output", "add_frf_options", "add_matrix_options",
     "add_output_options", "band_rad_s", "catching_warnings", "check_outputs", "frf_matrix", "hz",
-    "hz_text", "load_frf", "load_matrices", "matrix_inputs", "parse_band", "parse_indices",
-    "reading", "refuse_overwriting_inputs", "resolve",
+    "hz_text", "load_frf", "load_matrices", "matrix_inputs", "mean_of_repeats", "parse_band",
+    "parse_indices", "reading", "refuse_overwriting_inputs", "resolve",
 ]
 
 #: Help formatter of every subcommand: descriptions and examples keep their line breaks.
@@ -376,6 +376,47 @@ def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
             out.stage(f"references {dropped} are not among the responses: dropped")
             frf = frf.select(references=kept)
     return frf
+
+
+def mean_of_repeats(frfs, paths, scatter: bool = False):
+    """The mean of repeated measurements, which must share lines and coordinates.
+
+    Its variance: with ``scatter`` (and two or more repeats) that of the mean from
+    the repeats' scatter, ``Σ|H_k - H̄|² / (p (p - 1))``; otherwise the files' own
+    variances over ``p`` (None unless every file carries one).
+    """
+    from ..data import FRFData
+
+    first = frfs[0]
+    for other, path in zip(frfs[1:], paths[1:], strict=True):
+        same = (other.responses == first.responses and other.references == first.references
+                and other.kind == first.kind and other.omega.shape == first.omega.shape
+                and np.allclose(other.omega, first.omega, rtol=1e-9, atol=0))
+        if not same:
+            raise SpecbasisError(
+                f"{path}: is not a repeat of {paths[0]}: repeated measurements need the same "
+                f"kind, frequency lines, responses and references ({other!r} against "
+                f"{first!r})"
+            )
+    for k in range(1, len(frfs)):
+        for m in range(k):
+            if np.array_equal(frfs[k].H, frfs[m].H):
+                # Identical noise is no repeat: instrumental variables would be biased.
+                raise SpecbasisError(
+                    f"{paths[k]}: holds the same values as {paths[m]}; repeated measurements "
+                    "must be independent runs of the test"
+                )
+    if len(frfs) == 1:
+        return first
+    p = len(frfs)
+    H = np.mean([f.H for f in frfs], axis=0)
+    variance = None
+    if scatter:
+        variance = sum(np.abs(f.H - H) ** 2 for f in frfs) / (p * (p - 1))
+    elif all(f.variance is not None for f in frfs):
+        variance = np.mean([f.variance for f in frfs], axis=0) / p
+    return FRFData(H, first.omega, first.kind, first.responses, first.references,
+                   variance=variance)
 
 
 def frf_matrix(frf, kind: str = "receptance"):

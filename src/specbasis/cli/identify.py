@@ -19,6 +19,7 @@ from .common import (
     load_frf,
     load_matrices,
     matrix_inputs,
+    mean_of_repeats,
     resolve,
 )
 
@@ -165,7 +166,7 @@ def run(args) -> int:
     )
     out = Output(args)
     frfs = [load_frf(args, out, path=p, need_inputs=True) for p in args.frf]
-    frf = _mean(frfs, args.frf)
+    frf = mean_of_repeats(frfs, args.frf)
     mats = load_matrices(args, frf, out)
     _check_definite(out, mats)
     data = frf.to_response_data()  # the mean of the repeats
@@ -289,39 +290,6 @@ def _check_definite(out: Output, mats: dict) -> None:
                 f"{ev[-1]:.4g}: not a physical {attr} matrix, so what is identified from it "
                 "is not either"
             )
-
-
-def _mean(frfs, paths):
-    """The mean of repeated measurements, which must share lines and coordinates."""
-    from ..data import FRFData
-
-    first = frfs[0]
-    for other, path in zip(frfs[1:], paths[1:], strict=True):
-        same = (other.responses == first.responses and other.references == first.references
-                and other.kind == first.kind and other.omega.shape == first.omega.shape
-                and np.allclose(other.omega, first.omega, rtol=1e-9, atol=0))
-        if not same:
-            raise SpecbasisError(
-                f"{path}: is not a repeat of {paths[0]}: repeated measurements need the same "
-                f"kind, frequency lines, responses and references ({other!r} against "
-                f"{first!r})"
-            )
-    for k in range(1, len(frfs)):
-        for m in range(k):
-            if np.array_equal(frfs[k].H, frfs[m].H):
-                # Identical noise is no repeat: instrumental variables would be biased.
-                raise SpecbasisError(
-                    f"{paths[k]}: holds the same values as {paths[m]}; repeated measurements "
-                    "must be independent runs of the test"
-                )
-    if len(frfs) == 1:
-        return first
-    H = np.mean([f.H for f in frfs], axis=0)
-    variance = None
-    if all(f.variance is not None for f in frfs):
-        variance = np.mean([f.variance for f in frfs], axis=0) / len(frfs)
-    return FRFData(H, first.omega, first.kind, first.responses, first.references,
-                   variance=variance)
 
 
 def _matrix_lines(A, labels, digits=4) -> list[str]:
