@@ -12,7 +12,9 @@ from .condense import condense
 from .coordinates import fold_directions, resolve_coordinates
 from .data import FRFData, ResponseData
 from .errors import (
+    CoherentReferencesError,
     CoordinateNotRetainedError,
+    DoubleHitWarning,
     EmptyDataError,
     FRFFileNotFoundError,
     FRFReadWarning,
@@ -28,28 +30,35 @@ from .errors import (
     SingularPartitionError,
     SpecbasisError,
     SuspectInputWarning,
+    TimeFileNotFoundError,
+    TimeReadWarning,
     ZeroFrequencyError,
 )
 from .identification import Identification
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
-from .io import read_frf, write_frf
+from .impacts import Impacts, find_impacts
+from .io import read_frf, read_time, write_frf, write_time
 from .modify import Modification, modified, predict_modification
 from .noise import add_noise
 from .selection import RankEstimate, estimate_rank, select_coordinates
 from .system import System
+from .timedata import TimeData
 from .uncertainty import BootstrapResult, bootstrap, bootstrap_identify
 from .uniqueness import UniquenessResult, uniqueness_study
 from .validate import Validation, validate
 
 __all__ = [
     "BootstrapResult",
+    "CoherentReferencesError",
     "CoordinateNotRetainedError",
+    "DoubleHitWarning",
     "EmptyDataError",
     "FRFData",
     "FRFFileNotFoundError",
     "FRFReadWarning",
     "FRFWriteWarning",
     "Identification",
+    "Impacts",
     "MatrixFileNotFoundError",
     "MatrixPropertyError",
     "Modification",
@@ -66,6 +75,9 @@ __all__ = [
     "SpectralBasis",
     "SuspectInputWarning",
     "System",
+    "TimeData",
+    "TimeFileNotFoundError",
+    "TimeReadWarning",
     "UniquenessResult",
     "Validation",
     "ZeroFrequencyError",
@@ -76,6 +88,7 @@ __all__ = [
     "estimate_noise_level",
     "estimate_rank",
     "examples",
+    "find_impacts",
     "fold_directions",
     "identify_complex_stiffness",
     "identify_damping",
@@ -83,6 +96,7 @@ __all__ = [
     "impedance_inversion",
     "mck_least_squares",
     "read_frf",
+    "read_time",
     "modified",
     "predict_modification",
     "resolve_coordinates",
@@ -91,4 +105,5 @@ __all__ = [
     "uniqueness_study",
     "validate",
     "write_frf",
+    "write_time",
 ]

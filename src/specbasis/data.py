@@ -20,8 +20,9 @@ from ._validate import check_finite, choice, finite_array, frequencies, str_sequ
 from .coordinates import resolve_coordinates
 from .errors import EmptyDataError, ShapeError, SpecbasisError, ZeroFrequencyError
 from .labels import fold_directions
+from .timedata import TimeData  # beside FRFData: the data before FRFs are estimated
 
-__all__ = ["FRF_KINDS", "FRFData", "ResponseData", "to_receptance", "x_layout"]
+__all__ = ["FRF_KINDS", "FRFData", "ResponseData", "TimeData", "to_receptance", "x_layout"]
 
 #: FRF kinds accepted by :meth:`ResponseData.from_frf`.
 FRF_KINDS = ("receptance", "mobility", "accelerance")

@@ -1,4 +1,4 @@
-"""Reading and writing model matrices (mass, stiffness, damping) in common file formats.
+"""Reading and writing model matrices, measured FRFs and time data in common file formats.
 
 One module per format (:mod:`~specbasis.io.mtx`, :mod:`~specbasis.io.npy`,
 :mod:`~specbasis.io.mat`, :mod:`~specbasis.io.csv`) behind one dispatching API in
@@ -21,4 +21,19 @@ from .frf import (  # noqa: E402
 
 __all__ += [
     "FRF_FORMATS", "FRFData", "FRFFileNotFoundError", "FRFReadWarning", "read_frf", "write_frf",
+]
+
+# Time records from the test rig (UFF 58 function type 1, .npz/.npy/.csv, TDMS): :mod:`.time`.
+from .time import (  # noqa: E402
+    TIME_FORMATS,
+    TimeData,
+    TimeFileNotFoundError,
+    TimeReadWarning,
+    read_time,
+    write_time,
+)
+
+__all__ += [
+    "TIME_FORMATS", "TimeData", "TimeFileNotFoundError", "TimeReadWarning", "read_time",
+    "write_time",
 ]

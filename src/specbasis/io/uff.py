@@ -50,7 +50,8 @@ from ..labels import DIRECTIONS, label, node_direction
 from ._common import quoted
 
 # The label grammar ("12:+Z") lives in specbasis.labels; its names stay importable from here.
-__all__ = ["DESCRIPTION", "DIRECTIONS", "SUFFIXES", "label", "node_direction", "read", "write"]
+__all__ = ["DESCRIPTION", "DIRECTIONS", "SUFFIXES", "describe", "label", "load_pyuff",
+           "node_direction", "read", "read_records", "write"]
 
 SUFFIXES = (".uff", ".unv")
 DESCRIPTION = "Universal File Format, dataset 58/58b (FRFs)"
@@ -100,7 +101,8 @@ def _counts(pairs) -> str:
     return out[0] if out else "no UFF dataset"
 
 
-def _pyuff():
+def load_pyuff():
+    """The pyuff module, imported on use (a clear error if it is missing)."""
     # Imported on use, so that importing specbasis stays fast.
     try:
         import pyuff
@@ -112,8 +114,9 @@ def _pyuff():
     return pyuff
 
 
-def _read_records(path):
-    pyuff = _pyuff()
+def read_records(path):
+    """``(types, records)``: dataset numbers and dataset-58 dicts, truncation refused."""
+    pyuff = load_pyuff()
 
     try:
         uf = pyuff.UFF(str(path))
@@ -146,7 +149,8 @@ def _read_records(path):
     return types, records
 
 
-def _describe(types, records) -> str:
+def describe(types, records) -> str:
+    """What a file holds: '3 records of dataset 58 with function type 4 (...) and ...'."""
     counts: dict = {}
     for r in records:
         ft = int(r.get("func_type", -1))
@@ -164,11 +168,11 @@ def read(path, reciprocity=False, kind=None):
 
     ``extras`` holds ``coherence`` and ``variance`` (arrays like ``H``, or None).
     """
-    types, records = _read_records(path)
+    types, records = read_records(path)
     frfs = [r for r in records if int(r.get("func_type", -1)) == FRF_FUNCTION_TYPE]
     if not frfs:
         raise SpecbasisError(
-            f"path: {quoted(path)} holds {_describe(types, records)}; expected FRFs "
+            f"path: {quoted(path)} holds {describe(types, records)}; expected FRFs "
             f"(dataset 58 with function type {FRF_FUNCTION_TYPE})"
         )
     coherent = [r for r in records if int(r.get("func_type", -1)) == COHERENCE_FUNCTION_TYPE]
@@ -176,7 +180,7 @@ def read(path, reciprocity=False, kind=None):
               not in (FRF_FUNCTION_TYPE, COHERENCE_FUNCTION_TYPE)]
     if others:
         warnings.warn(
-            f"{quoted(path)}: skipped {_describe([], others)} beside the "
+            f"{quoted(path)}: skipped {describe([], others)} beside the "
             f"{len(frfs)} FRF record(s)", FRFReadWarning, stacklevel=3,
         )
 
@@ -380,7 +384,7 @@ def write(path, frf, binary=False, averages=None):
     the variance from the coherence. A variance that is not that of the coherence
     has no place in UFF (write ``.npz`` to keep it).
     """
-    pyuff = _pyuff()
+    pyuff = load_pyuff()
 
     rsp = [node_direction(s) for s in frf.responses]
     ref = [node_direction(s) for s in frf.references]

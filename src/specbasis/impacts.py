@@ -1,0 +1,396 @@
+"""Impact (hammer) tests: the records of single hits cut out of a continuous recording.
+
+:func:`find_impacts` finds the hammer hits on the force channel by a trigger
+level, cuts a record of equal length around each (with a pretrigger before
+the crossing) from every channel, and rejects double hits; the result,
+:class:`Impacts`, holds the records an FRF estimator averages over.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validate import choice, integer, real_number
+from .errors import DoubleHitWarning, ShapeError, SpecbasisError, TimeReadWarning
+from .timedata import TimeData, channel_index, check_channels, signal_array
+
+__all__ = ["DOUBLE_HIT", "Impacts", "find_impacts"]
+
+#: What :func:`find_impacts` does with an impact whose record holds a second hit.
+DOUBLE_HIT = ("reject", "keep")
+
+# Without a length, pulses closer than this fraction of the typical (median) spacing
+# after an impact are its bounces: an operator hits at a steady pace, a bounce comes
+# within a small part of it.
+_BOUNCE_FRACTION = 0.25
+
+
+@dataclass(frozen=True, eq=False)
+class Impacts:
+    """Equal-length records of the impacts of a hammer test, all channels.
+
+    Parameters
+    ----------
+    records : array_like, shape (n_impacts, n_channels, n_record_samples)
+        ``records[i, c, k]``: channel ``c`` at sample ``k`` of impact ``i``'s
+        record; the trigger crossing is sample ``pretrigger``.
+    starts : array_like of int, shape (n_impacts,)
+        Index in the recording of each record's first sample.
+    times : array_like, shape (n_impacts,)
+        Trigger time of each impact (the first sample at or above the
+        trigger level), s, on the recording's clock.
+    rejected : tuple of (float, str)
+        Trigger time (s) and reason of each impact left out.
+    fs : float
+        Sampling rate, Hz.
+    labels, excitation, quantities : tuple
+        Per channel, as in :class:`~specbasis.TimeData`.
+    pretrigger : int, default 0
+        Samples before the trigger crossing in each record.
+    channel : int, optional
+        Index of the force channel the impacts were found on.
+
+    Attributes
+    ----------
+    n_impacts, n_channels, n_samples : int
+        ``records.shape``.
+    duration : float
+        Length of one record, ``n_samples / fs``, s.
+    forces, responses : numpy.ndarray of intp
+        Indices of the excitation and of the other channels.
+    """
+
+    records: np.ndarray
+    starts: np.ndarray
+    times: np.ndarray
+    rejected: tuple
+    fs: float
+    labels: tuple
+    excitation: tuple
+    quantities: tuple
+    pretrigger: int = 0
+    channel: int | None = field(default=None)
+
+    def __post_init__(self):
+        shape = np.shape(self.records)
+        n_ch = shape[1] if len(shape) == 3 else None
+        meta = (self.labels, self.excitation, self.quantities)
+        if n_ch is not None:
+            meta = check_channels(n_ch, *meta)
+        records = signal_array("records", self.records, 3, meta[0] if n_ch else None)
+        n_imp, n_ch, n_rec = records.shape
+        starts = np.array(self.starts)
+        if starts.shape != (n_imp,) or not np.issubdtype(starts.dtype, np.integer):
+            raise ShapeError(
+                f"starts: expected {n_imp} integer sample indices (one per record), got "
+                f"shape {starts.shape} of dtype {starts.dtype}"
+            )
+        times = signal_array("times", np.reshape(self.times, (1, -1)), 2)[0]
+        if times.shape != (n_imp,):
+            raise ShapeError(f"times: expected {n_imp} trigger times, got {times.size}")
+        rejected = tuple((float(t), str(why)) for t, why in self.rejected)
+        pretrigger = integer("pretrigger", self.pretrigger, 0, n_rec - 1)
+        if self.channel is not None:
+            integer("channel", self.channel, 0, n_ch - 1)
+        starts = starts.astype(np.intp)
+        starts.setflags(write=False)
+        object.__setattr__(self, "records", records)
+        object.__setattr__(self, "starts", starts)
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "rejected", rejected)
+        object.__setattr__(self, "fs", real_number("fs", self.fs, 0.0, strict=True))
+        object.__setattr__(self, "labels", meta[0])
+        object.__setattr__(self, "excitation", meta[1])
+        object.__setattr__(self, "quantities", meta[2])
+        object.__setattr__(self, "pretrigger", pretrigger)
+
+    @property
+    def n_impacts(self) -> int:
+        return self.records.shape[0]
+
+    @property
+    def n_channels(self) -> int:
+        return self.records.shape[1]
+
+    @property
+    def n_samples(self) -> int:
+        return self.records.shape[2]
+
+    @property
+    def duration(self) -> float:
+        return self.n_samples / self.fs
+
+    @property
+    def forces(self) -> np.ndarray:
+        return np.flatnonzero(self.excitation)
+
+    @property
+    def responses(self) -> np.ndarray:
+        return np.flatnonzero(~np.asarray(self.excitation, dtype=bool))
+
+    def as_time_data(self, i: int) -> TimeData:
+        """Impact ``i``'s record as a :class:`~specbasis.TimeData`.
+
+        Its ``t0`` is the time of the record's first sample on the
+        recording's clock, ``times[i] - pretrigger / fs``.
+        """
+        i = integer("i", i, -self.n_impacts, self.n_impacts - 1,
+                    expected=f"an impact index in 0..{self.n_impacts - 1}")
+        return TimeData(self.records[i], self.fs, self.labels, self.excitation,
+                        self.quantities, float(self.times[i]) - self.pretrigger / self.fs)
+
+    def __repr__(self) -> str:
+        return (
+            f"Impacts({self.n_impacts} impact{'s' if self.n_impacts != 1 else ''} x "
+            f"{self.n_channels} channels x {self.n_samples} samples ({self.duration:.4g} s), "
+            f"fs={self.fs:.6g} Hz, {len(self.rejected)} rejected)"
+        )
+
+
+def find_impacts(
+    time_data: TimeData,
+    *,
+    channel=None,
+    trigger: float = 0.1,
+    pretrigger: float = 0.05,
+    length: float | None = None,
+    double_hit: str = "reject",
+    level: float | None = None,
+    min_spacing: float | None = None,
+) -> Impacts:
+    """Find the hammer impacts of a recording and cut one record around each.
+
+    Parameters
+    ----------
+    time_data : TimeData
+        The continuous recording, all channels.
+    channel : int or str, optional
+        The force channel to trigger on (index or label). Default: the one
+        excitation channel. It is marked as excitation in the result.
+    trigger : float, default 0.1
+        Trigger level as a fraction (0, 1] of the largest force.
+    pretrigger : float, default 0.05
+        Time kept before each trigger crossing, s (rounded to whole samples).
+    length : float, optional
+        Length of every record, s (rounded to whole samples; more than
+        ``pretrigger``). Default: the shortest spacing between the triggers
+        of consecutive impacts, so that no record reaches into the next
+        impact, clipped to the recording's end: no longer than the time
+        from the last record's start to the end (for a single impact, the
+        rest of the recording).
+    double_hit : {"reject", "keep"}
+        What to do with an impact whose record holds a second force pulse:
+        leave it out, or keep it. Both warn.
+    level : float, optional
+        Absolute trigger level in the force channel's units; replaces
+        ``trigger`` when given.
+    min_spacing : float, optional
+        Without ``length`` only: pulses within this time (s) after an
+        impact's trigger are its double hits, later ones new impacts.
+        Default: a quarter of the median spacing between the force pulses,
+        the time from the last pulse to the recording's end counting as one
+        spacing (so a single impact's bounce is told apart).
+
+    Returns
+    -------
+    Impacts
+        The accepted impacts in time order, ``records`` of shape
+        ``(n_impacts, n_channels, n_record_samples)``.
+
+    Warns
+    -----
+    DoubleHitWarning
+        Per impact with a second pulse in its record, naming the impact
+        (index in time order, trigger time) and the second pulse; whether it
+        was rejected or kept.
+    TimeReadWarning
+        When, without ``length``, the last impact comes so close to the
+        recording's end that it shortens every record below half the
+        shortest spacing (``length=`` that spacing drops it instead). Per
+        impact dropped because its record would start before the
+        recording (the pretrigger is not recorded, or the force is already
+        above the trigger level at the start) or end after it.
+
+    Raises
+    ------
+    SpecbasisError
+        No (or several) excitation channels and no ``channel``; a force
+        channel without a value above the trigger level (the message gives
+        the level and the peak force); every impact rejected (the message
+        gives the reasons); options out of range.
+
+    Notes
+    -----
+    The trigger looks at the force in the direction of its largest peak
+    (``s f`` with ``s`` the sign of the largest ``|f|``), so a sensor mounted
+    the other way round works, and the undershoot that often follows a hit
+    in the other direction does not count as a second one. A force pulse
+    starts at the first sample at or above the level and ends when the
+    force falls below it again; every later pulse that starts inside an
+    impact's record is a double hit of that impact, and the next impact is
+    the first pulse after the record's end (as a triggered acquisition
+    re-arms after each block).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> fs, n = 1000.0, 4500
+    >>> force = np.zeros(n)
+    >>> force[[500, 1500, 2500, 3500]] = 1.0                  # four hits, 1 s apart
+    >>> td = TimeData(np.vstack([force, np.roll(force, 3)]), fs, ["1:+Z", "2:+Z"],
+    ...               quantities=["force", "acceleration"])
+    >>> imp = find_impacts(td, pretrigger=0.01)
+    >>> imp.n_impacts, imp.n_samples, imp.starts.tolist(), imp.times.tolist()
+    (4, 1000, [490, 1490, 2490, 3490], [0.5, 1.5, 2.5, 3.5])
+    """
+    if not isinstance(time_data, TimeData):
+        raise SpecbasisError(f"time_data: expected a TimeData, got {type(time_data).__name__}")
+    td = time_data
+    double_hit = choice("double_hit", double_hit, DOUBLE_HIT, "double-hit policy")
+    c = _force_channel(td, channel)
+    force = td.data[c]
+    peak_at = int(np.argmax(np.abs(force)))
+    peak = float(force[peak_at])
+    if peak == 0:
+        raise SpecbasisError(f"channel: the force channel {td.labels[c]!r} is zero throughout")
+    if level is None:
+        trigger = real_number("trigger", trigger, 0.0, strict=True)
+        if trigger > 1:
+            raise SpecbasisError(
+                f"trigger: {trigger:g} is a fraction of the largest force, expected in (0, 1]; "
+                "pass level= for an absolute level"
+            )
+        level = trigger * abs(peak)
+    else:
+        level = real_number("level", level, 0.0, strict=True)
+    fs, n = td.fs, td.n_samples
+    pre = int(round(real_number("pretrigger", pretrigger, 0.0) * fs))
+
+    above = np.sign(peak) * force >= level
+    onsets = np.flatnonzero(above & ~np.concatenate(([False], above[:-1])))
+    if onsets.size == 0:
+        raise SpecbasisError(
+            f"level: no impact found on {td.labels[c]!r}: the trigger level {level:.6g} lies "
+            f"above the peak force {abs(peak):.6g} (at {td.t0 + peak_at / fs:.6g} s); lower it"
+        )
+    if min_spacing is not None:
+        min_spacing = real_number("min_spacing", min_spacing, 0.0, strict=True)
+    if length is None:
+        n_rec = _default_length(onsets, pre, n, fs, td.t0, min_spacing)
+        if n_rec <= pre:
+            raise SpecbasisError(
+                f"pretrigger: {pretrigger:g} s ({pre} samples) is no shorter than the records "
+                f"the impacts leave room for, {n_rec / fs:.6g} s (the shortest spacing between "
+                "them); shorten it, or pass length= or min_spacing="
+            )
+    else:
+        n_rec = int(round(real_number("length", length, 0.0, strict=True) * fs))
+        if n_rec <= pre:
+            raise SpecbasisError(
+                f"length: {length:g} s ({n_rec} samples) must exceed the pretrigger "
+                f"{pretrigger:g} s ({pre} samples)"
+            )
+    return _cut(td, c, onsets, pre, n_rec, double_hit, level)
+
+
+def _force_channel(td: TimeData, channel) -> int:
+    if channel is not None:
+        return channel_index(channel, td.labels, "channel")
+    forces = td.forces
+    if forces.size == 1:
+        return int(forces[0])
+    if forces.size == 0:
+        raise SpecbasisError(
+            "channel: the recording has no excitation channel; name the hammer's force "
+            f"channel (channel=..., one of {', '.join(td.labels)}) or mark it with "
+            "with_excitation"
+        )
+    raise SpecbasisError(
+        f"channel: the recording has {forces.size} excitation channels "
+        f"({', '.join(td.labels[i] for i in forces)}); name the one to trigger on (channel=...)"
+    )
+
+
+def _default_length(onsets, pre, n, fs, t0, min_spacing) -> int:
+    """Record length (samples): the shortest spacing between impacts, after bounces."""
+    if min_spacing is None:
+        spacings = np.diff(np.concatenate((onsets, [n])))
+        gap = _BOUNCE_FRACTION * float(np.median(spacings))
+    else:
+        gap = min_spacing * fs
+    impacts = [int(onsets[0])]
+    for o in onsets[1:]:  # one step per pulse, not per sample
+        if o - impacts[-1] >= gap:
+            impacts.append(int(o))
+    # The last record may run to the recording's end, but no further (tail > pre always).
+    tail = n - (impacts[-1] - pre)
+    if len(impacts) == 1:
+        return tail
+    spacing = int(np.diff(impacts).min())
+    if tail < spacing / 2:
+        warnings.warn(
+            f"find_impacts: the last impact (trigger at {t0 + impacts[-1] / fs:.6g} s) leaves "
+            f"{tail / fs:.6g} s to the recording's end, so every record is cut to that instead "
+            f"of the shortest spacing between impacts, {spacing / fs:.6g} s; pass "
+            f"length={spacing / fs:.6g} to keep the longer records and drop the last impact",
+            TimeReadWarning, stacklevel=3,
+        )
+    return min(spacing, tail)
+
+
+def _cut(td, c, onsets, pre, n_rec, double_hit, level) -> Impacts:
+    fs, n, t0 = td.fs, td.n_samples, td.t0
+    kept, rejected = [], []
+    i = number = 0
+    while i < onsets.size:
+        o = int(onsets[i])
+        start, stop = o - pre, o - pre + n_rec
+        j = int(np.searchsorted(onsets, stop, side="left"))
+        j = max(j, i + 1)
+        t = t0 + o / fs
+        name = f"impact {number} (trigger at {t:.6g} s)"
+        if start < 0 or o == 0:
+            why = ("the force is above the trigger level at the recording's start" if o == 0
+                   else f"its pretrigger starts {-start / fs:.6g} s before the recording")
+            warnings.warn(f"find_impacts: dropped {name}: {why}", TimeReadWarning, stacklevel=3)
+            rejected.append((t, why))
+        elif stop > n:
+            why = (f"its record of {n_rec / fs:.6g} s runs {(stop - n) / fs:.6g} s past the "
+                   "recording's end")
+            warnings.warn(f"find_impacts: dropped {name}: {why}; a length= of at most "
+                          f"{(n - start) / fs:.6g} s keeps it", TimeReadWarning, stacklevel=3)
+            rejected.append((t, why))
+        elif j > i + 1:
+            second = t0 + int(onsets[i + 1]) / fs
+            why = (f"double hit: {j - i - 1} more force pulse(s) above {level:.6g} in its "
+                   f"record, the first at {second:.6g} s ({second - t:.6g} s after the trigger)")
+            action = "rejected" if double_hit == "reject" else "kept, as double_hit='keep' asks"
+            warnings.warn(
+                f"find_impacts: {name} {action}: {why}; if that pulse is the next impact rather "
+                f"than a bounce, pass a length= below {second - t + pre / fs:.6g} s",
+                DoubleHitWarning, stacklevel=3,
+            )
+            if double_hit == "reject":
+                rejected.append((t, why))
+            else:
+                kept.append(start)
+        else:
+            kept.append(start)
+        number += 1
+        i = j
+    if not kept:
+        reasons = "; ".join(f"at {t:.6g} s: {why}" for t, why in rejected)
+        raise SpecbasisError(
+            f"time_data: no impact left on {td.labels[c]!r}: all {len(rejected)} found were "
+            f"rejected ({reasons})"
+        )
+    starts = np.asarray(kept, dtype=np.intp)
+    # (n_channels, n_impacts, n_rec) by one fancy index, then impacts first.
+    records = td.data[:, starts[:, None] + np.arange(n_rec)].transpose(1, 0, 2)
+    excitation = list(td.excitation)
+    excitation[c] = True
+    return Impacts(records, starts, t0 + (starts + pre) / fs, tuple(rejected), fs, td.labels,
+                   tuple(excitation), td.quantities, pre, c)

@@ -1,0 +1,196 @@
+"""Read and write measured time signals, choosing the format from the suffix.
+
+Every format lives in its own module (:mod:`.time_uff` for UFF dataset
+58/58b time records, :mod:`.time_arrays` for ``.npz``/``.npy``/``.csv``,
+:mod:`.tdms` for LabVIEW TDMS); this module applies one set of rules at the
+door (a missing sampling rate, labels and excitation given by the caller,
+validation as a :class:`specbasis.TimeData`) and makes every write atomic.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+
+from .._atomic import atomic_path
+from .._validate import real_number
+from ..errors import SpecbasisError, TimeFileNotFoundError, TimeReadWarning
+from ..timedata import TimeData
+from . import tdms, time_arrays, time_uff
+from ._common import format_of, quoted
+
+__all__ = [
+    "TIME_FORMATS", "TimeData", "TimeFileNotFoundError", "TimeReadWarning", "read_time",
+    "write_time",
+]
+
+_FORMATS = {s: m for m in (time_uff, time_arrays, tdms) for s in m.SUFFIXES}
+
+#: Supported suffixes (lower case, with the dot) and what each format holds.
+TIME_FORMATS = MappingProxyType(
+    {s: _FORMATS[s].DESCRIPTIONS[s] for s in sorted(_FORMATS)})
+
+# Any exception from a format reader (numpy, zlib, pyuff, npTDMS raise many unrelated
+# classes on a damaged file) means the file cannot be read as that format.
+_READ_ERRORS = (Exception,)
+# A sampling rate given with fs= may refine the file's (ASCII UFF keeps 6 digits), not
+# replace a different one.
+_FS_RTOL = 1e-3
+
+
+def _format_of(path):
+    return format_of(path, _FORMATS, "time-data", TIME_FORMATS)
+
+
+def read_time(path, *, fs=None, labels=None, excitation=None) -> TimeData:
+    """Read a multichannel time recording from a file; the suffix picks the format.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.uff``/``.unv`` (UFF dataset 58/58b time records, one per
+        channel), ``.npz`` (``data``, ``fs`` and optional ``labels``,
+        ``excitation``, ``quantities``, ``t0``, as :func:`write_time` writes
+        them), ``.npy`` (samples only, ``(n_channels, n_samples)``), ``.csv``
+        (a time column in seconds, then one column per channel; optional
+        header of labels) or ``.tdms`` (LabVIEW; needs npTDMS).
+    fs : float, optional
+        Sampling rate, Hz, for files that store none (``.npy``, ``.csv``
+        without a time column, TDMS without ``wf_increment``); with a
+        ``.csv`` it means the first column is a channel unless the header
+        names it ``time``. For files that store one it must agree to 0.1 %
+        and then replaces it (ASCII UFF keeps only 6 digits).
+    labels : sequence of str, optional
+        Channel labels replacing the file's, one per channel.
+    excitation : str or sequence of (int or str), optional
+        The excitation channels (labels or indices, as
+        :meth:`TimeData.with_excitation` takes them), replacing the file's
+        marks (UFF: the records of ordinate type 13, excitation force).
+
+    Returns
+    -------
+    TimeData
+
+    Warns
+    -----
+    TimeReadWarning
+        UFF records other than time records skipped (named); TDMS channels
+        without numeric samples skipped (named); an ``.npy``/``.npz`` array
+        with more channels than samples (likely transposed).
+
+    Raises
+    ------
+    TimeFileNotFoundError
+        No file at ``path`` (also a ``FileNotFoundError``).
+    SpecbasisError
+        Unknown suffix; a damaged or truncated file (naming the path); a
+        file with no time record; channels of different sampling, length or
+        start; a file without a sampling rate and no ``fs=`` (the message
+        says ``fs=`` / ``--fs``); an ``fs`` that disagrees with the file's;
+        labels or excitation that do not fit; TDMS without npTDMS installed.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> from specbasis.timedata import TimeData
+    >>> td = TimeData(np.random.default_rng(0).normal(size=(2, 512)), 1024.0,
+    ...               ["1:+Z", "2:+Z"], quantities=["force", "acceleration"])
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "hammer.uff"
+    >>> back = read_time(write_time(path, td, binary=True))     # UFF dataset 58b, exact
+    >>> back
+    TimeData(2 channels x 512 samples, fs=1024 Hz (0.5 s), excitation: 1:+Z)
+    >>> bool(np.array_equal(back.data, td.data))
+    True
+    >>> import shutil; shutil.rmtree(path.parent)
+    """
+    path, fmt = _format_of(path)
+    if fs is not None:
+        fs = real_number("fs", fs, minimum=0.0, strict=True)
+    try:
+        open(path, "rb").close()
+    except FileNotFoundError as exc:
+        raise TimeFileNotFoundError(f"path: no time-data file there ({exc})") from None
+    except IsADirectoryError as exc:
+        raise SpecbasisError(f"path: is a folder, expected a time-data file ({exc})") from None
+    try:
+        raw = fmt.read(path, fs=fs)
+    except SpecbasisError:
+        raise
+    except _READ_ERRORS as exc:
+        raise SpecbasisError(
+            f"path: {quoted(path)} cannot be read as {fmt.DESCRIPTIONS[path.suffix.lower()]}: "
+            f"{type(exc).__name__}: {exc}"
+        ) from exc
+    rate = _rate(path, raw["fs"], fs)
+    try:
+        td = TimeData(
+            raw["data"], rate, raw["labels"] if labels is None else labels,
+            raw["excitation"], raw["quantities"],
+            0.0 if raw["t0"] is None else raw["t0"],
+        )
+    except SpecbasisError as exc:  # the file's contents (or labels=) do not fit
+        raise type(exc)(f"path: {quoted(path)}: {exc}") from None
+    if excitation is not None:
+        td = td.with_excitation(excitation)
+    return td
+
+
+def _rate(path, stored, given) -> float:
+    if stored is None:
+        if given is None:
+            raise SpecbasisError(
+                f"fs: {quoted(path)} stores no sampling rate; pass fs= in Hz (command line: "
+                "--fs)"
+            )
+        return given
+    if given is None:
+        return stored
+    if not np.isclose(given, stored, rtol=_FS_RTOL, atol=0):
+        raise SpecbasisError(
+            f"fs: {given:.9g} Hz differs from the {stored:.9g} Hz that {quoted(path)} stores; "
+            "leave fs out to use the file's rate"
+        )
+    return given
+
+
+def write_time(path, time_data: TimeData, *, binary: bool = False) -> Path:
+    """Write a time recording to a file atomically; the suffix picks the format.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.uff``/``.unv``, ``.npz``, ``.npy`` (samples only: ``fs`` and
+        labels are lost) or ``.csv``; missing folders are created. Written
+        to a temporary file beside it, renamed over ``path`` once complete.
+    time_data : TimeData
+    binary : bool, default False
+        UFF only: write dataset 58b (doubles, sample times exact) instead of
+        ASCII 58 (samples to 12 significant digits, the sampling interval
+        and start to 6, the format's limit).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    SpecbasisError
+        Unknown suffix or ``.tdms`` (read only); ``time_data`` not a
+        :class:`TimeData`; labels that UFF cannot hold (it needs
+        ``"node:direction"``); ``binary`` for another format.
+    """
+    path, fmt = _format_of(path)
+    if not isinstance(time_data, TimeData):
+        raise SpecbasisError(f"time_data: expected a TimeData, got {type(time_data).__name__}")
+    if fmt is tdms:
+        raise SpecbasisError(f"path: {quoted(path)}: TDMS files are read, not written; write "
+                             ".uff, .npz or .csv")
+    if binary and fmt is not time_uff:
+        raise SpecbasisError(f"binary: only UFF files have a binary variant, not {path.suffix}")
+    with atomic_path(path) as tmp:
+        fmt.write(tmp, time_data, binary=binary)
+    return path
