@@ -323,18 +323,38 @@ def _refit_in_measure(model: OutputErrorModel, problem: Problem, starts: dict, r
     order = sorted(error, key=error.get)
     if model.lines.L * model.normal_cost() * len(order) > HESSIAN_BUDGET / 8:
         order = order[:2]
+    fit, n = _screened(model, {n: candidates[n] for n in order}, uniform, psd,
+                       lambda f: _misfits(model, f.theta, model.lines, floor, power)[1])
+    return fit, name if n is None else n
+
+
+#: Steps each start gets before the best of them is iterated to convergence: the
+#: minima are told apart within a few steps, and polishing all costs several times more.
+SCREEN_STEPS = 10
+
+
+def _screened(model, thetas: dict, noise: NoiseModel, psd: bool, score, max_iter: int = 60):
+    """``(fit, name)``: :data:`SCREEN_STEPS` steps from each start, the best run in full.
+
+    The best is fitted again from its start rather than continued: a restart resets
+    the Levenberg–Marquardt damping, whose first small steps can pass for convergence.
+    """
     best = None
-    for n in order:
+    for name, theta0 in thetas.items():
         try:
-            fit = fit_output_error(model, candidates[n], uniform, psd=psd)
+            fit = fit_output_error(model, theta0, noise, psd=psd,
+                                   max_iter=min(SCREEN_STEPS, max_iter))
         except SpecbasisError:
             continue
-        e = _misfits(model, fit.theta, model.lines, floor, power)[1]
-        if best is None or e < best[0]:
-            best = (e, fit, n)
+        objective = score(fit)
+        if best is None or objective < best[0]:
+            best = (objective, fit, name)
     if best is None:
         raise SpecbasisError("refine: every start makes the impedance singular")
-    return best[1], name if best[2] is None else best[2]
+    _, fit, name = best
+    if not fit.converged and max_iter > SCREEN_STEPS:
+        fit = fit_output_error(model, thetas[name], noise, psd=psd, max_iter=max_iter)
+    return fit, name
 
 
 def _definiteness(problem: Problem, matrix, issued: list) -> None:
@@ -380,23 +400,17 @@ def _refine(model: OutputErrorModel, starts: dict, scores: dict, problem: Proble
             raise SpecbasisError("refine: every linear start makes the impedance singular")
         return last
     data_weights = NoiseModel("data", floor) if noise.kind == "multiplicative" else noise
-    best = None
-    for name in order:
-        theta0 = model.parameters(problem.split(starts[name]))
-        try:
-            stage1 = fit_output_error(model, theta0, data_weights, psd=psd, max_iter=40)
-        except SpecbasisError:
-            continue
+
+    def objective(fit):
         # Relative weights have a trivial minimum under model error: a model that
         # predicts almost nothing leaves every entry a 100 % error, chi2 ~ 1. A fit
         # that leaves more than half the response unexplained ranks after the others.
-        useless = _misfits(model, stage1.theta, model.lines, floor, 0)[1] > 0.5
-        objective = (useless, stage1.chi2)
-        if best is None or objective < best[0]:
-            best = (objective, name, stage1)
-    if best is None:
-        raise SpecbasisError("refine: every linear start makes the impedance singular")
-    _, name, stage1 = best
+        useless = _misfits(model, fit.theta, model.lines, floor, 0)[1] > 0.5
+        return (useless, fit.chi2)
+
+    stage1, name = _screened(
+        model, {n: model.parameters(problem.split(starts[n])) for n in order}, data_weights,
+        psd, objective, max_iter=40)
     if data_weights is noise:
         return stage1, name
     return fit_output_error(model, stage1.theta, noise, psd=psd), name

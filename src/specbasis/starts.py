@@ -216,5 +216,5 @@ def modal_fit(model: OutputErrorModel, spec, noise: NoiseModel, *, psd: bool = F
     small = OutputErrorModel(model.lines, model.Z0, [
         Unknown(u.name, u.coef, E) for u, (E, _) in zip(model.unknowns, spec, strict=True)])
     theta0 = np.concatenate([np.asarray(c0, dtype=float) for _, c0 in spec])
-    fit = fit_output_error(small, theta0, noise, psd=psd, max_iter=40, progress=False)
+    fit = fit_output_error(small, theta0, noise, psd=psd, max_iter=20, progress=False)
     return small.matrices(fit.theta)
