@@ -34,6 +34,7 @@ from .errors import (
     TimeReadWarning,
     ZeroFrequencyError,
 )
+from .frfestimate import FRFEstimate, estimate_frf, frf_from_spectra
 from .identification import Identification
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
 from .impacts import Impacts, find_impacts
@@ -41,6 +42,7 @@ from .io import read_frf, read_time, write_frf, write_time
 from .modify import Modification, modified, predict_modification
 from .noise import add_noise
 from .selection import RankEstimate, estimate_rank, select_coordinates
+from .spectra import Spectra, cross_spectra
 from .system import System
 from .timedata import TimeData
 from .uncertainty import BootstrapResult, bootstrap, bootstrap_identify
@@ -54,6 +56,7 @@ __all__ = [
     "DoubleHitWarning",
     "EmptyDataError",
     "FRFData",
+    "FRFEstimate",
     "FRFFileNotFoundError",
     "FRFReadWarning",
     "FRFWriteWarning",
@@ -73,6 +76,7 @@ __all__ = [
     "SingularPartitionError",
     "SpecbasisError",
     "SpectralBasis",
+    "Spectra",
     "SuspectInputWarning",
     "System",
     "TimeData",
@@ -85,11 +89,14 @@ __all__ = [
     "bootstrap",
     "bootstrap_identify",
     "condense",
+    "cross_spectra",
+    "estimate_frf",
     "estimate_noise_level",
     "estimate_rank",
     "examples",
     "find_impacts",
     "fold_directions",
+    "frf_from_spectra",
     "identify_complex_stiffness",
     "identify_damping",
     "identify_mass",

@@ -40,6 +40,7 @@ from .refine import (
     MAX_PARAMETERS,
     NoiseModel,
     fit_output_error,
+    screened_fit,
 )
 from .starts import modal_fit
 from .suspects import (
@@ -323,38 +324,9 @@ def _refit_in_measure(model: OutputErrorModel, problem: Problem, starts: dict, r
     order = sorted(error, key=error.get)
     if model.lines.L * model.normal_cost() * len(order) > HESSIAN_BUDGET / 8:
         order = order[:2]
-    fit, n = _screened(model, {n: candidates[n] for n in order}, uniform, psd,
+    fit, n = screened_fit(model, {n: candidates[n] for n in order}, uniform, psd,
                        lambda f: _misfits(model, f.theta, model.lines, floor, power)[1])
     return fit, name if n is None else n
-
-
-#: Steps each start gets before the best of them is iterated to convergence: the
-#: minima are told apart within a few steps, and polishing all costs several times more.
-SCREEN_STEPS = 10
-
-
-def _screened(model, thetas: dict, noise: NoiseModel, psd: bool, score, max_iter: int = 60):
-    """``(fit, name)``: :data:`SCREEN_STEPS` steps from each start, the best run in full.
-
-    The best is fitted again from its start rather than continued: a restart resets
-    the Levenberg–Marquardt damping, whose first small steps can pass for convergence.
-    """
-    best = None
-    for name, theta0 in thetas.items():
-        try:
-            fit = fit_output_error(model, theta0, noise, psd=psd,
-                                   max_iter=min(SCREEN_STEPS, max_iter))
-        except SpecbasisError:
-            continue
-        objective = score(fit)
-        if best is None or objective < best[0]:
-            best = (objective, fit, name)
-    if best is None:
-        raise SpecbasisError("refine: every start makes the impedance singular")
-    _, fit, name = best
-    if not fit.converged and max_iter > SCREEN_STEPS:
-        fit = fit_output_error(model, thetas[name], noise, psd=psd, max_iter=max_iter)
-    return fit, name
 
 
 def _definiteness(problem: Problem, matrix, issued: list) -> None:
@@ -408,7 +380,7 @@ def _refine(model: OutputErrorModel, starts: dict, scores: dict, problem: Proble
         useless = _misfits(model, fit.theta, model.lines, floor, 0)[1] > 0.5
         return (useless, fit.chi2)
 
-    stage1, name = _screened(
+    stage1, name = screened_fit(
         model, {n: model.parameters(problem.split(starts[n])) for n in order}, data_weights,
         psd, objective, max_iter=40)
     if data_weights is noise:

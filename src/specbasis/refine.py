@@ -47,8 +47,9 @@ from .outputerror import OutputErrorModel
 from .sweep.runner import Progress
 
 __all__ = [
-    "HESSIAN_BUDGET", "MAX_PARAMETERS", "NOISE_MODELS", "Fit", "NoiseModel", "fit_output_error",
-    "conjugate_gradients", "hessian_sample", "inverse_normal",
+    "HESSIAN_BUDGET", "MAX_PARAMETERS", "NOISE_MODELS", "SCREEN_STEPS", "Fit", "NoiseModel",
+    "conjugate_gradients", "fit_output_error", "hessian_sample", "inverse_normal",
+    "screened_fit",
 ]
 
 #: Noise models of the refinement.
@@ -441,3 +442,35 @@ def fit_output_error(
     normal = normal_matrix(H, Xh, W)
     return Fit(theta=theta, H=H, Xh=Xh, sigma2=S, scale=scale, chi2=chi2, normal=normal,
                hessian=method, iterations=it, converged=converged, history=tuple(history))
+
+
+#: Steps each start gets before the best of them is iterated to convergence: the
+#: minima are told apart within a few steps, and polishing all costs several times more.
+SCREEN_STEPS = 10
+
+
+def screened_fit(model, thetas: dict, noise: NoiseModel, psd: bool, score, max_iter: int = 60):
+    """``(fit, name)``: :data:`SCREEN_STEPS` steps from each start, the best run in full.
+
+    ``thetas`` maps a name to a start, ``score(fit)`` ranks the screened fits (lowest
+    best). Raises :class:`SpecbasisError` when every start makes ``Z`` singular.
+
+    The best is fitted again from its start rather than continued: a restart resets
+    the Levenberg–Marquardt damping, whose first small steps can pass for convergence.
+    """
+    best = None
+    for name, theta0 in thetas.items():
+        try:
+            fit = fit_output_error(model, theta0, noise, psd=psd,
+                                   max_iter=min(SCREEN_STEPS, max_iter))
+        except SpecbasisError:
+            continue
+        objective = score(fit)
+        if best is None or objective < best[0]:
+            best = (objective, fit, name)
+    if best is None:
+        raise SpecbasisError("refine: every start makes the impedance singular")
+    _, fit, name = best
+    if not fit.converged and max_iter > SCREEN_STEPS:
+        fit = fit_output_error(model, thetas[name], noise, psd=psd, max_iter=max_iter)
+    return fit, name

@@ -1,0 +1,464 @@
+"""FRFs estimated from time data: H1, H2 and Hv, with coherence and variance.
+
+:func:`estimate_frf` takes a :class:`~specbasis.TimeData` (Welch averaging
+over segments, or the whole record), several of them (repeats, averaged
+together) or the :class:`~specbasis.impacts.Impacts` of a hammer test (one
+average per impact), and returns :class:`~specbasis.FRFData` carrying the
+ordinary coherence and the variance of each FRF. :func:`frf_from_spectra`
+does the division for spectra of plain arrays (:func:`~specbasis.spectra.cross_spectra`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import choice
+from .coordinates import resolve_coordinates
+from .data import FRF_KINDS, FRFData
+from .errors import CoherentReferencesError, ShapeError, SpecbasisError
+from .spectra import Spectra, record_spectra
+
+__all__ = ["ESTIMATORS", "FRF_WINDOWS", "FRFEstimate", "estimate_frf", "frf_from_spectra"]
+
+#: FRF estimators of :func:`estimate_frf`.
+ESTIMATORS = ("H1", "H2", "Hv")
+
+#: Windows of :func:`estimate_frf`.
+FRF_WINDOWS = ("auto", "hann", "none", "rect", "force", "exponential", "force+exponential")
+
+#: References are coherent at a line where the smallest eigenvalue of their
+#: normalised spectral matrix (the coherence matrix, unit diagonal) falls below
+#: this fraction of the largest: condition number above 1e8.
+COHERENT_RCOND = 1e-8
+
+# A reference whose power at a line is below this fraction of its peak carries only
+# round-off there (a measured force never does: its noise floor lies far above).
+_DEAD_POWER = 1e-24
+
+_KIND_OF_QUANTITY = {"displacement": "receptance", "velocity": "mobility",
+                     "acceleration": "accelerance"}
+
+
+@dataclass(frozen=True, eq=False)
+class FRFEstimate:
+    """An estimated FRF with what the estimate rests on.
+
+    Attributes
+    ----------
+    frf : FRFData
+        The FRFs (carrying ``coherence`` and ``variance``), positive lines only.
+    coherence : numpy.ndarray, shape (n_freq, n_out, n_in)
+        Ordinary coherence ``|G_yx|² / (G_xx G_yy)`` of each response and reference.
+    multiple_coherence : numpy.ndarray, shape (n_freq, n_out)
+        Multiple coherence of each response with all references,
+        ``G_yx G_xx⁻¹ G_xy / G_yy`` (the ordinary one for one reference).
+    variance : numpy.ndarray, shape (n_freq, n_out, n_in)
+        Variance ``E|Ĥ - H|²`` of each value, units of ``H`` squared.
+    n_averages : int
+        Segments (impacts, records) averaged.
+    estimator : str
+        ``"H1"``, ``"H2"`` or ``"Hv"``.
+    window : str
+        The windows applied, in words.
+    decay_rate : float
+        Decay rate ``σ`` (1/s) of the exponential window, 0 without one. It
+        adds ``σ / ω_r`` to the damping ratio of a mode at ``ω_r`` rad/s.
+    spectra : Spectra
+        The averaged spectral matrices, on the lines of ``frf``.
+    """
+
+    frf: FRFData
+    coherence: np.ndarray
+    multiple_coherence: np.ndarray
+    variance: np.ndarray
+    n_averages: int
+    estimator: str
+    window: str
+    decay_rate: float
+    spectra: Spectra
+
+    def __repr__(self) -> str:
+        return (f"FRFEstimate({self.estimator}, {self.n_averages} averages, window "
+                f"{self.window}, {self.frf!r})")
+
+
+def estimate_frf(
+    source,
+    *,
+    excitation=None,
+    estimator: str = "H1",
+    window: str = "auto",
+    segment: int | None = None,
+    overlap: float = 0.5,
+    exponential_decay: float | None = None,
+    force_window: float | None = None,
+    kind: str | None = None,
+    detrend: str | None = "constant",
+    full_output: bool = False,
+):
+    """Estimate FRFs, their coherence and variance from excitation and response signals.
+
+    Parameters
+    ----------
+    source : TimeData, sequence of TimeData, or Impacts
+        One recording; repeats of one measurement (same channels and
+        sampling rate: their segments are pooled into one average); or the
+        impact records of a hammer test (one average per impact).
+    excitation : str or sequence of (int or str), optional
+        The excitation (reference) channels, by label or index; the others
+        are the responses. Default: the channels the source marks as
+        excitation.
+    estimator : {"H1", "H2", "Hv"}
+        ``H1 = G_yx G_xx⁻¹`` (noise on the responses; any number of
+        references); ``H2 = G_yy G_xy⁻¹`` (noise on the excitation; one
+        reference, or as many responses as references); ``Hv``, the total
+        least-squares solution per response (noise on both, of equal power).
+    window : {"auto", "hann", "none", "rect", "force", "exponential", "force+exponential"}
+        ``"auto"``: ``"force+exponential"`` for Impacts, ``"hann"`` with
+        ``segment``, ``"rect"`` (no window) for whole records. See
+        :func:`~specbasis.spectra.cross_spectra` for each.
+    segment : int, optional
+        Samples per Welch segment (random excitation). Default: each record
+        is one average. Not for Impacts.
+    overlap : float, default 0.5
+        Overlap of consecutive segments, a fraction in [0, 1).
+    exponential_decay : float, optional
+        The exponential window's value at the record's end, in (0, 1]
+        (default 0.01).
+    force_window : float, optional
+        The force window's cut-off, s from each record's start. Default: one
+        pulse width after the end of the latest force pulse.
+    kind : {"receptance", "mobility", "accelerance"}, optional
+        What the FRFs are. Default: from the response channels' quantities
+        (displacement, velocity, acceleration); given, it overrides them.
+    detrend : {"constant", None}
+        Subtract each segment's mean before windowing, or not.
+    full_output : bool
+        Return an :class:`FRFEstimate` instead of the FRFData alone.
+
+    Returns
+    -------
+    FRFData or FRFEstimate
+        ``H[f, i, j]`` of response ``i`` to reference ``j`` on the positive
+        lines ``omega = 2π f`` (rad/s) of the segment's DFT, with
+        ``coherence`` and ``variance``; the 0 Hz line is dropped (detrended
+        records carry nothing there, and mobility and accelerance cannot be
+        converted to receptance there). Labels: the response and excitation
+        channels'.
+
+    Raises
+    ------
+    CoherentReferencesError
+        Several references coherent with each other at some lines (fewer
+        averages than references, or one source driving them).
+    SpecbasisError
+        No excitation or no response channel; repeats that differ in
+        sampling rate, labels or channels; unknown or mixed response
+        quantities without ``kind``; an excitation channel that is not a
+        force or carries no power; options that do not fit (segment longer
+        than a record, overlap outside [0, 1), ...); H2 with several
+        references but not as many responses.
+
+    Notes
+    -----
+    Spectral matrices ``G_uv = E[U V^H]`` of the windowed segment DFTs, so a
+    system ``y = H x`` has ``G_yx = H G_xx``. Hv for response ``i`` is the
+    eigenvector of the smallest eigenvalue of the ``(n_in + 1)``-square
+    matrix ``[[G_xx, G_xy_i], [G_y_i x, G_y_i y_i]]``, scaled to ``-1`` in its
+    last entry (the Hv of Leuridan and of Allemang); for one reference it is
+    the ``Hv`` of [SH08]_ with noise ratio 1. It assumes noise of equal power
+    on every channel, so it depends on the channels' units.
+
+    The variance is the first-order random error of H1 [BP10]_ (Chapter 9,
+    in its multiple-input form)::
+
+        Var[Ĥ_ij] ≈ (1 - γ²_i:x) G_y_i y_i [G_xx⁻¹]_jj / n_d
+
+    with ``γ²_i:x`` the multiple coherence and ``n_d`` the number of
+    averages; for one reference ``(1 - γ²) |H|² / (n_d γ²)``. It is also
+    returned for H2 and Hv, whose first-order variance is the same. It
+    counts overlapped Welch segments as independent (with Hann and 50 %
+    overlap that understates the variance by about 5 %), and with one
+    average the coherence is 1 and the variance 0 by construction.
+
+    The exponential window is a decaying exponential on every channel, so a
+    mode's pole moves left by the window's decay rate ``σ``
+    (``FRFEstimate.decay_rate``): the FRF shows the apparent damping ratio
+    ``ζ + σ / ω_r``. It is not corrected here; subtract ``σ / ω_r`` from
+    damping identified from such FRFs.
+
+    References
+    ----------
+    .. [BP10] Bendat, J. S., Piersol, A. G., *Random Data: Analysis and
+       Measurement Procedures*, 4th ed., Wiley, 2010.
+    .. [SH08] Shin, K., Hammond, J. K., *Fundamentals of Signal Processing for
+       Sound and Vibration Engineers*, Wiley, 2008.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from specbasis.timedata import TimeData
+    >>> rng = np.random.default_rng(1)
+    >>> f = rng.standard_normal(8192)
+    >>> a = np.convolve(f, [1.0, -0.5])[:8192]                # a[k] = f[k] - 0.5 f[k-1]
+    >>> td = TimeData(np.vstack([f, a]), fs=256.0, labels=["1:+Z", "2:+Z"],
+    ...               quantities=["force", "acceleration"])
+    >>> frf = estimate_frf(td, segment=512)
+    >>> frf
+    FRFData(accelerance, n_freq=256, 1 responses x 1 references, omega=[3.142, 804.2] rad/s)
+    >>> bool(np.all(frf.coherence > 0.99))
+    True
+    """
+    estimator = choice("estimator", estimator, ESTIMATORS, "FRF estimator")
+    window = choice("window", window, FRF_WINDOWS, "window")
+    if not isinstance(full_output, bool):
+        raise SpecbasisError(f"full_output: expected True or False, got {full_output!r}")
+    blocks, fs, labels, flags, quantities, impacts = _source(source)
+    if impacts and segment is not None:
+        raise SpecbasisError(
+            "segment: Impacts are averaged one record per impact; segment= applies to "
+            "continuous TimeData (random excitation)"
+        )
+    if window == "auto":
+        window = "force+exponential" if impacts else ("hann" if segment is not None else "rect")
+    if excitation is None:
+        refs = [i for i, e in enumerate(flags) if e]
+        if not refs:
+            raise SpecbasisError(
+                f"excitation: the data mark no excitation channel; name the force channel(s) "
+                f"among {', '.join(labels)} (excitation=[...])"
+            )
+    else:
+        refs = resolve_coordinates(excitation, labels, "excitation")
+    outs = [i for i in range(len(labels)) if i not in refs]
+    if not outs:
+        raise SpecbasisError(
+            f"excitation: every channel ({', '.join(labels)}) is an excitation; no response "
+            "is left to estimate FRFs of"
+        )
+    not_force = [f"{labels[i]} ({quantities[i]})" for i in refs
+                 if quantities[i] not in ("force", None)]
+    if not_force:
+        raise SpecbasisError(
+            f"excitation: channel(s) {', '.join(not_force)} measure no force; an FRF here is "
+            "a response per unit force"
+        )
+    kind = _kind(kind, [labels[i] for i in outs], [quantities[i] for i in outs])
+    if estimator == "H2" and len(refs) > 1 and len(outs) != len(refs):
+        raise SpecbasisError(
+            f"estimator: H2 = G_yy G_xy⁻¹ with {len(refs)} references needs as many "
+            f"responses, got {len(outs)}; use H1 or Hv"
+        )
+    spectra = record_spectra(
+        [b[:, refs] for b in blocks], [b[:, outs] for b in blocks], fs, window=window,
+        segment=segment, overlap=overlap, detrend=detrend, force_window=force_window,
+        exponential_decay=exponential_decay,
+        response_matrix=estimator == "H2" and len(refs) > 1,
+    ).positive_lines()
+    ref_labels = [labels[i] for i in refs]
+    H, coh, mcoh, var = frf_from_spectra(spectra, estimator, references=ref_labels)
+    frf = FRFData(H, 2 * np.pi * spectra.frequencies, kind, [labels[i] for i in outs],
+                  ref_labels, coherence=coh, variance=var)
+    if not full_output:
+        return frf
+    return FRFEstimate(frf, frf.coherence, mcoh, frf.variance, spectra.n_averages, estimator,
+                       spectra.window, spectra.decay_rate, spectra)
+
+
+def frf_from_spectra(spectra: Spectra, estimator: str = "H1", *, references=None):
+    """FRFs, coherences and variance from averaged spectral matrices.
+
+    Parameters
+    ----------
+    spectra : Spectra
+        From :func:`~specbasis.spectra.cross_spectra` (``response_matrix=True``
+        for H2 with several references). Use ``spectra.positive_lines()``
+        for detrended records: their 0 Hz line carries no power.
+    estimator : {"H1", "H2", "Hv"}
+        See :func:`estimate_frf`.
+    references : sequence of str, optional
+        Names of the excitations, for messages. Default: ``"x0"``, ``"x1"``, ...
+
+    Returns
+    -------
+    H : numpy.ndarray, complex, shape (n_freq, n_out, n_in)
+        Response per unit excitation, in the signals' units.
+    coherence : numpy.ndarray, shape (n_freq, n_out, n_in)
+        Ordinary coherence of each pair.
+    multiple_coherence : numpy.ndarray, shape (n_freq, n_out)
+    variance : numpy.ndarray, shape (n_freq, n_out, n_in)
+        First-order variance ``E|Ĥ - H|²`` (see :func:`estimate_frf`).
+
+    Raises
+    ------
+    SpecbasisError
+        An excitation without power at some lines; H2 not square; a singular
+        ``G_xy`` for H2.
+    CoherentReferencesError
+        Coherent references at some lines (the message names them and the
+        lines, Hz).
+    """
+    estimator = choice("estimator", estimator, ESTIMATORS, "FRF estimator")
+    f, Gxx, Gyx, Gyy = spectra.frequencies, spectra.Gxx, spectra.Gyx, spectra.Gyy
+    n_in = Gxx.shape[1]
+    names = [f"x{j}" for j in range(n_in)] if references is None else list(references)
+    Pxx = np.real(np.einsum("fjj->fj", Gxx))
+    _check_references(f, Gxx, Pxx, names)
+    if n_in == 1:
+        Gxx_inv = 1.0 / Gxx
+        H1 = Gyx / Pxx[:, None, :]
+    else:
+        Gxx_inv = np.linalg.inv(Gxx)
+        H1 = Gyx @ Gxx_inv
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # A dead response channel (all zero) has H = 0; call its coherence 0, not 0/0.
+        live = Gyy > 0
+        inv_yy = np.where(live, 1.0 / np.where(live, Gyy, 1.0), 0.0)
+    coherence = np.clip(np.abs(Gyx) ** 2 / Pxx[:, None, :] * inv_yy[:, :, None], 0.0, 1.0)
+    multiple = np.clip(np.real(np.einsum("fij,fij->fi", H1, Gyx.conj())) * inv_yy, 0.0, 1.0)
+    diag_inv = np.real(np.einsum("fjj->fj", Gxx_inv))
+    variance = ((1.0 - multiple) * Gyy)[:, :, None] * diag_inv[:, None, :] / spectra.n_averages
+    if estimator == "H1":
+        H = H1
+    elif estimator == "H2":
+        H = _h2(spectra)
+    else:
+        H = _hv(Gxx, Gyx, Gyy)
+    return H, coherence, multiple, np.maximum(variance, 0.0)
+
+
+def _h2(spectra: Spectra) -> np.ndarray:
+    """``H2 = G_yy G_xy⁻¹``: per response for one reference, else square MIMO."""
+    Gyx, Gyy = spectra.Gyx, spectra.Gyy
+    n_out, n_in = Gyx.shape[1:]
+    if n_in == 1:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            H = (Gyy / Gyx[:, :, 0].conj())[:, :, None]
+        zero = Gyx[:, :, 0] == 0
+        if zero.any():
+            f, i = np.argwhere(zero)[0]
+            raise SpecbasisError(
+                f"estimator: H2 divides by G_xy, which is zero for response {int(i)} at "
+                f"{spectra.frequencies[f]:.6g} Hz (response uncorrelated with the force there)"
+            )
+        return H
+    if n_out != n_in or spectra.Gyy_matrix is None:
+        raise SpecbasisError(
+            f"estimator: H2 with {n_in} references needs as many responses and the full "
+            "response matrix (cross_spectra(..., response_matrix=True))"
+        )
+    # H2 G_xy = G_yy with G_xy = G_yx^H, solved as G_xy^T H2^T = G_yy^T.
+    Gxy = Gyx.conj().swapaxes(1, 2)
+    try:
+        return np.linalg.solve(Gxy.swapaxes(1, 2), spectra.Gyy_matrix.swapaxes(1, 2)
+                               ).swapaxes(1, 2)
+    except np.linalg.LinAlgError:
+        raise SpecbasisError(
+            "estimator: G_xy is singular at some line, so H2 is undetermined; use H1"
+        ) from None
+
+
+def _hv(Gxx, Gyx, Gyy) -> np.ndarray:
+    """Total least squares per response: the null direction of ``[x; y_i]``'s spectral matrix."""
+    n_freq, n_out, n_in = Gyx.shape
+    Z = np.empty((n_freq, n_out, n_in + 1, n_in + 1), dtype=complex)
+    Z[:, :, :n_in, :n_in] = Gxx[:, None]
+    Z[:, :, :n_in, n_in] = Gyx.conj()                       # G_x y_i = E[X conj(Y_i)]
+    Z[:, :, n_in, :n_in] = Gyx
+    Z[:, :, n_in, n_in] = Gyy
+    # Scale each block to unit trace so the eigenvectors come out at a common precision.
+    Z /= np.real(np.trace(Z, axis1=2, axis2=3))[:, :, None, None]
+    u = np.linalg.eigh(Z)[1][..., 0]                        # (n_freq, n_out, n_in + 1)
+    # Minimising E|a^T z|² = u^H G_zz u for u = conj(a), a = [-h; 1].
+    return -(u[..., :n_in] / u[..., n_in:]).conj()
+
+
+def _check_references(f, Gxx, Pxx, names) -> None:
+    """Refuse references without power and references coherent with each other."""
+    dead = Pxx <= _DEAD_POWER * Pxx.max(axis=0)
+    if dead.any():
+        j = int(np.flatnonzero(dead.any(axis=0))[0])
+        raise SpecbasisError(
+            f"excitation: {names[j]!r} carries no power at {int(dead[:, j].sum())} line(s) "
+            f"({_lines(f[dead[:, j]])}), where no FRF can be estimated; check the channel "
+            "(all zero?) or the excitation's band"
+        )
+    if Gxx.shape[1] == 1:
+        return
+    s = 1.0 / np.sqrt(Pxx)
+    C = Gxx * s[:, :, None] * s[:, None, :]                 # unit diagonal: the coherence matrix
+    lam = np.linalg.eigvalsh(C)
+    bad = lam[:, 0] < COHERENT_RCOND * lam[:, -1]
+    if bad.any():
+        raise CoherentReferencesError(
+            f"excitation: the references {names} are coherent with each other at "
+            f"{int(bad.sum())} of {f.size} line(s) ({_lines(f[bad])}; condition number of "
+            f"G_xx above {1 / COHERENT_RCOND:.0e}), so the MIMO FRF is undetermined there; "
+            "drive them by independent signals, average more segments than references, or "
+            "estimate one reference at a time"
+        )
+
+
+def _lines(f: np.ndarray) -> str:
+    shown = ", ".join(f"{v:.6g}" for v in f[:8])
+    return f"{shown}{', ...' if f.size > 8 else ''} Hz"
+
+
+def _kind(kind, labels, quantities) -> str:
+    if kind is not None:
+        return choice("kind", kind, FRF_KINDS, "FRF kind")
+    unknown = [lab for lab, q in zip(labels, quantities, strict=True) if q is None]
+    if unknown:
+        raise SpecbasisError(
+            f"kind: the quantity of response channel(s) {unknown} is unknown, so the kind of "
+            "FRF is too; pass kind='receptance', 'mobility' or 'accelerance'"
+        )
+    found = {q: lab for lab, q in zip(labels, quantities, strict=True)}
+    if any(q not in _KIND_OF_QUANTITY for q in found):
+        bad = [lab for lab, q in zip(labels, quantities, strict=True)
+               if q not in _KIND_OF_QUANTITY]
+        raise SpecbasisError(
+            f"excitation: response channel(s) {bad} measure force; mark them as excitation "
+            "or leave them out (TimeData.select)"
+        )
+    kinds = {_KIND_OF_QUANTITY[q] for q in found}
+    if len(kinds) > 1:
+        raise SpecbasisError(
+            "kind: the responses mix " + ", ".join(f"{q} ({lab})" for q, lab in found.items())
+            + "; one FRFData holds one kind: estimate them separately (TimeData.select)"
+        )
+    return kinds.pop()
+
+
+def _source(source):
+    """Blocks ``(n_records, n_channels, n_samples)``, fs and channel metadata of the source."""
+    if hasattr(source, "records"):
+        return ([np.asarray(source.records, dtype=float)], float(source.fs),
+                list(source.labels), list(source.excitation), list(source.quantities), True)
+    if hasattr(source, "data") and hasattr(source, "fs"):
+        repeats = [source]
+    elif isinstance(source, list | tuple) and source:
+        repeats = list(source)
+    else:
+        raise SpecbasisError(
+            "source: expected a TimeData, a non-empty sequence of TimeData (repeats) or "
+            f"Impacts, got {type(source).__name__}"
+        )
+    first = repeats[0]
+    for k, td in enumerate(repeats):
+        if not (hasattr(td, "data") and hasattr(td, "fs")):
+            raise SpecbasisError(
+                f"source: repeat {k} is a {type(td).__name__}, not a TimeData")
+        for name in ("fs", "labels", "excitation", "quantities"):
+            a, b = getattr(td, name), getattr(first, name)
+            if (a != b) if name == "fs" else (tuple(a) != tuple(b)):
+                raise SpecbasisError(
+                    f"source: repeat {k} differs from repeat 0 in {name} ({a!r} against "
+                    f"{b!r}); repeats must share sampling rate and channels"
+                )
+        if np.ndim(td.data) != 2:
+            raise ShapeError(f"source: repeat {k}'s data is not (n_channels, n_samples)")
+    return ([np.asarray(td.data, dtype=float)[None] for td in repeats], float(first.fs),
+            list(first.labels), list(first.excitation), list(first.quantities), False)

@@ -1,0 +1,343 @@
+"""Auto- and cross-spectral matrices of time records: segments, windows and averages.
+
+:func:`cross_spectra` turns excitation and response records into the averaged
+spectral matrices ``G_xx``, ``G_yx`` and ``G_yy`` that the FRF estimators of
+:mod:`specbasis.frfestimate` divide. Averages are taken over records (the
+impacts of a hammer test, the repeats of a measurement) and over overlapped
+segments of each record (Welch's method, for random excitation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validate import choice, finite_array, integer, real_number
+from .errors import ShapeError, SpecbasisError
+
+__all__ = ["DETRENDS", "SPECTRA_WINDOWS", "Spectra", "cross_spectra", "record_spectra"]
+
+#: Windows :func:`cross_spectra` applies ("none" and "rect" are the same).
+SPECTRA_WINDOWS = ("hann", "none", "rect", "force", "exponential", "force+exponential")
+
+#: Trend removal per segment before the window: the segment's mean, or nothing.
+DETRENDS = ("constant", None)
+
+#: Decay of the exponential window at the record's end when none is given.
+DEFAULT_DECAY = 0.01
+
+# Without force_window, the force window ends one pulse width after the pulse, the
+# pulse being where |f| stays above this fraction of its peak.
+_PULSE_LEVEL = 0.05
+
+
+@dataclass(frozen=True, eq=False)
+class Spectra:
+    """Averaged one-sided spectral matrices of excitations ``x`` and responses ``y``.
+
+    With ``X`` and ``Y`` the DFTs of a windowed segment, ``G_uv = E[U V^H]``
+    averaged over segments, so ``G_uv[f, i, j] = E[U_i conj(V_j)]`` and
+    ``y = H x`` gives ``G_yx = H G_xx``.
+
+    Attributes
+    ----------
+    frequencies : numpy.ndarray, shape (n_freq,)
+        Frequency lines, Hz, from 0 to the Nyquist frequency.
+    Gxx : numpy.ndarray, complex, shape (n_freq, n_in, n_in)
+        Excitation spectral matrix (Hermitian at every line).
+    Gyx : numpy.ndarray, complex, shape (n_freq, n_out, n_in)
+        Cross spectra of the responses with the excitations.
+    Gyy : numpy.ndarray, real, shape (n_freq, n_out)
+        Response auto-spectra.
+    n_averages : int
+        Number of segments averaged (records times segments per record).
+    window : str
+        The windows applied, in words (with the force window's cut-off and
+        the exponential window's decay).
+    decay_rate : float
+        Decay rate ``σ`` of the exponential window, 1/s (0 without one):
+        ``w(t) = exp(-σ t)``.
+    Gyy_matrix : numpy.ndarray, complex, shape (n_freq, n_out, n_out), optional
+        Full response spectral matrix, when asked for (``response_matrix=True``).
+
+    Notes
+    -----
+    The scaling is that of a one-sided spectral density (``scipy.signal.csd``
+    with ``scaling="density"``): ``2 / (fs Σ w²)`` with ``w`` the response
+    channels' window, halved at 0 Hz and at the Nyquist line. One scalar
+    scales every channel, so FRFs and coherences do not depend on it.
+    """
+
+    frequencies: np.ndarray
+    Gxx: np.ndarray
+    Gyx: np.ndarray
+    Gyy: np.ndarray
+    n_averages: int
+    window: str = "rect"
+    decay_rate: float = 0.0
+    Gyy_matrix: np.ndarray | None = field(default=None)
+
+    @property
+    def n_in(self) -> int:
+        return self.Gxx.shape[1]
+
+    @property
+    def n_out(self) -> int:
+        return self.Gyx.shape[1]
+
+    def positive_lines(self) -> Spectra:
+        """The spectra without the 0 Hz line (where detrended records carry nothing)."""
+        keep = self.frequencies > 0
+        full = None if self.Gyy_matrix is None else self.Gyy_matrix[keep]
+        return Spectra(self.frequencies[keep], self.Gxx[keep], self.Gyx[keep], self.Gyy[keep],
+                       self.n_averages, self.window, self.decay_rate, full)
+
+    def __repr__(self) -> str:
+        return (
+            f"Spectra({self.n_out} responses x {self.n_in} excitations, "
+            f"{self.frequencies.size} lines to {self.frequencies[-1]:.6g} Hz, "
+            f"{self.n_averages} averages, window {self.window})"
+        )
+
+
+def cross_spectra(
+    x,
+    y,
+    fs: float,
+    *,
+    window: str = "hann",
+    segment: int | None = None,
+    overlap: float = 0.5,
+    detrend: str | None = "constant",
+    force_window: float | None = None,
+    exponential_decay: float | None = None,
+    response_matrix: bool = False,
+) -> Spectra:
+    """Averaged auto- and cross-spectral matrices of excitation and response records.
+
+    Parameters
+    ----------
+    x : array_like, shape (n_samples,), (n_in, n_samples) or (n_records, n_in, n_samples)
+        Excitation signals (forces), real, one row per channel; a leading
+        axis holds records (impacts, repeats) that are averaged.
+    y : array_like, shape of ``x`` with n_out channels
+        Response signals recorded with ``x``.
+    fs : float
+        Sampling rate, Hz.
+    window : {"hann", "none", "rect", "force", "exponential", "force+exponential"}
+        ``"hann"`` for random excitation; ``"none"``/``"rect"`` for periodic,
+        burst or transient signals that fit the segment; ``"force"``: the
+        excitation unity up to ``force_window`` seconds, then zero (the
+        responses untouched); ``"exponential"``: every channel times
+        ``exponential_decay ** (k / (n - 1))``; ``"force+exponential"``: both.
+    segment : int, optional
+        Samples per segment (Welch averaging). Default: each record is one
+        segment.
+    overlap : float, default 0.5
+        Fraction in [0, 1) by which consecutive segments overlap
+        (``round(overlap * segment)`` samples).
+    detrend : {"constant", None}
+        Subtract each segment's mean before the window (``scipy.signal.csd``'s
+        default), or not.
+    force_window : float, optional
+        Cut-off of the force window, s from the record's start (samples
+        ``k < force_window * fs`` are kept). Default: one pulse width after
+        the end of the latest force pulse (where ``|x|`` falls below 5 % of
+        its peak) of any record; needs whole records (no ``segment``).
+    exponential_decay : float, optional
+        Value in (0, 1] of the exponential window at the record's last
+        sample (default 0.01).
+    response_matrix : bool
+        Also form the full response matrix ``Gyy_matrix`` (for the square
+        MIMO H2 estimator).
+
+    Returns
+    -------
+    Spectra
+
+    Raises
+    ------
+    SpecbasisError
+        Shapes that disagree, a segment longer than the records, an overlap
+        outside [0, 1), window options that do not fit the window.
+
+    Notes
+    -----
+    Segments start every ``segment - round(overlap * segment)`` samples and
+    the last incomplete one is dropped, as in ``scipy.signal.csd``; every
+    segment of every record counts as one average. See :class:`Spectra` for
+    the scaling.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> x = rng.standard_normal(4096)
+    >>> y = np.convolve(x, [0.5, 0.25])[:4096]                 # y[k] = 0.5 x[k] + 0.25 x[k-1]
+    >>> sp = cross_spectra(x, y, fs=100.0, segment=256)
+    >>> sp.n_averages, sp.Gyx.shape
+    (31, (129, 1, 1))
+    >>> H1 = sp.Gyx[:, 0, 0] / sp.Gxx[:, 0, 0].real
+    >>> bool(np.allclose(H1[10], 0.5 + 0.25 * np.exp(-2j * np.pi * 10 / 256), atol=0.02))
+    True
+    """
+    x = _records("x", x)
+    y = _records("y", y)
+    if x.shape[0] != y.shape[0] or x.shape[2] != y.shape[2]:
+        raise ShapeError(
+            f"y: shape {y.shape} does not fit x {x.shape}; expected the same records and "
+            "samples (records, channels, samples)"
+        )
+    fs = real_number("fs", fs, 0.0, strict=True)
+    return record_spectra([x], [y], fs, window=window, segment=segment, overlap=overlap,
+                          detrend=detrend, force_window=force_window,
+                          exponential_decay=exponential_decay, response_matrix=response_matrix)
+
+
+def record_spectra(xs, ys, fs, *, window, segment, overlap, detrend, force_window,
+                   exponential_decay, response_matrix) -> Spectra:
+    """:func:`cross_spectra` of validated blocks ``(n_records, n_ch, n_samples)`` of any lengths.
+
+    Segments of all blocks are pooled; without ``segment`` the blocks must
+    have equal lengths (each record is one segment).
+    """
+    window = choice("window", window, SPECTRA_WINDOWS, "window")
+    detrend = _detrend(detrend)
+    lengths = sorted({b.shape[2] for b in xs})
+    if segment is None:
+        if len(lengths) > 1:
+            raise SpecbasisError(
+                f"segment: the records have different lengths ({', '.join(map(str, lengths))} "
+                "samples), so they cannot each be one average; give segment= (samples) to "
+                "cut equal segments"
+            )
+        n_seg, n_overlap = lengths[0], 0
+    else:
+        n_seg = integer("segment", segment, 2, expected="an integer number of samples >= 2")
+        if n_seg > lengths[0]:
+            raise SpecbasisError(
+                f"segment: {n_seg} samples is longer than the shortest record "
+                f"({lengths[0]} samples, {lengths[0] / fs:.6g} s)"
+            )
+        overlap = real_number("overlap", overlap, 0.0)
+        if overlap >= 1:
+            raise SpecbasisError(f"overlap: must be a fraction in [0, 1), got {overlap:g}")
+        n_overlap = min(int(round(overlap * n_seg)), n_seg - 1)
+    uses_force, uses_exp = "force" in window, "exponential" in window
+    if force_window is not None and not uses_force:
+        raise SpecbasisError(f"force_window: only applies to a force window, not {window!r}")
+    if exponential_decay is not None and not uses_exp:
+        raise SpecbasisError(
+            f"exponential_decay: only applies to an exponential window, not {window!r}")
+    if uses_force and force_window is None:
+        if n_seg != lengths[0] or len(lengths) > 1:
+            raise SpecbasisError(
+                "force_window: a force window on segments needs its cut-off (s) given; the "
+                "default is found from the pulses of whole records"
+            )
+        force_window = _default_force_window(xs, fs, detrend)
+    wx, wy, described, rate = _windows(window, n_seg, fs, force_window, exponential_decay)
+
+    step = n_seg - n_overlap
+    sums = None
+    n_avg = 0
+    for xb, yb in zip(xs, ys, strict=True):
+        X = _segment_dfts(xb, n_seg, step, detrend, wx)   # (n_freq, n_in, n_avg)
+        Y = _segment_dfts(yb, n_seg, step, detrend, wy)
+        n_avg += X.shape[2]
+        # Batched matmul over lines: G_uv = U V^H, no loop over lines.
+        parts = [X @ X.conj().swapaxes(1, 2), Y @ X.conj().swapaxes(1, 2),
+                 np.einsum("fis,fis->fi", Y.real, Y.real) + np.einsum("fis,fis->fi",
+                                                                      Y.imag, Y.imag)]
+        if response_matrix:
+            parts.append(Y @ Y.conj().swapaxes(1, 2))
+        sums = parts if sums is None else [a + b for a, b in zip(sums, parts, strict=True)]
+    freqs = np.fft.rfftfreq(n_seg, 1.0 / fs)
+    scale = np.full(freqs.size, 2.0 / (fs * float(np.sum(wy * wy)) * n_avg))
+    scale[0] /= 2
+    if n_seg % 2 == 0:
+        scale[-1] /= 2
+    Gxx, Gyx, Gyy = (s * scale.reshape((-1,) + (1,) * (s.ndim - 1)) for s in sums[:3])
+    full = sums[3] * scale[:, None, None] if response_matrix else None
+    return Spectra(freqs, Gxx, Gyx, Gyy, n_avg, described, rate, full)
+
+
+def _records(name: str, value) -> np.ndarray:
+    arr = finite_array(name, value)
+    if np.iscomplexobj(arr):
+        raise ShapeError(f"{name}: holds complex values; time signals are real")
+    if arr.ndim not in (1, 2, 3):
+        raise ShapeError(
+            f"{name}: expected shape (n_samples,), (n_channels, n_samples) or "
+            f"(n_records, n_channels, n_samples), got {arr.shape}"
+        )
+    return np.asarray(arr, dtype=float).reshape((1,) * (3 - arr.ndim) + arr.shape)
+
+
+def _detrend(detrend):
+    if detrend is None or detrend is False:
+        return None
+    return choice("detrend", detrend, ("constant",), "detrend")
+
+
+def _segment_dfts(block, n_seg, step, detrend, w) -> np.ndarray:
+    """DFTs of every windowed segment of ``block``, shape (n_freq, n_channels, n_averages)."""
+    seg = np.lib.stride_tricks.sliding_window_view(block, n_seg, axis=-1)[:, :, ::step]
+    if detrend == "constant":
+        seg = seg - seg.mean(axis=-1, keepdims=True)
+    F = np.fft.rfft(seg * w[None, :, None, :], axis=-1)   # (n_rec, n_ch, n_per, n_freq)
+    n_rec, n_ch, n_per, n_freq = F.shape
+    return np.ascontiguousarray(F.transpose(3, 1, 0, 2).reshape(n_freq, n_ch, n_rec * n_per))
+
+
+def _windows(window, n, fs, force_window, decay):
+    """Excitation and response window rows (1, n), their description and σ (1/s)."""
+    ones = np.ones((1, n))
+    if window == "hann":
+        # Periodic Hann (scipy.signal.get_window's default for spectra).
+        w = 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n) / n)
+        return w[None], w[None], "hann", 0.0
+    if window in ("none", "rect"):
+        return ones, ones, "rect", 0.0
+    wx, wy, words, rate = ones.copy(), ones.copy(), [], 0.0
+    if "force" in window:
+        cut = real_number("force_window", force_window, 0.0, strict=True)
+        if cut > n / fs * (1 + 1e-12):
+            raise SpecbasisError(
+                f"force_window: {cut:g} s lies beyond the record's end ({n / fs:.6g} s)")
+        kept = min(n, int(np.ceil(cut * fs - 1e-9)))
+        wx[:, kept:] = 0.0
+        words.append(f"force (cut-off {kept / fs:.6g} s, {kept} samples)")
+    if "exponential" in window:
+        d = DEFAULT_DECAY if decay is None else real_number("exponential_decay", decay, 0.0,
+                                                           strict=True)
+        if d > 1:
+            raise SpecbasisError(
+                f"exponential_decay: the window's value at the record's end must lie in "
+                f"(0, 1], got {d:g}")
+        k = np.arange(n)
+        e = d ** (k / max(n - 1, 1))
+        rate = -np.log(d) * fs / max(n - 1, 1)
+        wx *= e
+        wy *= e
+        words.append(f"exponential (to {d:g} at {(n - 1) / fs:.6g} s, decay rate "
+                     f"{rate:.6g} 1/s)")
+    return wx, wy, " + ".join(words), float(rate)
+
+
+def _default_force_window(xs, fs, detrend) -> float:
+    """Cut-off (s): one pulse width after the latest end of a force pulse in any record."""
+    cut = 0
+    for block in xs:
+        f = block - (block.mean(axis=-1, keepdims=True) if detrend else 0.0)
+        a = np.abs(f)                                           # (n_rec, n_in, n)
+        peak = a.argmax(axis=-1)
+        low = a < _PULSE_LEVEL * np.take_along_axis(a, peak[..., None], -1)
+        k = np.arange(a.shape[-1])
+        after = low & (k > peak[..., None])
+        before = low & (k < peak[..., None])
+        end = np.where(after.any(-1), after.argmax(-1), a.shape[-1])
+        begin = np.where(before.any(-1), a.shape[-1] - 1 - before[..., ::-1].argmax(-1), -1) + 1
+        cut = max(cut, int((2 * end - begin).max()))
+    return min(cut, xs[0].shape[-1]) / fs
