@@ -1,7 +1,7 @@
 """Tests of specbasis.frfestimate and specbasis.spectra: FRFs estimated from time data.
 
 Two kinds of truth. A peer implementation, sdypy-FRF (pyFRF), on a real hammer recording
-(tests/data/lvm_read, see its README): the same records and settings give the same H1, H2,
+(data/hammer-impacts, see its README): the same records and settings give the same H1, H2,
 Hv and coherence. Closed forms on simulated systems: a periodic (block-circular) force
 makes each block's response DFT exactly H(ω_k) F_k, so noise-free H1 is the true FRF to
 round-off; with noise, the textbook bias, coherence and variance results of Bendat & Piersol.
@@ -23,7 +23,8 @@ from specbasis.impacts import Impacts
 from specbasis.spectra import cross_spectra
 from specbasis.timedata import TimeData
 
-HAMMER = Path(__file__).parent / "data" / "lvm_read" / "long_single_header_multi_ch.lvm.gz"
+HAMMER = (Path(__file__).resolve().parents[1] / "data" / "hammer-impacts"
+          / "long_single_header_multi_ch.lvm.gz")
 # The file's Delta_X, 0.000977, is 1/1024 s written with 6 decimals.
 HAMMER_FS = 1024
 HAMMER_RECORD = 8192
