@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from specbasis.errors import EmptyDataError, NonFiniteError, ShapeError, SpecbasisError
-from specbasis.timedata import QUANTITIES, TimeData
+from specbasis.timedata import QUANTITIES, TimeData, channel_index
 
 FS = 2048.0
 
@@ -127,3 +127,17 @@ def test_nan_sample_is_named_by_channel_label_and_index():
 
 def test_quantities_are_the_four_of_uff():
     assert QUANTITIES == ("force", "displacement", "velocity", "acceleration")
+
+
+def test_a_driving_point_has_a_force_and_a_response_at_one_label():
+    rng = np.random.default_rng(0)
+    td = TimeData(rng.standard_normal((3, 64)), 100.0, ["1:+Z", "1:+Z", "2:+Z"],
+                  quantities=["force", "acceleration", "acceleration"])
+    assert td.excitation == (True, False, False)
+    # The shared label means the force where a role is wanted.
+    assert td.with_excitation(["1:+Z"]).excitation == (True, False, False)
+    assert channel_index("1:+Z", td.labels, "channel", among=td.forces) == 0
+    # Within one role labels stay unique.
+    with pytest.raises(SpecbasisError, match="names more than one channel"):
+        TimeData(rng.standard_normal((2, 64)), 100.0, ["1:+Z", "1:z"],
+                 quantities=["acceleration", "acceleration"])

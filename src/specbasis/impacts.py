@@ -298,7 +298,7 @@ def find_impacts(
 
 def _force_channel(td: TimeData, channel) -> int:
     if channel is not None:
-        return channel_index(channel, td.labels, "channel")
+        return channel_index(channel, td.labels, "channel", among=td.forces)
     forces = td.forces
     if forces.size == 1:
         return int(forces[0])

@@ -57,7 +57,9 @@ def check_channels(n: int, labels, excitation, quantities):
     Shared by :class:`TimeData` and :class:`specbasis.impacts.Impacts`; the
     rules are those of :class:`TimeData`.
     """
-    labels = unique_labels("labels", default_labels(n) if labels is None else labels, n)
+    labels = str_sequence("labels", default_labels(n) if labels is None else labels)
+    if len(labels) != n:
+        raise ShapeError(f"labels: got {len(labels)} labels for {n} channels; expected one each")
     if quantities is None:
         quantities = (None,) * n
     else:
@@ -80,6 +82,11 @@ def check_channels(n: int, labels, excitation, quantities):
                 f"got {bad[0]!r}"
             )
         excitation = tuple(bool(e) for e in excitation)
+    # A driving point has a force and a response at one coordinate: labels are unique
+    # among the excitation channels and among the responses, not across the two.
+    for role in (True, False):
+        unique_labels("labels", [t for t, e in zip(labels, excitation, strict=True)
+                                 if e is role], sum(e is role for e in excitation))
     return labels, excitation, tuple(quantities)
 
 
@@ -292,7 +299,16 @@ class TimeData:
         """
         marked = np.zeros(self.n_channels, dtype=bool)
         if not (hasattr(labels, "__len__") and not isinstance(labels, str) and len(labels) == 0):
-            marked[resolve_coordinates(labels, self.labels, "excitation")] = True
+            # A label that a force and a response share (a driving point) means the force.
+            forces = [i for i, q in enumerate(self.quantities) if q == "force"]
+            try:
+                picked = [forces[i] for i in resolve_coordinates(
+                    labels, [self.labels[i] for i in forces], "excitation")] if forces else None
+            except SpecbasisError:
+                picked = None
+            if picked is None:
+                picked = resolve_coordinates(labels, self.labels, "excitation")
+            marked[picked] = True
         return TimeData(self.data, self.fs, self.labels, tuple(marked.tolist()),
                         self.quantities, self.t0)
 
@@ -305,8 +321,12 @@ class TimeData:
         )
 
 
-def channel_index(label, labels, what: str) -> int:
-    """Index of the channel ``label`` among ``labels`` (see :meth:`TimeData.channel`)."""
+def channel_index(label, labels, what: str, among=None) -> int:
+    """Index of the channel ``label`` among ``labels`` (see :meth:`TimeData.channel`).
+
+    ``among`` (indices) are looked in first: a driving point's force and response
+    share a label, and the caller knows which role it wants.
+    """
     if isinstance(label, numbers.Integral) and not isinstance(label, bool | np.bool_):
         if 0 <= label < len(labels):
             return int(label)
@@ -315,6 +335,11 @@ def channel_index(label, labels, what: str) -> int:
         )
     if not isinstance(label, str):
         raise SpecbasisError(f"{what}: expected a channel label (str), got {label!r}")
+    if among is not None and len(among):
+        sub = [labels[i] for i in among]
+        found = label_index(sub).find(label)
+        if found is not None and found[1] > 0:
+            return int(among[found[0]])
     hit = label_index(labels).find(label)
     available = ", ".join(labels[:12]) + (f", ... ({len(labels) - 12} more)"
                                           if len(labels) > 12 else "")
