@@ -337,6 +337,22 @@ def test_given_variances_weight_the_fit(viscous_chain):
     assert r.verdict == "consistent" and r.chi2 == pytest.approx(1.0, abs=0.15)
 
 
+def test_additive_noise_of_known_variance_is_judged_by_chi2(viscous_chain):
+    """Additive noise makes the relative noise vary by decades (huge at anti-resonances):
+    the verdict tests the residual against the variances, not against one level."""
+    s, w = viscous_chain
+    H = s.frf(w)
+    sigma = 2e-3 * np.abs(H).max()
+    rng = np.random.default_rng(12)
+    noisy = H + sigma * (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) \
+        / np.sqrt(2)
+    frf = sb.FRFData(noisy, w, variance=np.full(H.shape, sigma**2))
+    r = quiet(identify_damping, frf, s.M, s.K, full_output=True)
+    assert r.verdict == "consistent" and r.estimator == "refined (variance noise)"
+    assert r.chi2 == pytest.approx(1.0, abs=0.1)
+    assert rel(r.matrix, s.C) < 0.05
+
+
 def test_frf_data_carry_their_variance_into_the_fit(viscous_chain):
     s, w = viscous_chain
     H = add_noise(s.frf(w), 0.02, rng=7)

@@ -49,7 +49,7 @@ from .suspects import (
     frequency_unit_suspicion,
     warn_suspect,
 )
-from .verdict import residual_statistics, verdict
+from .verdict import chi2_of_variances, residual_statistics, verdict
 
 __all__ = ["MEASURES", "Identification", "Modal", "Problem", "identify_with_evidence"]
 
@@ -507,7 +507,9 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     def judge():
         relative_std = None if cov is None else determined(model, theta, cov)
         return verdict(stats, rank=check.rank, R=R, known_noise=known_level,
-                       data_noise=check.noise, determined=relative_std)
+                       data_noise=check.noise, determined=relative_std,
+                       chi2=None if nm.kind != "variance" else chi2_of_variances(
+                           model.lines, model.predict(theta)[1], nm.variance, model.n_params))
 
     outcome, reasons, noise_level = judge()
     if refine and outcome == "model-error" and fit is not None:

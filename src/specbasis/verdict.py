@@ -27,7 +27,7 @@ import numpy as np
 
 from .outputerror import Lines
 
-__all__ = ["VERDICTS", "ResidualStatistics", "residual_statistics", "verdict"]
+__all__ = ["VERDICTS", "ResidualStatistics", "chi2_of_variances", "residual_statistics", "verdict"]
 
 #: The verdicts of an identification.
 VERDICTS = ("consistent", "model-error", "non-unique")
@@ -119,9 +119,37 @@ def residual_statistics(lines: Lines, Xh: np.ndarray, power: int = 0,
     return ResidualStatistics(frf_error, noise_fit, noise_white, whiteness, n_pairs)
 
 
+def chi2_of_variances(lines, Xh: np.ndarray, variance, n_params: int) -> float | None:
+    """``Σ |x - x̂|² / σ²`` per degree of freedom under known variances (None: too few).
+
+    With variances known value by value (coherence, repeats) this is the test of a
+    fit: 1 when the model explains the data to their noise, whatever its spread
+    (additive noise makes the relative noise vary by decades across a band).
+
+    Parameters
+    ----------
+    lines : Lines
+        The data (``X`` (L, R, n) and which load cases each line has).
+    Xh : numpy.ndarray, shape (L, R, n)
+        The model's responses.
+    variance : array_like, shape (L, R, n)
+        The variance of each value.
+    n_params : int
+        Real parameters fitted (complex values count twice, so half of them per value).
+    """
+    present = np.broadcast_to(lines.present[:, None, :], Xh.shape)
+    var = np.asarray(variance, dtype=float)
+    ok = present & (var > 0) & np.isfinite(var)
+    n = int(ok.sum())
+    if n <= n_params:
+        return None
+    r2 = np.abs(lines.X - Xh) ** 2
+    return float(np.sum(r2[ok] / var[ok]) / (n - n_params / 2))
+
+
 def verdict(stats: ResidualStatistics, *, rank: int, R: int,
             known_noise: float | None = None, data_noise: float | None = None,
-            determined: float | None = None):
+            determined: float | None = None, chi2: float | None = None):
     """``(verdict, reasons, noise_level)`` of an identification.
 
     Parameters
@@ -140,6 +168,10 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
     determined : float, optional
         The largest relative standard deviation of the identified matrices (Fisher
         information): how well the data determine them.
+    chi2 : float, optional
+        ``Σ |x - x̂|² / σ²`` per degree of freedom when the variances of the values
+        are known (coherence, repeats): then the misfit is judged by it (1 at the
+        noise), not by the relative residual against one noise level.
 
     Returns
     -------
@@ -172,7 +204,13 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
         return "consistent", tuple(reasons), noise
     ratio = stats.noise_fit / noise if noise and noise > 0 else math.inf
     smooth = stats.whiteness >= _SMOOTH
-    if known_noise is not None:
+    if chi2 is not None:
+        # Variances known value by value: the residual against them, whatever their spread.
+        ratio = math.sqrt(max(chi2, 0.0))
+        bad = ratio > _LEVEL and (smooth or ratio > 2 * _LEVEL)
+        how = f"the noise the given variances predict (chi2 per degree of freedom {chi2:.3g})"
+        data_noise = None  # a relative level is no measure of noise that varies by decades
+    elif known_noise is not None:
         # A level alone may be a rough guess (noise= is often given for the rank check):
         # well above it, or above it and smooth.
         bad = ratio > _LEVEL and (smooth or ratio > 2 * _LEVEL)
