@@ -325,6 +325,25 @@ def test_exponential_window_adds_its_decay_rate_to_the_poles_damping():
     assert "decay rate" in est.window
 
 
+def test_force_window_removes_the_forces_baseline_not_its_mean():
+    # A force sensor's offset c under the pulse: the force window's zeroed tail says the
+    # force there is c, so c is removed; the record's mean (the pulse's area / n more)
+    # would leave a step of -area/n over the window's open part (5 % errors measured).
+    n, alpha, beta = 4096, 0.03, 2 * np.pi * 0.1
+    k = np.arange(n)
+    h = np.exp(-alpha * k) * np.sin(beta * k)
+    pulse = np.zeros(n)
+    pulse[20:22] = [1.0, 0.5]
+    resp = np.convolve(pulse, h)[:n]
+    imp = Impacts(np.vstack([pulse + 0.02, resp])[None], [0], [20 / FS], (), FS, ["F", "x"],
+                  (True, False), ("force", "displacement"))
+    est = estimate_frf(imp, window="force", force_window=0.5)   # detrend "constant"
+    z1 = np.exp(-1j * est.omega / FS)
+    truth = z1 * np.exp(-alpha) * np.sin(beta) / (1 - 2 * np.exp(-alpha) * np.cos(beta) * z1
+                                                  + np.exp(-2 * alpha) * z1 ** 2)
+    assert rel_max(est.H[:, 0, 0], truth) < 1e-9
+
+
 # --- behaviour and inputs ------------------------------------------------------------------
 
 def test_repeats_pool_their_segments_like_one_record_cut_at_the_same_places():

@@ -1,7 +1,8 @@
 """Figures: FRFs (the paper's Fig. 2), spectral basis functions (Fig. 3), the
 Gram–Schmidt residuals behind the dynamical rank, identified matrices as heat
-maps, measured-against-model FRF overlays and the predicted effect of a
-structural modification.
+maps, measured-against-model FRF overlays, the predicted effect of a
+structural modification, and FRFs estimated from time data with their coherence
+and the impacts found.
 
 Uses matplotlib's object API with the Agg canvas, never pyplot, so it works
 headless and importing specbasis does not import matplotlib.
@@ -20,8 +21,10 @@ from .errors import ShapeError, SpecbasisError
 __all__ = [
     "new_figure",
     "plot_basis",
+    "plot_frf_coherence",
     "plot_frf_overlay",
     "plot_frfs",
+    "plot_impacts",
     "plot_matrix",
     "plot_prediction",
     "plot_residuals",
@@ -493,3 +496,129 @@ def save_figure(fig, path, dpi: int = 130) -> Path:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi)
     return path
+
+
+def plot_frf_coherence(omega, Y, coherence, labels, quantity="receptance", unit="rad/s",
+                       title=None, threshold=None, max_frfs=12):
+    """Magnitude, phase and coherence of estimated FRFs against frequency.
+
+    Parameters
+    ----------
+    omega : array_like, shape (n_freq,)
+        Frequencies, in ``unit`` (only drawn).
+    Y : array_like, complex, shape (n_frf, n_freq)
+        One FRF per row.
+    coherence : array_like, shape (n_frf, n_freq), or None
+        Ordinary coherence of each FRF, in [0, 1]; None leaves its panel out.
+    labels : sequence of str, length n_frf
+    quantity : str
+        Name of the FRF quantity, for the magnitude axis label.
+    unit : str
+        Unit of ``omega``, for the axis label.
+    title : str, optional
+    threshold : float, optional
+        Drawn as a dashed line on the coherence panel (the level below which
+        coherence counts as poor).
+    max_frfs : int
+        At most this many FRFs (the first ones) are drawn; the title says so.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Axes: magnitude, phase, then coherence (when given).
+    """
+    omega = np.asarray(omega, dtype=float)
+    Y = np.atleast_2d(np.asarray(Y))
+    if Y.shape[1:] != omega.shape:
+        raise ShapeError(f"Y: expected shape (n_frf, {omega.size}) to match omega, got {Y.shape}")
+    names = coordinate_names("labels", labels, Y.shape[0])
+    shown = min(Y.shape[0], int(max_frfs))
+    panels = 2 if coherence is None else 3
+    fig = new_figure(figsize=(8, 2.4 * panels + 1.0), layout="constrained")
+    axes = fig.subplots(panels, 1, sharex=True, height_ratios=(2, 1, 1)[:panels])
+    for k in range(shown):
+        color = _COLORS[k % len(_COLORS)]
+        axes[0].semilogy(omega, np.abs(Y[k]), color=color, lw=1.1, label=names[k])
+        axes[1].plot(omega, np.degrees(np.angle(Y[k])), ".", color=color, ms=2.0)
+        if coherence is not None:
+            axes[2].plot(omega, np.asarray(coherence)[k], color=color, lw=1.0)
+    axes[0].set_ylabel(f"|{quantity}|")
+    axes[0].legend(ncol=3, fontsize=8)
+    axes[1].set_ylabel("phase (deg)")
+    axes[1].set_yticks([-180, -90, 0, 90, 180])
+    if coherence is not None:
+        if threshold is not None:
+            axes[2].axhline(threshold, color="0.4", ls="--", lw=0.8)
+        axes[2].set_ylim(-0.02, 1.05)
+        axes[2].set_ylabel("coherence γ²")
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+    axes[-1].set_xlabel(_frequency_label(unit))
+    heading = title or "Estimated FRFs and coherence"
+    if shown < Y.shape[0]:
+        heading += f" (first {shown} of {Y.shape[0]} shown)"
+    axes[0].set_title(heading)
+    return fig
+
+
+def plot_impacts(time, force, triggers, pretrigger, duration, rejected=(), label="force",
+                 title=None):
+    """A force channel against time with the impacts found marked.
+
+    Parameters
+    ----------
+    time : array_like, shape (n,)
+        Sample times, s.
+    force : array_like, shape (n,)
+        The force channel's samples.
+    triggers : array_like
+        Trigger times of the accepted impacts, s (solid green lines; their
+        records shaded green).
+    pretrigger, duration : float
+        Record start before each trigger, and record length, s.
+    rejected : sequence of float
+        Trigger times of impacts left out, s (dashed red lines, records
+        shaded red).
+    label : str
+        Name of the channel, for the axis label.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes; long recordings are drawn as their min/max envelope.
+    """
+    time, force = np.asarray(time, dtype=float), np.asarray(force, dtype=float)
+    if time.shape != force.shape or time.ndim != 1:
+        raise ShapeError(f"force: expected the shape of time, {time.shape}, got {force.shape}")
+    fig = new_figure(figsize=(9, 3.4), layout="constrained")
+    ax = fig.subplots()
+    bins = 4000
+    if time.size > 4 * bins:
+        # Every sample of a long recording is more points than pixels: its envelope per
+        # bin draws the same picture, and keeps each pulse's peak.
+        step = time.size // bins
+        n = step * bins
+        lo = force[:n].reshape(bins, step).min(axis=1)
+        hi = force[:n].reshape(bins, step).max(axis=1)
+        ax.fill_between(time[:n:step], lo, hi, color="0.2", lw=0.6, zorder=3)
+    else:
+        ax.plot(time, force, color="0.2", lw=0.7, zorder=3)
+    for times, color, style in ((triggers, "tab:green", "-"), (rejected, "tab:red", "--")):
+        for t in np.asarray(times, dtype=float).ravel():
+            # Record edges drawn, so that records back to back stay apart.
+            ax.axvspan(t - pretrigger, t - pretrigger + duration, facecolor=color, alpha=0.12,
+                       edgecolor=color, lw=0.8, zorder=1)
+            ax.axvline(t, color=color, ls=style, lw=1.0, alpha=0.8, zorder=2)
+    if np.size(triggers) or len(rejected):
+        from matplotlib.patches import Patch
+
+        ax.legend(handles=[Patch(color="tab:green", alpha=0.4, label="impact record"),
+                           Patch(color="tab:red", alpha=0.4, label="rejected")],
+                  fontsize=8, loc="upper right")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(label)
+    ax.grid(True, alpha=0.3)
+    ax.set_title(title or f"{label}: {np.size(triggers)} impacts, {len(rejected)} rejected",
+                 fontsize=10)
+    return fig

@@ -285,7 +285,13 @@ def _segment_dfts(block, n_seg, step, detrend, w) -> np.ndarray:
     """DFTs of every windowed segment of ``block``, shape (n_freq, n_channels, n_averages)."""
     seg = np.lib.stride_tricks.sliding_window_view(block, n_seg, axis=-1)[:, :, ::step]
     if detrend == "constant":
-        seg = seg - seg.mean(axis=-1, keepdims=True)
+        zero = w[0] == 0
+        if zero[-1] and zero.sum() > 1:  # a force window's tail (Hann's zero is one sample)
+            # A force window says there is no force where it is zero: the offset is the
+            # level there (the baseline), not the record's mean, which holds the pulse.
+            seg = seg - seg[..., zero].mean(axis=-1, keepdims=True)
+        else:
+            seg = seg - seg.mean(axis=-1, keepdims=True)
     F = np.fft.rfft(seg * w[None, :, None, :], axis=-1)   # (n_rec, n_ch, n_per, n_freq)
     n_rec, n_ch, n_per, n_freq = F.shape
     return np.ascontiguousarray(F.transpose(3, 1, 0, 2).reshape(n_freq, n_ch, n_rec * n_per))

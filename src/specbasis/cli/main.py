@@ -10,11 +10,12 @@ import argparse
 import sys
 
 from ..errors import SpecbasisError
-from . import basis, condense, demo, identify, predict, validate
+from . import basis, condense, demo, frf, identify, predict, validate
 from .common import HELP_FORMATTER
 
 EXAMPLES = """\
 examples:
+  specbasis frf hammer.uff --out test.uff --report frf.html   FRFs from time data
   specbasis basis test.uff --band 20:400 --hz --report basis.html
   specbasis identify damping test.uff --mass M.mtx --stiffness K.mtx --out C.mtx
   specbasis validate test.uff --mass M.mtx --stiffness K.mtx --damping C.mtx --plot v.png
@@ -27,7 +28,7 @@ examples:
 """
 
 
-_COMMANDS = (demo, basis, identify, validate, condense, predict)
+_COMMANDS = (demo, frf, basis, identify, validate, condense, predict)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -356,3 +356,71 @@ def demo_report(example, r: dict) -> HtmlReport:
         page.matrix(mat, labels=["1", "2", "3"], caption=name)
     page.figure(plot_matrix(s.K + 1j * s.D, ["1", "2", "3"], title="K + iD"))
     return page
+
+
+def frf_report(r: dict, fig_frf, fig_forces) -> HtmlReport:
+    """The page of ``specbasis frf``: inputs, averaging, impacts, coherence and figures.
+
+    Parameters
+    ----------
+    r : dict
+        The command's result (what ``--json`` prints).
+    fig_frf : matplotlib.figure.Figure
+        Magnitude, phase and coherence of the FRFs.
+    fig_forces : sequence of (str, matplotlib.figure.Figure)
+        Per time file shown, its name and the force channel with the impacts found.
+
+    Returns
+    -------
+    HtmlReport
+    """
+    page = HtmlReport(f"FRFs estimated from {', '.join(r['time_files'])}",
+                      subtitle=f"specbasis frf — {r['estimator']}, {r['n_averages']} averages")
+    page.heading("Inputs")
+    page.key_values({
+        "time files": ", ".join(r["time_files"]),
+        "channels": ", ".join(f"{c} ({q or 'unknown'})"
+                              for c, q in zip(r["channels"], r["quantities"], strict=True)),
+        "sampling rate": f"{r['fs']:.6g} Hz",
+        "record lengths": ", ".join(f"{d:.6g} s" for d in r["durations"]),
+        "excitation (references)": ", ".join(r["references"]),
+        "responses": ", ".join(r["responses"]),
+    })
+    page.heading("Estimate")
+    band = r["band_hz"]
+    page.key_values({
+        "averaging": f"{r['mode']} ({r['mode_reason']})",
+        "averages": r["n_averages"],
+        "estimator": r["estimator"],
+        "window": r["window"],
+        **({"added damping (exponential window)":
+            f"σ / ω_r: {r['added_damping_ratio'][0]:.3g} at {band[0]:.6g} Hz, "
+            f"{r['added_damping_ratio'][1]:.3g} at {band[1]:.6g} Hz (subtract it from "
+            "damping identified from these FRFs)"} if r["decay_rate"] else {}),
+        "FRF kind": r["kind"],
+        "band": f"{band[0]:.6g} – {band[1]:.6g} Hz, {r['n_lines']} lines",
+        "output": r["out"],
+    })
+    for w in r.get("warnings") or ():
+        # Which averaging was chosen is information, not a fault of the data.
+        page.note(w, level="info" if w.startswith("AutoAveraging") else "warning")
+    page.heading("Coherence")
+    rows = [[pair, f"{r['mean_coherence'][pair]:.4f}", f"{r['min_coherence'][pair]:.4f}",
+             f"{100 * r['poor_fraction'][pair]:.0f} %"] for pair in r["mean_coherence"]]
+    page.table(rows[:_MAX_TABLE_ROWS], header=["FRF", "mean", "lowest", "lines below 0.8"],
+               caption="ordinary coherence over the band")
+    page.figure(fig_frf, caption="Magnitude, phase and coherence of the estimated FRFs.")
+    if r["mode"] == "impacts":
+        page.heading("Impacts")
+        rows = [[i["file"], f"{i['time']:.6g}", "averaged"] for i in r["impacts_found"]]
+        rows += [[i["file"], f"{i['time']:.6g}", f"rejected: {i['reason']}"]
+                 for i in r["rejected"]]
+        rows.sort(key=lambda row: (row[0], float(row[1])))
+        page.table(rows[:_MAX_TABLE_ROWS], header=["file", "trigger (s)", "status"],
+                   caption=f"records of {r['record_length']:.6g} s from "
+                   f"{r['pretrigger']:.6g} s before each trigger")
+    for name, fig in fig_forces:
+        page.figure(fig, caption=f"{name}: the force channel"
+                    + (" with the impact records (green) and the rejected ones (red)."
+                       if r["mode"] == "impacts" else "."))
+    return page
