@@ -410,3 +410,16 @@ def test_reading_stays_quiet_on_clean_files(tmp_path, rig):
         warnings.simplefilter("error")
         for name, binary in (("a.uff", True), ("b.npz", False), ("c.csv", False)):
             read_time(write_time(tmp_path / name, rig, binary=binary))
+
+
+@pytest.mark.parametrize("binary", [False, True])
+def test_a_driving_point_force_and_response_share_a_node_and_direction(tmp_path, binary):
+    rng = np.random.default_rng(3)
+    td = TimeData(rng.standard_normal((3, 128)), 256.0, ["1:+Z", "1:+Z", "2:+Z"],
+                  quantities=["force", "acceleration", "acceleration"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # ASCII precision
+        back = read_time(write_time(tmp_path / "dp.uff", td, binary=binary))
+    assert back.labels == ("1:+Z", "1:+Z", "2:+Z")
+    assert back.excitation == (True, False, False)
+    np.testing.assert_allclose(back.data, td.data, rtol=1e-6 if not binary else 0)

@@ -205,3 +205,84 @@ def test_measured_beam_script_runs_from_the_shell_into_its_default_folder(tmp_pa
     assert proc.returncode == 0, proc.stderr
     assert "$ specbasis basis" in proc.stdout and "| whole range |" in proc.stdout
     assert (tmp_path / "measured-beam-output" / "bands.md").stat().st_size > 0
+
+
+# ----------------------------------------------------------------- (c) real hammer test
+
+
+@pytest.fixture(scope="module")
+def hammer(tmp_path_factory):
+    out = tmp_path_factory.mktemp("hammer")
+    return out, _load("hammer_test").main(["--out", str(out)])
+
+
+def test_hammer_impacts_are_found_where_the_recording_has_them(hammer):
+    # data/hammer-impacts/README.md: one impact per block, at samples 85 and 84.
+    out, r = hammer
+    assert r["n_averages"] == 2 and r["single_averages"] == [1, 1]
+    raw = np.loadtxt(EXAMPLES.parent / "data" / "hammer-impacts"
+                     / "long_single_header_multi_ch.lvm.gz", skiprows=22, usecols=(1,),
+                     delimiter="\t")
+    for k, t in enumerate(r["impact_times"]):
+        block = raw[k * 8192:(k + 1) * 8192]
+        first = int(np.flatnonzero(np.abs(block) >= 0.1 * np.abs(block).max())[0])
+        assert t == pytest.approx(first / 1024.0, abs=1.5 / 1024)
+
+
+def test_hammer_noise_of_the_repeats_is_their_scatter(hammer):
+    # Independent of specbasis's pipeline: the mean of the two per-impact FRFs and the
+    # variance of that mean from their scatter, Σ|H_k - H̄|² / (p (p - 1)), in receptance.
+    out, r = hammer
+    H = []
+    for k in (1, 2):
+        with np.load(out / f"frf_{k}.npz", allow_pickle=False) as f:
+            w = f["omega"]
+            keep = (w >= 2 * np.pi * 5) & (w <= 2 * np.pi * 400)
+            H.append(f["H"][keep] / -(w[keep] ** 2)[:, None, None])
+    H = np.array(H)
+    mean = H.mean(axis=0)
+    var = np.sum(np.abs(H - mean) ** 2, axis=0) / 2
+    expected = np.sqrt(var.sum() / np.sum(np.abs(mean) ** 2))
+    assert r["repeats_noise_source"] == "repeats"
+    assert r["repeats_noise"] == pytest.approx(expected, rel=1e-9)
+    # The line-difference estimate sees a tenth of it (the windows smooth the FRF).
+    assert r["line_difference_noise"] < 0.3 * r["repeats_noise"]
+    assert r["pooled_noise_source"] == "file variance"
+    assert 0.3 < r["pooled_noise"] / r["repeats_noise"] < 3
+    assert 0 <= r["min_coherence"] <= r["mean_coherence"] <= 1
+
+
+# ----------------------------------------------------------------- (d) two-shaker random test
+
+
+@pytest.fixture(scope="module")
+def shaker(tmp_path_factory):
+    out = tmp_path_factory.mktemp("shaker")
+    return out, _load("shaker_test").main(["--out", str(out)])
+
+
+def test_shaker_h1_is_the_true_accelerance_to_the_noise(shaker):
+    out, r = shaker
+    mod = _load("shaker_test")
+    truth = sb.examples.chain(mod.MASSES, mod.SPRINGS, viscous=mod.DASHPOTS)
+    frf = sb.read_frf(out / "frf.npz")
+    w = frf.omega
+    exact = -(w**2)[:, None, None] * truth.frf(w)[:, :, list(mod.DRIVES)]
+    assert r["n_averages"] == mod.N_PERIODS
+    assert frf.references == ("1:+Z", "3:+Z") and frf.coherence is not None
+    # 2 % response noise over 30 averages: about 2 %/sqrt(30) relative, under 1 %.
+    assert np.linalg.norm(frf.H - exact) / np.linalg.norm(exact) < 0.01
+    # The variances the file carries predict the error: mean |H - H_true|² / var near 1.
+    assert np.mean(np.abs(frf.H - exact) ** 2 / frf.variance) == pytest.approx(1.0, abs=0.25)
+
+
+def test_shaker_damping_is_identified_from_the_estimated_frfs(shaker):
+    out, r = shaker
+    mod = _load("shaker_test")
+    truth = sb.examples.chain(mod.MASSES, mod.SPRINGS, viscous=mod.DASHPOTS)
+    C = np.asarray(read_matrix(out / "C_identified.mtx"))
+    assert r["dynamic_rank"] == 4 and r["basis_noise_source"] == "file variance"
+    assert r["verdict"] == "consistent" and r["estimator"] == "refined (variance noise)"
+    assert np.linalg.norm(C - truth.C) / np.linalg.norm(truth.C) < 0.02
+    zeta = sb.System(truth.M, truth.K, C=C).damped_modes().damping_ratios
+    np.testing.assert_allclose(zeta, truth.damped_modes().damping_ratios, rtol=0.02)

@@ -163,15 +163,19 @@ def read(path, fs=None):
                 f"{where} starts at {t0:.9g} s, but {first[0]} at {first[2]:.9g} s; expected "
                 "the channels of one recording, sampled together"
             )
-        if name in labels:
+        # A driving point has a force and a response record at one node and direction.
+        role = ordinate == EXCITATION_FORCE
+        same = [k for k, (t, e) in enumerate(zip(labels, excitation, strict=True))
+                if t == name and e == role]
+        if same:
             raise SpecbasisError(
-                f"{where} repeats channel {name} of time record {labels.index(name)}; a "
-                "file holds one record per channel"
+                f"{where} repeats channel {name} of time record {same[0]} (both "
+                f"{'excitation' if role else 'response'}); a file holds one record per channel"
             )
         rows.append(values.astype(float, copy=False))
         labels.append(name)
         quantities.append(QUANTITY_OF_ORDINATE.get(ordinate))
-        excitation.append(ordinate == EXCITATION_FORCE)
+        excitation.append(role)
     return {"data": np.vstack(rows), "fs": first[1], "labels": labels,
             "excitation": excitation, "quantities": quantities, "t0": first[2]}
 

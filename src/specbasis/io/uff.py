@@ -417,6 +417,8 @@ def write(path, frf, binary=False, averages=None):
                 ))
     try:
         # "add" to the empty temporary file: pyuff's "overwrite" truncates its own 58b header.
-        pyuff.UFF(str(path)).write_sets(sets, mode="add")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ResourceWarning)  # pyuff leaves a handle open
+            pyuff.UFF(str(path)).write_sets(sets, mode="add")
     except Exception as exc:  # pyuff raises bare Exceptions
         raise SpecbasisError(f"path: writing UFF to {quoted(path)} failed: {exc}") from exc

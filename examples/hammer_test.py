@@ -1,0 +1,150 @@
+"""Worked example (c): a real hammer test, from the recorder's samples to the rank verdict.
+
+What it demonstrates
+--------------------
+Time data as a test rig gives it — a force and two accelerations, two hammer impacts —
+through FRF estimation with coherence, to a spectral basis whose noise threshold comes
+from the scatter of the repeated impacts instead of a guess from the FRFs themselves.
+
+1. **The data.** A real LabVIEW recording (``data/hammer-impacts/``, MIT licence, from
+   the lvm_read project of the University of Ljubljana's LADISK laboratory): the
+   hammer's force ``F`` and two accelerations ``m_1``, ``m_2``, 1,024 samples per second,
+   two triggered blocks of 8,192 samples (8 s) with one impact each. The measurement
+   points are not documented; the example labels the hammer ``1:+Z`` and the sensors
+   ``2:+Z`` and ``3:+Z``. Each block is written as a UFF dataset-58b time file, the force
+   as an excitation-force record (ordinate type 13), the accelerations as type 12.
+2. **The analysis**, with the ``specbasis`` command line::
+
+       specbasis frf OUT/impact1.uff OUT/impact2.uff --impacts --length 7.8 \\
+           --out OUT/frf.uff --binary --report OUT/frf.html --json --quiet
+       specbasis frf OUT/impact1.uff --impacts --length 7.8 --out OUT/frf_1.npz --json --quiet
+       specbasis frf OUT/impact2.uff --impacts --length 7.8 --out OUT/frf_2.npz --json --quiet
+       specbasis basis OUT/frf_1.npz OUT/frf_2.npz --hz --band 5:400 --json --quiet
+       specbasis basis OUT/frf.uff --hz --band 5:400 --json --quiet
+
+   The first command pools both impacts (2 averages: the coherence is defined); the
+   next two give one FRF per impact, the repeats whose scatter ``basis`` takes as the
+   noise. The last one takes it from the pooled FRF's coherence (the UFF file carries
+   the coherence records and the number of averages). For comparison the example also
+   prints the line-difference estimate, all a file without repeats or coherence allows.
+
+What to look at
+---------------
+- ``frf``: the impacts found (one per file, at 0.083 s), the windows (force, then an
+  exponential that adds its decay rate to every mode's damping: the summary gives it),
+  the coherence: near 1 at the resonances, lower at the anti-resonances and at the top
+  of the band where the hammer puts little energy in (``frf.html``).
+- ``basis`` from the repeats: noise "from the scatter of the repeats" — a measured
+  level (4 % here); from the coherence, a like one (3 %); the line-difference estimate
+  of the windowed, averaged FRF sees only the roughness the windows left and errs low
+  on hammer data, by a factor of about ten.
+
+Run::
+
+    python examples/hammer_test.py --out hammer-output
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import specbasis as sb
+from specbasis.io import read_frf, write_time
+from specbasis.report import write_json
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _cli import relative, run  # noqa: E402
+
+RECORDING = (Path(__file__).resolve().parents[1] / "data" / "hammer-impacts"
+             / "long_single_header_multi_ch.lvm.gz")
+FS = 1024.0
+BLOCK = 8192
+LABELS = ["1:+Z", "2:+Z", "3:+Z"]
+QUANTITIES = ["force", "acceleration", "acceleration"]
+BAND_HZ = (5.0, 400.0)
+#: Record length per impact, s: the blocks hold 8 s, the impacts come at 0.08 s.
+LENGTH_S = 7.8
+
+
+def read_recording(path: Path = RECORDING) -> np.ndarray:
+    """The samples (3, 16384): force, then the two accelerations (LabVIEW text, 22 header lines)."""
+    return np.loadtxt(path, skiprows=22, usecols=(1, 2, 3), delimiter="\t").T
+
+
+def main(argv=None) -> dict:
+    """Run the example; return its key numbers (also written to ``summary.json``)."""
+    parser = argparse.ArgumentParser(description="A real hammer test: time records -> frf "
+                                     "(coherence) -> basis with the noise of the repeats.")
+    parser.add_argument("--out", type=Path, default=Path("hammer-output"),
+                        help="folder for every file written (default: %(default)s)")
+    args = parser.parse_args(argv)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+
+    # ---- 1. the recorder's samples as two time files (Python API: conversion only)
+    samples = read_recording()
+    files = []
+    for k in range(samples.shape[1] // BLOCK):
+        block = sb.TimeData(samples[:, k * BLOCK:(k + 1) * BLOCK], FS, LABELS,
+                            quantities=QUANTITIES)
+        files.append(write_time(out / f"impact{k + 1}.uff", block, binary=True))
+    print(f"Recording: {samples.shape[1]} samples at {FS:g} Hz, channels F (hammer), m_1, m_2;"
+          f" {len(files)} blocks of {BLOCK} written as {', '.join(relative(f) for f in files)}\n")
+
+    # ---- 2. the command line
+    o = relative(out)
+    names = [relative(f) for f in files]
+    # One record length for every impact (the time to the block's end differs by a sample
+    # between the blocks), so that the FRFs of the impacts share their lines: repeats.
+    cut = ["--impacts", "--length", f"{LENGTH_S:g}"]
+    pooled = run(["frf", *names, *cut, "--out", f"{o}/frf.uff", "--binary",
+                  "--report", f"{o}/frf.html", "--json", "--quiet"])
+    print(f"  {pooled['n_averages']} averages; window {pooled['window']}; impacts at "
+          + ", ".join(f"{t:.3f} s" for t in pooled["impacts"]) + "\n")
+    single = [run(["frf", n, *cut, "--out", f"{o}/frf_{k + 1}.npz", "--json", "--quiet"])
+              for k, n in enumerate(names)]
+    band = ["--hz", "--band", f"{BAND_HZ[0]:g}:{BAND_HZ[1]:g}"]
+    repeats = run(["basis", *(f"{o}/frf_{k + 1}.npz" for k in range(len(names))), *band,
+                   "--json", "--quiet"])
+    alone = run(["basis", f"{o}/frf.uff", *band, "--json", "--quiet"])
+    print(f"  basis of the repeats: rank {repeats['dynamic_rank']} of "
+          f"{len(repeats['responses'])}, noise {repeats['noise_level']:.3g} "
+          f"({repeats['noise_source']})")
+    print(f"  basis of the pooled FRF: rank {alone['dynamic_rank']}, noise "
+          f"{alone['noise_level']:.3g} ({alone['noise_source']}: its coherence)\n")
+
+    frf = read_frf(out / "frf.uff")
+    lines = (frf.omega >= 2 * np.pi * BAND_HZ[0]) & (frf.omega <= 2 * np.pi * BAND_HZ[1])
+    coherence = frf.coherence[lines]
+    # What a user without repeats or coherence would get: the line-difference estimate.
+    in_band = frf.select(band=(2 * np.pi * BAND_HZ[0], 2 * np.pi * BAND_HZ[1]))
+    differences = sb.estimate_noise_level(in_band.as_kind("receptance").H[:, :, 0].T)
+    summary = {
+        "time_files": [str(f) for f in files], "n_averages": pooled["n_averages"],
+        "impact_times": pooled["impacts"], "window": pooled["window"],
+        "decay_rate": pooled.get("decay_rate"),
+        "mean_coherence": float(coherence.mean()), "min_coherence": float(coherence.min()),
+        "single_averages": [s["n_averages"] for s in single],
+        "repeats_rank": repeats["dynamic_rank"], "repeats_noise": repeats["noise_level"],
+        "repeats_noise_source": repeats["noise_source"],
+        "pooled_rank": alone["dynamic_rank"], "pooled_noise": alone["noise_level"],
+        "pooled_noise_source": alone["noise_source"],
+        "line_difference_noise": differences,
+        "commands": {"frf": pooled, "basis_repeats": repeats, "basis_pooled": alone},
+    }
+    write_json(out / "summary.json", summary)
+    print(f"Coherence over {BAND_HZ[0]:g}-{BAND_HZ[1]:g} Hz: mean {coherence.mean():.3f}, "
+          f"lowest {coherence.min():.3f}")
+    print(f"Relative noise of the FRF: {repeats['noise_level']:.3g} from the two impacts' "
+          f"scatter, {alone['noise_level']:.3g} from the pooled FRF's coherence, "
+          f"{differences:.3g} from its line differences (what a file without either gives)")
+    print(f"Wrote every file into {o}/ (summary.json holds these numbers)")
+    return summary
+
+
+if __name__ == "__main__":
+    main()
