@@ -434,3 +434,23 @@ def test_h2_with_more_responses_than_references_is_refused_for_mimo():
                   quantities=["force"] * 2 + ["displacement"] * 3)
     with pytest.raises(SpecbasisError, match="H2 .* needs as many"):
         estimate_frf(td, estimator="H2", segment=256)
+
+
+def test_average_of_repeats_carries_the_variance_of_the_mean():
+    from specbasis import FRFData, average_frfs
+
+    rng = np.random.default_rng(2)
+    w = np.linspace(1.0, 10.0, 50)
+    H = 1 / (25 - w**2 + 1j * w)[:, None, None]
+    sigma = 0.01
+    reps = [FRFData(H + sigma * (rng.standard_normal(H.shape)
+                                 + 1j * rng.standard_normal(H.shape)) / np.sqrt(2), w)
+            for _ in range(8)]
+    mean = average_frfs(reps)
+    np.testing.assert_allclose(mean.H, np.mean([r.H for r in reps], axis=0))
+    # E[scatter / (p (p-1))] = σ²/p: the variance of the mean, unbiased.
+    assert np.mean(mean.variance) == pytest.approx(sigma**2 / 8, rel=0.15)
+    with pytest.raises(SpecbasisError, match="holds the same values"):
+        average_frfs([reps[0], reps[0]])
+    with pytest.raises(SpecbasisError, match="is not a repeat"):
+        average_frfs([reps[0], reps[1].select(band=(2.0, 9.0))])

@@ -34,7 +34,7 @@ from .errors import (
     TimeReadWarning,
     ZeroFrequencyError,
 )
-from .frfestimate import FRFEstimate, estimate_frf, frf_from_spectra
+from .frfestimate import FRFEstimate, average_frfs, estimate_frf, frf_from_spectra
 from .identification import Identification
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
 from .impacts import Impacts, find_impacts
@@ -86,6 +86,7 @@ __all__ = [
     "Validation",
     "ZeroFrequencyError",
     "add_noise",
+    "average_frfs",
     "bootstrap",
     "bootstrap_identify",
     "condense",

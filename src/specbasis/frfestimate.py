@@ -20,7 +20,8 @@ from .data import FRF_KINDS, FRFData
 from .errors import CoherentReferencesError, ShapeError, SpecbasisError
 from .spectra import Spectra, record_spectra
 
-__all__ = ["ESTIMATORS", "FRF_WINDOWS", "FRFEstimate", "estimate_frf", "frf_from_spectra"]
+__all__ = ["ESTIMATORS", "FRF_WINDOWS", "FRFEstimate", "average_frfs", "estimate_frf",
+           "frf_from_spectra"]
 
 #: FRF estimators of :func:`estimate_frf`.
 ESTIMATORS = ("H1", "H2", "Hv")
@@ -462,3 +463,65 @@ def _source(source):
             raise ShapeError(f"source: repeat {k}'s data is not (n_channels, n_samples)")
     return ([np.asarray(td.data, dtype=float)[None] for td in repeats], float(first.fs),
             list(first.labels), list(first.excitation), list(first.quantities), False)
+
+
+def average_frfs(frfs, *, names=None, variance: str = "scatter") -> FRFData:
+    """The mean of repeated FRF measurements, with the variance of that mean.
+
+    Parameters
+    ----------
+    frfs : sequence of FRFData
+        Independent repeats of one test: the same kind, frequency lines (to 1e-9),
+        responses and references.
+    names : sequence of str, optional
+        What to call each repeat in messages (file names); default ``frfs[k]``.
+    variance : {"scatter", "given"}
+        ``"scatter"``: the variance of the mean from the repeats' scatter,
+        ``Σ_k |H_k - H̄|² / (p (p - 1))`` (unbiased; two repeats give a rough one, each
+        value from 2 degrees of freedom); ``"given"``: the mean of the repeats' own
+        variances over ``p`` (None unless every repeat carries one).
+
+    Returns
+    -------
+    FRFData
+        ``H̄``, and its variance (for one repeat, that repeat unchanged).
+
+    Raises
+    ------
+    SpecbasisError
+        Repeats that do not describe the same test, or two holding identical values
+        (identical noise is no repeat).
+    """
+    variance = choice("variance", variance, ("scatter", "given"))
+    frfs = list(frfs)
+    if not frfs or not all(isinstance(f, FRFData) for f in frfs):
+        raise SpecbasisError("frfs: expected a non-empty sequence of FRFData repeats")
+    names = [f"frfs[{k}]" for k in range(len(frfs))] if names is None else list(names)
+    first = frfs[0]
+    for other, name in zip(frfs[1:], names[1:], strict=True):
+        same = (other.responses == first.responses and other.references == first.references
+                and other.kind == first.kind and other.omega.shape == first.omega.shape
+                and np.allclose(other.omega, first.omega, rtol=1e-9, atol=0))
+        if not same:
+            raise SpecbasisError(
+                f"{name}: is not a repeat of {names[0]}: repeated measurements need the same "
+                f"kind, frequency lines, responses and references ({other!r} against "
+                f"{first!r})")
+    for k in range(1, len(frfs)):
+        for m in range(k):
+            if np.array_equal(frfs[k].H, frfs[m].H):
+                # Identical noise is no repeat: instrumental variables would be biased.
+                raise SpecbasisError(
+                    f"{names[k]}: holds the same values as {names[m]}; repeated measurements "
+                    "must be independent runs of the test")
+    if len(frfs) == 1:
+        return first
+    p = len(frfs)
+    H = np.mean([f.H for f in frfs], axis=0)
+    var = None
+    if variance == "scatter":
+        var = sum(np.abs(f.H - H) ** 2 for f in frfs) / (p * (p - 1))
+    elif all(f.variance is not None for f in frfs):
+        var = np.mean([f.variance for f in frfs], axis=0) / p
+    return FRFData(H, first.omega, first.kind, first.responses, first.references,
+                   variance=var)

@@ -379,44 +379,11 @@ def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
 
 
 def mean_of_repeats(frfs, paths, scatter: bool = False):
-    """The mean of repeated measurements, which must share lines and coordinates.
+    """The mean of repeated measurements (see :func:`specbasis.frfestimate.average_frfs`)."""
+    from ..frfestimate import average_frfs
 
-    Its variance: with ``scatter`` (and two or more repeats) that of the mean from
-    the repeats' scatter, ``Σ|H_k - H̄|² / (p (p - 1))``; otherwise the files' own
-    variances over ``p`` (None unless every file carries one).
-    """
-    from ..data import FRFData
-
-    first = frfs[0]
-    for other, path in zip(frfs[1:], paths[1:], strict=True):
-        same = (other.responses == first.responses and other.references == first.references
-                and other.kind == first.kind and other.omega.shape == first.omega.shape
-                and np.allclose(other.omega, first.omega, rtol=1e-9, atol=0))
-        if not same:
-            raise SpecbasisError(
-                f"{path}: is not a repeat of {paths[0]}: repeated measurements need the same "
-                f"kind, frequency lines, responses and references ({other!r} against "
-                f"{first!r})"
-            )
-    for k in range(1, len(frfs)):
-        for m in range(k):
-            if np.array_equal(frfs[k].H, frfs[m].H):
-                # Identical noise is no repeat: instrumental variables would be biased.
-                raise SpecbasisError(
-                    f"{paths[k]}: holds the same values as {paths[m]}; repeated measurements "
-                    "must be independent runs of the test"
-                )
-    if len(frfs) == 1:
-        return first
-    p = len(frfs)
-    H = np.mean([f.H for f in frfs], axis=0)
-    variance = None
-    if scatter:
-        variance = sum(np.abs(f.H - H) ** 2 for f in frfs) / (p * (p - 1))
-    elif all(f.variance is not None for f in frfs):
-        variance = np.mean([f.variance for f in frfs], axis=0) / p
-    return FRFData(H, first.omega, first.kind, first.responses, first.references,
-                   variance=variance)
+    return average_frfs(frfs, names=[str(p) for p in paths],
+                        variance="scatter" if scatter else "given")
 
 
 def frf_matrix(frf, kind: str = "receptance"):
