@@ -150,6 +150,8 @@ def run_case(case):
                 continue  # left NaN: "not run"
             for quantity, compute in identify_all(system, key, reps[:n_rep], weighting, rms,
                                                   refine):
+                if refine and key == "chain6" and quantity == "complex stiffness":
+                    continue  # misspecified for the output error (see the note): "not run"
                 with warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always", NonUniqueWarning)
                     try:
@@ -211,7 +213,8 @@ def markdown(results, seeds, seconds, jobs):
         "beyond: its cost over 50 seeds). For the chain's complex stiffness the known viscous "
         "force is moved to the force side with the measured X, so the forces carry the noise: "
         "the refinement's output-error model, which takes the forces as exact, is then "
-        "misspecified, and that column is no measure of it. `non-unique` = percentage of draws "
+        "misspecified (the refinement then sees model error and refits from every start, "
+        "10 s a draw), so it is not run there. `non-unique` = percentage of draws "
         "that "
         "raised NonUniqueWarning (the check is on the unweighted data, so it is the same for "
         "every estimator given the same data: one measurement / mean of two).",
