@@ -17,8 +17,9 @@ from ..errors import EmptyDataError, SpecbasisError
 __all__ = [
     "HELP_FORMATTER", "MATRIX_OPTIONS", "Output", "add_frf_options", "add_matrix_options",
     "add_output_options", "band_rad_s", "catching_warnings", "check_outputs", "frf_matrix", "hz",
-    "hz_text", "load_frf", "load_matrices", "matrix_inputs", "mean_of_repeats", "parse_band",
-    "parse_indices", "reading", "refuse_overwriting_inputs", "resolve",
+    "hz_text", "load_frf", "load_matrices", "matrix_inputs", "matrix_path", "mean_of_repeats",
+    "parse_band", "parse_indices", "read_matrix_argument", "reading", "refuse_overwriting_inputs",
+    "resolve",
 ]
 
 #: Help formatter of every subcommand: descriptions and examples keep their line breaks.
@@ -140,24 +141,74 @@ def add_frf_options(p) -> None:
 
 #: The matrix-file options of identify and validate: attribute -> (metavar, what it holds).
 MATRIX_OPTIONS = {
-    "mass": ("M_FILE", "mass matrix file M"),
-    "stiffness": ("K_FILE", "stiffness matrix file K"),
-    "damping": ("C_FILE", "viscous damping matrix file C"),
-    "hysteretic": ("D_FILE", "hysteretic damping matrix file D"),
+    "mass": ("M_FILE[:NAME]", "mass matrix file M"),
+    "stiffness": ("K_FILE[:NAME]", "stiffness matrix file K"),
+    "damping": ("C_FILE[:NAME]", "viscous damping matrix file C"),
+    "hysteretic": ("D_FILE[:NAME]", "hysteretic damping matrix file D"),
 }
+_NAME_NOTE = (" (FILE:NAME picks one matrix of a file holding several, e.g. model.pch:KAAX, "
+              "model.full:K, model.npz:M)")
 
 
 def add_matrix_options(parser, damping_note: str = "") -> None:
-    """``--mass``, ``--stiffness``, ``--damping``, ``--hysteretic`` (matrix files)."""
-    for attr, (metavar, what) in MATRIX_OPTIONS.items():
+    """``--mass``, ``--stiffness``, ``--damping``, ``--hysteretic`` (matrix files, FILE[:NAME])."""
+    for k, (attr, (metavar, what)) in enumerate(MATRIX_OPTIONS.items()):
         note = damping_note if attr in ("damping", "hysteretic") else ""
         parser.add_argument(f"--{attr}", type=Path, default=None, metavar=metavar,
-                            help=what + note)
+                            help=what + note + (_NAME_NOTE if k == 0 else ""))
+
+
+def matrix_path(text) -> tuple[Path, str | None]:
+    """``"model.pch:KAAX"`` -> ``(Path("model.pch"), "KAAX")``; a plain path -> ``(path, None)``.
+
+    The text is split at its last ``:`` only when the part before it is an
+    existing file or ends in a matrix suffix (:data:`~specbasis.io.MATRIX_FORMATS`
+    or :data:`~specbasis.io.matrix.FE_MATRIX_FORMATS`) and the part after it is
+    no path, so that ``C:\\models\\K.mtx`` and an existing file whose name holds
+    a ``:`` stay whole.
+
+    Raises
+    ------
+    SpecbasisError
+        ``FILE:`` with an empty name.
+    """
+    from ..io.matrix import FE_MATRIX_FORMATS, MATRIX_FORMATS
+
+    text = str(text)
+    left, colon, right = text.rpartition(":")
+    if not colon or Path(text).exists() or "/" in right or "\\" in right:
+        return Path(text), None
+    known = Path(left).suffix.lower() in (*MATRIX_FORMATS, *FE_MATRIX_FORMATS)
+    if not (known or Path(left).is_file()):
+        return Path(text), None
+    if not right.strip():
+        raise SpecbasisError(f"{text!r}: no matrix name after ':'; give FILE:NAME, e.g. "
+                             "model.pch:KAAX, or the file alone")
+    return Path(left), right.strip()
+
+
+def read_matrix_argument(value, *, with_labels: bool = False):
+    """:func:`~specbasis.io.read_matrix` of a ``FILE[:NAME]`` argument (see :func:`matrix_path`)."""
+    from ..io import read_matrix
+
+    path, name = matrix_path(value)
+    try:
+        return read_matrix(path, name, with_labels=with_labels)
+    except SpecbasisError as exc:
+        if "pass name= to pick one" not in str(exc):
+            raise
+        # On the command line the name is given with the file.
+        raise SpecbasisError(str(exc).replace("pass name= to pick one",
+                                              f"pick one as {path}:NAME")) from exc
 
 
 def matrix_inputs(args) -> dict:
-    """The matrix files given, ``{"--mass": path, ...}`` (None for those not given)."""
-    return {f"--{attr}": getattr(args, attr) for attr in MATRIX_OPTIONS}
+    """The matrix files given, ``{"--mass": path, ...}`` (None for those not given).
+
+    A ``FILE:NAME`` argument gives its file, so outputs are still kept off it.
+    """
+    return {f"--{attr}": None if getattr(args, attr) is None
+            else matrix_path(getattr(args, attr))[0] for attr in MATRIX_OPTIONS}
 
 
 @contextlib.contextmanager
@@ -431,23 +482,26 @@ def _aligned(path: Path, A, labels, frf_labels, option: str):
             f"{option}: {path} is {A.shape[0]} x {A.shape[1]} but the FRFs have {R} "
             f"coordinates ({', '.join(frf_labels[:8])}{' ...' if R > 8 else ''}) and the file "
             "carries no coordinate labels to pick them by; give the matrix at the measured "
-            "coordinates, or a file with labels (.npz, .mat, .csv)"
+            "coordinates, or a file with labels (.npz, .mat, .csv, Nastran DMIG, Abaqus .mtx, "
+            "ANSYS .full)"
         )
     return A.toarray() if hasattr(A, "toarray") else np.asarray(A)
 
 
 def load_matrices(args, frf, out: Output) -> dict:
-    """Read the matrix files given (:data:`MATRIX_OPTIONS`), aligned to ``frf``'s responses."""
-    from ..io import read_matrix
+    """Read the matrix files given (:data:`MATRIX_OPTIONS`, ``FILE[:NAME]``), aligned to ``frf``.
 
+    Files with labels (``.npz``, ``.mat``, ``.csv``, DMIG, Abaqus, ANSYS) are
+    reordered to the FRF responses by label; others must be at them in order.
+    """
     got = {}
     for attr in MATRIX_OPTIONS:
         option = f"--{attr}"
-        path = getattr(args, attr, None)
-        if path is None:
+        value = getattr(args, attr, None)
+        if value is None:
             continue
-        out.stage(f"reading {option} {path}")
+        out.stage(f"reading {option} {value}")
         with reading(option):
-            A, labels = read_matrix(path, with_labels=True)
-        got[attr] = _aligned(Path(path), A, labels, list(frf.responses), option)
+            A, labels = read_matrix_argument(value, with_labels=True)
+        got[attr] = _aligned(Path(str(value)), A, labels, list(frf.responses), option)
     return got

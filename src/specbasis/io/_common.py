@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ShapeError, SpecbasisError
+from ..labels import label
 
 #: Names tried, in this order, when a file holds several arrays and ``name`` is None.
 DEFAULT_NAMES = ("matrix", "A")
@@ -156,3 +157,119 @@ def format_of(path, formats: dict, what: str, suffixes) -> tuple[Path, object]:
             f"expected one of {', '.join(suffixes)}"
         )
     return path, fmt
+
+
+# ---------------------------------------------------------------- finite-element matrices
+# Nastran DMIG, Abaqus matrix text and ANSYS .full files name each coordinate by a node and a
+# component (1..6 = X, Y, Z, RX, RY, RZ; 0 = a scalar point). The readers turn their
+# entries into arrays and leave the assembly to these helpers, so that every FE format
+# orders, labels, mirrors and checks its triangles alike.
+
+#: Relative difference above which the two triangles of a symmetric matrix disagree.
+#: Values printed with 16 digits read back within ~1e-16; 1e-9 leaves room for writers
+#: that print fewer digits, and still catches a wrong entry.
+TRIANGLE_RTOL = 1e-9
+
+
+def fe_keys(nodes: np.ndarray, components: np.ndarray) -> np.ndarray:
+    """One int64 sort key per (node, component): node-major, component 0..6 within a node."""
+    return np.asarray(nodes, dtype=np.int64) * 8 + np.asarray(components, dtype=np.int64)
+
+
+def fe_labels(keys: np.ndarray) -> list[str]:
+    """Labels of sorted keys from :func:`fe_keys`: ``"12:+X"`` .. ``"12:+RZ"``, ``"12"`` for 0."""
+    nodes, components = np.divmod(np.asarray(keys, dtype=np.int64), 8)
+    return [label(n, c) for n, c in zip(nodes.tolist(), components.tolist(), strict=True)]
+
+
+def fe_matrix(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, lines: np.ndarray,
+              *, path, what: str, symmetric: bool, square: bool = True):
+    """Assemble FE entries keyed by :func:`fe_keys` into a sparse matrix with labels.
+
+    Parameters
+    ----------
+    rows, cols : ndarray of int64, shape (n_entries,)
+        Keys of each entry's row and column coordinates.
+    values : ndarray, shape (n_entries,)
+        Real or complex values.
+    lines : ndarray of int, shape (n_entries,)
+        Line of the file each entry was read from, for messages.
+    path, what
+        The file, and how its entries are named in messages (``"DMIG 'KAAX'"``).
+    symmetric : bool
+        The format declares the matrix symmetric: one triangle is mirrored, and
+        both triangles, where given, must agree.
+    square : bool
+        Rows and columns share one set of coordinates, the union of both
+        (sorted by node, then component); else each axis has its own.
+
+    Returns
+    -------
+    A : scipy.sparse.csr_array, shape (n_rows, n_cols)
+    labels : list of str
+        One per column, as :func:`fe_labels`.
+
+    Raises
+    ------
+    SpecbasisError
+        An entry given twice, or the two triangles of a symmetric matrix
+        disagreeing, naming the coordinates and the lines.
+    """
+    import scipy.sparse as sp
+
+    if square:
+        keys, inverse = np.unique(np.concatenate([rows, cols]), return_inverse=True)
+        i, j = inverse[: rows.size], inverse[rows.size:]
+        row_keys = col_keys = keys
+    else:
+        row_keys, i = np.unique(rows, return_inverse=True)
+        col_keys, j = np.unique(cols, return_inverse=True)
+    shape = (row_keys.size, col_keys.size)
+
+    def where(k: int) -> str:
+        (r,), (c,) = fe_labels(row_keys[i[k]: i[k] + 1]), fe_labels(col_keys[j[k]: j[k] + 1])
+        return f"(row {r}, column {c}) on line {int(lines[k])}"
+
+    order = np.argsort(i * shape[1] + j, kind="stable")
+    pair = (i * shape[1] + j)[order]
+    twice = np.flatnonzero(pair[1:] == pair[:-1])
+    if twice.size:
+        a, b = order[twice[0]], order[twice[0] + 1]
+        raise SpecbasisError(
+            f"path: {quoted(path)}: {what} gives the entry {where(a)} again on line "
+            f"{int(lines[b])}; each entry may be given once"
+        )
+    if symmetric:
+        i, j, values = _mirrored(i, j, values, lines, where, path, what)
+    A = sp.csr_array(sp.coo_array((values, (i, j)), shape=shape))
+    return A, fe_labels(col_keys)
+
+
+def _mirrored(i, j, values, lines, where, path, what):
+    """One triangle of a symmetric matrix mirrored; both given must agree (then averaged)."""
+    off = i != j
+    lo, hi = np.minimum(i, j), np.maximum(i, j)
+    n = int(max(i.max(initial=0), j.max(initial=0))) + 1
+    canon = lo * n + hi
+    order = np.flatnonzero(off)[np.argsort(canon[off], kind="stable")]
+    both = np.flatnonzero(canon[order][1:] == canon[order][:-1])
+    first, second = order[both], order[both + 1]
+    if both.size:
+        a, b = values[first], values[second]
+        scale = np.maximum(np.abs(a), np.abs(b))
+        bad = np.flatnonzero(np.abs(a - b) > TRIANGLE_RTOL * scale)
+        if bad.size:
+            k, m = first[bad[0]], second[bad[0]]
+            raise SpecbasisError(
+                f"path: {quoted(path)}: {what} is symmetric but its two triangles disagree "
+                f"({bad.size} pair(s)): {where(k)} is {values[k].item()!r}, its mirror on line "
+                f"{int(lines[m])} is {values[m].item()!r}; give one triangle, or equal values"
+            )
+        values = values.copy()
+        values[first] = (a + b) / 2
+    keep = np.ones(i.size, dtype=bool)
+    keep[second] = False
+    i, j, values = i[keep], j[keep], values[keep]
+    off = i != j
+    return (np.concatenate([i, j[off]]), np.concatenate([j, i[off]]),
+            np.concatenate([values, values[off]]))

@@ -1,8 +1,10 @@
 """Read and write model matrices, choosing the file format from the suffix.
 
 Every format lives in its own module (:mod:`.mtx`, :mod:`.npy`, :mod:`.mat`,
-:mod:`.csv`); this module validates at the door — one set of rules for every
-format — and makes every write atomic.
+:mod:`.csv`; the finite-element formats :mod:`.nastran`, :mod:`.op4`,
+:mod:`.abaqus` (through :mod:`.mtx`) and :mod:`.ansys`, which are read only); this
+module validates at the door — one set of rules for every format — and makes
+every write atomic.
 """
 
 from __future__ import annotations
@@ -22,20 +24,32 @@ from ..errors import (
     ShapeError,
     SpecbasisError,
 )
-from . import csv, mat, mtx, npy
+from . import ansys, csv, mat, mtx, nastran, npy, op4
 from ._common import MatrixFormat, format_of, quoted
 
 __all__ = [
-    "DENSIFY_LIMIT", "MATRIX_FORMATS", "carries_labels", "read_matrix", "read_matrix_labels",
-    "write_matrix",
+    "DENSIFY_LIMIT", "FE_MATRIX_FORMATS", "MATRIX_FORMATS", "carries_labels", "read_matrix",
+    "read_matrix_labels", "write_matrix",
 ]
 
 _FORMATS: dict[str, MatrixFormat] = {
     f.suffix: f for module in (csv, mat, mtx, npy) for f in module.FORMATS
 }
+# Finite-element programs' files: read here, written by the programs (and write_dmig).
+_READ_ONLY: dict[str, MatrixFormat] = {
+    f.suffix: f for module in (nastran, op4, ansys) for f in module.FORMATS
+}
+_READABLE = {**_FORMATS, **_READ_ONLY}
 
-#: Supported suffixes (lower case, with the dot) and what each format holds.
+#: Suffixes read and written (lower case, with the dot) and what each format holds.
 MATRIX_FORMATS = MappingProxyType({s: _FORMATS[s].description for s in sorted(_FORMATS)})
+
+#: Suffixes of finite-element programs' files, read only, and what each holds
+#: (``.mtx`` files of Abaqus are read through :data:`MATRIX_FORMATS`' ``.mtx``).
+FE_MATRIX_FORMATS = MappingProxyType(
+    {s: _READ_ONLY[s].description for s in sorted(_READ_ONLY)}
+)
+_READ_SUFFIXES = (*MATRIX_FORMATS, *(f"(read only) {s}" for s in FE_MATRIX_FORMATS))
 
 #: Largest number of entries (rows x columns) of a sparse matrix that is densified
 #: to be written to a dense-only format (.csv, .txt, .npy); larger ones are refused.
@@ -47,8 +61,16 @@ DENSIFY_LIMIT = 1_000_000
 _READ_ERRORS = (Exception,)
 
 
-def _format_of(path) -> tuple[Path, MatrixFormat]:
-    return format_of(path, _FORMATS, "matrix", MATRIX_FORMATS)
+def _format_of(path, read: bool = False) -> tuple[Path, MatrixFormat]:
+    path, fmt = format_of(path, _READABLE, "matrix", _READ_SUFFIXES if read else MATRIX_FORMATS)
+    if not read and fmt.suffix in _READ_ONLY:
+        raise SpecbasisError(
+            f"path: {quoted(path)}: {fmt.suffix} files ({fmt.description}) are read here, "
+            f"not written; write one of {', '.join(MATRIX_FORMATS)}"
+            + (" (or a DMIG with specbasis.io.nastran.write_dmig)"
+               if fmt.suffix in nastran.SUFFIXES else "")
+        )
+    return path, fmt
 
 
 def _check_name(name, fmt: MatrixFormat) -> None:
@@ -57,10 +79,11 @@ def _check_name(name, fmt: MatrixFormat) -> None:
     if not isinstance(name, str):
         raise SpecbasisError(f"name: expected a str or None, got {type(name).__name__}")
     if not fmt.named:
+        named = sorted({s for s, f in _READABLE.items() if f.named} - set(nastran.SUFFIXES))
         raise SpecbasisError(
             f"name: a {fmt.suffix} file holds one unnamed matrix, so name={name!r} picks "
             f"nothing; pass name=None, or use a format with names ("
-            f"{', '.join(s for s, f in _FORMATS.items() if f.named)})"
+            f"{', '.join(named)}, Nastran DMIG {', '.join(nastran.SUFFIXES)})"
         )
 
 
@@ -133,17 +156,23 @@ def _checked_labels(labels, n_columns: int) -> list[str] | None:
 
 
 def read_matrix(path, name=None, *, with_labels=False):
-    """Read a model matrix from a file; the suffix picks the format.
+    """Read a model matrix from a file; the suffix (and for ``.mtx`` the content) picks the format.
 
     Parameters
     ----------
     path : str or os.PathLike
-        The file; its suffix (case-insensitive) is one of :data:`MATRIX_FORMATS`:
-        ``.mtx``, ``.npy``, ``.npz``, ``.mat``, ``.csv``, ``.txt``.
+        The file; its suffix (case-insensitive) is one of :data:`MATRIX_FORMATS`
+        (``.mtx``, ``.npy``, ``.npz``, ``.mat``, ``.csv``, ``.txt``) or of
+        :data:`FE_MATRIX_FORMATS`: Nastran DMIG in punch or bulk data files
+        (``.pch``, ``.dmig``, ``.bdf``, ``.dat``, ``.nas``), Nastran OUTPUT4
+        (``.op4``), ANSYS ``.full``. A ``.mtx`` file without the Matrix Market
+        banner is read as Abaqus ``*MATRIX OUTPUT`` text.
     name : str, optional
-        Which array (``.npz``) or variable (``.mat``) to read. By default the
-        only one (besides ``labels``), else the one called ``"matrix"`` or
-        ``"A"``. Formats holding one unnamed matrix refuse a name.
+        Which array (``.npz``), variable (``.mat``), DMIG or OP4 matrix
+        (``"KAAX"``, case-insensitive) or ``.full`` matrix (``"K"``, ``"M"``) to
+        read. By default the only one (besides ``labels``), else the one called
+        ``"matrix"`` or ``"A"``; several others are an error listing them.
+        Formats holding one unnamed matrix refuse a name.
     with_labels : bool, default False
         Also return the coordinate labels the file carries.
 
@@ -151,19 +180,25 @@ def read_matrix(path, name=None, *, with_labels=False):
     -------
     A : ndarray or scipy.sparse.csr_array, shape (m, n)
         Dense as stored, or sparse (CSR, canonical) where the file stores it
-        sparse (``.mtx`` coordinate, sparse ``.npz``, MATLAB sparse). Integer,
-        real or complex; the dtype is the stored one (text files: float64 or
-        complex128).
+        sparse (``.mtx`` coordinate, sparse ``.npz``, MATLAB sparse, sparse OP4)
+        and always for DMIG, Abaqus and ANSYS files. Integer, real or complex;
+        the dtype is the stored one (text files: float64 or complex128). A
+        symmetric FE matrix stored as one triangle comes back whole.
     labels : list of str or None
         Only with ``with_labels=True``: one label per column, from the ``labels``
         array (``.npz``) or variable (``.mat``) or the header row (``.csv``,
-        ``.txt``); None if the file has none or its format carries none.
+        ``.txt``), or the FE file's node and component: ``"12:+X"`` ..
+        ``"12:+RZ"`` for components 1..6, ``"12"`` for a scalar point (DMIG,
+        Abaqus, ANSYS); None if the file has none or its format carries none
+        (Matrix Market, ``.npy``, OP4).
 
     Raises
     ------
     SpecbasisError
         Unknown suffix; the file is missing (then also a ``FileNotFoundError``),
-        damaged or holds pickled Python objects (never unpickled); ``name``
+        damaged (FE text files: the line and card are named) or holds pickled
+        Python objects (never unpickled); a symmetric FE matrix whose two
+        triangles are both given and disagree, or an entry given twice; ``name``
         matches nothing, or is needed because the file holds several matrices
         (the message lists them); the matrix is not 2-D numeric, empty, or holds
         NaN/Inf (:class:`~specbasis.NonFiniteError`); the labels do not match
@@ -179,7 +214,7 @@ def read_matrix(path, name=None, *, with_labels=False):
     >>> K.tolist(), labels
     ([[2.0, -1.0], [-1.0, 1.0]], ['1X', '2X'])
     """
-    path, fmt = _format_of(path)
+    path, fmt = _format_of(path, read=True)
     _check_name(name, fmt)
     A, labels, key = _reading(path, fmt, fmt.read, name)
     what = f"path: {quoted(path)}" + ("" if key is None else f" ({key!r})")
@@ -194,29 +229,34 @@ def read_matrix(path, name=None, *, with_labels=False):
     return (A, labels) if with_labels else A
 
 
-def read_matrix_labels(path):
+def read_matrix_labels(path, name=None):
     """Read only the coordinate labels of a matrix file.
 
     Parameters
     ----------
     path : str or os.PathLike
-        A file of one of :data:`MATRIX_FORMATS`.
+        A file of one of :data:`MATRIX_FORMATS` or :data:`FE_MATRIX_FORMATS`.
+    name : str, optional
+        The matrix of a file holding several (FE formats), as in
+        :func:`read_matrix`.
 
     Returns
     -------
     labels : list of str or None
         One label per column as stored, or None if the file has none (always
-        None for ``.mtx`` and ``.npy``). Unlike ``read_matrix(path,
-        with_labels=True)`` this does not read the matrix, so the count is not
-        checked against its columns.
+        None for Matrix Market ``.mtx``, ``.npy`` and OP4). Unlike
+        ``read_matrix(path, with_labels=True)`` this does not read the matrix
+        (FE formats excepted, whose labels come with the entries), so the count
+        is not checked against its columns.
 
     Raises
     ------
     SpecbasisError
         As :func:`read_matrix`, for the path and the labels.
     """
-    path, fmt = _format_of(path)
-    return _reading(path, fmt, fmt.read_labels)
+    path, fmt = _format_of(path, read=True)
+    _check_name(name, fmt)
+    return _reading(path, fmt, fmt.read_labels, *(() if name is None else (name,)))
 
 
 def carries_labels(path) -> bool:

@@ -1,5 +1,9 @@
 """Matrix Market ``.mtx`` files, through :func:`scipy.io.mmread` / :func:`scipy.io.mmwrite`.
 
+Abaqus writes its matrices (``*MATRIX OUTPUT``) to ``.mtx`` files too, in another
+text format: a file whose first line is not the ``%%MatrixMarket`` banner but an
+Abaqus entry is read by :mod:`.abaqus` (told by content, the suffix being the same).
+
 A ``coordinate`` file is read as a sparse CSR matrix, an ``array`` file as a dense
 one; writing keeps the kind of the input. scipy picks symmetric (or hermitian,
 skew-symmetric) storage when the matrix is exactly so, which halves the file and
@@ -19,6 +23,7 @@ import os
 import scipy.io as sio
 
 from ..errors import SpecbasisError
+from . import abaqus
 from ._common import MatrixFormat, quoted
 
 try:  # scipy's pure-Python Matrix Market reader (private, present in scipy 1.11-1.17)
@@ -27,16 +32,28 @@ except ImportError:  # pragma: no cover - a future scipy without it
     _mmread = sio.mmread
 
 
+def _is_abaqus(path) -> bool:
+    """No Matrix Market banner, and the first entry reads as Abaqus matrix text."""
+    with open(path, "rb") as fh:
+        head = fh.read(4096)
+    banner = head.lstrip()[:14].lower() == b"%%matrixmarket"
+    return not banner and abaqus.looks_like_abaqus(head)
+
+
 def read_mtx(path, name=None):
-    """Read a Matrix Market file.
+    """Read a Matrix Market file, or an Abaqus matrix file of the same suffix.
 
     Returns
     -------
     A : ndarray or scipy.sparse array, shape (m, n)
-        The stored matrix, unvalidated (sparse for a ``coordinate`` file).
-    labels : None
+        The stored matrix, unvalidated (sparse for a ``coordinate`` file and
+        for Abaqus files).
+    labels : list of str or None
+        None for Matrix Market; ``"node:+X"`` ... for Abaqus files.
     key : None
     """
+    if _is_abaqus(path):
+        return abaqus.read_abaqus(path)
     # scipy's fast C++ reader can crash the interpreter on a malformed body and allocates
     # what the size line claims, and the pure-Python one loops forever on a file without a
     # size line: check the header here, then read with the pure-Python reader, which raises.
@@ -55,7 +72,10 @@ def _header(path) -> tuple[str, int]:
     with open(path, "rb") as fh:
         banner = fh.readline().split()
         if len(banner) < 5 or banner[0].lower() != b"%%matrixmarket":
-            raise SpecbasisError(f"path: {quoted(path)} has no Matrix Market banner line")
+            raise SpecbasisError(
+                f"path: {quoted(path)} has no Matrix Market banner line (and is not Abaqus "
+                "matrix text either: 'row node, row dof, column node, column dof, value')"
+            )
         layout = banner[2].lower().decode("ascii", "replace")
         for line in fh:
             if line.strip() and not line.lstrip().startswith(b"%"):
@@ -73,8 +93,8 @@ def _header(path) -> tuple[str, int]:
 
 
 def read_mtx_labels(path):
-    """Matrix Market files carry no labels: always None."""
-    return None
+    """Matrix Market files carry no labels: None; Abaqus files carry node:dof labels."""
+    return abaqus.read_abaqus(path)[1] if _is_abaqus(path) else None
 
 
 def write_mtx(path, A, name=None, labels=None):
@@ -87,7 +107,8 @@ def write_mtx(path, A, name=None, labels=None):
 
 FORMATS = (
     MatrixFormat(
-        ".mtx", "Matrix Market (dense array or sparse coordinate, no labels)",
+        ".mtx", "Matrix Market (dense array or sparse coordinate, no labels); read: also "
+        "Abaqus matrix text (labelled node:dof, sparse)",
         read_mtx, read_mtx_labels, write_mtx, named=False, labels=False, sparse=True,
     ),
 )
