@@ -489,3 +489,11 @@ def test_write_returns_the_path_and_creates_folders(tmp_path):
 def test_matrix_formats_lists_every_suffix():
     assert set(MATRIX_FORMATS) == {".csv", ".mat", ".mtx", ".npy", ".npz", ".txt"}
     assert io_matrix.DENSIFY_LIMIT >= 10_000
+
+
+@pytest.mark.parametrize("A", [np.eye(80), np.diag(np.arange(80.0)), np.zeros((80, 80))])
+def test_symmetric_matrix_market_array_of_short_values_reads_back(tmp_path, A):
+    # One triangle of 80 x 80 with values "0": 3,240 values in ~6.5 kB, which a size check
+    # counting all 6,400 values took for a damaged file.
+    back = read_matrix(write_matrix(tmp_path / "s.mtx", A))
+    np.testing.assert_array_equal(back.toarray() if sp.issparse(back) else back, A)

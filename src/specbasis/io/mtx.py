@@ -89,7 +89,16 @@ def _header(path) -> tuple[str, int]:
     want = 3 if layout == "coordinate" else 2
     if len(sizes) != want or min(sizes) < 0:
         raise SpecbasisError(f"path: {quoted(path)}: bad size line {line[:80]!r}")
-    return layout, sizes[2] if layout == "coordinate" else sizes[0] * sizes[1]
+    if layout == "coordinate":
+        return layout, sizes[2]
+    # A symmetric array stores one triangle only (skew-symmetric: without the diagonal).
+    symmetry = banner[4].lower()
+    n = sizes[0]
+    if symmetry in (b"symmetric", b"hermitian"):
+        return layout, n * (n + 1) // 2
+    if symmetry == b"skew-symmetric":
+        return layout, n * (n - 1) // 2
+    return layout, sizes[0] * sizes[1]
 
 
 def read_mtx_labels(path):
