@@ -53,6 +53,10 @@ from .verdict import chi2_of_variances, residual_statistics, verdict
 
 __all__ = ["MEASURES", "Identification", "Modal", "Problem", "identify_with_evidence"]
 
+#: The modal start is skipped when a linear start's FRF misfit is within this factor of
+#: the noise level (data noise estimate or known noise).
+MODAL_START_RATIO = 3.0
+
 #: The quantity in which the FRF misfit is measured, and its power of ``iω``.
 MEASURES = {"receptance": 0, "mobility": 1, "accelerance": 2}
 
@@ -459,7 +463,12 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         elif noise is not None:
             known_level = float(noise)
     spec = None
-    if refine and E is None and problem.modal is not None:
+    # A linear start that already reproduces the FRFs to about their noise leads the
+    # refinement to the right minimum; the modal start (a fit of its own, the costliest
+    # step at large R) is for linear starts far off, as under model error.
+    level = max(check.noise or 0.0, known_level or 0.0)
+    near = level > 0 and min(v[1] for v in scores.values()) <= MODAL_START_RATIO * level
+    if refine and E is None and problem.modal is not None and not near:
         try:
             spec = problem.modal(lines, problem.split(starts[start]))
         except SpecbasisError:
