@@ -110,7 +110,6 @@ def test_output_may_not_overwrite_the_file_named_with_a_matrix(files, capsys):
     assert rc == 2 and "is the --mass input file" in err
 
 
-@PENDING
 def test_validate_with_a_dmig_model(files, capsys):
     C = files["system"].C
     write_dmig(files["dir"] / "C.pch", C, name="C", labels=LABELS)

@@ -28,10 +28,13 @@ COMPUTATION = (
     "specbasis.labels", "specbasis.modify", "specbasis.noise", "specbasis.resampling",
     "specbasis.selection", "specbasis.sweep", "specbasis.system", "specbasis.uncertainty",
     "specbasis.uniqueness", "specbasis.validate", "specbasis._linalg", "specbasis._validate",
-    "specbasis.errors",
+    "specbasis.errors", "specbasis.eigen", "specbasis.correlation", "specbasis.timedata",
+    "specbasis.impacts", "specbasis.spectra", "specbasis.frfestimate", "specbasis.starts",
+    "specbasis.refine", "specbasis.outputerror", "specbasis.verdict", "specbasis.fisher",
+    "specbasis.identification",
 )
 PRESENTATION = ("specbasis.io", "specbasis.cli", "specbasis.plots", "specbasis.html_report",
-                "specbasis.report")
+                "specbasis.report", "specbasis.plots_correlation")
 
 
 def _modules() -> dict[str, tuple[Path, bool]]:

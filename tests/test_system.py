@@ -150,10 +150,12 @@ def test_sparse_impedance_is_refused():
         sparse_copy(fabunmi_1988()).impedance(OMEGA)
 
 
-def test_large_sparse_eigenproblem_is_refused_with_advice():
+def test_large_sparse_eigenproblem_asks_how_many_modes():
+    # All the modes of a large sparse model would be a dense eigenproblem: n=k is required
+    # (the sparse solver itself is tested in test_system_eigen.py).
     n = 2001
     system = System(sp.eye_array(n, format="csr"), sp.eye_array(n, format="csr"))
-    with pytest.raises(SpecbasisError, match="band-limited"):
+    with pytest.raises(SpecbasisError, match="n: is required .* give n=k"):
         system.natural_frequencies()
 
 

@@ -10,7 +10,9 @@ from .baselines import impedance_inversion, mck_least_squares
 from .basis import SpectralBasis, estimate_noise_level, spectral_basis
 from .condense import condense
 from .coordinates import fold_directions, resolve_coordinates
+from .correlation import ModeCorrelation, correlate, correlate_shapes, mac, pair_modes
 from .data import FRFData, ResponseData
+from .eigen import UndampedModes
 from .errors import (
     CoherentReferencesError,
     CoordinateNotRetainedError,
@@ -64,6 +66,7 @@ __all__ = [
     "Impacts",
     "MatrixFileNotFoundError",
     "MatrixPropertyError",
+    "ModeCorrelation",
     "Modification",
     "NonFiniteError",
     "NonUniqueWarning",
@@ -82,6 +85,7 @@ __all__ = [
     "TimeData",
     "TimeFileNotFoundError",
     "TimeReadWarning",
+    "UndampedModes",
     "UniquenessResult",
     "Validation",
     "ZeroFrequencyError",
@@ -90,6 +94,8 @@ __all__ = [
     "bootstrap",
     "bootstrap_identify",
     "condense",
+    "correlate",
+    "correlate_shapes",
     "cross_spectra",
     "estimate_frf",
     "estimate_noise_level",
@@ -102,10 +108,12 @@ __all__ = [
     "identify_damping",
     "identify_mass",
     "impedance_inversion",
+    "mac",
     "mck_least_squares",
     "read_frf",
     "read_time",
     "modified",
+    "pair_modes",
     "predict_modification",
     "resolve_coordinates",
     "select_coordinates",

@@ -27,7 +27,8 @@ import scipy.sparse as sp
 
 from ._validate import frequencies, index_array, system_matrix
 from .edits import apply_changes
-from .errors import MatrixPropertyError, ShapeError, SpecbasisError
+from .eigen import MAX_DENSE_EIG, UndampedModes, massless_condensation, undamped_modes
+from .errors import ShapeError, SpecbasisError
 from .sweep import SweepResult, check_method, run_sweep
 
 __all__ = ["DampedModes", "System"]
@@ -35,14 +36,7 @@ __all__ = ["DampedModes", "System"]
 # Largest sparse model whose FRF at all coordinates is formed (the result is dense).
 _MAX_FULL_SPARSE = 4096
 
-# Largest sparse order densified for the eigenproblem: a dense (2000, 2000) eigh takes about a
-# second and 64 MB; beyond that a band-limited sparse eigensolver is the right tool.
-_MAX_DENSE_EIG = 2000
 _RIGID_TOL = 1e-6  # |λ| below this fraction of the highest ω_n: a rigid-body mode
-
-# A generalized eigenvalue below -_NEG_EIG_RTOL * max|lambda| cannot be a rounded rigid-body
-# mode: K is then indefinite and the model has no real undamped natural frequencies.
-_NEG_EIG_RTOL = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,9 +55,10 @@ class DampedModes:
         ``ζ_r = -Re λ_r / |λ_r|``; for hysteretic damping ``η_r / 2`` to first
         order (``η`` the loss factor). Negative: the mode is unstable. NaN for a
         rigid-body mode (``λ = 0``).
-    shapes : numpy.ndarray, complex, shape (n, n)
-        Column ``r`` is the mode shape ``ψ_r``, scaled to unit norm with its
-        largest entry real and positive.
+    shapes : numpy.ndarray, complex, shape (n, m)
+        Column ``r`` is the mode shape ``ψ_r`` at all ``n`` coordinates, scaled
+        to unit norm with its largest entry real and positive; ``m = n``, or
+        ``rank(M)`` for a singular ``M`` (massless coordinates).
     """
 
     eigenvalues: np.ndarray
@@ -348,67 +343,118 @@ class System:
 
     # ------------------------------------------------------------------ modes
 
-    def _eig(self, vectors: bool):
-        if self.is_sparse:
-            if self.n > _MAX_DENSE_EIG:
-                raise SpecbasisError(
-                    f"natural_frequencies: the sparse model has n = {self.n} > "
-                    f"{_MAX_DENSE_EIG} coordinates, too many to densify; use a band-limited "
-                    "sparse eigensolver (e.g. scipy.sparse.linalg.eigsh with shift-invert) "
-                    "for the modes in the band of interest"
-                )
-            K, M = self.K.toarray(), self.M.toarray()
-        else:
-            K, M = self.K, self.M
-        try:
-            out = sla.eigh(K, M, eigvals_only=not vectors)
-        except np.linalg.LinAlgError:
-            raise MatrixPropertyError(
-                "M: must be positive definite for the undamped eigenproblem K psi = lambda M "
-                "psi, but its Cholesky factorisation failed"
-            ) from None
-        lam = out if not vectors else out[0]
-        scale = max(np.abs(lam).max(), np.finfo(float).tiny)
-        if lam.min() < -_NEG_EIG_RTOL * scale:
-            raise MatrixPropertyError(
-                f"K: must be positive semi-definite, but the eigenproblem K psi = lambda M psi "
-                f"has eigenvalue {lam.min():.3g} (largest |lambda| = {scale:.3g})"
-            )
-        # Rigid-body modes come out as rounding-level negative eigenvalues.
-        freqs = np.sqrt(np.clip(lam, 0.0, None))
-        return (freqs, out[1]) if vectors else freqs
+    def undamped_modes(self, n: int | None = None, vectors: bool = True) -> UndampedModes:
+        """Undamped natural frequencies and mode shapes, with how they were found.
 
-    def natural_frequencies(self) -> np.ndarray:
-        """Undamped natural frequencies, from ``K psi = lambda M psi``.
+        Parameters
+        ----------
+        n : int, optional
+            How many of the lowest modes, >= 1. Default: every finite mode of
+            a dense model or of a sparse one with at most 2000 coordinates;
+            **required** for larger sparse models, whose modes come from a
+            sparse eigensolver (all of them would be a dense ``n x n``
+            eigenproblem).
+        vectors : bool
+            Also compute the mode shapes.
 
         Returns
         -------
-        omega_n : numpy.ndarray, shape (n,)
-            ``sqrt(lambda)`` in rad/s, ascending; rigid-body modes give 0.
+        UndampedModes
+            ``natural_frequencies`` (rad/s, ascending, shape ``(k,)``),
+            ``eigenvalues`` (rad²/s²), ``shapes`` (``(n, k)``, mass-normalised),
+            ``n_rigid`` (rigid-body modes, at exactly 0 rad/s),
+            ``n_infinite`` (infinite eigenvalues of massless directions,
+            dropped), ``method`` and ``shift``.
 
         Raises
         ------
-        MatrixPropertyError
-            ``M`` is not positive definite or ``K`` is not positive
-            semi-definite.
         SpecbasisError
-            The model is sparse with ``n > 2000`` (densifying it is refused).
+            ``n`` is not a positive integer or asks for more modes than the
+            model has finite ones; ``n`` is missing for a sparse model of
+            order > 2000; the sparse eigensolver did not converge.
+        MatrixPropertyError
+            ``M`` or ``K`` is not positive semi-definite, or the eigenproblem
+            is singular (a direction with neither mass nor stiffness).
 
         Notes
         -----
-        Damping is ignored. Sparse models up to order 2000 are densified.
-        """
-        return self._eig(vectors=False)
+        Damping is ignored. Three solvers, picked by the model:
 
-    def modes(self) -> tuple[np.ndarray, np.ndarray]:
-        """Undamped natural frequencies and mass-normalised mode shapes.
+        - dense (or sparse up to order 2000, densified) with ``M`` positive
+          definite: ``scipy.linalg.eigh(K, M)`` (``method="cholesky"``);
+        - the same with ``M`` singular (lumped masses, massless rotational
+          DOFs): the massless directions are condensed out exactly and the
+          ``rank(M)`` finite modes solved on the rest
+          (``"massless-condensation"``); the model has ``n - rank(M)``
+          infinite eigenvalues, which are dropped and counted in
+          ``n_infinite``;
+        - sparse of order > 2000: shift-invert Lanczos
+          (``scipy.sparse.linalg.eigsh``) about ``σ = -1e-12 max_i K_ii /
+          M_ii``, just below 0 so that rigid-body modes are found, with one
+          sparse LU of ``K - σM`` and no factor of ``M`` (when rigid-body
+          modes are found, a second pass about the lowest elastic eigenvalue
+          gives the elastic modes full precision; ``"shift-invert-lanczos"``).
+
+        A rigid-body mode (free–free model) is an eigenvalue at the rounding
+        level of 0, ``|λ| <= 100 ε`` times the spectrum's scale (the largest
+        of the eigenvalues found and of the ``K_ii / M_ii``); it is reported
+        as exactly 0. See :func:`specbasis.eigen.undamped_modes`.
+
+        Examples
+        --------
+        >>> from specbasis.examples import grid_frame
+        >>> frame = grid_frame(40, 40)                   # 4,800 DOFs, sparse, free-free
+        >>> m = frame.undamped_modes(n=5)
+        >>> m.method, m.n_rigid, m.natural_frequencies[:3].tolist()
+        ('shift-invert-lanczos', 3, [0.0, 0.0, 0.0])
+        """
+        return undamped_modes(self.M, self.K, n, vectors=vectors)
+
+    def natural_frequencies(self, n: int | None = None) -> np.ndarray:
+        """Undamped natural frequencies, from ``K psi = lambda M psi``.
+
+        Parameters
+        ----------
+        n : int, optional
+            How many of the lowest, >= 1. Default: all finite ones of a dense
+            model or a sparse one of order <= 2000; required for larger
+            sparse models (sparse eigensolver).
 
         Returns
         -------
-        omega_n : numpy.ndarray, shape (n,)
+        omega_n : numpy.ndarray, shape (k,)
+            ``sqrt(lambda)`` in rad/s, ascending; rigid-body modes give
+            exactly 0. ``k = n`` when given, else the number of finite modes,
+            ``rank(M)``: a singular ``M`` (massless coordinates) has
+            ``self.n - rank(M)`` infinite eigenvalues, which are left out
+            (:meth:`undamped_modes` counts them).
+
+        Raises
+        ------
+        SpecbasisError, MatrixPropertyError
+            As :meth:`undamped_modes`.
+
+        Notes
+        -----
+        Damping is ignored; the solvers are those of :meth:`undamped_modes`.
+        """
+        # A writable copy: UndampedModes is frozen, callers of this array may edit it.
+        return np.array(self.undamped_modes(n, vectors=False).natural_frequencies)
+
+    def modes(self, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Undamped natural frequencies and mass-normalised mode shapes.
+
+        Parameters
+        ----------
+        n : int, optional
+            How many of the lowest modes, as :meth:`natural_frequencies`.
+
+        Returns
+        -------
+        omega_n : numpy.ndarray, shape (k,)
             Natural frequencies in rad/s, ascending (as
             :meth:`natural_frequencies`).
-        shapes : numpy.ndarray, shape (n, n)
+        shapes : numpy.ndarray, shape (n, k)
             Column ``r`` is the mode shape of ``omega_n[r]``, scaled so that
             ``shapes.T @ M @ shapes = I`` and
             ``shapes.T @ K @ shapes = diag(omega_n**2)``; the sign makes the
@@ -416,13 +462,11 @@ class System:
 
         Raises
         ------
-        MatrixPropertyError, SpecbasisError
-            As :meth:`natural_frequencies`.
+        SpecbasisError, MatrixPropertyError
+            As :meth:`undamped_modes`.
         """
-        freqs, psi = self._eig(vectors=True)
-        # eigh's signs are arbitrary; fix them so results are reproducible across LAPACKs.
-        peak = psi[np.argmax(np.abs(psi), axis=0), np.arange(psi.shape[1])]
-        return freqs, psi * np.where(peak < 0, -1.0, 1.0)
+        m = self.undamped_modes(n)
+        return np.array(m.natural_frequencies), np.array(m.shapes)
 
     def damped_modes(self) -> DampedModes:
         """Complex modes of the damped model: poles, natural frequencies, damping ratios.
@@ -434,13 +478,20 @@ class System:
         Raises
         ------
         MatrixPropertyError
-            ``M`` is singular.
+            ``M`` is not positive semi-definite, a direction has neither mass
+            nor stiffness, or viscous damping acts on a massless direction.
         SpecbasisError
             The model is sparse with ``n > 2000`` (densifying it is refused).
 
         Notes
         -----
-        The state-space matrix ``[[0, I], [-M⁻¹(K + iD), -M⁻¹C]]`` is decomposed
+        A singular ``M`` (lumped masses, massless rotational DOFs) is handled
+        by condensing its massless directions out exactly
+        (:func:`specbasis.eigen.massless_condensation`; hysteretic damping
+        there is kept, in the condensed ``K + iD``): the model then has
+        ``rank(M)`` modes, and the shapes are expanded back to all ``n``
+        coordinates. No inverse or Cholesky factor of the singular ``M`` is
+        used. The state-space matrix ``[[0, I], [-M⁻¹(K + iD), -M⁻¹C]]`` is decomposed
         (``2n`` eigenvalues). For a viscous model they come in conjugate pairs; a
         hysteretic one (``K + iD`` complex) gives ``±λ`` pairs whose
         ``-λ`` twin, growing in time, is an artefact of the frequency-domain
@@ -458,20 +509,23 @@ class System:
         >>> float(m.natural_frequencies[0].round(6)), float(m.damping_ratios[0].round(6))
         (10.0, 0.1)
         """
-        if self.is_sparse and self.n > _MAX_DENSE_EIG:
+        if self.is_sparse and self.n > MAX_DENSE_EIG:
             raise SpecbasisError(
-                f"damped_modes: the sparse model has n = {self.n} > {_MAX_DENSE_EIG} "
+                f"damped_modes: the sparse model has n = {self.n} > {MAX_DENSE_EIG} "
                 "coordinates, too many to densify"
             )
         M, K, C, D = (None if a is None else (a.toarray() if sp.issparse(a) else a)
                       for a in (self.M, self.K, self.C, self.D))
-        n = self.n
         Kc = K + 1j * D if D is not None else K.astype(complex)
-        try:
-            Minv_K = np.linalg.solve(M, Kc)
-            Minv_C = np.linalg.solve(M, C) if C is not None else np.zeros((n, n))
-        except np.linalg.LinAlgError:
-            raise MatrixPropertyError("M: is singular; the damped modes need M⁻¹") from None
+        # Massless directions of a singular M follow the others statically (exactly, as
+        # long as no dashpot acts on them): the state space is built on the r directions
+        # with mass. For a positive definite M this is the model itself.
+        M0 = M
+        M, Kc, C, expand = massless_condensation(M0, Kc, C)
+        K = massless_condensation(M0, K)[1] if D is not None else Kc.real
+        n = M.shape[0]
+        Minv_K = np.linalg.solve(M, Kc)
+        Minv_C = np.linalg.solve(M, C) if C is not None else np.zeros((n, n))
         A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv_K, -Minv_C]])
         lam, vec = np.linalg.eig(A)
         scale = max(np.abs(lam).max(), np.finfo(float).tiny)
@@ -486,7 +540,7 @@ class System:
         order = np.argsort(np.abs(lam[chosen]))
         chosen = chosen[order]
         poles = lam[chosen]
-        shapes = vec[:n, chosen]
+        shapes = expand(vec[:n, chosen])
         shapes = shapes / np.linalg.norm(shapes, axis=0)
         peak = shapes[np.argmax(np.abs(shapes), axis=0), np.arange(n)]
         shapes = shapes * (np.abs(peak) / peak)

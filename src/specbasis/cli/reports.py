@@ -188,8 +188,8 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
     return page
 
 
-def validate_report(r: dict, v, fig, args) -> HtmlReport:
-    """The page of ``specbasis validate``."""
+def validate_report(r: dict, v, fig, args, correlation=None, mac_fig=None) -> HtmlReport:
+    """The page of ``specbasis validate`` (with the mode correlation when it was asked for)."""
     page = HtmlReport(f"Validation against {r['file']}", subtitle="specbasis validate")
     page.heading("Inputs")
     src = r["model_source"]
@@ -207,7 +207,58 @@ def validate_report(r: dict, v, fig, args) -> HtmlReport:
     page.heading("Overlays")
     page.figure(fig, caption="measured (dark dots) and model (coloured lines) FRFs, worst "
                 "first")
+    if correlation is not None:
+        _correlation_section(page, r, correlation, mac_fig)
     return page
+
+
+def _mode_labels(omega) -> list[str]:
+    """``"k (f Hz)"`` for each mode (``"k"`` without frequencies)."""
+    n = len(omega) if omega is not None else 0
+    return [f"{k + 1} ({hz_text(w)} Hz)" for k, w in enumerate(omega)] if n else []
+
+
+def mac_figure(corr):
+    """The MAC matrix of a :class:`~specbasis.correlation.ModeCorrelation`, pairs outlined."""
+    from ..plots_correlation import plot_mac
+
+    n_model, n_ref = corr.mac.shape
+    return plot_mac(corr.mac, _mode_labels(corr.model_omega) or None,
+                    _mode_labels(corr.reference_omega) or None, pairs=corr.pairs,
+                    title=f"MAC: {n_model} model × {n_ref} reference modes "
+                    f"({corr.n_pairs} paired, MAC ≥ {corr.threshold:g})")
+
+
+def _correlation_section(page: HtmlReport, r: dict, corr, mac_fig) -> None:
+    """Paired modes (frequencies, error, MAC), the unpaired ones and the MAC matrix."""
+    src = r.get("correlated_with", {})
+    page.heading("Mode correlation (MAC)")
+    reference = (f"measured shapes {src['modes']}" if "modes" in src else
+                 f"full model {src.get('full_mass')}, {src.get('full_stiffness')}")
+    where = src.get("coordinates") or src.get("retained") or []
+    page.key_values({
+        "reference": reference,
+        "compared at": f"{len(where)} coordinates: " + ", ".join(map(str, where[:20]))
+                       + (" ..." if len(where) > 20 else ""),
+        "pairing": f"one to one by the largest total MAC; pairs need MAC ≥ {corr.threshold:g}",
+        "paired": f"{corr.n_pairs} of {corr.mac.shape[0]} model and {corr.mac.shape[1]} "
+                  "reference modes",
+        "unpaired model modes": ", ".join(str(i + 1) for i in corr.unpaired_model) or "none",
+        "unpaired reference modes":
+            ", ".join(str(j + 1) for j in corr.unpaired_reference) or "none",
+    })
+    rows = corr.rows(unit="Hz")
+    page.table(rows[1:1 + _MAX_TABLE_ROWS], header=rows[0],
+               caption="paired modes: undamped natural frequencies, relative error of the "
+               "model's, MAC")
+    if corr.n_pairs and corr.pair_mac.min() < 0.9:
+        low = [f"{i + 1}–{j + 1}" for (i, j), m in zip(corr.pairs, corr.pair_mac, strict=True)
+               if m < 0.9]
+        page.note(f"pairs with MAC below 0.9 (model–reference): {', '.join(low)}: their shapes "
+                  "differ at the compared coordinates", level="warning")
+    if mac_fig is not None:
+        page.figure(mac_fig, caption="MAC of every model mode (rows) with every reference mode "
+                    "(columns); paired modes outlined")
 
 
 def condense_report(r: dict, reduced, omega_unit, unit: str) -> HtmlReport:

@@ -17,10 +17,12 @@ from .common import (
     hz,
     load_frf,
     matrix_inputs,
+    matrix_path,
     reading,
 )
 
-HELP = "compare a model's FRFs with measured ones: per-FRF error, FRAC, overlay plots"
+HELP = ("compare a model's FRFs with measured ones (per-FRF error, FRAC, overlays) and its "
+        "modes with a full model's or measured ones (MAC)")
 
 DESCRIPTION = """\
 Compute the model's FRFs at the measured lines and coordinates, in the file's
@@ -30,7 +32,13 @@ response assurance criterion (FRAC: 1 for identical shapes, scale-blind) and the
 error of the magnitude in dB. The model is a model file (from condense, predict
 --save-model or the Python API) or matrix files: at the measured coordinates, or a
 full FE model (sparse files stay sparse) whose coordinates the FRF responses are
-matched to by label or by --model-coordinates."""
+matched to by label or by --model-coordinates.
+
+With --full-mass and --full-stiffness (the model it was reduced from) or --modes
+(measured mode shapes), the model's undamped modes are also paired one to one with
+the reference's by the modal assurance criterion (MAC, at the retained or measured
+coordinates): the paired modes' frequencies, their relative error and MAC are
+printed, and --report shows the MAC matrix."""
 
 EPILOG = """\
 examples:
@@ -40,7 +48,10 @@ examples:
   specbasis validate test.uff --mass M_fe.mtx --stiffness K_fe.mtx \\
       --model-coordinates 120,244,368,492 --plot overlay.png
   specbasis validate test.uff --mass M.mtx --stiffness K.mtx --hysteretic D.mtx \\
-      --report validation.html"""
+      --report validation.html
+  specbasis validate test.uff --model reduced.npz --full-mass M_fe.mtx \\
+      --full-stiffness K_fe.mtx --report validation.html
+  specbasis validate test.uff --model reduced.npz --modes test_modes.npz --json"""
 
 
 def add_parser(sub):
@@ -61,6 +72,25 @@ def add_parser(sub):
                    help="measured-vs-model FRF overlays (.png, .pdf, .svg)")
     p.add_argument("--max-plots", type=int, default=12,
                    help="FRFs drawn in the overlay, worst first (default: %(default)s)")
+    g = p.add_argument_group("mode correlation (MAC)")
+    g.add_argument("--full-mass", type=Path, default=None, metavar="M_FILE",
+                   help="mass matrix of the full model the model was reduced from; its "
+                   "modes at --retained are paired with the model's")
+    g.add_argument("--full-stiffness", type=Path, default=None, metavar="K_FILE",
+                   help="stiffness matrix of the full model")
+    g.add_argument("--retained", default=None, metavar="SPEC",
+                   help="full-model coordinate of each model coordinate, in order (indices, "
+                   "ranges or the full model's labels); default: those a condensed model "
+                   "file records")
+    g.add_argument("--modes", type=Path, default=None, metavar="SHAPES.npz",
+                   help="measured mode shapes: an .npz with 'shapes' (R, m), optionally "
+                   "'omega' (rad/s) or 'frequency_hz', and 'labels' (the FRF response of "
+                   "each row; default: the responses in order)")
+    g.add_argument("--n-modes", type=int, default=None, metavar="K",
+                   help="modes of the larger model paired: the full model's (default: as many "
+                   "as the model has) or a large sparse model's against --modes")
+    g.add_argument("--mac-threshold", type=float, default=None, metavar="MAC",
+                   help="smallest MAC of a pair, in [0, 1] (default: 0.6)")
     add_frf_options(p)
     add_output_options(p)
     p.set_defaults(func=run)
@@ -69,8 +99,8 @@ def add_parser(sub):
 
 def _model(args, frf, out):
     """The model, and the labels of its coordinates when its files carry them."""
-    from ..io import read_matrix
     from ..system import System
+    from .common import read_matrix_argument
 
     if args.model is not None:
         given = [o for o in MATRIX_OPTIONS if getattr(args, o) is not None]
@@ -94,7 +124,7 @@ def _model(args, frf, out):
         if path is not None:
             out.stage(f"reading --{attr} {path}")
             with reading(f"--{attr}"):
-                mats[attr], file_labels = read_matrix(path, with_labels=True)
+                mats[attr], file_labels = read_matrix_argument(path, with_labels=True)
             if attr == "stiffness" or labels is None:
                 labels = file_labels or labels
     model = System(mats["mass"], mats["stiffness"], C=mats.get("damping"),
@@ -163,11 +193,15 @@ def _coordinates(args, model, frf, labels):
 
 def run(args) -> int:
     from ..validate import validate
-    from .reports import overlay_figure, validate_report
+    from .reports import mac_figure, overlay_figure, validate_report
 
     if args.max_plots < 1:
         raise SpecbasisError(f"--max-plots: expected at least 1, got {args.max_plots}")
-    inputs = {"--model": args.model, **matrix_inputs(args), "FRF_FILE": args.frf}
+    inputs = {"--model": args.model, **matrix_inputs(args), "FRF_FILE": args.frf,
+              "--full-mass": args.full_mass and matrix_path(args.full_mass)[0],
+              "--full-stiffness": args.full_stiffness and matrix_path(args.full_stiffness)[0],
+              "--modes": args.modes}
+    _check_correlation_options(args)
     check_outputs({"--plot": (args.plot, "figure"), "--report": (args.report, "html")}, inputs)
     out = Output(args)
     frf = load_frf(args, out)
@@ -191,6 +225,7 @@ def run(args) -> int:
         k: str(getattr(args, k)) for k in MATRIX_OPTIONS if getattr(args, k) is not None}
     _print(out, v, args)
     out.warn(caught)
+    corr = _correlation(args, model, v, out, result)
     result["warnings"] = out.warnings
     files = {}
     fig = None
@@ -201,7 +236,9 @@ def run(args) -> int:
 
             files["plot"] = str(save_figure(fig, args.plot))
     if args.report is not None:
-        files["report"] = str(validate_report(result, v, fig, args).write(args.report))
+        mac_fig = None if corr is None else mac_figure(corr)
+        files["report"] = str(validate_report(result, v, fig, args, correlation=corr,
+                                              mac_fig=mac_fig).write(args.report))
     return out.finish(result, files)
 
 
@@ -218,3 +255,153 @@ def _print(out: Output, v, args) -> None:
         out.say("  " + "  ".join(f"{str(c):>{w}}" for c, w in zip(row, widths, strict=True)))
     if len(rows) > 41:
         out.say(f"  ... {len(rows) - 41} more (see --json or --report)")
+
+
+def _check_correlation_options(args) -> None:
+    """The correlation options go together, and are checked before any work."""
+    full = args.full_mass is not None or args.full_stiffness is not None
+    if full and args.modes is not None:
+        raise SpecbasisError(
+            "validate: --modes and --full-mass/--full-stiffness exclude each other; correlate "
+            "with measured shapes or with a full model"
+        )
+    if full and (args.full_mass is None or args.full_stiffness is None):
+        given, missing = (("--full-mass", "--full-stiffness") if args.full_stiffness is None
+                          else ("--full-stiffness", "--full-mass"))
+        raise SpecbasisError(f"{given}: needs {missing} too (the full model's M and K)")
+    if args.retained is not None and not full:
+        raise SpecbasisError("--retained: goes with --full-mass and --full-stiffness")
+    if not full and args.modes is None:
+        for option, value in (("--n-modes", args.n_modes), ("--mac-threshold",
+                                                            args.mac_threshold)):
+            if value is not None:
+                raise SpecbasisError(
+                    f"{option}: goes with --full-mass/--full-stiffness or --modes (the modes "
+                    "to correlate with)"
+                )
+    if args.n_modes is not None and args.n_modes < 1:
+        raise SpecbasisError(f"--n-modes: expected at least 1, got {args.n_modes}")
+    if args.mac_threshold is not None and not 0.0 <= args.mac_threshold <= 1.0:
+        raise SpecbasisError(f"--mac-threshold: expected a MAC in [0, 1], got "
+                             f"{args.mac_threshold:g}")
+
+
+def _correlation(args, model, v, out: Output, result: dict):
+    """Pair the model's modes with the full model's or the measured ones; None if not asked.
+
+    Adds ``mac``, ``pairs``, ``unpaired_model``, ``unpaired_reference``,
+    ``mac_threshold``, ``model_omega``, ``reference_omega`` and
+    ``correlated_with`` to ``result``.
+    """
+    from ..correlation import DEFAULT_THRESHOLD, correlate, correlate_shapes
+
+    if args.full_mass is None and args.modes is None:
+        return None
+    threshold = DEFAULT_THRESHOLD if args.mac_threshold is None else args.mac_threshold
+    if args.full_mass is not None:
+        full, labels = _full_model(args, out)
+        if args.retained is not None:
+            from .common import resolve
+
+            retained = resolve(args.retained, labels, full.n, "--retained")
+        elif model.retained is not None:
+            retained = list(model.retained)
+        else:
+            raise SpecbasisError(
+                "--retained: is required: the model does not record which coordinates of the "
+                f"full model it keeps; give the full model's coordinate of each of its {model.n} "
+                "coordinates, in order"
+            )
+        out.stage(f"modes of the model and of the full model ({full.n} coordinates)")
+        with out.silenced():
+            corr = correlate(model, full, retained, n_modes=args.n_modes, threshold=threshold)
+        source = {"full_mass": str(args.full_mass), "full_stiffness": str(args.full_stiffness),
+                  "retained": [int(c) for c in retained]}
+        what = f"the full model ({len(retained)} retained coordinates)"
+    else:
+        shapes, omega, coords, names = _measured_modes(args.modes, v)
+        out.stage(f"modes of the model against {shapes.shape[1]} measured shapes")
+        corr = correlate_shapes(model, shapes, coords, omega, n_modes=args.n_modes,
+                                threshold=threshold)
+        source = {"modes": str(args.modes), "coordinates": names}
+        what = f"the measured modes of {args.modes} ({len(names)} coordinates)"
+    d = corr.to_dict()
+    d["mac_threshold"] = d.pop("threshold")
+    result.update(d)
+    result["correlated_with"] = source
+    _print_correlation(out, corr, what)
+    return corr
+
+
+def _full_model(args, out: Output):
+    from ..system import System
+    from .common import read_matrix_argument
+
+    mats, labels = {}, None
+    for option, path in (("--full-mass", args.full_mass),
+                         ("--full-stiffness", args.full_stiffness)):
+        out.stage(f"reading {option} {path}")
+        with reading(option):
+            mats[option], file_labels = read_matrix_argument(path, with_labels=True)
+        labels = file_labels or labels
+    return System(mats["--full-mass"], mats["--full-stiffness"]), labels
+
+
+def _measured_modes(path, v):
+    """(shapes (R, m), omega (m,) or None, model coordinate of each row, row labels)."""
+    import numpy as np
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except FileNotFoundError:
+        raise SpecbasisError(f"--modes: {str(path)!r} does not exist") from None
+    except (OSError, ValueError) as exc:
+        raise SpecbasisError(f"--modes: {str(path)!r} is not a NumPy .npz archive ({exc})") \
+            from None
+    if "shapes" not in data:
+        raise SpecbasisError(f"--modes: {path} has no 'shapes' array (R, m); it has "
+                             f"{sorted(data)}")
+    shapes = data["shapes"]
+    if shapes.ndim != 2:
+        raise SpecbasisError(f"--modes: 'shapes' must be (R, m), one column per mode; got "
+                             f"shape {shapes.shape}")
+    if "omega" in data and "frequency_hz" in data:
+        raise SpecbasisError("--modes: give 'omega' (rad/s) or 'frequency_hz', not both")
+    omega = data.get("omega")
+    if "frequency_hz" in data:
+        omega = 2 * np.pi * np.asarray(data["frequency_hz"], dtype=float)
+    responses = list(v.responses)
+    if "labels" in data:
+        names = [str(s) for s in data["labels"]]
+        missing = [s for s in names if s not in responses]
+        if missing or len(names) != shapes.shape[0]:
+            raise SpecbasisError(
+                f"--modes: 'labels' must name the FRF response of each of the {shapes.shape[0]} "
+                f"rows; {missing[:8] or names[:8]} are not among the compared responses "
+                f"{responses[:8]}"
+            )
+        pos = [responses.index(s) for s in names]
+    else:
+        if shapes.shape[0] != len(responses):
+            raise SpecbasisError(
+                f"--modes: 'shapes' has {shapes.shape[0]} rows but {len(responses)} FRF "
+                "responses are compared; give 'labels' (the response of each row) in the file"
+            )
+        names, pos = responses, list(range(len(responses)))
+    return shapes, omega, [v.coordinates[i] for i in pos], names
+
+
+def _print_correlation(out: Output, corr, what: str) -> None:
+    n_model, n_ref = corr.mac.shape
+    out.say(f"  mode correlation with {what}: {corr.n_pairs} pairs of {n_model} model and "
+            f"{n_ref} reference modes (MAC >= {corr.threshold:g})")
+    rows = corr.rows(unit="Hz")
+    widths = [max(len(str(row[c])) for row in rows) for c in range(len(rows[0]))]
+    for row in rows[: 1 + 40]:
+        out.say("  " + "  ".join(f"{str(c):>{w}}" for c, w in zip(row, widths, strict=True)))
+    if len(rows) > 41:
+        out.say(f"  ... {len(rows) - 41} more (see --json or --report)")
+    for side, left in (("model", corr.unpaired_model), ("reference", corr.unpaired_reference)):
+        if left:
+            out.say(f"  unpaired {side} modes: {', '.join(str(i + 1) for i in left)}")
