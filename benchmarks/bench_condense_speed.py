@@ -30,20 +30,40 @@ peak memory < 4 GiB. Ratios are printed, never asserted.
 
 Run: ``python benchmarks/bench_condense_speed.py [--nx 185] [--lines 400] [--exact-lines 12]
 [--variants clamped,free,viscous,hysteretic] [--out benchmarks/results/condense_speed.md]``
+
+``--suite condense`` times whole condensations instead (``condense(..., method=...)``, 400
+lines, R = 6 translations v at the middle and the far edge, band 0.05 w_top .. w_top with
+w_top half way between the 6th and 7th elastic natural frequencies) on plane frames of
+4.1e3 (clamped-edge and free-free), 1.3e4 and 1.0e5 DOFs: the spectral method against SEREP
+measured in the same run, before (X_R by the sweep's own automatic choice: exact solves, a
+complex LU per line, below 5000 DOFs; ``frf_method="exact"`` here; not run on the larger
+models, where the sweep took the modal path already) and after (the fast modal sweep in
+real arithmetic), with Guyan and IRS beside them, and every method's band FRF error at the
+retained coordinates (both models with ``D = 0.02 K``; the full model's FRFs by one modal
+sweep). Target (issue 14): spectral within 5x the time of SEREP on plates of 4000 DOFs and
+more. Writes ``benchmarks/results/condense_spectral_speed.md``.
+
+Run: ``python benchmarks/bench_condense_speed.py --suite condense [--sizes 38,66,185]``
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from _timing import best_time
+from specbasis.banderror import BAND_LOSS_FACTOR, band_frf_error
+from specbasis.condense import condense
 from specbasis.examples import grid_frame, grid_frame_dof
+from specbasis.reductions import Partition, full_frf
 from specbasis.system import System
 
 VARIANTS = {
@@ -142,9 +162,90 @@ def run(nx: int, variant: str, n_lines: int, exact_lines: int):
     }
 
 
+def condense_case(nx: int, support: str, n_lines: int, R: int = 6) -> dict:
+    """Time condense() per method on one plane frame; band FRF errors of each result."""
+    ny = nx - 1  # a square free frame has repeated modes (a band top could hit one)
+    g = grid_frame(nx, ny, support=support)
+    n_rigid = 3 if support == "free" else 0
+    lam = spla.eigsh(sp.csc_array(g.K), k=n_rigid + R + 1, M=sp.csc_array(g.M), sigma=-1e-2,
+                     which="LM", return_eigenvectors=False)
+    wn = np.sqrt(np.clip(np.sort(lam), 0.0, None))[n_rigid:]
+    top = 0.5 * (wn[R - 1] + wn[R])
+    w = np.linspace(0.05 * top, top, n_lines)
+    # v at three nodes across the middle and three across the far edge: of the layouts
+    # tried (mixed u/v, the far edge alone), the one every method condenses best.
+    spots = [(i, j) for i in (nx // 2, nx - 1) for j in (0, ny // 2, ny - 1)]
+    r = [grid_frame_dof(nx, ny, i, j, "v", support=support) for i, j in spots[:R]]
+    print(f"\n== {support} frame {nx} x {ny}: {g.n} DOFs, R = {R}, {n_lines} lines "
+          f"{w[0]:.4f}-{w[-1]:.4f} rad/s ({R} elastic modes in the band)", flush=True)
+    runs = {"serep": dict(method="serep"), "spectral": dict(method="spectral"),
+            "guyan": dict(method="guyan"), "irs": dict(method="irs")}
+    if g.n < 5000:  # before: the sweep's automatic choice was the exact path here
+        runs["spectral, before"] = dict(method="spectral", frf_method="exact")
+    repeat = 2 if g.n < 20000 else 1
+    row = {"support": support, "n": g.n, "times": {}, "errors": {}}
+    part = Partition(g.M, g.K, r)
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        H_ref = full_frf(part, w, loss_factor=BAND_LOSS_FACTOR, rtol=1e-6)[0]
+    print(f"reference FRFs (D = {BAND_LOSS_FACTOR} K, modal sweep): "
+          f"{time.perf_counter() - t0:.1f} s", flush=True)
+    for name, opts in runs.items():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            t, red = best_time(lambda opts=opts: condense(g.M, g.K, r, w, band_error=False,
+                                                          **opts), repeat)
+        err = band_frf_error(H_ref, red.M, red.K, w)
+        row["times"][name], row["errors"][name] = t, err
+        print(f"{name:>17}: {t:7.2f} s  ({t / row['times']['serep']:6.1f} x SEREP); band FRF "
+              f"error {err.overall:.2e}, worst driving point {err.driving_points.max():.2e}",
+              flush=True)
+    return row
+
+
+def condense_suite(args) -> None:
+    sizes = [int(v) for v in args.sizes.split(",")]
+    cases = [(sizes[0], "clamped-edge"), (sizes[0], "free")] + [(nx, "clamped-edge")
+                                                               for nx in sizes[1:]]
+    rows = [condense_case(nx, support, args.lines) for nx, support in cases]
+    head = ("| frame | DOFs | SEREP (s) | spectral (s) | spectral / SEREP | before: spectral "
+            "/ SEREP | Guyan / SEREP | IRS / SEREP | band FRF error: SEREP, spectral, Guyan, "
+            "IRS | worst driving point: SEREP, spectral, Guyan, IRS |")
+    lines = [head, "|" + "---|" * 10]
+    for r in rows:
+        t, e = r["times"], r["errors"]
+        before = (f"{t['spectral, before'] / t['serep']:.0f}x" if "spectral, before" in t
+                  else "(modal already)")
+        order = ("serep", "spectral", "guyan", "irs")
+        lines.append(
+            f"| {r['support']} | {r['n']} | {t['serep']:.2f} | {t['spectral']:.2f} | "
+            f"{t['spectral'] / t['serep']:.1f}x | {before} | {t['guyan'] / t['serep']:.1f}x | "
+            f"{t['irs'] / t['serep']:.1f}x | "
+            + ", ".join(f"{e[m].overall:.1e}" for m in order) + " | "
+            + ", ".join(f"{e[m].driving_points.max():.1e}" for m in order) + " |"
+        )
+    table = "\n".join(lines)
+    print("\n" + table)
+    out = args.out or Path(__file__).parent / "results" / "condense_spectral_speed.md"
+    out.write_text(
+        f"# Spectral condensation against SEREP ({args.lines} lines, R = 6)\n\n"
+        "Written by `benchmarks/bench_condense_speed.py --suite condense`: whole `condense` "
+        "calls (band errors not included in the times), best of 2 below 2e4 DOFs; ratios "
+        "against SEREP measured in the same run. Before: X_R by exact solves (a complex LU "
+        "per line), the sweep's automatic choice below 5000 DOFs. Band FRF errors at the "
+        "retained coordinates with D = 0.02 K added to both models. "
+        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}.\n\n"
+        + table + "\n"
+    )
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--suite", choices=("sweep", "condense"), default="sweep")
     parser.add_argument("--nx", type=int, default=185)
+    parser.add_argument("--sizes", default="38,66,185",
+                        help="--suite condense: frame sizes nx (first also free-free)")
     parser.add_argument("--lines", type=int, default=400)
     parser.add_argument("--exact-lines", type=int, default=12)
     parser.add_argument("--variants", default=",".join(VARIANTS))
@@ -158,6 +259,9 @@ def main(argv=None):
     except ImportError:
         blas = "threadpoolctl not installed: SuperLU runs with OpenBLAS' default threads"
     print(blas)
+    if args.suite == "condense":
+        condense_suite(args)
+        return
     rows = [run(args.nx, v, args.lines, args.exact_lines) for v in args.variants.split(",")]
     head = ("| variant | DOFs | modes in band | modal (s) | exact, scaled (s) | speed-up | "
             "max rel. error | estimate | modes / basis | peak RSS (GiB) |")

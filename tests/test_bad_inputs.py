@@ -71,7 +71,8 @@ def _redundant_data():
 # Free two-mass chain plus a third coordinate with no stiffness at all: retaining 0 and 1
 # leaves K_SS = [[0]], singular (nothing holds coordinate 2).
 K_FREE = np.array([[1.0, -1.0, 0.0], [-1.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
-M_FREE = np.eye(3)
+# Mass-coupled to the retained coordinate, so the free motion cannot be constrained away.
+M_FREE = np.array([[1.0, 0.0, 0.1], [0.0, 1.0, 0.0], [0.1, 0.0, 1.0]])
 
 
 class Cli:

@@ -23,10 +23,6 @@ from specbasis.io.nastran import write_dmig
 
 LABELS = ["1:+Z", "2:+Z", "3:+Z", "4:+Z"]
 OMEGA = np.linspace(2.0, 300.0, 1200)
-# validate and condense read their matrix files themselves (cli/validate.py,
-# cli/condense.py): FILE:NAME reaches them once they call read_matrix_argument.
-PENDING = pytest.mark.xfail(reason="cli/validate.py, cli/condense.py do not yet call "
-                            "read_matrix_argument", strict=False)
 
 
 @pytest.fixture(scope="module")
@@ -120,7 +116,6 @@ def test_validate_with_a_dmig_model(files, capsys):
     assert json.loads(stdout)["overall_error"] < 1e-8
 
 
-@PENDING
 def test_condense_with_a_dmig_model(files, capsys):
     rc, stdout, err = run(capsys, "condense", "--mass", f"{files['model']}:MAAX",
                           "--stiffness", f"{files['model']}:KAAX", "--retain", "1:+Z,4:+Z",

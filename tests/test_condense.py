@@ -85,17 +85,28 @@ def test_serep_with_fewer_modes_than_coordinates_keeps_those_modes(chain10):
         assert np.min(abs(found - target)) < 1e-6 * target
 
 
-def test_serep_refuses_coordinates_at_which_modes_look_alike():
+def test_serep_skips_the_modes_its_coordinates_cannot_tell_apart_and_names_them():
     # Two uncoupled oscillators, masses 0-1 and 2-3 (the second 1.3x stiffer): the lowest
-    # modes are a1, b1, a2 with a1, a2 moving only 0 and 1, b1 only 2 and 3.
+    # modes are a1, b1, a2, b2 with a1, a2 moving only 0 and 1, b1, b2 only 2 and 3.
+    from specbasis.errors import UnobservedMotionWarning
+
     one = chain([1.0, 1.0], [100.0, 60.0])
     M, K = sla.block_diag(one.M, one.M), sla.block_diag(one.K, 1.3 * one.K)
+    wn = System(M, K).natural_frequencies()
+    with pytest.warns(UnobservedMotionWarning, match=r"skipped mode\(s\).* 1 \(.*vanish at"):
+        res = condense(M, K, [0, 1], method="serep", full_output=True)  # b1 is invisible
+    assert res.serep_modes == (0, 2) and res.serep_skipped == (1,)
+    np.testing.assert_allclose(res.model.natural_frequencies(), wn[[0, 2]], rtol=1e-10)
+    # At 0, 2, 3 the two a-modes share one row: a2 looks like a1 there, b2 is taken instead.
+    with pytest.warns(UnobservedMotionWarning, match="2 .* combinations of lower modes"):
+        res = condense(M, K, [0, 2, 3], method="serep", full_output=True)
+    assert res.serep_modes == (0, 1, 3) and res.serep_skipped == (2,)
+    np.testing.assert_allclose(res.model.natural_frequencies(), wn[[0, 1, 3]], rtol=1e-10)
+    # The modes named as they are (modes=) are still refused when they cannot be told apart.
     with pytest.raises(RedundantCoordinateError, match="rank 1"):
-        condense(M, K, [0, 1], method="serep")  # b1 is invisible at 0 and 1
-    assert quiet(condense, M, K, [0, 2], method="serep").n == 2
-    # At 0, 2, 3 the two a-modes share one row: rank 2; 2 and 3 see the same mode b1.
+        condense(M, K, [0, 1], method="serep", modes=[0, 1])
     with pytest.raises(RedundantCoordinateError, match="rank 2") as err:
-        condense(M, K, [0, 2, 3], method="serep")
+        condense(M, K, [0, 2, 3], method="serep", modes=[0, 1, 2])
     assert len(err.value.coordinates) == 1 and err.value.coordinates[0] in (2, 3)
 
 
@@ -182,14 +193,26 @@ def test_all_ones_load_case_on_symmetric_coordinates_is_redundant_and_named():
     assert red.M.shape == (2, 2)
 
 
-def test_singular_condensed_block_gives_a_clear_error_or_a_shift_handles_it():
-    # Free-free 4-mass chain plus a fifth mass on its own: with coordinate 0 retained, the
-    # lone mass can still move rigidly, so K_SS is singular.
+def test_singular_condensed_block_is_constrained_when_decoupled_else_refused_naming_it():
+    # Free-free 4-mass chain plus a fifth mass on its own: with coordinates 0 and 2 retained,
+    # the lone mass can still move rigidly, so K_SS is singular.
+    from specbasis.errors import UnobservedMotionWarning
+
     s = chain([1.0, 1.0, 1.0, 1.0], [10.0, 10.0, 10.0], grounded=False)
     M = np.eye(5)
     K = np.zeros((5, 5))
     K[:4, :4] = s.K
-    with pytest.raises(SingularPartitionError, match=r"K: .*rigid-body"):
+    # Nothing couples it to the retained coordinates: constrained, named, and the result is
+    # the condensation of the chain alone.
+    with pytest.warns(UnobservedMotionWarning, match=r"AUTOSPC does, at DOFs 4\b"):
+        red = condense(M, K, [0, 2], method="guyan")
+    alone = condense(s.M, s.K, [0, 2], method="guyan")
+    np.testing.assert_allclose(red.M, alone.M, rtol=1e-12)
+    np.testing.assert_allclose(red.K, alone.K, rtol=1e-12, atol=1e-12)
+    # Coupled to coordinate 0 through the mass: refused, naming the DOF to retain.
+    M[0, 4] = M[4, 0] = 0.1
+    with pytest.raises(SingularPartitionError, match=r"K: .*rigid-body.*Retain one of DOFs 4 "
+                       r".*shift="):
         condense(M, K, [0, 2], method="guyan")
     red = quiet(condense, M, K, [0, 2], method="guyan", shift=1.0)
     assert np.all(np.isfinite(red.M)) and np.all(np.isfinite(red.K))
@@ -269,8 +292,10 @@ def test_free_free_frame_all_ones_load_case_is_caught_as_redundant(free_frame):
 
 def test_free_free_frame_with_unrestrained_rigid_motion_raises_or_is_shifted(free_frame):
     g, wn, dof = free_frame
-    r = [dof(3, 3, "v")]  # one translation cannot hold u-translation and rotation
-    with pytest.raises(SingularPartitionError, match="rigid-body"):
+    # One translation on the edge cannot hold the rotation about its node, whose inertia
+    # pulls on it (inside the frame the pulls of the members either side cancel).
+    r = [dof(0, 3, "v")]
+    with pytest.raises(SingularPartitionError, match="rigid-body.*Retain one of DOFs"):
         condense(g.M, g.K, r, method="guyan")
     red = quiet(condense, g.M, g.K, r, method="guyan", shift=1.0)
     # The shifted transformation still projects the true K, so K_R = Tᵀ K T is finite and

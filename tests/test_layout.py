@@ -31,7 +31,8 @@ COMPUTATION = (
     "specbasis.errors", "specbasis.eigen", "specbasis.correlation", "specbasis.timedata",
     "specbasis.impacts", "specbasis.spectra", "specbasis.frfestimate", "specbasis.starts",
     "specbasis.refine", "specbasis.outputerror", "specbasis.verdict", "specbasis.fisher",
-    "specbasis.identification",
+    "specbasis.identification", "specbasis.freefree", "specbasis.reductions",
+    "specbasis.banderror",
 )
 PRESENTATION = ("specbasis.io", "specbasis.cli", "specbasis.plots", "specbasis.html_report",
                 "specbasis.report", "specbasis.plots_correlation")

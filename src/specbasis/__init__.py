@@ -6,9 +6,10 @@ Dynamic Systems", AIAA Journal 26(1), 1988.
 
 from . import examples
 from ._version import __version__ as __version__
+from .banderror import BandError, band_frf_error
 from .baselines import impedance_inversion, mck_least_squares
 from .basis import SpectralBasis, estimate_noise_level, spectral_basis
-from .condense import condense
+from .condense import Condensation, condense
 from .coordinates import fold_directions, resolve_coordinates
 from .correlation import ModeCorrelation, correlate, correlate_shapes, mac, pair_modes
 from .data import FRFData, ResponseData
@@ -34,6 +35,7 @@ from .errors import (
     SuspectInputWarning,
     TimeFileNotFoundError,
     TimeReadWarning,
+    UnobservedMotionWarning,
     ZeroFrequencyError,
 )
 from .frfestimate import FRFEstimate, average_frfs, estimate_frf, frf_from_spectra
@@ -52,8 +54,10 @@ from .uniqueness import UniquenessResult, uniqueness_study
 from .validate import Validation, validate
 
 __all__ = [
+    "BandError",
     "BootstrapResult",
     "CoherentReferencesError",
+    "Condensation",
     "CoordinateNotRetainedError",
     "DoubleHitWarning",
     "EmptyDataError",
@@ -86,11 +90,13 @@ __all__ = [
     "TimeFileNotFoundError",
     "TimeReadWarning",
     "UndampedModes",
+    "UnobservedMotionWarning",
     "UniquenessResult",
     "Validation",
     "ZeroFrequencyError",
     "add_noise",
     "average_frfs",
+    "band_frf_error",
     "bootstrap",
     "bootstrap_identify",
     "condense",

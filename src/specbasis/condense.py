@@ -1,8 +1,11 @@
 """Reduction of large FE models to retained coordinates over a band, Eqs. (25)–(32).
 
-One entry point, :func:`condense`, dispatching to one small function per
-method; all share :class:`Partition`, which splits the model into retained
-(R) and other (S) coordinates and factorises an S–S block once.
+One entry point, :func:`condense`, dispatching to one small function per method
+(:mod:`specbasis.reductions`); all share :class:`Partition`, which splits the model
+into retained (R) and other (S) coordinates and factorises an S–S block once.
+Free–free models and mechanisms (a singular ``K_SS``) are handled in
+:mod:`specbasis.freefree`; the band FRF error every method is judged by, in
+:mod:`specbasis.banderror`.
 """
 
 from __future__ import annotations
@@ -12,38 +15,30 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
-from ._linalg import symmetric_part
-from ._validate import frequencies, index_array, integer, real_number, system_matrix
-from .basis import spectral_basis
-from .data import ResponseData
+from ._validate import frequencies, integer, real_number, system_matrix
+from .banderror import BAND_LOSS_FACTOR, REFERENCE_RTOL, band_frf_error
 from .errors import (
-    MatrixPropertyError,
     NonUniqueWarning,
     NotPositiveDefiniteWarning,
     OvertruncationWarning,
-    RedundantCoordinateError,
-    SingularPartitionError,
     SpecbasisError,
-    SuspectInputWarning,
 )
-from .identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
-from .identify import identify_mass
+from .freefree import (
+    NULL_RTOL,
+    OBSERVED_RTOL,
+    UnobservedMotionWarning,
+    describe_dofs,
+    rotate_clusters,
+)
+from .reductions import LOAD_CASES, REDUCERS, Partition, count_modes_below, full_frf
 from .system import System
 
-__all__ = ["METHODS", "LOAD_CASES", "Condensation", "Partition", "condense"]
+__all__ = ["LOAD_CASES", "METHODS", "METHOD_CHOICES", "Condensation", "Partition", "condense"]
 
 METHODS = ("spectral", "guyan", "irs", "iterated-irs", "serep", "kidder")
-
-#: Load cases of the spectral method: one unit force per retained coordinate,
-#: or the paper's single load case with a unit force at every one.
-LOAD_CASES = ("per-coordinate", "all-ones")
-
-# Smallest |pivot| of an LU factorisation, relative to the largest, below
-# which the factored block is treated as singular (rigid-body motion left).
-_PIVOT_RTOL = 1e3 * np.finfo(float).eps
+#: What ``method=`` accepts: a method, or ``"auto"`` for the one of least band FRF error.
+METHOD_CHOICES = ("auto",) + METHODS
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,7 +50,7 @@ class Condensation:
     model : System
         The reduced model, ``System(M_R, K_R, retained=retained)``.
     method : str
-        The method used.
+        The method used (with ``method="auto"``: the one chosen).
     R, L : int
         Orders of the reduced and of the full model.
     basis_residuals : numpy.ndarray, shape (R,), or None
@@ -65,20 +60,48 @@ class Condensation:
         Spectral method: dynamical rank of ``X_R``.
     load_cases, weighting : str or None
         Spectral method: the load cases and the weighting of the Eq. (32) fit.
+    frf_engine : str or None
+        Spectral method: how ``X_R`` was computed, ``"modal"`` (fast sweep) or
+        ``"exact"``.
     iterations : int or None
         Iterated IRS: iterations taken.
     eigenvalue_changes : tuple of float or None
         Iterated IRS: largest relative change of the reduced eigenvalues per
         iteration.
+    serep_modes, serep_skipped : tuple of int or None
+        SEREP: the modes kept and those skipped below the highest kept
+        (0-based, by frequency) because the retained coordinates do not see them.
+    constrained_dofs : tuple of int or None
+        DOFs constrained because ``K_SS`` was singular in motions decoupled from
+        the retained coordinates (AUTOSPC), one per motion; None when it was not.
     modes_below_band_top : int or None
         Modes of the full model at or below the band top (rigid-body modes
         included): ``N1`` of Eq. (19). None without ``omega``.
+    unobserved_modes : int or None
+        Of those, the modes whose shapes vanish at the retained coordinates
+        (they are not in ``X_R``; Eq. 19 is judged without them).
+    rigid_body_modes, reduced_rigid_body_modes : int or None
+        Rigid-body (0 rad/s) modes of the full and of the reduced model.
     band_rad_s : tuple of float or None
         ``(min, max)`` of ``omega``, rad/s.
     full_natural_frequencies, reduced_natural_frequencies : numpy.ndarray or None
         Undamped natural frequencies (rad/s) of the full model up to the band
         top, and all of the reduced model's (NaN when ``M_R`` is not positive
         definite).
+    band_error : float or None
+        Band FRF error of the reduced model at the retained coordinates
+        (:class:`specbasis.banderror.BandError`: relative, over all lines and
+        entries, both models with ``D = loss_factor K``).
+    driving_point_errors : numpy.ndarray, shape (R,), or None
+        The same for each driving-point FRF, in the order of the retained coordinates.
+    worst_driving_point : int or None
+        The retained coordinate (index in the full model) of the largest of them.
+    band_errors : dict of str to float, or None
+        Band FRF error of every method tried (``method="auto"``), or of the one run.
+    failed_methods : dict of str to str, or None
+        ``method="auto"``: methods that could not condense the model, and why.
+    loss_factor : float or None
+        ``eta`` of the damping added to both models for the band errors.
     """
 
     model: System
@@ -89,12 +112,25 @@ class Condensation:
     dynamic_rank: int | None = None
     load_cases: str | None = None
     weighting: str | None = None
+    frf_engine: str | None = None
     iterations: int | None = None
     eigenvalue_changes: tuple | None = None
+    serep_modes: tuple | None = None
+    serep_skipped: tuple | None = None
+    constrained_dofs: tuple | None = None
     modes_below_band_top: int | None = None
+    unobserved_modes: int | None = None
+    rigid_body_modes: int | None = None
+    reduced_rigid_body_modes: int | None = None
     band_rad_s: tuple | None = None
     full_natural_frequencies: np.ndarray | None = None
     reduced_natural_frequencies: np.ndarray | None = None
+    band_error: float | None = None
+    driving_point_errors: np.ndarray | None = None
+    worst_driving_point: int | None = None
+    band_errors: dict | None = None
+    failed_methods: dict | None = None
+    loss_factor: float | None = None
 
     def as_dict(self) -> dict:
         """The diagnostics as plain Python values (lists, not arrays), without ``model``.
@@ -109,309 +145,10 @@ class Condensation:
                 continue
             if isinstance(value, np.ndarray | tuple):
                 value = np.asarray(value).tolist()
+            elif isinstance(value, dict):
+                value = dict(value)
             out[f.name] = value
         return out
-
-
-class Partition:
-    """A model split into retained coordinates R and the others S, Eqs. (25)–(26).
-
-    Parameters
-    ----------
-    M, K : ndarray or scipy.sparse matrix, shape (L, L)
-        Real symmetric mass and stiffness of the large model.
-    retained : sequence of int, length R
-        Indices of the retained coordinates, in the order of the reduced model.
-    shift : float
-        Static reductions use ``K + shift·M`` for their transformation (a
-        free–free model whose retained coordinates leave rigid-body motion);
-        projections always use the true ``K``.
-
-    Notes
-    -----
-    Blocks are taken once; an S–S block is factorised once per matrix
-    (sparse LU or dense LU) and reused for every right-hand side. Nothing of
-    size S×S is ever inverted or densified.
-    """
-
-    def __init__(self, M, K, retained, shift: float = 0.0):
-        self.M, self.K = M, K
-        self.K_static = K + shift * M if shift else K
-        self.L = K.shape[0]
-        self.r = index_array("retained", retained, self.L,
-                             of=f"the {self.L} coordinates of the model")
-        mask = np.ones(self.L, dtype=bool)
-        mask[self.r] = False
-        self.s = np.flatnonzero(mask)
-        self.sparse = sp.issparse(K) or sp.issparse(M)
-
-    @property
-    def R(self) -> int:
-        return self.r.size
-
-    def block(self, A, rows: str, cols: str):
-        """Sub-matrix ``A[rows, cols]`` with rows/cols "r" or "s" (sparse stays sparse)."""
-        i, j = getattr(self, rows), getattr(self, cols)
-        if sp.issparse(A):
-            return sp.csr_array(A)[i][:, j]
-        return A[np.ix_(i, j)]
-
-    def factor_ss(self, Z, what: str):
-        """A solver ``b -> Z_SS⁻¹ b`` for the S–S block of ``Z`` (factorised now).
-
-        Raises :class:`SingularPartitionError` naming ``what`` when the block is
-        singular — for a stiffness, when the retained coordinates do not hold
-        the rest of the structure against rigid-body motion.
-        """
-        if self.s.size == 0:  # R = L: nothing condensed out
-            return lambda b: np.zeros((0,) + np.shape(b)[1:])
-        Zss = self.block(Z, "s", "s")
-        if sp.issparse(Zss):
-            try:
-                lu = spla.splu(sp.csc_array(Zss))
-            except RuntimeError:
-                lu = None
-            piv = np.abs(lu.U.diagonal()) if lu is not None else np.zeros(1)
-        else:
-            try:
-                with warnings.catch_warnings():
-                    # Singularity is judged below from the pivots, with a message.
-                    warnings.simplefilter("ignore", sla.LinAlgWarning)
-                    lu = sla.lu_factor(Zss, check_finite=False)
-            except (np.linalg.LinAlgError, ValueError):
-                lu = None
-            piv = np.abs(np.diag(lu[0])) if lu is not None else np.zeros(1)
-        if lu is None or piv.min() <= _PIVOT_RTOL * max(piv.max(), np.finfo(float).tiny):
-            raise SingularPartitionError(
-                f"{what}: its block at the {self.s.size} condensed-out coordinates is singular "
-                f"(smallest/largest LU pivot {piv.min() / max(piv.max(), 1e-300):.1e}): the "
-                f"retained coordinates {self.r.tolist()[:12]}{'...' if self.R > 12 else ''} "
-                "do not hold the rest of the model (rigid-body motion of the condensed-out part "
-                "remains). Retain coordinates that restrain every rigid-body motion, or "
-                "condense a shifted stiffness K + sigma M with sigma > 0 (shift=sigma)."
-            )
-        if sp.issparse(Zss):
-            return lambda b: lu.solve(np.asarray(b))
-        return lambda b: sla.lu_solve(lu, b, check_finite=False)
-
-    def static_transformation(self, solve_ss, Z) -> np.ndarray:
-        """``T = [I; -Z_SS⁻¹ Z_SR]`` (L, R): Guyan for Z = K, Kidder for Z = K − ω0²M."""
-        T = np.zeros((self.L, self.R))
-        T[self.r, np.arange(self.R)] = 1.0
-        Zsr = self.block(Z, "s", "r")
-        T[self.s] = -solve_ss(Zsr.toarray() if sp.issparse(Zsr) else Zsr)
-        return T
-
-    def project(self, T) -> tuple[np.ndarray, np.ndarray]:
-        """``(Tᵀ M T, Tᵀ K T)``, symmetrised."""
-        return symmetric_part(T.T @ (self.M @ T)), symmetric_part(T.T @ (self.K @ T))
-
-
-def _eigh_lowest(M, K, n_modes: int, shift: float | None = None):
-    """The lowest ``n_modes`` eigenpairs of ``K ψ = λ M ψ`` (ψᵀ M ψ = I).
-
-    Sparse models use shift-invert Lanczos about a negative shift, so a
-    singular K (free–free model) factorises.
-    """
-    L = K.shape[0]
-    if not (sp.issparse(K) or sp.issparse(M)) or L <= 600 or n_modes >= L - 1:
-        Kd = K.toarray() if sp.issparse(K) else K
-        Md = M.toarray() if sp.issparse(M) else M
-        try:
-            lam, psi = sla.eigh(Kd, Md, subset_by_index=[0, n_modes - 1])
-        except np.linalg.LinAlgError:
-            raise MatrixPropertyError(
-                "M: must be positive definite for the eigenproblem K psi = lambda M psi "
-                "(its Cholesky factorisation failed)"
-            ) from None
-        return np.clip(lam, 0, None), psi
-    Kc, Mc = sp.csc_array(K), sp.csc_array(M)
-    if shift is None:
-        # A shift below every eigenvalue and of the order of the lowest ones: the
-        # Rayleigh quotients of the unit vectors bound the spectrum's scale from above.
-        ratio = np.asarray(Kc.diagonal()) / np.asarray(Mc.diagonal())
-        shift = -1e-6 * float(np.median(ratio[np.isfinite(ratio) & (ratio > 0)]))
-    lam, psi = spla.eigsh(Kc, k=n_modes, M=Mc, sigma=shift, which="LM")
-    order = np.argsort(lam)
-    return np.clip(lam[order], 0, None), psi[:, order]
-
-
-def _count_modes_below(M, K, w_max: float, start: int) -> tuple[int, np.ndarray]:
-    """Number of natural frequencies ≤ ``w_max`` (rigid-body modes included)."""
-    L = K.shape[0]
-    k = min(max(start, 4), L)
-    while True:
-        lam, _ = _eigh_lowest(M, K, k)
-        wn = np.sqrt(lam)
-        if wn[-1] > w_max or k >= L:
-            return int(np.count_nonzero(wn <= w_max)), wn
-        k = min(2 * k, L)
-
-
-# ---------------------------------------------------------------- methods
-
-
-def _guyan(part: Partition, **_):
-    solve = part.factor_ss(part.K_static, "K")
-    return part.project(part.static_transformation(solve, part.K_static))
-
-
-def _irs_iterations(part: Partition, max_iter: int, tol: float):
-    """O'Callahan's IRS (one step) or its iteration (Friswell et al. 1995)."""
-    solve = part.factor_ss(part.K_static, "K")
-    T_g = part.static_transformation(solve, part.K_static)
-    T = T_g
-    Mr, Kr = part.project(T)
-    history = []
-    for _ in range(max_iter):
-        # T_{i+1} = T_G + S M T_i M_i⁻¹ K_i,  S = [[0, 0], [0, K_SS⁻¹]].
-        MT = part.M @ T
-        corr = np.zeros_like(T)
-        corr[part.s] = solve(np.asarray(MT)[part.s])
-        T_new = T_g + corr @ np.linalg.solve(Mr, Kr)
-        Mr_new, Kr_new = part.project(T_new)
-        lam_new = sla.eigh(Kr_new, Mr_new, eigvals_only=True)
-        lam_old = sla.eigh(Kr, Mr, eigvals_only=True)
-        change = np.max(np.abs(lam_new - lam_old) / np.maximum(np.abs(lam_new), 1e-300))
-        history.append(float(change))
-        T, Mr, Kr = T_new, Mr_new, Kr_new
-        if change < tol:
-            break
-    return Mr, Kr, history, len(history)
-
-
-def _irs(part: Partition, **_):
-    Mr, Kr, _, _ = _irs_iterations(part, max_iter=1, tol=0.0)
-    return Mr, Kr
-
-
-def _iterated_irs(part: Partition, max_iter=200, tol=1e-10, info=None, **_):
-    Mr, Kr, history, n_iter = _irs_iterations(part, max_iter, tol)
-    if info is not None:
-        info.update(iterations=n_iter, eigenvalue_changes=history)
-    if history[-1] >= tol:
-        warnings.warn(
-            f"iterated IRS did not converge in {n_iter} iterations (last relative eigenvalue "
-            f"change {history[-1]:.2e} >= tol {tol:.1e})",
-            RuntimeWarning,
-            stacklevel=4,
-        )
-    return Mr, Kr
-
-
-# Ψ_R with a singular value below this fraction of its largest is rank deficient: its
-# pseudoinverse would be built from rounding.
-_SEREP_RCOND = 1e-8
-
-
-def _serep(part: Partition, n_modes=None, **_):
-    m = part.R if n_modes is None else int(n_modes)
-    if not 1 <= m <= part.R:
-        raise SpecbasisError(
-            f"n_modes: SEREP needs 1 <= n_modes <= R = {part.R} modes, got {n_modes}"
-        )
-    _, psi = _eigh_lowest(part.M, part.K, m)
-    psi_r = psi[part.r]
-    sv = np.linalg.svd(psi_r, compute_uv=False)
-    if sv[-1] <= _SEREP_RCOND * sv[0]:
-        # Which coordinates: those a pivoted QR of Ψ_Rᵀ leaves last (the least independent).
-        rank = int(np.sum(sv > _SEREP_RCOND * sv[0]))
-        piv = sla.qr(psi_r.T, pivoting=True, mode="r")[1]
-        bad = sorted(int(part.r[i]) for i in piv[rank:]) if m == part.R else []
-        raise RedundantCoordinateError(
-            f"retained: the first {m} modes are not independent at the retained coordinates "
-            f"(Ψ_R has rank {rank}, singular values {sv[-1]:.2g} .. {sv[0]:.2g}): some mode "
-            "vanishes at all of them or two modes look alike there (symmetry), so SEREP's "
-            "T = Ψ Ψ_R⁺ is undefined. Retain coordinates where every mode of the band moves"
-            + (f"; the least independent: {bad}" if bad else ""),
-            bad,
-        )
-    # T = Ψ Ψ_R⁺: exact for the retained modes whatever the other coordinates do.
-    T = psi @ np.linalg.pinv(psi_r)
-    return part.project(T)
-
-
-def _kidder(part: Partition, frequency=None, omega=None, **_):
-    if frequency is None:
-        if omega is None:
-            raise SpecbasisError(
-                "frequency: Kidder's method needs the frequency (rad/s) to be exact at"
-            )
-        frequency = float(np.median(omega))
-    Z = part.K - frequency**2 * part.M
-    solve = part.factor_ss(Z, f"K - omega0^2 M at omega0 = {frequency:.6g} rad/s")
-    return part.project(part.static_transformation(solve, Z))
-
-
-def _spectral(part, omega, load_cases="per-coordinate", weighting="none", noise=0.0,
-              frf_method="auto", info=None, **_):
-    """Eqs. (27)–(32): K_R by static reduction, M_R through the spectral basis of X_R."""
-    if load_cases not in LOAD_CASES:
-        raise SpecbasisError(f"load_cases: {load_cases!r} is not one of {LOAD_CASES}")
-    if weighting not in WEIGHTINGS:
-        raise SpecbasisError(f"weighting: {weighting!r} is not one of {WEIGHTINGS}")
-    if omega is None:
-        raise SpecbasisError("omega: the spectral method needs the band's frequency lines (rad/s)")
-    w = frequencies("omega", omega, nonzero=True)
-    _, Kr = _guyan(part)  # Eq. (31)
-    # Eq. (27) by solving the full model (never forming Z_SS⁻¹).
-    H = System(part.M, part.K).frf(w, coordinates=part.r, method=frf_method)
-    if load_cases == "per-coordinate":
-        data = ResponseData.from_frf(H, w)
-    else:
-        X = H.sum(axis=2).T  # response to a unit force at every retained coordinate
-        data = ResponseData(X, np.ones(X.shape), w)
-    basis = spectral_basis(data.X, noise=noise, load_case=data.load_case, check_finite=False)
-    labels = part.r
-    if basis.singular:
-        bad = [int(labels[i]) for i in basis.singular]
-        raise RedundantCoordinateError(
-            f"retained: the responses at retained coordinate(s) {bad} are linear combinations "
-            f"of those before them (Gram–Schmidt residual(s) "
-            f"{np.array2string(basis.residuals[list(basis.singular)], precision=2)}) with "
-            f"load_cases={load_cases!r}: X_R is singular and Eq. (32) has no unique solution. "
-            + (
-                "With one all-ones load case symmetry can do this; use "
-                "load_cases='per-coordinate'."
-                if load_cases == "all-ones"
-                else "Retain other coordinates."
-            ),
-            bad,
-        )
-    if basis.rank < part.R:
-        warnings.warn(
-            f"the dynamical rank of X_R is {basis.rank} < R = {part.R}: retained coordinate(s) "
-            f"{[int(labels[i]) for i in basis.redundant]} add nothing above the noise level "
-            f"{basis.noise:.2g}; M_R is not unique to the structure (Eq. 19)",
-            NonUniqueWarning,
-            stacklevel=4,
-        )
-    with warnings.catch_warnings():
-        # Reported above with the global coordinate numbers (and the definiteness of M_R
-        # by _diagnose, for every method).
-        warnings.simplefilter("ignore", NonUniqueWarning)
-        warnings.simplefilter("ignore", NotPositiveDefiniteWarning)
-        warnings.simplefilter("ignore", SuspectInputWarning)
-        # Eq. (32) as the paper has it: the linear fit (the refinement is identification's).
-        Mr = identify_mass(data, Kr, weighting=weighting, noise=noise, refine=False)
-    if info is not None:
-        info.update(
-            basis_residuals=basis.residuals.tolist(),
-            dynamic_rank=basis.rank,
-            load_cases=load_cases,
-            weighting=weighting,
-        )
-    return Mr, Kr
-
-
-_DISPATCH = {
-    "spectral": _spectral,
-    "guyan": _guyan,
-    "irs": _irs,
-    "iterated-irs": _iterated_irs,
-    "serep": _serep,
-    "kidder": _kidder,
-}
 
 
 def condense(
@@ -425,11 +162,14 @@ def condense(
     weighting: str = "none",
     noise: float | None = 0.0,
     n_modes: int | None = None,
+    modes=None,
     frequency: float | None = None,
     max_iter: int = 200,
     tol: float = 1e-10,
     shift: float = 0.0,
     frf_method: str = "auto",
+    labels=None,
+    band_error: bool | None = None,
     check: bool = True,
     full_output: bool = False,
     return_info: bool = False,
@@ -444,15 +184,18 @@ def condense(
         Indices of the coordinates the reduced model keeps, in its order.
     omega : array_like, shape (n_freq,), optional
         Frequency lines of the band ω_1 ≤ ω < ω_F, rad/s, non-zero. Needed
-        by ``"spectral"`` (the fit) and for the band diagnostics.
-    method : {"spectral", "guyan", "irs", "iterated-irs", "serep", "kidder"}
+        by ``"spectral"`` (the fit), ``"auto"`` and for the band diagnostics.
+    method : {"spectral", "guyan", "irs", "iterated-irs", "serep", "kidder", "auto"}
         ``"spectral"``: the paper's Eqs. (27)–(32); ``"guyan"``: static
         reduction (Guyan 1965); ``"irs"``: improved reduced system
         (O'Callahan 1989); ``"iterated-irs"``: IRS iterated to convergence
         (Friswell, Garvey & Penny 1995), which tends to SEREP of the lowest R
-        modes; ``"serep"``: system equivalent reduction–expansion with the
-        lowest ``n_modes`` modes (O'Callahan et al. 1989); ``"kidder"``:
-        exact dynamic condensation at ``frequency`` (Kidder 1973).
+        modes; ``"serep"``: system equivalent reduction–expansion
+        (O'Callahan et al. 1989) with the lowest ``n_modes`` modes the
+        retained coordinates observe; ``"kidder"``: exact dynamic
+        condensation at ``frequency`` (Kidder 1973); ``"auto"``: every
+        method, and the one whose band FRF error is least is returned (see
+        Notes).
     load_cases : {"per-coordinate", "all-ones"}
         Spectral method: one unit-force load case per retained coordinate
         (default), or the paper's single all-ones load case (Eq. 27).
@@ -465,6 +208,9 @@ def condense(
         counts.
     n_modes : int, optional
         SEREP: number of modes (default R).
+    modes : sequence of int, optional
+        SEREP: the modes to keep (0-based, by frequency), instead of the
+        lowest observed ones.
     frequency : float, optional
         Kidder: the frequency (rad/s) at which the reduction is exact
         (default: the median of ``omega``).
@@ -474,19 +220,28 @@ def condense(
     shift : float
         Build the static transformation (Guyan, IRS, and K_R of the spectral
         method) from ``K + shift·M`` instead of ``K`` — for a free–free model
-        whose retained coordinates do not restrain its rigid-body motion
-        (K_SS singular). The reduced matrices are still projections of the
-        true M and K; the reduction is then exact at ω² = −shift instead of
-        at ω = 0. Unused by SEREP and Kidder.
+        whose retained coordinates do not restrain a rigid-body motion that
+        couples to them (K_SS singular). The reduced matrices are still
+        projections of the true M and K; the reduction is then exact at
+        ω² = −shift instead of at ω = 0. Unused by SEREP and Kidder.
     frf_method : str
-        Spectral method: how X_R is computed (see :meth:`System.frf`).
+        Spectral method: how X_R is computed (see :meth:`System.frf`);
+        ``"auto"``: the modal sweep for models of 1000 DOFs and more (400
+        dense), exact solves for smaller ones.
+    labels : sequence of str, length L, optional
+        Labels of the model's DOFs (``"12:+Z"``), named in messages.
+    band_error : bool or None
+        Compute the band FRF error of the result at the retained coordinates
+        (one sweep of the full model). None: with ``full_output``,
+        ``return_info`` or ``method="auto"`` when ``omega`` is given.
     check : bool
         Validate the matrices (symmetry, shapes, finiteness).
     full_output : bool
         Return a :class:`Condensation`: the reduced model with its
         diagnostics (method, in-band mode count, reduced and full natural
-        frequencies in the band, basis residuals and dynamical rank for the
-        spectral method, iterations for iterated IRS).
+        frequencies in the band, band FRF errors, basis residuals and
+        dynamical rank for the spectral method, iterations for iterated IRS,
+        the modes SEREP kept and skipped, the DOFs constrained).
     return_info : bool
         The earlier form of ``full_output``: return ``(model, info)`` with
         ``info = Condensation.as_dict()``. Kept for one release.
@@ -501,22 +256,31 @@ def condense(
     Raises
     ------
     SingularPartitionError
-        K_SS (or Z_SS for Kidder) singular: rigid-body motion not restrained.
+        K_SS (or Z_SS for Kidder) singular in a motion that couples to the
+        retained coordinates: the message names the DOFs it moves most (retain
+        one of them, or give ``shift``).
     RedundantCoordinateError
         Spectral: X_R singular (a retained coordinate is redundant). SEREP: the
-        retained modes are not independent at the retained coordinates.
+        retained coordinates do not observe ``n_modes`` independent modes among
+        the lowest ``max(2 n_modes, n_modes + 8)``, or the ``modes`` given are
+        not independent there.
     SpecbasisError
-        Bad arguments.
+        Bad arguments; ``"auto"`` when no method condenses the model.
 
     Warns
     -----
+    UnobservedMotionWarning
+        K_SS was singular in motions decoupled from the retained coordinates,
+        which were constrained (the DOFs are named); SEREP skipped modes the
+        retained coordinates do not see (named, and in ``serep_skipped``).
     NonUniqueWarning
         Spectral: the dynamical rank of X_R is below R, or R exceeds the
         number of modes below ω_F (Eq. 19: the extra basis functions carry
         only residual terms, so M_R is not unique to the structure).
     OvertruncationWarning
-        Fewer retained coordinates than modes below ω_F (R < N1, Eq. 19):
-        the reduced model cannot reproduce every resonance of the band.
+        Fewer retained coordinates than modes below ω_F that they observe
+        (R < N1, Eq. 19): the reduced model cannot reproduce every resonance
+        of the band.
     NotPositiveDefiniteWarning
         The reduced mass (or stiffness of a grounded model) is not positive
         definite (semi-definite, for a free–free stiffness).
@@ -526,12 +290,29 @@ def condense(
     Spectral method, Eqs. (27)–(32): ``X_R(ω_f)`` is the response at the
     retained coordinates to unit forces there — the R–R block of
     ``Z_L(ω_f)⁻¹`` (Eq. 27 by Schur complement), computed by solving the
-    full model; ``K_R = K_RR − K_RS K_SS⁻¹ K_SR`` (Eq. 31, static
+    full model (the fast modal sweep, in real arithmetic for an undamped
+    model); ``K_R = K_RR − K_RS K_SS⁻¹ K_SR`` (Eq. 31, static
     reduction, factorising K_SS once); ``M_R`` is the real symmetric part of
     ``[K_R X_R − F_R] Ω⁻² X_R⁺`` (Eq. 32) with the spectral-basis
     pseudoinverse. Modes below the band (rigid-body modes included) are
     counted with the resonances in it for Eq. (19): their terms in Eq. (17)
     are as large there as resonant ones.
+
+    Free–free models: a motion of the condensed-out coordinates without
+    stiffness (``K_SS n = 0``) is a rigid-body mode of the full model that
+    vanishes at R. When it does not couple to R through M or K it is absent
+    from the response there, and it is constrained (one DOF per motion, the
+    motion's component removed from the transformation), as Nastran's AUTOSPC
+    does; rigid-body modes the retained coordinates see are kept by every
+    method.
+
+    Band FRF error: the full model's receptance at R over ``omega`` (modal
+    sweep), with light hysteretic damping ``D = 0.02 K`` added to it and
+    ``0.02 K_R`` to each reduced model so that both are finite at resonance,
+    against the reduced model's (small dense solves):
+    ``||H_red − H_full||_F / ||H_full||_F`` over all lines, and per driving
+    point. ``"auto"`` computes every method, compares them so, and returns
+    the best.
 
     Examples
     --------
@@ -546,41 +327,127 @@ def condense(
     >>> wn, wr = result.full_natural_frequencies, result.reduced_natural_frequencies
     >>> bool(np.allclose(wr, wn, rtol=1e-3))
     True
+    >>> best = condense(beam.M, beam.K, middle_and_tip, omega, method="auto",
+    ...                 full_output=True)
+    >>> best.band_error == min(best.band_errors.values())
+    True
     """
-    if method not in METHODS:
-        raise SpecbasisError(f"method: {method!r} is not one of {METHODS}")
+    if method not in METHOD_CHOICES:
+        raise SpecbasisError(f"method: {method!r} is not one of {METHOD_CHOICES}")
     if check:
         M = system_matrix("M", M, allow_sparse=True)
         K = system_matrix("K", K, n=None, allow_sparse=True)
         if K.shape != M.shape:
             raise SpecbasisError(f"K: has shape {K.shape} but M has shape {M.shape}")
     shift = real_number("shift", shift, minimum=0.0)
-    if method == "iterated-irs":
+    if method in ("iterated-irs", "auto"):
         max_iter = integer("max_iter", max_iter, minimum=1, expected="an integer >= 1")
         tol = real_number("tol", tol, minimum=0.0, strict=True)
     if frequency is not None:
         frequency = real_number("frequency", frequency, minimum=0.0)
     if retained is None:
         raise SpecbasisError("retained: give the indices of the coordinates to keep")
-    part = Partition(M, K, retained, shift)
-    w = None if omega is None else frequencies("omega", omega, nonzero=method == "spectral")
+    if labels is not None:
+        labels = [str(x) for x in labels]
+        if len(labels) != K.shape[0]:
+            raise SpecbasisError(
+                f"labels: expected one label per DOF of the model ({K.shape[0]}), got "
+                f"{len(labels)}"
+            )
+    part = Partition(M, K, retained, shift, labels=labels)
+    w = None if omega is None else frequencies(
+        "omega", omega, nonzero=method in ("spectral", "auto"))
+    if method == "auto" and w is None:
+        raise SpecbasisError(
+            "omega: method='auto' picks the method by its band FRF error, so it needs the "
+            "band's frequency lines (rad/s)"
+        )
+    if band_error is None:
+        band_error = w is not None and (full_output or return_info or method == "auto")
     info = {"method": method, "R": part.R, "L": part.L}
     kwargs = dict(omega=w, load_cases=load_cases, weighting=weighting, noise=noise,
-                  n_modes=n_modes, frequency=frequency, max_iter=max_iter, tol=tol,
-                  frf_method=frf_method, info=info)
-    Mr, Kr = _DISPATCH[method](part, **kwargs)
+                  n_modes=n_modes, modes=modes, frequency=frequency, max_iter=max_iter,
+                  tol=tol, frf_method=frf_method)
+    H_ref = w_ref = None
+    if band_error and w is not None:
+        # 0 rad/s lines of a free-free model have no receptance: judged without them.
+        w_ref = w[w > 0]
+        H_ref = full_frf(part, w_ref, loss_factor=BAND_LOSS_FACTOR, rtol=REFERENCE_RTOL)[0]
+    if method == "auto":
+        Mr, Kr, err = _best_method(part, w_ref, H_ref, kwargs, info)
+    else:
+        Mr, Kr = REDUCERS[method](part, info=info, **kwargs)
+        err = None if H_ref is None else band_frf_error(H_ref, Mr, Kr, w_ref)
+        if err is not None:
+            info["band_errors"] = {method: err.overall}
+    if err is not None:
+        info.update(band_error=err.overall, driving_point_errors=err.driving_points.tolist(),
+                    worst_driving_point=int(part.r[err.worst]), loss_factor=BAND_LOSS_FACTOR)
+    _report_constrained(part)
     reduced = System(Mr, Kr, retained=part.r.tolist())
-    _diagnose(M, K, part, w, Mr, Kr, method, info)
+    _diagnose(part, w, Mr, Kr, info["method"], info)
     result = _condensation(reduced, info)
     if full_output:
         return result
     return (reduced, result.as_dict()) if return_info else reduced
 
 
+def _best_method(part: Partition, w, H_ref, kwargs: dict, info: dict):
+    """``method="auto"``: every method, judged by its band FRF error; the best one's
+    matrices and error, its diagnostics and warnings (replayed) in ``info``."""
+    trials, failed = {}, {}
+    for name in METHODS:
+        local = {}
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                Mr, Kr = REDUCERS[name](part, info=local, **kwargs)
+            except (SpecbasisError, np.linalg.LinAlgError) as exc:
+                failed[name] = str(exc)
+                continue
+        trials[name] = (Mr, Kr, local, list(caught), band_frf_error(H_ref, Mr, Kr, w))
+    if not trials:
+        raise SpecbasisError(
+            "method: 'auto' found no method that condenses this model: "
+            + "; ".join(f"{k}: {v}" for k, v in failed.items())
+        )
+    best = min(trials, key=lambda k: trials[k][4].overall)
+    Mr, Kr, local, caught, err = trials[best]
+    for c in caught:
+        warnings.warn(c.message, c.category, stacklevel=3)
+    info.update(local)
+    info["method"] = best
+    info["band_errors"] = {k: v[4].overall for k, v in trials.items()}
+    if failed:
+        info["failed_methods"] = failed
+    return Mr, Kr, err
+
+
+def _report_constrained(part: Partition) -> None:
+    """The AUTOSPC warning: which decoupled stiffness-free motions were constrained."""
+    if part.free is None:
+        return
+    N = part.free.decoupled
+    big = np.abs(N).max(axis=1)
+    moved = part.s[big > 1e-6 * big.max()]
+    warnings.warn(
+        f"K_SS is singular: {N.shape[1]} motion(s) of the condensed-out coordinates have no "
+        "stiffness and no coupling to the retained coordinates through K or M (rigid-body "
+        "modes of the full model that vanish at the retained coordinates, e.g. the in-plane "
+        "motion of a plate condensed to its out-of-plane DOFs); they were constrained, as "
+        f"Nastran's AUTOSPC does, at DOFs {describe_dofs(part.constrained, part.labels)}. "
+        f"They move DOFs {describe_dofs(moved, part.labels)}, and they are not in the "
+        "response at the retained coordinates, so the reduced model leaves them out",
+        UnobservedMotionWarning,
+        stacklevel=3,
+    )
+
+
 def _condensation(reduced: System, info: dict) -> Condensation:
     """The diagnostics the methods gathered in ``info``, as a frozen :class:`Condensation`."""
     values = dict(info)
-    for name in ("basis_residuals", "full_natural_frequencies", "reduced_natural_frequencies"):
+    for name in ("basis_residuals", "full_natural_frequencies", "reduced_natural_frequencies",
+                 "driving_point_errors"):
         if name in values:
             arr = np.array(values[name], dtype=float)
             arr.setflags(write=False)
@@ -588,11 +455,19 @@ def _condensation(reduced: System, info: dict) -> Condensation:
     for name in ("eigenvalue_changes", "band_rad_s"):
         if name in values:
             values[name] = tuple(float(v) for v in values[name])
+    for name in ("serep_modes", "serep_skipped", "constrained_dofs"):
+        if name in values:
+            values[name] = tuple(int(v) for v in values[name])
+    for name in ("band_errors", "failed_methods"):
+        if name in values:
+            values[name] = dict(values[name])
     return Condensation(model=reduced, **values)
 
 
-def _diagnose(M, K, part, w, Mr, Kr, method, info):
-    """Eq. (19) counts and definiteness of the reduced matrices, as warnings."""
+def _diagnose(part: Partition, w, Mr, Kr, method, info):
+    """Eq. (19) counts, rigid-body modes and definiteness of the reduced matrices, as warnings."""
+    if part.free is not None:
+        info["constrained_dofs"] = part.constrained.tolist()
     ev_m = np.linalg.eigvalsh(Mr)
     # Rounding can leave a barely positive eigenvalue that Cholesky still refuses.
     if ev_m.min() <= 1e-13 * max(abs(ev_m).max(), 1e-300):
@@ -604,7 +479,9 @@ def _diagnose(M, K, part, w, Mr, Kr, method, info):
             stacklevel=3,
         )
     ev_k = np.linalg.eigvalsh(Kr)
-    if ev_k.min() < -1e-8 * max(abs(ev_k).max(), 1e-300):
+    # Relative to the model's stiffness at R too: a rigid K_R is all rounding.
+    k_scale = max(abs(ev_k).max(), float(np.abs(part.K.diagonal()[part.r]).max()), 1e-300)
+    if ev_k.min() < -1e-8 * k_scale:
         warnings.warn(
             f"the reduced stiffness K_R of method {method!r} is indefinite (smallest "
             f"eigenvalue {ev_k.min():.3g})",
@@ -614,32 +491,49 @@ def _diagnose(M, K, part, w, Mr, Kr, method, info):
     if w is None:
         return
     w_top = float(w.max())
-    n1, wn_full = _count_modes_below(M, K, w_top, start=part.R + 2)
+    n1, wn_full, psi = count_modes_below(part, w_top, start=part.R + 2)
+    lam_full = wn_full**2
+    # Unobserved modes (their shapes vanish at R, after rotating repeated eigenvalues'
+    # bases) are not in X_R: Eq. (19) is about the modes the data can show.
+    lam_rot, psi = rotate_clusters(lam_full, psi, part.r, part.lam_ref,
+                                   complete=lam_full.size == part.L)
+    below = np.flatnonzero(np.sqrt(lam_rot) <= w_top)
+    unseen = sum(np.abs(psi[part.r, j]).max() <= OBSERVED_RTOL * np.abs(psi[:, j]).max()
+                 for j in below)
+    rigid = NULL_RTOL * part.lam_ref
     try:
         lam_r = sla.eigvalsh(Kr, Mr)
+        n_rigid_r = int(np.count_nonzero(lam_r <= rigid))
     except np.linalg.LinAlgError:  # M_R not positive definite: warned above
         lam_r = np.full(part.R, np.nan)
+        n_rigid_r = None
     info.update(
         modes_below_band_top=n1,
+        unobserved_modes=int(unseen),
+        rigid_body_modes=int(np.count_nonzero(lam_full <= rigid)),
         band_rad_s=[float(w.min()), w_top],
         full_natural_frequencies=wn_full[wn_full <= w_top].tolist(),
         reduced_natural_frequencies=np.sqrt(np.clip(lam_r, 0, None)).tolist(),
     )
-    if part.R < n1:
+    if n_rigid_r is not None:
+        info["reduced_rigid_body_modes"] = n_rigid_r
+    seen = n1 - int(unseen)
+    note = f" ({unseen} more vanish at the retained coordinates)" if unseen else ""
+    if part.R < seen:
         warnings.warn(
-            f"R = {part.R} retained coordinates but {n1} modes of the full model lie at or "
-            f"below the band top {w_top:.4g} rad/s: the reduced model cannot reproduce all of "
-            "them (over-truncation, Eq. 19 needs N1 <= R)",
+            f"R = {part.R} retained coordinates but {seen} modes of the full model that they "
+            f"observe lie at or below the band top {w_top:.4g} rad/s{note}: the reduced model "
+            "cannot reproduce all of them (over-truncation, Eq. 19 needs N1 <= R)",
             OvertruncationWarning,
             stacklevel=3,
         )
-    elif part.R > n1 and method == "spectral" and part.s.size:
+    elif part.R > seen and method == "spectral" and part.s.size:
         warnings.warn(
-            f"R = {part.R} retained coordinates but only {n1} modes of the full model lie at or "
-            f"below the band top {w_top:.4g} rad/s: the {part.R - n1} extra basis function(s) of "
-            "X_R carry only residual terms of modes above the band, so M_R is fitted to them "
-            "and is not unique to the structure (Eq. 19); retain fewer coordinates or widen the "
-            "band",
+            f"R = {part.R} retained coordinates but only {seen} modes of the full model lie at "
+            f"or below the band top {w_top:.4g} rad/s{note}: the {part.R - seen} extra basis "
+            "function(s) of X_R carry only residual terms of modes above the band, so M_R is "
+            "fitted to them and is not unique to the structure (Eq. 19); retain fewer "
+            "coordinates or widen the band",
             NonUniqueWarning,
             stacklevel=3,
         )

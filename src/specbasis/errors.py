@@ -31,6 +31,7 @@ __all__ = [
     "SuspectInputWarning",
     "TimeFileNotFoundError",
     "TimeReadWarning",
+    "UnobservedMotionWarning",
     "ZeroFrequencyError",
 ]
 
@@ -169,4 +170,13 @@ class CoherentReferencesError(SpecbasisError):
     to be invertible at every line; references driven by one source (or one hammer
     hitting two places at once) make it singular. The message names the references
     and the lines.
+    """
+
+
+class UnobservedMotionWarning(UserWarning):
+    """Motions or modes that the retained coordinates do not see were left out of a condensation.
+
+    Emitted when decoupled stiffness-free motions of the condensed-out coordinates were
+    constrained (as Nastran's AUTOSPC does), and when SEREP skipped modes that vanish at
+    the retained coordinates (or look there like modes it already keeps).
     """

@@ -12,7 +12,9 @@ from .common import (
     add_output_options,
     catching_warnings,
     check_outputs,
+    matrix_path,
     parse_band,
+    read_matrix_argument,
     reading,
     resolve,
 )
@@ -22,21 +24,44 @@ def _check_method_options(args) -> None:
     """Options of one method are refused with another (a silent no-op misleads)."""
     for option, value, method in (("--n-modes", args.n_modes, "serep"),
                                   ("--frequency", args.frequency, "kidder")):
-        if value is not None and args.method != method:
+        if value is not None and args.method not in (method, "auto"):
             raise SpecbasisError(
-                f"{option}: only used by --method {method}, not {args.method!r}"
+                f"{option}: only used by --method {method} (or auto), not {args.method!r}"
             )
+
+
+def _label(labels, i) -> str:
+    return f"{i} ({labels[i]})" if labels is not None else str(i)
+
+
+def _print_band_errors(out, info, labels) -> None:
+    """The band FRF error beside the frequency errors: overall, worst driving point, and
+    with --method auto every method's estimate."""
+    if "band_error" not in info:
+        return
+    dp = info["driving_point_errors"]
+    out.say(f"  band FRF error at the retained coordinates (loss factor "
+            f"{info['loss_factor']:g} added to both models): {info['band_error']:.3g} "
+            f"overall; worst driving point {max(dp):.3g} at coordinate "
+            f"{_label(labels, info['worst_driving_point'])}")
+    if len(info.get("band_errors", {})) > 1:
+        shown = ", ".join(f"{k} {v:.3g}" for k, v in sorted(info["band_errors"].items(),
+                                                            key=lambda kv: kv[1]))
+        out.say(f"  band FRF error by method: {shown}")
+    for name, why in info.get("failed_methods", {}).items():
+        out.say(f"  {name}: not used ({why[:160]}{'...' if len(why) > 160 else ''})")
 
 
 def run(args) -> int:
     import numpy as np
 
     from ..condense import condense
-    from ..io import read_matrix
     from ..io.model import write_model
 
+    # A FILE:NAME argument names its file, so outputs are still kept off it.
     check_outputs({"--out": (args.out, "model"), "--report": (args.report, "html")},
-                  {"--mass": args.mass, "--stiffness": args.stiffness})
+                  {"--mass": matrix_path(args.mass)[0],
+                   "--stiffness": matrix_path(args.stiffness)[0]})
     _check_method_options(args)
     lo, hi = parse_band(args.band)
     if args.lines < 2:
@@ -47,9 +72,9 @@ def run(args) -> int:
     t0 = time.perf_counter()
     out.stage(f"reading {args.mass} and {args.stiffness}")
     with reading("--mass"):
-        M = read_matrix(args.mass)
+        M = read_matrix_argument(args.mass)
     with reading("--stiffness"):
-        K, labels = read_matrix(args.stiffness, with_labels=True)
+        K, labels = read_matrix_argument(args.stiffness, with_labels=True)
     retained = resolve(args.retain, labels, K.shape[0], "--retain")
     if args.n_modes is not None and args.n_modes != len(retained):
         # Fewer modes than coordinates make T of rank n_modes: M_R and K_R singular, no
@@ -67,12 +92,20 @@ def run(args) -> int:
             M, K, retained, omega, method=args.method, load_cases=args.load_cases,
             weighting=args.weighting, n_modes=args.n_modes,
             frequency=None if args.frequency is None else args.frequency * scale,
-            shift=args.shift, full_output=True,
+            shift=args.shift, labels=labels, band_error=True, full_output=True,
         )
     reduced, info = condensation.model, condensation.as_dict()
     unit = "Hz" if args.hz else "rad/s"
-    out.say(f"condensed to R = {info['R']} coordinates by {args.method!r} over "
+    how = (f"{info['method']!r} (chosen by --method auto)" if args.method == "auto"
+           else repr(info["method"]))
+    out.say(f"condensed to R = {info['R']} coordinates by {how} over "
             f"{lo:g}-{hi:g} {unit}, {args.lines} lines ({time.perf_counter() - t0:.1f} s)")
+    if "constrained_dofs" in info:
+        out.say("  constrained (decoupled motions without stiffness, AUTOSPC): DOFs "
+                + ", ".join(_label(labels, i) for i in info["constrained_dofs"]))
+    if info.get("serep_skipped"):
+        out.say(f"  SEREP kept modes {info['serep_modes']}, skipped {info['serep_skipped']} "
+                "(not seen at the retained coordinates)")
     if "dynamic_rank" in info:
         res = ", ".join(f"{v:.3g}" for v in info["basis_residuals"])
         out.say(f"  spectral basis of X_R: dynamical rank {info['dynamic_rank']}, "
@@ -88,12 +121,15 @@ def run(args) -> int:
         both = k < min(full.size, red.size) and full[k]
         e = f"{(red[k] - full[k]) / full[k]:9.2e}" if both else ""
         out.say(f"  {k + 1:>4}  {f}  {r}  {e}")
+    _print_band_errors(out, info, labels)
     out.warn(caught)
     retained_labels = [labels[i] for i in retained] if labels is not None else None
+    if labels is not None and "worst_driving_point" in info:
+        info["worst_driving_point_label"] = labels[info["worst_driving_point"]]
     files = {"out": str(write_model(args.out, reduced, info=info, labels=retained_labels))}
     result = {
         "mass": str(args.mass), "stiffness": str(args.stiffness), "L": int(K.shape[0]),
-        "sparse": kind == "sparse", "method": args.method, "retained": retained,
+        "sparse": kind == "sparse", "requested_method": args.method, "retained": retained,
         "retained_labels": retained_labels, "band": [lo, hi], "band_unit": unit,
         "n_lines": args.lines, **info, "M_R": reduced.M, "K_R": reduced.K,
         "warnings": out.warnings,
@@ -116,7 +152,7 @@ def run(args) -> int:
 
 
 def add_parser(sub):
-    from ..condense import LOAD_CASES, METHODS
+    from ..condense import LOAD_CASES, METHOD_CHOICES
     from ..identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
 
     cond = sub.add_parser(
@@ -124,22 +160,27 @@ def add_parser(sub):
         help="reduce a large FE model to retained coordinates over a band",
         description="Reduce the mass and stiffness matrices of a large model to the retained "
         "coordinates so that the reduced model matches the response there over a band "
-        "(paper, Eqs. 25-32), or by a baseline method. Prints the spectral-basis diagnostics "
-        "and the reduced natural frequencies beside the full model's in the band.",
+        "(paper, Eqs. 25-32), or by a baseline method. Prints the spectral-basis diagnostics, "
+        "the reduced natural frequencies beside the full model's in the band, and the band "
+        "FRF error at the retained coordinates (overall and the worst driving point).",
         epilog="example:\n  specbasis condense --mass M.mtx --stiffness K.mtx --retain 0,6,12 "
         "--band 1:300 --lines 400 --out reduced.npz\n\nMatrices: .npz .npy .mtx .mat .csv; "
         "indices are zero-based.",
         formatter_class=HELP_FORMATTER,
     )
-    cond.add_argument("--mass", required=True, type=Path, help="mass matrix file (M_L)")
-    cond.add_argument("--stiffness", required=True, type=Path, help="stiffness matrix file (K_L)")
+    cond.add_argument("--mass", required=True, metavar="M_FILE[:NAME]",
+                      help="mass matrix file (M_L); FILE:NAME picks one of several in a file")
+    cond.add_argument("--stiffness", required=True, metavar="K_FILE[:NAME]",
+                      help="stiffness matrix file (K_L), whose DOF labels --retain may use")
     cond.add_argument("--retain", required=True,
                       help="retained coordinates: zero-based indices and ranges (3,5,10-14), "
                       "or labels the stiffness file carries (12:+Z)")
     cond.add_argument("--band", required=True, help="band W1:WF (rad/s, or Hz with --hz)")
     cond.add_argument("--hz", action="store_true", help="--band is in Hz")
     cond.add_argument("--lines", type=int, default=400, help="frequency lines (default 400)")
-    cond.add_argument("--method", choices=METHODS, default="spectral")
+    cond.add_argument("--method", choices=METHOD_CHOICES, default="spectral",
+                      help="reduction method; auto: every method, the one of least band FRF "
+                      "error at the retained coordinates kept (default %(default)s)")
     cond.add_argument("--load-cases", choices=LOAD_CASES, default="per-coordinate")
     cond.add_argument("--weighting", choices=WEIGHTINGS, default="none")
     cond.add_argument("--n-modes", type=int, default=None,
@@ -149,7 +190,9 @@ def add_parser(sub):
                       help="Kidder: frequency of exactness (rad/s, or Hz with --hz; "
                       "default: the median of the band)")
     cond.add_argument("--shift", type=float, default=0.0,
-                      help="static reductions use K + shift*M (free-free models)")
+                      help="static reductions use K + shift*M: for a free-free model whose "
+                      "retained coordinates leave a rigid-body motion that couples to them "
+                      "(decoupled ones are constrained without it)")
     cond.add_argument("--out", type=Path, default=Path("reduced.npz"),
                       help="reduced model file (.npz; default %(default)s)")
     add_output_options(cond)

@@ -276,15 +276,20 @@ def _ritz_inverse_norms(basis: _Basis, w: np.ndarray) -> np.ndarray | None:
 
 
 def _reduced_solve(red: dict, Er: np.ndarray, wl: np.ndarray, m: int) -> np.ndarray:
-    """E^T V (V^T Z V)^{-1} V^T E with the leading m basis vectors, shape (len(wl), R, R)."""
+    """E^T V (V^T Z V)^{-1} V^T E with the leading m basis vectors, shape (len(wl), R, R).
+
+    Real for an undamped model (a real solve costs a quarter of a complex one), complex
+    otherwise.
+    """
     E = Er[:, :m]
     Z = red["K"][None, :m, :m] - (wl**2)[:, None, None] * red["M"][None, :m, :m]
-    Z = Z.astype(complex)
-    if "D" in red:
-        Z += 1j * red["D"][None, :m, :m]
-    if "C" in red:
-        Z += 1j * wl[:, None, None] * red["C"][None, :m, :m]
-    Y = np.linalg.solve(Z, np.broadcast_to(E.T.astype(complex), (wl.size, m, E.shape[0])))
+    if "D" in red or "C" in red:
+        Z = Z.astype(complex)
+        if "D" in red:
+            Z += 1j * red["D"][None, :m, :m]
+        if "C" in red:
+            Z += 1j * wl[:, None, None] * red["C"][None, :m, :m]
+    Y = np.linalg.solve(Z, np.broadcast_to(E.T.astype(Z.dtype), (wl.size, m, E.shape[0])))
     return E @ Y
 
 
@@ -465,5 +470,6 @@ def modal_sweep(ops: Operators, w, coords, rtol, cutoff, max_basis, run: Runner,
         return ModalOutcome(failure=f"{reason}; estimated error {shown} vs rtol = {rtol:g} "
                             f"with {basis.size} basis vectors ({n_modes} modes)")
     H_all, line_errors = result
-    return ModalOutcome(H=H_all, line_errors=line_errors, n_modes=n_modes,
-                        basis_size=basis.size, timings=timings)
+    # Receptances are complex by convention, also those solved in real arithmetic.
+    return ModalOutcome(H=H_all.astype(complex, copy=False), line_errors=line_errors,
+                        n_modes=n_modes, basis_size=basis.size, timings=timings)
