@@ -204,3 +204,21 @@ def test_serep_refuses_when_the_lowest_modes_hold_too_few_it_can_see():
     red = condense(M, K, [12, 13], method="serep", modes=[12, 13])
     np.testing.assert_allclose(red.natural_frequencies(),
                                System(M, K).natural_frequencies()[12:], rtol=1e-10)
+
+
+def test_lumped_mass_model_with_massless_rotations_condenses_without_a_cholesky_factor():
+    from specbasis.examples import beam_translations
+
+    beam = clamped_beam(20)
+    M, K = np.asarray(beam.M, dtype=float), np.asarray(beam.K, dtype=float)
+    t = beam_translations(20)
+    lumped = np.zeros_like(M)
+    lumped[t, t] = M[t].sum(axis=1)  # rotations massless: M is only semi-definite
+    # Independent truth: with the rotations massless, the static condensation onto every
+    # translation is exact; its (positive definite) eigenproblem by LAPACK.
+    r = np.setdiff1d(np.arange(K.shape[0]), t)
+    Kt = K[np.ix_(t, t)] - K[np.ix_(t, r)] @ np.linalg.solve(K[np.ix_(r, r)], K[np.ix_(r, t)])
+    exact = np.sqrt(sla.eigh(Kt, lumped[np.ix_(t, t)], eigvals_only=True)[:4])
+    omega = np.linspace(1.0, 0.8 * exact[3], 200)
+    result = condense(lumped, K, t[[4, 9, 14, 19]], omega, method="serep", full_output=True)
+    np.testing.assert_allclose(result.model.natural_frequencies(), exact, rtol=1e-9)

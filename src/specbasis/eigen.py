@@ -166,16 +166,16 @@ def undamped_modes(M, K, n: int | None = None, vectors: bool = True) -> Undamped
     N = M.shape[0]
     if n is not None:
         n = integer("n", n, 1, expected="a positive integer number of modes")
-    if sp.issparse(M) and N > MAX_DENSE_EIG:
+    if (sp.issparse(M) or sp.issparse(K)) and N > MAX_DENSE_EIG:
         if n is None:
             raise SpecbasisError(
                 f"n: is required for a sparse model of order {N} > {MAX_DENSE_EIG}: all its "
                 f"modes would be a dense {N} x {N} eigenproblem; give n=k for the k lowest "
                 "modes (shift-invert Lanczos)"
             )
-        return _sparse_modes(M, K, n)
-    if sp.issparse(M):
-        M, K = M.toarray(), K.toarray()
+        return _sparse_modes(sp.csc_array(M), sp.csc_array(K), n)
+    # One matrix may be sparse and the other dense (a lumped M beside an FE K).
+    M, K = (A.toarray() if sp.issparse(A) else np.asarray(A) for A in (M, K))
     return _dense_modes(M, K, n, vectors)
 
 

@@ -14,12 +14,12 @@ import warnings
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ._linalg import symmetric_part
 from ._validate import frequencies, index_array
 from .basis import spectral_basis
 from .data import ResponseData
+from .eigen import undamped_modes
 from .errors import (
     MatrixPropertyError,
     NonUniqueWarning,
@@ -220,28 +220,17 @@ class Partition:
 def eigh_lowest(M, K, n_modes: int, shift: float | None = None):
     """The lowest ``n_modes`` eigenpairs of ``K ψ = λ M ψ`` (ψᵀ M ψ = I).
 
-    Sparse models use shift-invert Lanczos about a negative shift, so a
-    singular K (free–free model) factorises.
+    Through :func:`specbasis.eigen.undamped_modes`: shift-invert Lanczos for large
+    sparse models (a singular K of a free–free model factorises), and no Cholesky
+    factor of M, so massless DOFs (lumped masses) are fine. ``shift`` is kept for
+    callers; the solver picks its own.
     """
+    del shift  # undamped_modes chooses the shift (and repeats it after rigid-body modes)
     L = K.shape[0]
-    if not (sp.issparse(K) or sp.issparse(M)) or L <= 600 or n_modes >= L - 1:
-        Kd = K.toarray() if sp.issparse(K) else K
-        Md = M.toarray() if sp.issparse(M) else M
-        try:
-            lam, psi = sla.eigh(Kd, Md, subset_by_index=[0, n_modes - 1])
-        except np.linalg.LinAlgError:
-            raise MatrixPropertyError(
-                "M: must be positive definite for the eigenproblem K psi = lambda M psi "
-                "(its Cholesky factorisation failed)"
-            ) from None
-        return np.clip(lam, 0, None), psi
-    Kc, Mc = sp.csc_array(K), sp.csc_array(M)
-    if shift is None:
-        shift = -1e-6 * eigenvalue_scale(Kc, Mc)
-    v0 = np.random.default_rng(0).standard_normal(L)  # a reproducible Lanczos start
-    lam, psi = spla.eigsh(Kc, k=n_modes, M=Mc, sigma=shift, which="LM", v0=v0)
-    order = np.argsort(lam)
-    return np.clip(lam[order], 0, None), psi[:, order]
+    n_modes = min(int(n_modes), L)
+    m = undamped_modes(M, K, None if n_modes >= L and not sp.issparse(K) else n_modes)
+    lam, psi = m.eigenvalues[:n_modes], m.shapes[:, :n_modes]
+    return np.clip(lam, 0, None), psi
 
 
 def count_modes_below(part: Partition, w_max: float, start: int):
