@@ -96,11 +96,23 @@ def test_sparse_symmetric_matrix_round_trips(tmp_path, suffix):
 
 
 @pytest.mark.parametrize("suffix", [".mat", ".mtx", ".npy", ".npz"])
-def test_integer_matrix_keeps_its_dtype(tmp_path, suffix):
+def test_integer_matrix_reads_as_float64_with_its_values(tmp_path, suffix):
     A = np.arange(12, dtype=np.int64).reshape(3, 4) - 5
     B = read_matrix(write_matrix(tmp_path / f"A{suffix}", A))
-    assert B.dtype.kind == "i"
+    assert B.dtype == np.float64
     np.testing.assert_array_equal(B, A)
+
+
+@pytest.mark.parametrize("dtype", ["int8", "uint64", "float16", "float32", "complex64"])
+def test_narrow_dtypes_are_cast_at_the_door_so_symmetrising_does_not_overflow(tmp_path, dtype):
+    # int8 100 + 100 wraps to -56 and uint64 0 - 1 to 2**64 - 1 in (A + A.T) / 2; float16 is
+    # refused by LAPACK. Read as float64 (complex128), the symmetric part is the exact one.
+    A = np.array([[100, 100], [100, 120]], dtype=dtype)
+    np.save(tmp_path / "A.npy", A)
+    B = read_matrix(tmp_path / "A.npy")
+    assert B.dtype == (np.complex128 if dtype == "complex64" else np.float64)
+    np.testing.assert_array_equal((B + B.T) / 2, [[100, 100], [100, 120]])
+    assert np.linalg.eigvalsh(B.real).min() > 0  # positive definite, as the values say
 
 
 def test_suffix_is_case_insensitive(tmp_path):

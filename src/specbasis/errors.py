@@ -20,6 +20,7 @@ __all__ = [
     "FRFWriteWarning",
     "MatrixFileNotFoundError",
     "MatrixPropertyError",
+    "MemoryBudgetError",
     "NonFiniteError",
     "NonUniqueWarning",
     "NotPositiveDefiniteWarning",
@@ -180,3 +181,25 @@ class UnobservedMotionWarning(UserWarning):
     constrained (as Nastran's AUTOSPC does), and when SEREP skipped modes that vanish at
     the retained coordinates (or look there like modes it already keeps).
     """
+
+
+class MemoryBudgetError(SpecbasisError):
+    """Reading a file, or a requested size of work, would allocate more than the budget.
+
+    The budget is ``SPECBASIS_MAX_BYTES`` (bytes) in the environment, by default a
+    quarter of the machine's memory. Raised before the allocation, with the estimate
+    of what it would need; a compressed array that inflates more than a genuine
+    file would (a "zip bomb") is refused the same way.
+
+    Attributes
+    ----------
+    needed : int
+        Estimated bytes the allocation would need.
+    budget : int
+        The budget it exceeds.
+    """
+
+    def __init__(self, message: str, needed: int = 0, budget: int = 0):
+        super().__init__(message)
+        self.needed = int(needed)
+        self.budget = int(budget)

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validate import choice, finite_array, integer, real_number
+from .budget import check_memory
 from .errors import ShapeError, SpecbasisError
 
 __all__ = ["DETRENDS", "SPECTRA_WINDOWS", "Spectra", "cross_spectra", "record_spectra"]
@@ -240,6 +241,7 @@ def record_spectra(xs, ys, fs, *, window, segment, overlap, detrend, force_windo
     wx, wy, described, rate = _windows(window, n_seg, fs, force_window, exponential_decay)
 
     step = n_seg - n_overlap
+    _check_spectra_memory(xs, ys, n_seg, step, response_matrix)
     sums = None
     n_avg = 0
     for xb, yb in zip(xs, ys, strict=True):
@@ -261,6 +263,22 @@ def record_spectra(xs, ys, fs, *, window, segment, overlap, detrend, force_windo
     Gxx, Gyx, Gyy = (s * scale.reshape((-1,) + (1,) * (s.ndim - 1)) for s in sums[:3])
     full = sums[3] * scale[:, None, None] if response_matrix else None
     return Spectra(freqs, Gxx, Gyx, Gyy, n_avg, described, rate, full)
+
+
+def _check_spectra_memory(xs, ys, n_seg, step, response_matrix) -> None:
+    """Refuse a segment and overlap whose DFTs and spectral matrices exceed the memory budget.
+
+    The DFTs of every segment of a block are held at once (windowed real copies, then
+    complex spectra), and the sums of the spectral matrices beside them.
+    """
+    n_freq = n_seg // 2 + 1
+    channels = xs[0].shape[1] + ys[0].shape[1]
+    per_block = max((b.shape[2] - n_seg) // step + 1 for b in xs)
+    needed = (channels * per_block * (8 * n_seg + 2 * 16 * n_freq)
+              + 16 * n_freq * (2 if response_matrix else 1) * 2 * channels ** 2)
+    check_memory(needed, f"segment: {n_seg:,} samples, {per_block:,} segments per record "
+                 f"({n_seg - step:,} overlapping) of {channels} channels",
+                 "give a shorter segment or less overlap")
 
 
 def _records(name: str, value) -> np.ndarray:

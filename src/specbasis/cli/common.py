@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..budget import check_memory
 from ..errors import EmptyDataError, SpecbasisError
 
 __all__ = [
@@ -320,6 +321,18 @@ def refuse_overwriting_inputs(outputs: dict, inputs: dict) -> None:
                     f"{out_opt}: {str(out)!r} is the {in_opt} input file; choose another output "
                     "path (inputs are never overwritten)"
                 )
+
+
+def check_lines(lines: int, per_line: int, what: str) -> None:
+    """Refuse ``--lines`` below 2, or so many that the run needs more than the memory budget.
+
+    ``per_line`` is the estimate of the bytes the run holds per frequency line, ``what``
+    says what they hold (for the message).
+    """
+    if lines < 2:
+        raise SpecbasisError(f"--lines: expected at least 2 frequency lines, got {lines}")
+    check_memory(lines * per_line, f"--lines: {lines:,} lines of {what}",
+                 "give fewer --lines (a few hundred resolve a band; 2,000 its sharpest peaks)")
 
 
 def parse_indices(text: str, option: str = "--retain") -> list[int]:

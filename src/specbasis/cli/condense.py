@@ -11,6 +11,7 @@ from .common import (
     Output,
     add_output_options,
     catching_warnings,
+    check_lines,
     check_outputs,
     matrix_path,
     parse_band,
@@ -64,10 +65,8 @@ def run(args) -> int:
                    "--stiffness": matrix_path(args.stiffness)[0]})
     _check_method_options(args)
     lo, hi = parse_band(args.band)
-    if args.lines < 2:
-        raise SpecbasisError(f"--lines: expected at least 2 frequency lines, got {args.lines}")
+    check_lines(args.lines, 32, "frequencies")
     scale = 2 * np.pi if args.hz else 1.0
-    omega = np.linspace(lo, hi, args.lines) * scale
     out = Output(args)
     t0 = time.perf_counter()
     out.stage(f"reading {args.mass} and {args.stiffness}")
@@ -76,6 +75,11 @@ def run(args) -> int:
     with reading("--stiffness"):
         K, labels = read_matrix_argument(args.stiffness, with_labels=True)
     retained = resolve(args.retain, labels, K.shape[0], "--retain")
+    # The spectral method's X_R and the band FRFs of the full and the reduced model: a few
+    # complex R x R blocks per line.
+    check_lines(args.lines, 32 + 16 * 4 * len(retained) ** 2,
+                f"{len(retained)} x {len(retained)} complex responses (R = {len(retained)})")
+    omega = np.linspace(lo, hi, args.lines) * scale
     if args.n_modes is not None and args.n_modes != len(retained):
         # Fewer modes than coordinates make T of rank n_modes: M_R and K_R singular, no
         # model to predict FRFs with; more cannot be fitted by R coordinates.

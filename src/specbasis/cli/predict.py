@@ -10,6 +10,7 @@ from .common import (
     Output,
     add_output_options,
     catching_warnings,
+    check_lines,
     check_outputs,
     parse_band,
     parse_indices,
@@ -81,11 +82,9 @@ def run(args) -> int:
             "--add-damper or --ground-damper"
         )
     lo, hi = parse_band(args.band)
-    if args.lines < 2:
-        raise SpecbasisError(f"--lines: expected at least 2 frequency lines, got {args.lines}")
+    check_lines(args.lines, 32, "frequencies")
     scale = 2 * np.pi if args.hz else 1.0
     unit = "Hz" if args.hz else "rad/s"
-    omega = np.linspace(lo, hi, args.lines) * scale
     out = Output(args)
     if args.coordinates is not None:
         coords = []
@@ -98,6 +97,10 @@ def run(args) -> int:
         coords = list(model.retained) if model.retained is not None else list(range(model.n))
     else:
         coords = list(mod.coordinates)
+    # The FRFs before and after the modification, and the solve's right-hand sides.
+    check_lines(args.lines, 32 + 16 * (3 * len(coords) ** 2 + model.n * len(coords)),
+                f"FRFs at {len(coords)} coordinate(s) of a model of {model.n}")
+    omega = np.linspace(lo, hi, args.lines) * scale
     kind = "condensed" if model.retained is not None else "full"
     out.say(f"model {args.model}: {model!r}")
     for line in mod.describe():

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..budget import check_memory, check_ratio
 from ..errors import ShapeError, SpecbasisError
 from ..labels import label
 
@@ -89,8 +90,8 @@ def labels_from_strings(arr: np.ndarray, path, strip: bool = False) -> list[str]
     return [s.rstrip() for s in labels] if strip else labels
 
 
-def _claimed_nbytes(fh) -> int | None:
-    """Bytes the .npy header at the file position claims (None if it is not a header)."""
+def _npy_header(fh) -> tuple[tuple, np.dtype] | None:
+    """``(shape, dtype)`` of the .npy header at the file position (None if it is not one)."""
     fmt = np.lib.format
     try:
         major, _ = fmt.read_magic(fh)
@@ -100,14 +101,17 @@ def _claimed_nbytes(fh) -> int | None:
         return None
     if dtype.hasobject:
         return None  # refused by allow_pickle=False
-    return int(np.prod(shape, dtype=object)) * dtype.itemsize
+    return shape, dtype
 
 
 def check_npy_claims(path) -> None:
-    """Refuse an .npy file, or an .npz member, whose header claims more data than it holds.
+    """Refuse an .npy file, or an .npz member, that would allocate more than is sensible.
 
     np.load allocates what the header says before reading, so a damaged or hostile
-    header could ask for terabytes; this compares the claim with the stored size.
+    header could ask for terabytes: the claim must not exceed the data stored (the
+    member's inflated size, for an .npz), nor the memory budget
+    (:func:`specbasis.budget.check_memory`), and a compressed member must not inflate
+    like a decompression bomb (:func:`specbasis.budget.check_ratio`).
     """
     import zipfile
 
@@ -117,8 +121,8 @@ def check_npy_claims(path) -> None:
         magic = fh.read(6)
     if magic == b"\x93NUMPY":
         with open(path, "rb") as fh:
-            claimed = _claimed_nbytes(fh)
-        members = [(path.name, claimed, size)]
+            header = _npy_header(fh)
+        members = [(path.name, header, size, size)]
     elif magic[:4] == b"PK\x03\x04":
         members = []
         try:
@@ -126,17 +130,44 @@ def check_npy_claims(path) -> None:
                 for info in zf.infolist():
                     if info.filename.endswith(".npy"):
                         with zf.open(info) as fh:
-                            members.append((info.filename, _claimed_nbytes(fh), info.file_size))
+                            members.append((info.filename, _npy_header(fh), info.file_size,
+                                            info.compress_size))
         except Exception:  # a damaged archive: np.load reports it
             return
     else:
         return
-    for name, claimed, stored in members:
-        if claimed is not None and claimed > stored:
+    for name, header, stored, compressed in members:
+        what = f"path: {quoted(path)}: array {name!r}"
+        check_ratio(stored, compressed, what)
+        if header is None:
+            continue
+        shape, dtype = header
+        claimed = int(np.prod(shape, dtype=object)) * dtype.itemsize
+        if claimed > stored:
             raise SpecbasisError(
                 f"path: {quoted(path)}: array {name!r} claims {claimed:,} bytes of data but "
                 f"the file holds only {stored:,}; the file is damaged"
             )
+        check_memory(claimed, f"{what} of shape {tuple(shape)} and dtype {dtype}")
+
+
+#: Bytes of memory per byte of file that the text parsers use at their peak (Python
+#: strings and lists of fields before the arrays; measured about 3-5x for CSV and UFF).
+TEXT_FACTOR = 6
+
+
+def check_text_memory(path, kind: str, factor: int = TEXT_FACTOR) -> None:
+    """Refuse a text file whose parsing would need more than the memory budget.
+
+    Text is parsed in memory (lines, then fields, then arrays), so the peak is a
+    multiple ``factor`` of the file's size; checked before the file is opened.
+    """
+    try:
+        size = Path(path).stat().st_size
+    except OSError:
+        return  # the reader reports a missing file
+    check_memory(size * factor, f"path: {quoted(path)}: reading this {kind} file of "
+                 f"{size:,} bytes", "split the file, or keep only the data you need in it")
 
 
 def format_of(path, formats: dict, what: str, suffixes) -> tuple[Path, object]:

@@ -25,7 +25,7 @@ import warnings
 import numpy as np
 
 from ..errors import SpecbasisError, SuspectInputWarning
-from ._common import fe_keys, fe_matrix, quoted
+from ._common import check_text_memory, fe_keys, fe_matrix, quoted
 
 __all__ = ["looks_like_abaqus", "read_abaqus"]
 
@@ -52,6 +52,7 @@ def looks_like_abaqus(head: bytes) -> bool:
 
 def _data_lines(path) -> tuple[list[str], np.ndarray]:
     """The data lines of the file and their line numbers (comments and blanks left out)."""
+    check_text_memory(path, "Abaqus matrix")
     with open(path, encoding="latin-1") as fh:
         lines = fh.read().splitlines()
     keep = [k for k, t in enumerate(lines) if t.strip() and not t.lstrip().startswith("**")]

@@ -26,12 +26,13 @@ import shlex
 import numpy as np
 
 from ..errors import EmptyDataError, SpecbasisError
-from ._common import MatrixFormat, quoted
+from ._common import MatrixFormat, check_text_memory, quoted
 
 _QUOTED = re.compile(r'"[^"]*"')
 
 
 def _content_lines(path) -> list[str]:
+    check_text_memory(path, "text")
     # utf-8-sig: spreadsheet programs often start UTF-8 text with a byte-order mark.
     with open(path, encoding="utf-8-sig") as fh:
         lines = [line.strip() for line in fh]

@@ -16,10 +16,13 @@ functions here assume validated input and write to the path given, not atomicall
 from __future__ import annotations
 
 import re
+import struct
+import zlib
 
 import numpy as np
 import scipy.io as sio
 
+from ..budget import check_memory, check_ratio, inflation_limit
 from ..errors import SpecbasisError
 from ._common import (
     LABELS_KEY,
@@ -33,7 +36,52 @@ from ._common import (
 _MATLAB_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,62}")
 
 
+_MI_COMPRESSED = 15
+_CHUNK = 1 << 20
+
+
+def _inflated_size(fh, nbytes: int, stop: int) -> int:
+    """Bytes the zlib stream of ``nbytes`` at the file position inflates to (up to ``stop``)."""
+    inflate, left, total = zlib.decompressobj(), nbytes, 0
+    while left > 0 and total < stop:
+        data = fh.read(min(_CHUNK, left))
+        if not data:
+            break
+        left -= len(data)
+        while data and total < stop:
+            total += len(inflate.decompress(data, _CHUNK))
+            data = inflate.unconsumed_tail
+    return total
+
+
+def _check_inflation(path) -> None:
+    """Refuse a v5 file whose compressed variables inflate beyond the budget or like a bomb.
+
+    scipy inflates a compressed variable whole before reading it, so a few MB of zlib
+    stream can ask for gigabytes; each is inflated here in chunks and counted first.
+    """
+    with open(path, "rb") as fh:
+        head = fh.read(128)
+        if len(head) < 128 or head[126:128] not in (b"IM", b"MI"):
+            return  # v4 (uncompressed, read within the file's size) or not a .mat at all
+        endian = "<" if head[126:128] == b"IM" else ">"
+        k = 0
+        while len(tag := fh.read(8)) == 8:
+            mdtype, nbytes = struct.unpack(endian + "II", tag)
+            k += 1
+            if mdtype != _MI_COMPRESSED:
+                fh.seek(nbytes + (-nbytes % 8), 1)
+                continue
+            start = fh.tell()
+            inflated = _inflated_size(fh, nbytes, inflation_limit(nbytes) + 1)
+            what = f"path: {quoted(path)}: compressed variable {k} of the file"
+            check_ratio(inflated, nbytes, what)
+            check_memory(inflated, what)
+            fh.seek(start + nbytes)
+
+
 def _variables(path) -> list[str]:
+    _check_inflation(path)
     try:
         found = sio.whosmat(str(path), appendmat=False)
     except NotImplementedError as exc:  # scipy's answer to a v7.3 (HDF5) file

@@ -17,6 +17,7 @@ import scipy.sparse as sp
 
 from .._atomic import atomic_path
 from .._validate import str_sequence
+from ..budget import check_memory
 from ..errors import (
     EmptyDataError,
     MatrixFileNotFoundError,
@@ -106,12 +107,47 @@ def _reading(path: Path, fmt: MatrixFormat, reader, *args):
         ) from exc
 
 
+def as_float64(A):
+    """``A`` in float64 (complex128 if complex): integers overflow in ``(A + A.T) / 2``,
+    float16 is refused by LAPACK, and the numerics assume double precision."""
+    target = np.complex128 if np.iscomplexobj(A) else np.float64
+    return A if A.dtype == target else A.astype(target)
+
+
+def _check_sparse_structure(what: str, A) -> None:
+    """Refuse a sparse matrix whose index arrays are inconsistent, or too large to convert.
+
+    A CSR/CSC matrix with an index out of range, or a non-monotone ``indptr``, would
+    otherwise lose entries silently or crash inside scipy's C++ code; converting a
+    sparse matrix of 3e9 rows to CSR allocates its ``indptr`` of 24 GB.
+    """
+    nnz = int(getattr(A, "nnz", 0))
+    itemsize = np.dtype(A.dtype).itemsize if A.dtype.kind in "biufc" else 8
+    check_memory((int(A.shape[0]) + 1) * 8 + nnz * (max(itemsize, 8) + 16) * 2,
+                 f"{what}: a sparse matrix of shape {A.shape} with {nnz:,} stored entries")
+    try:
+        if A.format in ("csr", "csc", "bsr"):
+            A.check_format(full_check=True)
+        elif A.format == "coo":
+            for axis, index in enumerate(A.coords):
+                if index.size and (index.min() < 0 or index.max() >= A.shape[axis]):
+                    raise ValueError(f"{'row' if axis == 0 else 'column'} index out of range "
+                                     f"0..{A.shape[axis] - 1}")
+    except (ValueError, TypeError, IndexError) as exc:
+        raise ShapeError(
+            f"{what}: the sparse {A.format.upper()} matrix of shape {A.shape} is inconsistent "
+            f"({exc}); the file is damaged: expected indices within the shape and a "
+            "non-decreasing indptr of length n + 1 ending at the number of entries"
+        ) from None
+
+
 def _checked_matrix(what: str, A):
     """``A`` as a 2-D numeric finite ndarray or csr_array, else a SpecbasisError."""
     if sp.issparse(A):
         if A.ndim != 2:
             raise ShapeError(f"{what}: expected a 2-D matrix, got a sparse array of shape "
                              f"{A.shape}")
+        _check_sparse_structure(what, A)
         A = sp.csr_array(A)
         values = A.data
     else:
@@ -128,6 +164,8 @@ def _checked_matrix(what: str, A):
         )
     if 0 in A.shape:
         raise EmptyDataError(f"{what}: is empty (shape {A.shape}); it must hold data")
+    A = as_float64(A)
+    values = A.data if sp.issparse(A) else A
     bad = ~np.isfinite(values)
     if bad.any():
         if sp.issparse(A):
@@ -181,9 +219,10 @@ def read_matrix(path, name=None, *, with_labels=False):
     A : ndarray or scipy.sparse.csr_array, shape (m, n)
         Dense as stored, or sparse (CSR, canonical) where the file stores it
         sparse (``.mtx`` coordinate, sparse ``.npz``, MATLAB sparse, sparse OP4)
-        and always for DMIG, Abaqus and ANSYS files. Integer, real or complex;
-        the dtype is the stored one (text files: float64 or complex128). A
-        symmetric FE matrix stored as one triangle comes back whole.
+        and always for DMIG, Abaqus and ANSYS files. float64, or complex128
+        if the file stores complex values: integer, float16 and float32 files are
+        cast on reading (integers would overflow in ``(A + Aᵀ)/2``). A symmetric
+        FE matrix stored as one triangle comes back whole.
     labels : list of str or None
         Only with ``with_labels=True``: one label per column, from the ``labels``
         array (``.npz``) or variable (``.mat``) or the header row (``.csv``,

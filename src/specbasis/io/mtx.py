@@ -22,9 +22,10 @@ import os
 
 import scipy.io as sio
 
+from ..budget import check_memory
 from ..errors import SpecbasisError
 from . import abaqus
-from ._common import MatrixFormat, quoted
+from ._common import MatrixFormat, check_text_memory, quoted
 
 try:  # scipy's pure-Python Matrix Market reader (private, present in scipy 1.11-1.17)
     from scipy.io._mmio import mmread as _mmread
@@ -57,18 +58,34 @@ def read_mtx(path, name=None):
     # scipy's fast C++ reader can crash the interpreter on a malformed body and allocates
     # what the size line claims, and the pure-Python one loops forever on a file without a
     # size line: check the header here, then read with the pure-Python reader, which raises.
-    layout, claimed = _header(path)
+    layout, claimed, shape, itemsize = _header(path)
     size = os.path.getsize(path)
     if claimed > size // 2 + 1:
         raise SpecbasisError(
             f"path: {quoted(path)}: the size line claims {claimed:,} values but the file has "
             f"only {size:,} bytes; the file is damaged"
         )
+    # What the reader and the CSR conversion after it hold at once: a dense array, or the
+    # coordinate triplets twice (COO, CSR) and the CSR row pointer of m + 1 entries.
+    if layout == "coordinate":
+        needed = 2 * claimed * (16 + itemsize) + (shape[0] + 1) * 8
+    else:
+        needed = shape[0] * shape[1] * itemsize
+    check_memory(needed, f"path: {quoted(path)}: the size line's {layout} matrix of "
+                 f"{shape[0]:,} x {shape[1]:,}" + (f" with {claimed:,} entries"
+                                                    if layout == "coordinate" else ""),
+                 "check the size line (rows, columns" + (", entries)" if layout ==
+                                                          "coordinate" else ")"))
+    check_text_memory(path, "Matrix Market")
     return _mmread(str(path)), None, None
 
 
-def _header(path) -> tuple[str, int]:
-    """``(layout, number of stored values)`` from the banner and size line, or raise."""
+#: Bytes per value of each Matrix Market field, as read (integers and patterns as float64).
+_ITEMSIZE = {b"real": 8, b"double": 8, b"integer": 8, b"pattern": 8, b"complex": 16}
+
+
+def _header(path) -> tuple[str, int, tuple[int, int], int]:
+    """``(layout, stored values, (rows, columns), bytes per value)`` from the header, or raise."""
     with open(path, "rb") as fh:
         banner = fh.readline().split()
         if len(banner) < 5 or banner[0].lower() != b"%%matrixmarket":
@@ -89,16 +106,18 @@ def _header(path) -> tuple[str, int]:
     want = 3 if layout == "coordinate" else 2
     if len(sizes) != want or min(sizes) < 0:
         raise SpecbasisError(f"path: {quoted(path)}: bad size line {line[:80]!r}")
+    shape = (sizes[0], sizes[1])
+    itemsize = _ITEMSIZE.get(banner[3].lower(), 16)
     if layout == "coordinate":
-        return layout, sizes[2]
+        return layout, sizes[2], shape, itemsize
     # A symmetric array stores one triangle only (skew-symmetric: without the diagonal).
     symmetry = banner[4].lower()
     n = sizes[0]
     if symmetry in (b"symmetric", b"hermitian"):
-        return layout, n * (n + 1) // 2
+        return layout, n * (n + 1) // 2, shape, itemsize
     if symmetry == b"skew-symmetric":
-        return layout, n * (n - 1) // 2
-    return layout, sizes[0] * sizes[1]
+        return layout, n * (n - 1) // 2, shape, itemsize
+    return layout, sizes[0] * sizes[1], shape, itemsize
 
 
 def read_mtx_labels(path):

@@ -28,7 +28,14 @@ import warnings
 import numpy as np
 
 from ..errors import SpecbasisError, SuspectInputWarning
-from ._common import MatrixFormat, fe_keys, fe_matrix, quoted, select_name
+from ._common import (
+    MatrixFormat,
+    check_text_memory,
+    fe_keys,
+    fe_matrix,
+    quoted,
+    select_name,
+)
 
 __all__ = ["read_dmig", "read_dmig_labels", "read_dmig_names", "write_dmig"]
 
@@ -69,6 +76,7 @@ def _split(text: str) -> tuple[str, list[str], int]:
 def _cards(path) -> tuple[list[_Card], bool]:
     """The DMIG cards of a file, and whether it has INCLUDE statements (not followed)."""
     cards, current, includes = [], None, False
+    check_text_memory(path, "Nastran DMIG")
     with open(path, encoding="latin-1") as fh:
         for line, raw in enumerate(fh, 1):
             text = raw.rstrip("\r\n")

@@ -22,8 +22,9 @@ import re
 
 import numpy as np
 
+from ..budget import check_memory
 from ..errors import SpecbasisError
-from ._common import MatrixFormat, quoted, select_name
+from ._common import MatrixFormat, check_text_memory, quoted, select_name
 
 __all__ = ["read_op4", "read_op4_names"]
 
@@ -139,6 +140,7 @@ def _ascii_matrix(path, lines: list[str], k: int) -> tuple[_Matrix, int]:
 
 
 def _read_ascii(path) -> list[_Matrix]:
+    check_text_memory(path, "OP4")
     with open(path, encoding="latin-1") as fh:
         lines = fh.read().splitlines()
     matrices: list[_Matrix] = []
@@ -293,6 +295,8 @@ def read_op4(path, name=None):
     if rows.size and (rows.max() >= m.nrow or cols.max() >= m.ncol):
         raise _error(path, where, f"an entry beyond its {m.nrow} x {m.ncol} size")
     dtype = complex if m.ntype in (3, 4) else float
+    check_memory((m.nrow + 1) * 8 + rows.size * 32,
+                 f"path: {quoted(path)}: OP4 matrix {m.name!r} of {m.nrow:,} x {m.ncol:,}")
     A = sp.csr_array(sp.coo_array((values.astype(dtype), (rows, cols)), shape=(m.nrow, m.ncol)))
     A.eliminate_zeros()
     if m.form == 6:

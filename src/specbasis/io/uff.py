@@ -47,7 +47,7 @@ import numpy as np
 
 from ..errors import FRFReadWarning, FRFWriteWarning, SpecbasisError
 from ..labels import DIRECTIONS, label, node_direction
-from ._common import quoted
+from ._common import check_text_memory, quoted
 
 # The label grammar ("12:+Z") lives in specbasis.labels; its names stay importable from here.
 __all__ = ["DESCRIPTION", "DIRECTIONS", "SUFFIXES", "describe", "label", "load_pyuff",
@@ -117,7 +117,7 @@ def load_pyuff():
 def read_records(path):
     """``(types, records)``: dataset numbers and dataset-58 dicts, truncation refused."""
     pyuff = load_pyuff()
-
+    check_text_memory(path, "UFF")
     try:
         uf = pyuff.UFF(str(path))
         types = [int(t) for t in uf.get_set_types()]

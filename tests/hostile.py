@@ -1,0 +1,70 @@
+"""Builders of hostile files: small on disk, huge when believed (imported as ``hostile``).
+
+:func:`zeros_npz` writes an ``.npz`` whose one member honestly holds an array of zeros of
+any size (a valid zip64 entry, deflate, correct CRC) in about 1/1000 of that size: the
+deflate stream of one MiB of zeros after a full flush does not depend on what came before,
+so it is compressed once and repeated. Nothing of the array's size is ever allocated.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+
+import numpy as np
+
+_CHUNK = 1 << 20
+
+
+def _npy_header(shape, dtype) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buf, {"descr": np.dtype(dtype).str, "fortran_order": False, "shape": tuple(shape)})
+    return buf.getvalue()
+
+
+def zeros_npz(path, shape, dtype="<f8", name="matrix"):
+    """Write ``path``: an .npz with member ``name`` holding zeros of ``shape``; return it."""
+    header = _npy_header(shape, dtype)
+    nbytes = int(np.prod(shape, dtype=object)) * np.dtype(dtype).itemsize
+    chunks, rest = divmod(nbytes, _CHUNK)
+    co = zlib.compressobj(9, zlib.DEFLATED, -15)
+    head = co.compress(header) + co.flush(zlib.Z_FULL_FLUSH)
+    block = co.compress(bytes(_CHUNK)) + co.flush(zlib.Z_FULL_FLUSH)
+    tail = co.compress(bytes(rest)) + co.flush(zlib.Z_FINISH)
+    crc = zlib.crc32(header)
+    zeros = bytes(_CHUNK)
+    for _ in range(chunks):
+        crc = zlib.crc32(zeros, crc)
+    crc = zlib.crc32(bytes(rest), crc)
+    size = len(header) + nbytes
+    csize = len(head) + chunks * len(block) + len(tail)
+    fname = f"{name}.npy".encode()
+    extra = struct.pack("<HHQQ", 1, 16, size, csize)  # zip64: sizes above 4 GiB
+    local = struct.pack("<IHHHHHIIIHH", 0x04034B50, 45, 0, 8, 0, 0x21, crc,
+                        0xFFFFFFFF, 0xFFFFFFFF, len(fname), len(extra)) + fname + extra
+    central = struct.pack("<IHHHHHHIIIHHHHHII", 0x02014B50, 45, 45, 0, 8, 0, 0x21, crc,
+                          0xFFFFFFFF, 0xFFFFFFFF, len(fname), len(extra), 0, 0, 0, 0,
+                          0) + fname + extra
+    with open(path, "wb") as fh:
+        fh.write(local + head)
+        for _ in range(chunks):
+            fh.write(block)
+        fh.write(tail)
+        offset = fh.tell()
+        fh.write(central)
+        fh.write(struct.pack("<IHHHHIIH", 0x06054B50, 0, 0, 1, 1, len(central), offset, 0))
+    return path
+
+
+def mtx_size_line(path, rows, cols, nnz=1, layout="coordinate"):
+    """A Matrix Market file whose size line claims ``rows`` x ``cols`` (one entry)."""
+    if layout == "coordinate":
+        body = f"{rows} {cols} {nnz}\n" + "1 1 1.0\n" * nnz
+    else:
+        body = f"{rows} {cols}\n1.0\n"
+    with open(path, "w", encoding="ascii") as fh:
+        fh.write(f"%%MatrixMarket matrix {layout} real general\n{body}")
+    return path
