@@ -348,3 +348,18 @@ def test_redundant_sensor_is_named():
     with pytest.raises(RedundantCoordinateError) as info:
         identify_mass(_redundant_data(), K, C=C, noise=0)
     assert info.value.coordinates == (2,)
+
+
+@pytest.mark.parametrize("dtype", ["int8", "uint64", "float16", "bool"])
+def test_narrow_matrix_dtypes_give_the_float64_answer(dtype):
+    # int8 K = 100 I wraps in K + K.T; uint64 in K - K.T; float16 is refused by LAPACK.
+    # Cast at the door, the identified damping is the one of the float64 matrices.
+    K3 = np.eye(3) if dtype == "bool" else np.array([[120, 60, 0], [60, 120, 60], [0, 60, 90]])
+    Kn, Mn = K3.astype(dtype), np.eye(3).astype(dtype)
+    system = specbasis.System(np.eye(3), K3.astype(float), C=0.1 * np.eye(3))
+    w = np.linspace(0.5, 15.0, 30)
+    data = ResponseData.from_frf(system.frf(w), w)
+    got = identify_damping(data, Mn, Kn, noise=0, refine=False)
+    want = identify_damping(data, np.eye(3), K3.astype(float), noise=0, refine=False)
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+    np.testing.assert_allclose(got, 0.1 * np.eye(3), atol=1e-9)

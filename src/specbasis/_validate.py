@@ -65,10 +65,14 @@ def system_matrix(
                 f"{name}: sparse matrices are not accepted here; pass a dense array"
             )
         mat = sp.csr_array(value)
-        data = mat.data
     else:
         mat = finite_array(name, value, ndim=2)
-        data = mat
+    # Double precision at the door: integers overflow in mat - mat.T and (A + A^T) / 2
+    # (int8 100 + 100 = -56, uint64 0 - 1 = 2**64 - 1), float16 is refused by LAPACK.
+    target = np.complex128 if np.iscomplexobj(mat) else np.float64
+    if mat.dtype != target:
+        mat = mat.astype(target)
+    data = mat.data if sp.issparse(mat) else mat
     rows, cols = mat.shape
     if rows != cols:
         raise MatrixPropertyError(f"{name}: must be square, got shape {mat.shape}")
