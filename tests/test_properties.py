@@ -292,3 +292,55 @@ def test_condense_counts_every_mode_in_band(n):
         )
     assert info["modes_below_band_top"] == n
     assert any(issubclass(w.category, OvertruncationWarning) for w in caught)
+
+
+# --------------------------------------------------------------------------- (e) extreme scales
+
+
+@SETTINGS
+@given(n=orders, seed=seeds, omega=grids(), loading=loadings, log_s=st.floats(-250, 250),
+       noise_seed=seeds)
+def test_basis_is_invariant_from_1e_minus_250_to_1e250(n, seed, omega, loading, log_s,
+                                                        noise_seed):
+    """Rank, redundant set, residuals and noise estimate of s·X are those of X.
+
+    Squares of values above ~1e154 overflow and below ~1e-154 underflow: the basis is
+    computed on X scaled by a power of two (exact), so the answers agree to round-off.
+    """
+    import specbasis
+
+    system = random_system(n, rng=seed, damping="viscous")
+    data = response_data(system, omega, loading, seed)
+    X = specbasis.add_noise(data.X, 0.02, noise_seed)
+    s = 10.0**log_s
+    b, bs = spectral_basis(X), spectral_basis(X * s)
+    assert bs.rank == b.rank and bs.redundant == b.redundant
+    np.testing.assert_allclose(bs.residuals, b.residuals, rtol=1e-9, atol=1e-15)
+    assert bs.noise == pytest.approx(b.noise, rel=1e-9)
+    assert rel(bs.A / s, b.A) < 1e-12  # (norms of s·A itself would overflow)
+    assert bs.moore_penrose_errors().max() < 1e-9
+
+
+@SETTINGS
+@given(n=orders, seed=seeds, omega=grids(), loading=loadings, log_s=st.floats(-250, 250))
+def test_linear_identification_is_invariant_from_1e_minus_250_to_1e250(n, seed, omega, loading,
+                                                                        log_s):
+    """X → s·X with the forces kept: M, K scale by 1/s, and so do the identified C, M, K + iD.
+
+    The linear estimators (``refine=False``), noise-free data: each side is an exact recovery.
+    """
+    system = random_system(n, rng=seed, damping="viscous")
+    data = response_data(system, omega, loading, seed)
+    s = 10.0**log_s
+    scaled = ResponseData(s * data.X, data.forces, data.omega, data.load_case)
+    M, K, C = system.M / s, system.K / s, system.C / s
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonUniqueWarning)
+        Cs = identify_damping(scaled, M, K, noise=0, refine=False)
+        Ms = identify_mass(scaled, K, C=C, noise=0, refine=False)
+        Kcs = identify_complex_stiffness(scaled, M, noise=0, refine=False)
+        Kc = identify_complex_stiffness(data, system.M, noise=0, refine=False)
+    assert np.isfinite(Cs).all() and np.isfinite(Ms).all()
+    assert rel(Cs * s, system.C) < EXACT
+    assert rel(Ms * s, system.M) < EXACT
+    assert rel(Kcs * s, Kc) < MODEL_ERROR_INVARIANT

@@ -20,6 +20,8 @@ __all__ = [
     "real_symmetric_part",
     "row_norms",
     "symmetric_part",
+    "times_pow2",
+    "unit_exponent",
 ]
 
 # Relative eigenvalue tolerances of the definiteness checks (of max |eigenvalue|).
@@ -31,19 +33,62 @@ PD_RTOL = 1e-12
 MAX_DENSE_CHECK = 3000
 
 
-def row_norms(X: np.ndarray) -> np.ndarray:
-    """Euclidean norm of each row of a 2-D (complex) array, shape ``(R,)``."""
+def unit_exponent(X) -> int:
+    """``e`` such that ``X * 2**-e`` has its largest magnitude in [0.5, 1) (0 for zeros).
+
+    Scaling by a power of two is exact, so results computed from the scaled array
+    and scaled back are those of the original one, without the overflow of squares
+    above ~1e154 or the underflow below ~1e-154 (and of subnormal values).
+    """
+    X = np.asarray(X)
+    if X.size == 0:
+        return 0
+    peak = float(np.max(np.abs(X.real) + np.abs(X.imag))) if np.iscomplexobj(X) else \
+        float(np.max(np.abs(X)))
+    if peak == 0 or not np.isfinite(peak):
+        # |re| + |im| overflows only within a factor 2 of the largest float.
+        return 0 if peak == 0 else 1024
+    return int(np.frexp(peak)[1])
+
+
+def times_pow2(X, e: int):
+    """``X * 2**e`` exactly, in steps of at most 2**±1000 (2**e itself need not be a float)."""
+    e = int(e)
+    while e:
+        step = max(-1000, min(1000, e))
+        X = X * 2.0**step
+        e -= step
+    return X
+
+
+#: Binary exponent of the largest magnitude beyond which norms are taken of a scaled copy:
+#: squares of values of 2**±500 stay far from overflow and underflow.
+_SAFE_EXPONENT = 500
+
+
+def _sum_of_squares(X: np.ndarray, subscripts: str) -> np.ndarray:
     # einsum over the real and imaginary views avoids an (R, N) temporary.
     if not np.iscomplexobj(X):
-        return np.sqrt(np.einsum("ij,ij->i", X, X))
-    return np.sqrt(np.einsum("ij,ij->i", X.real, X.real) + np.einsum("ij,ij->i", X.imag, X.imag))
+        return np.einsum(subscripts, X, X)
+    return np.einsum(subscripts, X.real, X.real) + np.einsum(subscripts, X.imag, X.imag)
+
+
+def _norms(X: np.ndarray, subscripts: str) -> np.ndarray:
+    e = unit_exponent(X)
+    if abs(e) <= _SAFE_EXPONENT:
+        return np.sqrt(_sum_of_squares(X, subscripts))
+    # Squares of values above ~1e154 overflow, below ~1e-154 underflow: scale exactly.
+    return times_pow2(np.sqrt(_sum_of_squares(times_pow2(X, -e), subscripts)), e)
+
+
+def row_norms(X: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row of a 2-D (complex) array, shape ``(R,)``, at any scale."""
+    return _norms(X, "ij,ij->i")
 
 
 def column_norms(X: np.ndarray) -> np.ndarray:
-    """Euclidean norm of each column of a 2-D (complex) array, shape ``(N,)``."""
-    if not np.iscomplexobj(X):
-        return np.sqrt(np.einsum("ij,ij->j", X, X))
-    return np.sqrt(np.einsum("ij,ij->j", X.real, X.real) + np.einsum("ij,ij->j", X.imag, X.imag))
+    """Euclidean norm of each column of a 2-D (complex) array, shape ``(N,)``, at any scale."""
+    return _norms(X, "ij,ij->j")
 
 
 def symmetric_part(A) -> np.ndarray:

@@ -9,9 +9,15 @@ from math import comb, log
 import numpy as np
 import scipy.linalg as sla
 
-from ._linalg import row_norms
+from ._linalg import row_norms, times_pow2, unit_exponent
 from ._validate import finite_array, real_number
-from .errors import EmptyDataError, RedundantCoordinateError, ShapeError, SpecbasisError
+from .errors import (
+    EmptyDataError,
+    NonFiniteError,
+    RedundantCoordinateError,
+    ShapeError,
+    SpecbasisError,
+)
 
 __all__ = ["SpectralBasis", "spectral_basis", "estimate_noise_level", "frf_noise_levels"]
 
@@ -140,6 +146,7 @@ def _noise_ratios(X, load_case, order):
     R, N = X.shape
     if order < 1:
         raise SpecbasisError(f"order: must be a positive integer, got {order}")
+    X = times_pow2(X, -unit_exponent(X))  # ρ² is scale-free; the squares are not
     c = np.array([(-1) ** j * comb(order, j) for j in range(order + 1)], dtype=float)
     n_win = N - order
     # Columns grouped by load case, keeping their order within each, so that
@@ -238,7 +245,7 @@ class SpectralBasis:
     """
 
     def __init__(self, X, reflectors, tau, signs, A, row_norms, noise, noise_estimated,
-                 row_noise=None, noise_only=()):
+                 row_noise=None, noise_only=(), residuals=None):
         self._X = X
         self._reflectors = reflectors
         self._tau = tau
@@ -246,8 +253,10 @@ class SpectralBasis:
         self.A = A
         self.row_norms = row_norms
         R, N = X.shape
-        with np.errstate(invalid="ignore", divide="ignore"):
-            self.residuals = np.where(row_norms > 0, np.abs(np.diag(A).real) / row_norms, 0.0)
+        if residuals is None:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                residuals = np.where(row_norms > 0, np.abs(np.diag(A).real) / row_norms, 0.0)
+        self.residuals = residuals
         self.noise = float(noise)
         self.noise_estimated = bool(noise_estimated)
         tol = _singular_tol(R, N)
@@ -384,8 +393,10 @@ class SpectralBasis:
         it is estimated from 32 Gaussian probe vectors ``z`` through
         ``‖E‖_F² = E‖E z‖²`` (a seeded estimate within about ±30 %).
         """
-        X = self._X
-        Xp = self.pinv()
+        # The conditions are scale-free: evaluated on X scaled to magnitudes near 1, so
+        # that the squares in the norms neither overflow nor underflow.
+        e = unit_exponent(self._X)
+        X, Xp = times_pow2(self._X, -e), times_pow2(self.pinv(), e)
         XXp = X @ Xp  # (R, R)
         fro = np.linalg.norm
         e1 = fro(Xp @ XXp - Xp) / fro(Xp)
@@ -518,7 +529,13 @@ def spectral_basis(
             f"X: has {R} coordinates (rows) but only {N} columns; a right pseudoinverse "
             "needs at least as many frequency lines × load cases as coordinates"
         )
-    norms = row_norms(X)
+    # Everything below is computed on X scaled by a power of two (exact) to a largest
+    # magnitude near 1: the squares of values above ~1e154 overflow and those of values
+    # below ~1e-154 underflow, which made data in such units rank 0 or "all zero".
+    X = np.asarray(X, dtype=complex)
+    exponent = unit_exponent(X)
+    X_unit = times_pow2(X, -exponent)
+    norms = row_norms(X_unit)
     row_noise, noise_only = None, ()
     if variance is not None:
         if noise is not None:
@@ -531,28 +548,35 @@ def spectral_basis(
                              f"X's {X.shape}") from None
         if np.iscomplexobj(v) or np.any(v < 0):
             raise SpecbasisError("variance: expected real variances >= 0")
-        total = v.sum(axis=1)
+        total = times_pow2(v, -2 * exponent).sum(axis=1)
         level = float(np.sqrt(total.sum() / max(float(np.sum(norms**2)), np.finfo(float).tiny)))
         with np.errstate(invalid="ignore", divide="ignore"):
             row_noise = np.where(norms > 0, np.sqrt(total) / norms, 0.0)
         estimated = False
     elif noise is None:
-        level, estimated = estimate_noise_level(X, load_case, check_finite=False), True
-        row_noise, noise_only = _row_noise(X, load_case, level, norms)
+        level, estimated = estimate_noise_level(X_unit, load_case, check_finite=False), True
+        row_noise, noise_only = _row_noise(X_unit, load_case, level, norms)
     else:
         level, estimated = real_number("noise", noise, minimum=0.0), False
-    X = np.asarray(X, dtype=complex)
     # X^H as an F-ordered (N, R) array is the conjugate of X's memory, one copy
     # that LAPACK then overwrites with the Householder reflectors.
-    XH = X.conj().T
+    XH = X_unit.conj().T
     if not XH.flags.f_contiguous:
         XH = np.asfortranarray(XH)
     (reflectors, tau), Rq = sla.qr(XH, overwrite_a=True, mode="raw", check_finite=False)
     d = np.diag(Rq).real
     signs = np.where(d < 0, -1.0, 1.0)
     A = Rq.conj().T * signs  # column i of A times s_i, row i of φ times s_i
+    with np.errstate(invalid="ignore", divide="ignore"):
+        residuals = np.where(norms > 0, np.abs(np.diag(A).real) / norms, 0.0)
+    A, norms = times_pow2(A, exponent), times_pow2(norms, exponent)
+    if not (np.isfinite(A).all() and np.isfinite(norms).all()):
+        raise NonFiniteError(
+            f"X: its rows' norms overflow (largest |value| {float(np.abs(X).max()):.3g}, "
+            f"{N} columns); rescale X (and the forces) towards 1, e.g. other units"
+        )
     return SpectralBasis(X, reflectors, tau, signs, A, norms, level, estimated,
-                         row_noise=row_noise, noise_only=noise_only)
+                         row_noise=row_noise, noise_only=noise_only, residuals=residuals)
 
 
 def _row_noise(X, load_case, level: float, norms):
