@@ -93,6 +93,7 @@ class CliFailed(Exception):
 def files(tmp_path_factory):
     """Matrix files for the io and CLI rows."""
     d = tmp_path_factory.mktemp("bad_inputs")
+    _hostile_files(d)
     write_matrix(d / "M.npy", M)
     write_matrix(d / "K.npy", K)
     np.save(d / "pickled.npy", np.array([{"a": 1}, None], dtype=object), allow_pickle=True)
@@ -100,6 +101,22 @@ def files(tmp_path_factory):
     (d / "M.xyz").write_text("1 0\n0 1\n")
     write_model(d / "model.npz", SYS)
     return d
+
+
+def _csr_npz(path, indices, indptr, shape=(3, 3)):
+    np.savez(path, format=np.array(b"csr"), shape=np.array(shape), data=np.ones(len(indices)),
+             indices=np.array(indices, dtype=np.int32), indptr=np.array(indptr, dtype=np.int32))
+
+
+def _hostile_files(d):
+    """Files of the second reliability campaign (issue 15): small, claiming much, or damaged."""
+    import hostile
+
+    hostile.zeros_npz(d / "bomb.npz", (1 << 17, 1 << 10))  # 1 GiB of zeros in ~1 MB
+    hostile.mtx_size_line(d / "huge.mtx", 3_000_000_000, 3_000_000_000)
+    _csr_npz(d / "csr_column.npz", [0, 7, 2], [0, 1, 2, 3])  # column 7 of 3
+    _csr_npz(d / "csr_indptr.npz", [0, 1, 2], [0, 2, 1, 3])  # indptr goes down
+    _csr_npz(d / "csr_row.npz", [0, 1, 2], [0, 1, 2, 3], shape=(2, 3))  # indptr too long
 
 
 def _cond(*extra):
@@ -223,6 +240,25 @@ CASES = [
      SpecbasisError, r"path: a model file must end in \.npz"),
     ("read-model-missing", lambda d: specbasis.io.model.read_model(d / "absent.npz"),
      SpecbasisError, r"path: no such model file"),
+    # -- hostile files and sizes of work (issue 15)
+    ("npz-bomb", lambda d: read_matrix(d / "bomb.npz"),
+     specbasis.MemoryBudgetError, r"bomb\.npz': array 'matrix\.npy' inflates 1,0\d\d-fold"),
+    ("mtx-3e9", lambda d: read_matrix(d / "huge.mtx"),
+     specbasis.MemoryBudgetError, r"3,000,000,000 x 3,000,000,000 .* 22\.4 GiB"),
+    ("csr-column-range", lambda d: read_matrix(d / "csr_column.npz"),
+     ShapeError, r"the sparse CSR matrix of shape \(3, 3\) is inconsistent \(indices must be "
+                 r"< 3\); the file is damaged"),
+    ("csr-indptr-down", lambda d: read_matrix(d / "csr_indptr.npz"),
+     ShapeError, r"is inconsistent \(.*indptr"),
+    ("csr-indptr-length", lambda d: read_matrix(d / "csr_row.npz"),
+     SpecbasisError, r"csr_row\.npz.*index pointer size 4 should be 3"),
+    ("cli-npz-bomb", Cli(*_cond()[:4], "{d}/bomb.npz", "--retain", "0", "--band", "1:10"),
+     CliFailed, r"--stiffness: .*bomb\.npz.* decompression bomb"),
+    ("cli-lines-billion", Cli(*_cond("--retain", "0,1", "--band", "1:10", "--lines",
+                                     "1000000000")),
+     CliFailed, r"--lines: 1,000,000,000 lines of .* would need about \d+\.\d GiB"),
+    ("cli-budget-env-bad", Cli(*_cond("--retain", "0,1", "--band", "1:10")),
+     CliFailed, r"SPECBASIS_MAX_BYTES: 'lots' in the environment"),
     # -- structural modification
     ("modify-range", lambda: modified(SYS, dK=[(0, 3, 1.0)]),
      ShapeError, r"dK: entry 0 \(0, 3, 1\) refers to coordinate 3, outside .* 0\.\.2"),
@@ -263,8 +299,11 @@ CASES = [
 @pytest.mark.parametrize(
     ("call", "error", "match"), [c[1:] for c in CASES], ids=[c[0] for c in CASES]
 )
-def test_bad_input(call, error, match, files, capsys):
+def test_bad_input(call, error, match, files, capsys, monkeypatch):
     assert issubclass(error, SpecbasisError) or error is CliFailed
+    monkeypatch.delenv("SPECBASIS_MAX_BYTES", raising=False)
+    if "SPECBASIS_MAX_BYTES" in match:
+        monkeypatch.setenv("SPECBASIS_MAX_BYTES", "lots")
     with pytest.raises(error, match=match) as info:
         if isinstance(call, Cli):
             rc = main([a.format(d=files) for a in call.argv])

@@ -481,3 +481,29 @@ def test_measured_variance_sets_each_coordinates_threshold():
         spectral_basis(d.X, noise=0.01, variance=V)
     with pytest.raises(ShapeError, match="variance: shape"):
         spectral_basis(d.X, variance=V[:, :10])
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e-200, 1e-305])
+def test_uff_in_extreme_units_gives_the_basis_of_unit_data_and_plots(tmp_path, scale, capsys):
+    """Every exponent e+300 (or e-200, or near the subnormal range): the same rank, redundant
+    sensors, residuals and noise level as the data in units near 1, and the plot is drawn."""
+    import json
+
+    from specbasis import FRFData, add_noise, write_frf
+    from specbasis.cli import main
+    from specbasis.examples import fabunmi_1988
+
+    w = np.linspace(0.1, 3.0, 100)
+    H = add_noise(fabunmi_1988().frf(w), 0.05, np.random.default_rng(0))
+    reports = []
+    for name, s in (("unit", 1.0), ("scaled", scale)):
+        write_frf(tmp_path / f"{name}.uff", FRFData(H * s, w), binary=True)
+        assert main(["basis", str(tmp_path / f"{name}.uff"), "--json",
+                     "--plot", str(tmp_path / f"{name}.png")]) == 0
+        reports.append(json.loads(capsys.readouterr().out))
+        assert (tmp_path / f"{name}.png").stat().st_size > 0
+    unit, scaled = reports
+    assert scaled["dynamic_rank"] == unit["dynamic_rank"] == 2
+    assert scaled["dynamical"] == unit["dynamical"] == [True, True, False]
+    np.testing.assert_allclose(scaled["residuals"], unit["residuals"], rtol=1e-9)
+    assert scaled["noise_level"] == pytest.approx(unit["noise_level"], rel=1e-9)

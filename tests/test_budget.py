@@ -14,11 +14,11 @@ import subprocess
 import sys
 import tracemalloc
 
-import hostile
 import numpy as np
 import pytest
 import scipy.io as sio
 
+import hostile
 from specbasis import MemoryBudgetError, SpecbasisError
 from specbasis.budget import ENV, MAX_RATIO, check_memory, machine_memory, memory_budget
 from specbasis.cli import main

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._linalg import column_norms
 from ._validate import choice, finite_array, real_number, system_matrix
 from .data import ResponseData
 from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
@@ -413,8 +414,10 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         # Response power per unit force power, line by line: the FRFs' peaks whatever the
         # forces were.
         omega, line = np.unique(reps[0].omega, return_inverse=True)
-        force = np.sum(np.abs(Fm) ** 2, axis=0)
-        power_ratio = np.sum(np.abs(Xm) ** 2, axis=0) / np.where(force > 0, force, np.inf)
+        # Relative to its peak (only the shape is used), so that no square overflows.
+        force = column_norms(Fm)
+        ratio = column_norms(Xm) / np.where(force > 0, force, np.inf)
+        power_ratio = (ratio / max(float(ratio.max()), np.finfo(float).tiny)) ** 2
         spectrum = np.bincount(line, weights=power_ratio, minlength=omega.size)
         message = frequency_unit_suspicion(omega, spectrum, problem.natural_frequencies)
         if message:
