@@ -337,3 +337,20 @@ def test_plot_frf_overlay_legend_names(omega, noisy):
                            legend=("full model", "reduced model"))
     assert [t.get_text() for t in fig.legends[0].get_texts()] == ["full model",
                                                                   "reduced model"]
+
+
+@pytest.mark.parametrize("label", [r"$\frac{a$", "$x^2$", "a $ b"])
+def test_labels_with_dollars_are_drawn_literally(tmp_path, omega, noisy, label):
+    # Labels come from files: "$\frac{a$" made matplotlib's mathtext raise at drawing.
+    from specbasis.html_report import HtmlReport
+
+    fig = plot_frf_overlay(omega, noisy[:2], noisy[:2], [label, "b"],
+                           legend=("full model", "reduced model"))
+    path = save_figure(fig, tmp_path / "dollar.png")
+    assert imread(path).std() > 0
+    texts = [t for t in fig.findobj(lambda a: hasattr(a, "get_parse_math"))]
+    assert texts and not any(t.get_parse_math() for t in texts)
+    assert any(label in t.get_text() for t in texts)
+    page = HtmlReport("dollars")
+    page.figure(plot_frf_overlay(omega, noisy[:2], noisy[:2], [label, "b"]), label)
+    assert "data:image/png;base64," in page.to_html()

@@ -311,8 +311,10 @@ class HtmlReport:
             if not png.startswith(_PNG_SIGNATURE):
                 raise SpecbasisError("fig: the bytes given are not a PNG image")
         elif hasattr(fig, "savefig"):
+            from .plots import literal_text  # labels from files are text, not mathtext
+
             buf = io.BytesIO()
-            fig.savefig(buf, format="png", dpi=dpi)
+            literal_text(fig).savefig(buf, format="png", dpi=dpi)
             png = buf.getvalue()
         else:
             raise SpecbasisError(

@@ -19,6 +19,7 @@ from ._validate import coordinate_names, dense_square
 from .errors import ShapeError, SpecbasisError
 
 __all__ = [
+    "literal_text",
     "new_figure",
     "plot_basis",
     "plot_frf_coherence",
@@ -490,9 +491,23 @@ def plot_prediction(omega, original, predicted, labels, natural_frequencies=None
     return fig
 
 
+def literal_text(fig):
+    """Draw every text of ``fig`` literally: no mathtext, so ``$`` in a label is a ``$``.
+
+    Labels come from users' files (``"$\\frac{a$"`` crashed every plot, ``"$x^2$"`` was
+    drawn as maths); no figure here uses mathtext on purpose. Returns ``fig``.
+    """
+    from matplotlib.text import Text
+
+    for text in fig.findobj(Text):
+        text.set_parse_math(False)
+    return fig
+
+
 def save_figure(fig, path, dpi: int = 130) -> Path:
-    """Save ``fig`` to ``path`` atomically (format from the extension)."""
+    """Save ``fig`` to ``path`` atomically (format from the extension), its text literal."""
     path = Path(path)
+    literal_text(fig)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi)
     return path

@@ -133,8 +133,10 @@ def run(args) -> int:
         if args.plot is not None:
             written.append(save_figure(fig, args.plot))
         if args.report is not None:
+            from ..plots import literal_text
+
             buf = io.BytesIO()
-            fig.savefig(buf, format="png", dpi=130)
+            literal_text(fig).savefig(buf, format="png", dpi=130)
             summary = [f"model: {args.model} ({kind}, n = {model.n})",
                        *(f"modification: {line}" for line in mod.describe()),
                        f"band {lo:g}-{hi:g} {unit}, {args.lines} lines; driving-point "
