@@ -184,3 +184,54 @@ def test_a_failed_write_names_the_target_not_the_temporary_file(tmp_path):
     with pytest.raises(OSError) as info:
         write_text(blocker / "inside.txt", "text")  # a file where a folder is needed
     assert info.value.filename == str(blocker / "inside.txt")
+
+
+def test_sigterm_is_handled_like_sigint_and_leaves_no_temporary_file(tmp_path):
+    # A refined identification of R = 40 over 2,000 lines takes ~20 s: SIGTERM comes mid-fit.
+    from specbasis import FRFData, add_noise
+    from specbasis.examples import random_system
+    from specbasis.io import write_frf, write_matrix
+
+    s = random_system(40, rng=1, damping="viscous")
+    wn = s.natural_frequencies()
+    w = np.linspace(0.5 * wn[0], 1.2 * wn[-1], 2000)
+    write_frf(tmp_path / "frf.npz", FRFData(add_noise(s.frf(w), 0.02, rng=2), w))
+    write_matrix(tmp_path / "M.npy", s.M)
+    write_matrix(tmp_path / "K.npy", s.K)
+    out = tmp_path / "run"
+    out.mkdir()
+    child = subprocess.Popen(
+        [sys.executable, "-m", "specbasis.cli", "identify", "damping", str(tmp_path / "frf.npz"),
+         "--mass", str(tmp_path / "M.npy"), "--stiffness", str(tmp_path / "K.npy"),
+         "--out", str(out / "C.npy"), "--report", str(out / "report.html")],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        time.sleep(5.0)  # imports done, the refinement under way
+        if child.poll() is not None:
+            pytest.skip("the identification finished before the signal could be sent")
+        child.send_signal(signal.SIGTERM)
+        _, err = child.communicate(timeout=PATIENCE)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert child.returncode == 143, err
+    assert "terminated" in err and "Traceback" not in err
+    assert list(out.iterdir()) == []
+
+
+def test_a_stale_temporary_file_of_a_killed_run_is_removed_on_the_next_write(tmp_path):
+    from specbasis._atomic import STALE_SECONDS, write_text
+
+    stale = tmp_path / ".report.html.ab12cd34.html"
+    fresh = tmp_path / ".report.html.zz99yy88.html"   # a writer in progress
+    other = tmp_path / ".report.html.notours.html"    # not mkstemp's pattern
+    for p in (stale, fresh, other):
+        p.write_text("half")
+    old = time.time() - 2 * STALE_SECONDS
+    os.utime(stale, (old, old))
+    os.utime(other, (old, old))
+    write_text(tmp_path / "report.html", "<p>new</p>")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["report.html", fresh.name, other.name])

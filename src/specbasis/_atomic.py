@@ -7,14 +7,35 @@ half a file.
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
 import tempfile
+import time
 from pathlib import Path
 
 
 def _naming(exc: OSError, path: Path) -> OSError:
     """``exc`` about ``path``, the file the caller asked for, not the temporary one."""
     return type(exc)(exc.errno, exc.strerror, str(path))
+
+
+#: A temporary file of ours untouched for this long (s) is left from a killed run, not
+#: one being written: a writer in progress updates its file far more often.
+STALE_SECONDS = 3600.0
+
+
+def _remove_stale(path: Path, suffix: str | None) -> None:
+    """Remove temporary files of ``path`` (our ``.NAME.XXXXXXXX.SUF`` pattern) left by a
+    run that was killed (SIGKILL, power loss) before it could remove them."""
+    end = path.suffix if suffix is None else suffix
+    now = time.time()
+    for tmp in path.parent.glob(f".{glob.escape(path.name)}.*{glob.escape(end)}"):
+        middle = tmp.name[len(path.name) + 2:len(tmp.name) - len(end)]
+        if len(middle) != 8 or not middle.replace("_", "").isalnum():
+            continue  # not mkstemp's eight random characters: not ours
+        with contextlib.suppress(OSError):
+            if now - tmp.stat().st_mtime > STALE_SECONDS:
+                tmp.unlink()
 
 
 @contextlib.contextmanager
@@ -27,6 +48,7 @@ def atomic_path(path, suffix: str | None = None):
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
+        _remove_stale(path, suffix)
         fd, tmp = tempfile.mkstemp(
             prefix=f".{path.name}.", suffix=path.suffix if suffix is None else suffix,
             dir=path.parent,

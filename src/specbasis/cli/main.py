@@ -1,12 +1,14 @@
 """The ``specbasis`` command line: one entry point, a module per subcommand.
 
 Exit codes: 0 success, 1 unexpected failure (e.g. an output that cannot be
-written), 2 bad usage or input, 130 interrupted.
+written), 2 bad usage or input, 130 interrupted (SIGINT), 143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
 
 from ..errors import SpecbasisError
@@ -51,6 +53,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(BaseException):
+    """SIGTERM, raised where the program is, so that ``finally`` and cleanups run."""
+
+
+@contextlib.contextmanager
+def _terminated_as_interrupt():
+    """Turn SIGTERM into :class:`_Terminated` while a command runs (main thread only)."""
+    def raise_terminated(signum, frame):
+        raise _Terminated
+
+    try:
+        previous = signal.signal(signal.SIGTERM, raise_terminated)
+    except (ValueError, AttributeError, OSError):  # not the main thread, or no SIGTERM
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv=None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
     parser = build_parser()
@@ -59,7 +82,12 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
-        return args.func(args)
+        with _terminated_as_interrupt():
+            return args.func(args)
+    except _Terminated:
+        # As SIGINT: outputs are atomic, the temporary files are removed on the way out.
+        print(f"specbasis {args.command}: terminated", file=sys.stderr)
+        return 143
     except SpecbasisError as exc:
         if args.debug:
             raise
