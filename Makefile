@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test browser lint bench clean
+.PHONY: demo test typecheck docs browser lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,8 +26,12 @@ browser:
 	    >/dev/null 2>&1 || echo "could not install chromium: the render test will be skipped"; \
 	else echo "chromium not found (install Debian's chromium): the render test will be skipped"; fi
 
-test: $(STAMP) browser
-	$(PY) -m ruff check src tests benchmarks examples
+# mypy on src/ (configured in pyproject.toml [tool.mypy]); `make test` runs it first.
+typecheck: $(STAMP)
+	$(PY) -m mypy
+
+test: $(STAMP) browser typecheck
+	$(PY) -m ruff check src tests benchmarks examples docs
 	$(PY) -m pytest -m "not slow"
 
 bench: $(STAMP)

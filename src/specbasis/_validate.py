@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import numbers
 
 import numpy as np
@@ -128,7 +129,8 @@ def choice(name: str, value, options, what: str = "value") -> str:
 
 def real_number(name: str, value, minimum: float | None = None, strict: bool = False) -> float:
     """A finite real scalar (not bool), optionally ``>= minimum`` (``> minimum`` if strict)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+    if (isinstance(value, bool) or not isinstance(value, numbers.Real)
+            or not math.isfinite(float(value))):
         raise SpecbasisError(f"{name}: expected a finite real number, got {value!r}")
     value = float(value)
     if minimum is not None and (value <= minimum if strict else value < minimum):

@@ -30,10 +30,12 @@ from __future__ import annotations
 import numbers
 import warnings
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
 from ._linalg import symmetric_part
+from ._typing import ArrayLike
 from ._validate import choice, finite_array, frequencies
 from .data import FRF_KINDS, ResponseData, to_receptance
 from .errors import NonUniqueWarning, ShapeError, SpecbasisError
@@ -271,7 +273,8 @@ def mck_least_squares(
         Fb = F[:, cols]
         Fb = np.hstack([Fb.real, Fb.imag] if np.iscomplexobj(Fb) else [Fb, np.zeros_like(Fb)])
         block = np.hstack([_regressor_block(data.X[:, cols], data.omega[cols], model), Fb.T])
-        tri = np.linalg.qr(np.vstack([tri, block]), mode="r")
+        # mode='r' returns R alone (numpy's stubs say a QRResult).
+        tri = cast(np.ndarray, np.linalg.qr(np.vstack([tri, block]), mode="r"))
     tri = np.vstack([tri, np.zeros((max(0, n_unknowns + R - tri.shape[0]), n_unknowns + R))])
     R11 = tri[:n_unknowns, :n_unknowns]
     R12 = tri[:n_unknowns, n_unknowns:]
@@ -329,7 +332,9 @@ def mck_least_squares(
     return fit if full_output else (*out, fit.diagnostics())
 
 
-def impedance_inversion(H, omega, model: str = "viscous", kind: str = "receptance"):
+def impedance_inversion(
+    H: ArrayLike, omega: ArrayLike, model: str = "viscous", kind: str = "receptance"
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mass, damping and stiffness by inverting a square FRF matrix (Chen, Ju & Tsuei 1996).
 
     Parameters

@@ -10,6 +10,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ._linalg import row_norms
+from ._typing import ArrayLike
 from ._validate import finite_array, real_number
 from .errors import EmptyDataError, RedundantCoordinateError, ShapeError, SpecbasisError
 
@@ -53,7 +54,8 @@ def _singular_tol(R: int, N: int) -> float:
 
 
 def estimate_noise_level(
-    X, load_case=None, order: int = NOISE_DIFF_ORDER, check_finite: bool = True
+    X: ArrayLike, load_case: ArrayLike | None = None, order: int = NOISE_DIFF_ORDER,
+    check_finite: bool = True
 ) -> float:
     """Estimate the relative rms measurement noise of forced-response rows.
 
@@ -397,8 +399,8 @@ class SpectralBasis:
             for c0 in range(0, N, 1024):
                 rows = Xp[c0 : c0 + 1024] @ X  # rows of P = X⁺X
                 cols = (X[:, c0 : c0 + 1024].conj().T @ Xp.conj().T)  # rows of P^H
-                num += fro(cols - rows) ** 2
-                den += fro(rows) ** 2
+                num += float(fro(cols - rows)) ** 2
+                den += float(fro(rows)) ** 2
             e4 = np.sqrt(num / den)
         else:
             rng = np.random.default_rng(0)
@@ -422,7 +424,8 @@ def _column_slices(R: int, N: int):
 
 
 def spectral_basis(
-    X, noise: float | None = None, load_case=None, check_finite: bool = True, variance=None
+    X: ArrayLike, noise: float | None = None, load_case: ArrayLike | None = None,
+    check_finite: bool = True, variance: ArrayLike | None = None
 ) -> SpectralBasis:
     """Orthonormal spectral basis of forced responses, ``X = A φ`` (Eq. 7).
 

@@ -11,11 +11,14 @@ Free–free models and mechanisms (a singular ``K_SS``) are handled in
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 
+from ._typing import ArrayLike, MatrixLike
 from ._validate import frequencies, integer, real_number, system_matrix
 from .banderror import BAND_LOSS_FACTOR, REFERENCE_RTOL, band_frf_error
 from .errors import (
@@ -152,28 +155,28 @@ class Condensation:
 
 
 def condense(
-    M,
-    K,
-    retained,
-    omega=None,
+    M: MatrixLike,
+    K: MatrixLike,
+    retained: Sequence[int] | ArrayLike,
+    omega: ArrayLike | None = None,
     method: str = "spectral",
     *,
     load_cases: str = "per-coordinate",
     weighting: str = "none",
     noise: float | None = 0.0,
     n_modes: int | None = None,
-    modes=None,
+    modes: Any = None,
     frequency: float | None = None,
     max_iter: int = 200,
     tol: float = 1e-10,
     shift: float = 0.0,
     frf_method: str = "auto",
-    labels=None,
+    labels: Sequence[str] | None = None,
     band_error: bool | None = None,
     check: bool = True,
     full_output: bool = False,
     return_info: bool = False,
-):
+) -> Any:
     """Reduce a large model (M_L, K_L) to the retained coordinates over a band.
 
     Parameters
@@ -349,9 +352,9 @@ def condense(
         raise SpecbasisError("retained: give the indices of the coordinates to keep")
     if labels is not None:
         labels = [str(x) for x in labels]
-        if len(labels) != K.shape[0]:
+        if len(labels) != np.shape(K)[0]:
             raise SpecbasisError(
-                f"labels: expected one label per DOF of the model ({K.shape[0]}), got "
+                f"labels: expected one label per DOF of the model ({np.shape(K)[0]}), got "
                 f"{len(labels)}"
             )
     part = Partition(M, K, retained, shift, labels=labels)
@@ -397,7 +400,7 @@ def _best_method(part: Partition, w, H_ref, kwargs: dict, info: dict):
     matrices and error, its diagnostics and warnings (replayed) in ``info``."""
     trials, failed = {}, {}
     for name in METHODS:
-        local = {}
+        local: dict[str, object] = {}
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:

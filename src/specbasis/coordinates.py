@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -104,10 +105,10 @@ def label_index(labels: Sequence[str]) -> LabelIndex:
     return LabelIndex(str_sequence("labels", labels))
 
 
-def _tokens(option: str, spec) -> list:
+def _tokens(option: str, spec) -> list[str | int]:
     """Split ``spec`` into tokens: str pieces (stripped) and ints."""
     if isinstance(spec, str):
-        tokens = [t.strip() for t in spec.split(",")]
+        tokens: list[str | int] = [t.strip() for t in spec.split(",")]
         if not any(tokens):
             raise SpecbasisError(f"{option}: {_GIVE} (got {spec!r})")
         if "" in tokens:
@@ -141,13 +142,13 @@ def _tokens(option: str, spec) -> list:
 
 
 def resolve_coordinates(
-    spec,
+    spec: str | Sequence[str | int],
     labels: Sequence[str] | None = None,
     option: str = "--coordinates",
     *,
     n: int | None = None,
     signs: bool = False,
-):
+) -> Any:
     """Zero-based coordinate indices from a specification by index, range or label.
 
     Parameters
@@ -248,7 +249,7 @@ def resolve_coordinates(
             )
         return i
 
-    picked: list[tuple[int, float, object]] = []
+    picked: list[tuple[int, float, str | int]] = []
     for token in _tokens(option, spec):
         if isinstance(token, int):
             picked.append((checked(token, token), 1.0, token))
@@ -284,14 +285,14 @@ def resolve_coordinates(
         i, sign = hit
         if sign < 0 and not signs:
             raise SpecbasisError(
-                f"{option}: label {token!r} is the opposite direction of {labels[i]!r} "
+                f"{option}: label {token!r} is the opposite direction of {index.labels[i]!r} "
                 f"(index {i}); its data would have to be negated, which is not done here. "
-                f"Select {labels[i]!r} (and negate the data yourself), or fold the directions "
-                "of the file first (FRFData.fold_directions)"
+                f"Select {index.labels[i]!r} (and negate the data yourself), or fold the "
+                "directions of the file first (FRFData.fold_directions)"
             )
         picked.append((i, float(sign), token))
 
-    first: dict[int, object] = {}
+    first: dict[int, str | int] = {}
     for i, _, token in picked:
         if i in first:
             name = f" ({labels[i]})" if labels is not None else ""

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._typing import ArrayLike
 from ._validate import finite_array, index_array, real_number
 from .eigen import MAX_DENSE_EIG
 from .errors import ShapeError, SpecbasisError
@@ -108,8 +109,10 @@ class ModeCorrelation:
             raise SpecbasisError(f"unit: expected 'rad/s' or 'Hz', got {unit!r}")
         scale = 2 * np.pi if unit == "Hz" else 1.0
         sym = "f" if unit == "Hz" else "ω"
-        out = [("model", "reference", f"{sym} model ({unit})", f"{sym} reference ({unit})",
-                "error", "MAC")]
+        out: list[tuple[str, ...]] = [
+            ("model", "reference", f"{sym} model ({unit})", f"{sym} reference ({unit})",
+             "error", "MAC")
+        ]
         for k, (i, j) in enumerate(self.pairs):
             fm = "" if self.model_omega is None else f"{self.model_omega[i] / scale:.6g}"
             fr = "" if self.reference_omega is None else f"{self.reference_omega[j] / scale:.6g}"
@@ -160,7 +163,7 @@ class ModeCorrelation:
                 f"modes{low})")
 
 
-def mac(phi_a, phi_b=None) -> np.ndarray:
+def mac(phi_a: ArrayLike, phi_b: ArrayLike | None = None) -> np.ndarray:
     """Modal Assurance Criterion between two sets of mode shapes.
 
     Parameters

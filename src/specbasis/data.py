@@ -11,8 +11,10 @@
 
 from __future__ import annotations
 
+import math
 import numbers
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -64,7 +66,7 @@ class ResponseData:
     X: np.ndarray
     forces: np.ndarray
     omega: np.ndarray
-    load_case: np.ndarray = field(default=None)
+    load_case: np.ndarray = None  # type: ignore[assignment]  # set in __post_init__
 
     def __post_init__(self):
         # C order: identification views each row block as interleaved (re, im) pairs.
@@ -252,8 +254,12 @@ def _labels(what: str, labels, n: int) -> tuple[str, ...]:
     labels = str_sequence(what, labels)
     if len(labels) != n:
         raise ShapeError(f"{what}: got {len(labels)} labels for {n} entries; expected one each")
-    seen = set()
-    dup = [x for x in labels if x in seen or seen.add(x)]
+    seen: set[str] = set()
+    dup = []
+    for x in labels:
+        if x in seen:
+            dup.append(x)
+        seen.add(x)
     if dup:
         raise SpecbasisError(f"{what}: label(s) {sorted(set(dup))} occur more than once")
     return labels
@@ -294,8 +300,8 @@ class FRFData:
     H: np.ndarray
     omega: np.ndarray
     kind: str = "receptance"
-    responses: tuple = field(default=None)
-    references: tuple = field(default=None)
+    responses: Sequence[str] = None  # type: ignore[assignment]  # set in __post_init__
+    references: Sequence[str] = None  # type: ignore[assignment]  # set in __post_init__
     coherence: np.ndarray | None = None
     variance: np.ndarray | None = None
 
@@ -478,7 +484,7 @@ class FRFData:
             if end is None:
                 ends.append(default)
             elif (isinstance(end, bool) or not isinstance(end, numbers.Real)
-                  or np.isnan(end)):
+                  or math.isnan(float(end))):
                 raise SpecbasisError(f"band: ends must be real numbers (rad/s), got {band!r}")
             else:
                 ends.append(float(end))

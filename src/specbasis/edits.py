@@ -122,7 +122,9 @@ def _assemble(items, n: int, sparse: bool):
     rows, cols, vals = [], [], []
     for i, j, v in items:
         if i == j:
-            rows.append(i), cols.append(i), vals.append(v)
+            rows.append(i)
+            cols.append(i)
+            vals.append(v)
         else:
             rows += [i, j, i, j]
             cols += [i, j, j, i]

@@ -87,8 +87,8 @@ def determined(model: OutputErrorModel, theta, cov) -> float:
     """The largest relative standard deviation ``‖std(Θ_k)‖ / ‖Θ_k‖`` of the unknowns."""
     worst = 0.0
     for std, Th in zip(entry_std(model, cov), model.matrices(theta), strict=True):
-        norm = np.linalg.norm(Th)
-        worst = max(worst, np.linalg.norm(std) / norm if norm > 0 else math.inf)
+        norm = float(np.linalg.norm(Th))
+        worst = max(worst, float(np.linalg.norm(std)) / norm if norm > 0 else math.inf)
     return worst
 
 

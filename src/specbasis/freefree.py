@@ -345,7 +345,8 @@ def select_observed(psi: np.ndarray, r: np.ndarray, n: int) -> tuple[list[int], 
     skipped : list of (int, str)
         Columns skipped on the way, with ``"unobserved"`` or ``"dependent"``.
     """
-    chosen, skipped = [], []
+    chosen: list[int] = []
+    skipped: list[tuple[int, str]] = []
     Q = np.zeros((r.size, 0))
     for j in range(psi.shape[1]):
         if len(chosen) == n:

@@ -264,6 +264,7 @@ def estimate_frf(
                   ref_labels, coherence=coh, variance=var)
     if not full_output:
         return frf
+    assert frf.coherence is not None and frf.variance is not None  # estimates carry both
     return FRFEstimate(frf, frf.coherence, mcoh, frf.variance, spectra.n_averages, estimator,
                        spectra.window, spectra.decay_rate, spectra)
 

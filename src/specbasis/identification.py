@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validate import choice, finite_array, real_number, system_matrix
+from .basis import SpectralBasis
 from .data import ResponseData
 from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
 from .estimators import mean_of, resolve_weighting, uniqueness_check
@@ -148,7 +149,7 @@ class Identification:
     converged: bool
     start_frf_errors: dict
     covariance: np.ndarray
-    basis: object
+    basis: SpectralBasis
     warnings: tuple = field(default=())
 
     @property
@@ -325,7 +326,7 @@ def _refit_in_measure(model: OutputErrorModel, problem: Problem, starts: dict, r
             pass
     error = {n: _misfits(model, th, model.lines, floor, power)[1]
              for n, th in candidates.items()}
-    order = sorted(error, key=error.get)
+    order = sorted(error, key=lambda n: error[n])
     if model.lines.L * model.normal_cost() * len(order) > HESSIAN_BUDGET / 8:
         order = order[:2]
     fit, n = screened_fit(model, {n: candidates[n] for n in order}, uniform, psd,
@@ -499,6 +500,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     _, Xh = model.predict(theta)
     stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
     if nm.kind == "variance":
+        assert nm.variance is not None  # the kind says it is given
         ref = np.abs(lines.X) ** 2 + (floor * lines.peaks()) ** 2
         ok = np.broadcast_to(lines.present[:, None, :], ref.shape) & (ref > 0)
         known_level = math.sqrt(float(np.median(nm.variance[ok] / ref[ok])))

@@ -8,11 +8,13 @@ whose names stay importable from here.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 
 from ._linalg import real_symmetric_part, symmetric_part
+from ._typing import ArrayLike, MatrixLike
 from ._validate import system_matrix
 from .data import ResponseData, require_nonzero_omega
 from .errors import SpecbasisError
@@ -48,21 +50,21 @@ DAMPING_MODELS = ("viscous", "hysteretic")
 
 def identify_damping(
     data: ResponseData | Sequence[ResponseData],
-    M,
-    K,
+    M: MatrixLike,
+    K: MatrixLike,
     model: str = "viscous",
     weighting: str = DEFAULT_WEIGHTING,
     noise: float | None = None,
     *,
     refine: bool = True,
     full_output: bool = False,
-    variance=None,
-    elements=None,
+    variance: ArrayLike | None = None,
+    elements: Any = None,
     psd: bool = False,
     noise_floor: float = DEFAULT_NOISE_FLOOR,
     measure: str = "receptance",
     return_basis: bool = False,
-):
+) -> Any:
     """Damping matrix from forced responses, given mass and stiffness, Eqs. (20)–(21).
 
     Parameters
@@ -340,19 +342,19 @@ def _natural_frequencies(M, K) -> np.ndarray | None:
 
 def identify_complex_stiffness(
     data: ResponseData | Sequence[ResponseData],
-    M,
+    M: MatrixLike,
     weighting: str = DEFAULT_WEIGHTING,
     noise: float | None = None,
     *,
     refine: bool = True,
     full_output: bool = False,
-    variance=None,
-    elements=None,
+    variance: ArrayLike | None = None,
+    elements: Any = None,
     psd: bool = False,
     noise_floor: float = DEFAULT_NOISE_FLOOR,
     measure: str = "receptance",
     return_basis: bool = False,
-):
+) -> Any:
     """Complex stiffness ``K + iD`` from forced responses, given mass, Eq. (22).
 
     Parameters
@@ -476,21 +478,21 @@ def identify_complex_stiffness(
 
 def identify_mass(
     data: ResponseData | Sequence[ResponseData],
-    K,
-    C=None,
-    D=None,
+    K: MatrixLike,
+    C: MatrixLike | None = None,
+    D: MatrixLike | None = None,
     weighting: str = DEFAULT_WEIGHTING,
     noise: float | None = None,
     *,
     refine: bool = True,
     full_output: bool = False,
-    variance=None,
-    elements=None,
+    variance: ArrayLike | None = None,
+    elements: Any = None,
     psd: bool = False,
     noise_floor: float = DEFAULT_NOISE_FLOOR,
     measure: str = "receptance",
     return_basis: bool = False,
-):
+) -> Any:
     """Mass matrix from forced responses, given stiffness and damping, Eqs. (23)–(24).
 
     Parameters
@@ -610,7 +612,7 @@ def identify_mass(
     K = system_matrix("K", K, n=R)
     C = None if C is None else system_matrix("C", C, n=R)
     D = None if D is None else system_matrix("D", D, n=R)
-    terms = [(1.0, K, 0)]
+    terms: list[tuple[complex, np.ndarray, int]] = [(1.0, K, 0)]
     if C is not None:
         terms.append((1j, C, 1))  # Eq. (23): i C X Ω
     if D is not None:

@@ -67,9 +67,11 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from ._typing import ArrayLike
 from ._validate import index_array
 from .edits import MATRICES, entries
 from .errors import CoordinateNotRetainedError, SpecbasisError
@@ -295,7 +297,9 @@ class Modification:
         separated by commas. Dampers are viscous (``dC``). ``coordinate``:
         as in :func:`parse_entry` (labels for ``I`` and ``J``).
         """
-        dM, dK, dC = [], [], []
+        dM: list[tuple[int, int, float]] = []
+        dK: list[tuple[int, int, float]] = []
+        dC: list[tuple[int, int, float]] = []
         for texts, option, kind, out in (
             (add_mass, "--add-mass", "mass", dM),
             (add_spring, "--add-spring", "either", dK),
@@ -404,8 +408,10 @@ def _local_coordinates(coordinates, retained):
     return [where[int(c)] for c in arr]
 
 
-def predict_modification(model: System, modification, omega, coordinates=None,
-                         return_model: bool = False):
+def predict_modification(
+    model: System, modification: Any, omega: ArrayLike,
+    coordinates: Sequence[int] | ArrayLike | None = None, return_model: bool = False
+) -> Any:
     """Receptance of the modified structure predicted by a model.
 
     Parameters

@@ -6,13 +6,14 @@ import numbers
 
 import numpy as np
 
+from ._typing import ArrayLike, SeedLike
 from ._validate import finite_array
 from .errors import SpecbasisError
 
 __all__ = ["add_noise"]
 
 
-def add_noise(H, level: float, rng=None) -> np.ndarray:
+def add_noise(H: ArrayLike, level: float, rng: SeedLike = None) -> np.ndarray:
     """Return a noisy copy of ``H`` with multiplicative complex errors.
 
     Each value is multiplied by its own factor ``(1 + e_r) + i e_i``, with

@@ -40,6 +40,7 @@ gradient and the Gauss–Newton normal matrix for element-wise weights ``w = 1/�
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -327,7 +328,7 @@ class OutputErrorModel:
             raise SpecbasisError(f"method: {method!r} is not 'exact' or 'separable'")
         # T is indexed [(i, k), (j, l)]; the entries of Θ pair as (i, j) and (k, l).
         T = T.reshape(R, R, R, R).transpose(0, 2, 1, 3).reshape(R * R, R * R)
-        blocks = [[None] * len(self.unknowns) for _ in self.unknowns]
+        blocks: list[list[Any]] = [[None] * len(self.unknowns) for _ in self.unknowns]
         for a, (La, ra) in enumerate(zip(self._maps, ratios, strict=True)):
             for b, (Lb, rb) in enumerate(zip(self._maps, ratios, strict=True)):
                 full = 2.0 * np.real(np.conj(ra) * rb * T)

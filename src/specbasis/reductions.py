@@ -10,6 +10,7 @@ modes computed once and shared) and keyword options, and returns the reduced
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 import scipy.linalg as sla
@@ -113,8 +114,8 @@ class Partition:
         self.constrained = np.zeros(0, dtype=int)
         self._static = None
         self._static_error = None
-        self._modes = None
-        self._lam_ref = None
+        self._modes: tuple[np.ndarray, np.ndarray] | None = None
+        self._lam_ref: float | None = None
 
     @property
     def R(self) -> int:
@@ -217,7 +218,7 @@ class Partition:
         return lam[:k], psi[:, :k]
 
 
-def eigh_lowest(M, K, n_modes: int, shift: float | None = None):
+def eigh_lowest(M, K, n_modes: int, shift: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The lowest ``n_modes`` eigenpairs of ``K ψ = λ M ψ`` (ψᵀ M ψ = I).
 
     Through :func:`specbasis.eigen.undamped_modes`: shift-invert Lanczos for large
@@ -229,6 +230,7 @@ def eigh_lowest(M, K, n_modes: int, shift: float | None = None):
     L = K.shape[0]
     n_modes = min(int(n_modes), L)
     m = undamped_modes(M, K, None if n_modes >= L and not sp.issparse(K) else n_modes)
+    assert m.shapes is not None  # vectors=True by default
     lam, psi = m.eigenvalues[:n_modes], m.shapes[:, :n_modes]
     return np.clip(lam, 0, None), psi
 
@@ -350,7 +352,8 @@ def serep(part: Partition, n_modes=None, modes=None, info=None, **_):
             )
         lam, psi = part.lowest_modes(int(idx.max()) + 1)
         psi = psi[:, idx]
-        chosen, skipped = idx.tolist(), []
+        chosen: list[int] = idx.tolist()
+        skipped: list[tuple[int, str]] = []
         _rank_check(part, psi[part.r], f"the modes {chosen}")
     else:
         pool = min(part.L, max(2 * m, m + 8))
@@ -532,7 +535,7 @@ def spectral(part, omega, load_cases="per-coordinate", weighting="none", noise=0
 
 
 #: Method name -> reducer ``(part, **options) -> (M_R, K_R)``.
-REDUCERS = {
+REDUCERS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray]]] = {
     "spectral": spectral,
     "guyan": guyan,
     "irs": irs,

@@ -407,7 +407,8 @@ def fit_output_error(
             if lam > 1e12:
                 phi_t, trial, H_t, Xh_t = phi, theta, H, Xh
                 break
-        change = np.linalg.norm(trial - theta) / max(np.linalg.norm(trial), np.finfo(float).tiny)
+        change = float(np.linalg.norm(trial - theta)) / max(float(np.linalg.norm(trial)),
+                                                             float(np.finfo(float).tiny))
         drop = (phi - phi_t) / max(phi, np.finfo(float).tiny)
         theta, H, Xh = trial, H_t, Xh_t
         history.append(phi_t)

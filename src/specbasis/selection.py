@@ -12,11 +12,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 
 from ._linalg import row_norms
+from ._typing import ArrayLike
 from ._validate import finite_array, index_array, integer
 from .basis import RANK_THRESHOLD, estimate_noise_level
 from .data import ResponseData
@@ -79,7 +81,9 @@ class RankEstimate:
         )
 
 
-def estimate_rank(X, load_case=None, repeats=None, method: str = "auto") -> RankEstimate:
+def estimate_rank(
+    X: ArrayLike, load_case: ArrayLike | None = None, repeats: Any = None, method: str = "auto"
+) -> RankEstimate:
     """Estimate the dynamical rank of forced responses without being told the noise.
 
     Parameters
@@ -284,7 +288,7 @@ def estimate_rank(X, load_case=None, repeats=None, method: str = "auto") -> Rank
 
 
 def select_coordinates(
-    X, R: int | None = None, keep: Sequence[int] = (), method: str = "subspace"
+    X: ArrayLike, R: int | None = None, keep: Sequence[int] = (), method: str = "subspace"
 ) -> np.ndarray:
     """The ``R`` most independent coordinates (sensors) of forced responses.
 

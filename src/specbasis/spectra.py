@@ -240,7 +240,7 @@ def record_spectra(xs, ys, fs, *, window, segment, overlap, detrend, force_windo
     wx, wy, described, rate = _windows(window, n_seg, fs, force_window, exponential_decay)
 
     step = n_seg - n_overlap
-    sums = None
+    sums: list[np.ndarray] | None = None
     n_avg = 0
     for xb, yb in zip(xs, ys, strict=True):
         X = _segment_dfts(xb, n_seg, step, detrend, wx)   # (n_freq, n_in, n_avg)
@@ -253,6 +253,7 @@ def record_spectra(xs, ys, fs, *, window, segment, overlap, detrend, force_windo
         if response_matrix:
             parts.append(Y @ Y.conj().swapaxes(1, 2))
         sums = parts if sums is None else [a + b for a, b in zip(sums, parts, strict=True)]
+    assert sums is not None  # the segments were counted: at least one
     freqs = np.fft.rfftfreq(n_seg, 1.0 / fs)
     scale = np.full(freqs.size, 2.0 / (fs * float(np.sum(wy * wy)) * n_avg))
     scale[0] /= 2

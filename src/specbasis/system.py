@@ -208,7 +208,7 @@ class System:
     def frf(
         self,
         omega,
-        coordinates: Sequence[int] | None = None,
+        coordinates: Sequence[int] | np.ndarray | None = None,
         method: str = "auto",
         **options,
     ) -> np.ndarray:
@@ -275,7 +275,7 @@ class System:
     def frf_sweep(
         self,
         omega,
-        coordinates: Sequence[int] | None = None,
+        coordinates: Sequence[int] | np.ndarray | None = None,
         method: str = "auto",
         *,
         rtol: float = 1e-6,
@@ -514,8 +514,12 @@ class System:
                 f"damped_modes: the sparse model has n = {self.n} > {MAX_DENSE_EIG} "
                 "coordinates, too many to densify"
             )
-        M, K, C, D = (None if a is None else (a.toarray() if sp.issparse(a) else a)
-                      for a in (self.M, self.K, self.C, self.D))
+        def dense(a):
+            return a.toarray() if sp.issparse(a) else a
+
+        M, K = dense(self.M), dense(self.K)
+        C = None if self.C is None else dense(self.C)
+        D = None if self.D is None else dense(self.D)
         Kc = K + 1j * D if D is not None else K.astype(complex)
         # Massless directions of a singular M follow the others statically (exactly, as
         # long as no dashpot acts on them): the state space is built on the r directions
@@ -536,11 +540,10 @@ class System:
             real = np.flatnonzero(~upper & (lam.imag > -1e-12 * scale))
             real = real[np.argsort(np.abs(lam[real]))]
             chosen += list(real[: n - len(chosen)])
-        chosen = np.asarray(chosen[:n])
-        order = np.argsort(np.abs(lam[chosen]))
-        chosen = chosen[order]
-        poles = lam[chosen]
-        shapes = expand(vec[:n, chosen])
+        picked = np.asarray(chosen[:n])
+        picked = picked[np.argsort(np.abs(lam[picked]))]
+        poles = lam[picked]
+        shapes = expand(vec[:n, picked])
         shapes = shapes / np.linalg.norm(shapes, axis=0)
         peak = shapes[np.argmax(np.abs(shapes), axis=0), np.arange(n)]
         shapes = shapes * (np.abs(peak) / peak)

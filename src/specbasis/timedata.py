@@ -10,7 +10,8 @@
 from __future__ import annotations
 
 import numbers
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -189,9 +190,9 @@ class TimeData:
 
     data: np.ndarray
     fs: float
-    labels: tuple = field(default=None)
-    excitation: tuple = field(default=None)
-    quantities: tuple = field(default=None)
+    labels: Sequence[str] = None  # type: ignore[assignment]  # set in __post_init__
+    excitation: Sequence[bool] = None  # type: ignore[assignment]  # set in __post_init__
+    quantities: Sequence[str] = None  # type: ignore[assignment]  # set in __post_init__
     t0: float = 0.0
 
     def __post_init__(self):
@@ -328,7 +329,7 @@ def channel_index(label, labels, what: str, among=None) -> int:
     share a label, and the caller knows which role it wants.
     """
     if isinstance(label, numbers.Integral) and not isinstance(label, bool | np.bool_):
-        if 0 <= label < len(labels):
+        if 0 <= int(label) < len(labels):
             return int(label)
         raise SpecbasisError(
             f"{what}: channel index {label} is out of range; expected 0..{len(labels) - 1}"

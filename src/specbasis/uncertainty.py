@@ -137,7 +137,7 @@ class BootstrapResult:
     interval: str
     method: str
     n_resamples: int
-    mean: np.ndarray = field(repr=False, default=None)
+    mean: np.ndarray | None = field(repr=False, default=None)
 
     @property
     def bias(self) -> np.ndarray:
@@ -467,7 +467,7 @@ def _default_of(fn, name):
 
 
 def _check_common(ci, n_resamples, method, block_length, interval) -> None:
-    if isinstance(ci, bool) or not isinstance(ci, numbers.Real) or not 0 < ci < 1:
+    if isinstance(ci, bool) or not isinstance(ci, numbers.Real) or not 0 < float(ci) < 1:
         raise SpecbasisError(f"ci: expected a coverage strictly between 0 and 1, got {ci!r}")
     integer("n_resamples", n_resamples, 2)
     if method not in BOOTSTRAP_METHODS:

@@ -119,7 +119,7 @@ class Validation:
             label, relative error (``%.3e``), FRAC (``%.6f``) and dB rms
             (``%.3f``).
         """
-        out = [("FRF", "rel. error", "FRAC", "dB rms")]
+        out: list[tuple[str, ...]] = [("FRF", "rel. error", "FRAC", "dB rms")]
         out += [
             (label, f"{e:.3e}", f"{f:.6f}", f"{d:.3f}")
             for label, e, f, d in zip(

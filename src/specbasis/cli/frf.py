@@ -533,7 +533,7 @@ def _coherence_notes(out: Output, r: dict) -> None:
 def _figures(args, out: Output, r: dict, frf, recs, per_file) -> dict:
     from ..plots import plot_frf_coherence, plot_impacts, save_figure
 
-    files = {}
+    files: dict[str, str] = {}
     if args.plot is None and args.report is None:
         return files
     out.stage("drawing the figures")

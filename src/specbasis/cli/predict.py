@@ -88,7 +88,7 @@ def run(args) -> int:
     omega = np.linspace(lo, hi, args.lines) * scale
     out = Output(args)
     if args.coordinates is not None:
-        coords = []
+        coords: list[int | str] = []
         for token in filter(None, (t.strip() for t in args.coordinates.split(","))):
             coords += (parse_indices(token, "--coordinates") if _is_range(token)
                        else [coordinate(token, "--coordinates")])
@@ -114,7 +114,7 @@ def run(args) -> int:
         change = f"{(after[k] - before[k]) / before[k]:+9.2%}" if before[k] else ""
         mark = " *" if lo <= before[k] <= hi or lo <= after[k] <= hi else ""
         out.say(f"  {k + 1:>4}  {before[k]:16.6g}  {after[k]:14.6g}  {change:>9}{mark}")
-        rows.append([k + 1, f"{before[k]:.6g}", f"{after[k]:.6g}", change.strip()])
+        rows.append([str(k + 1), f"{before[k]:.6g}", f"{after[k]:.6g}", change.strip()])
     out.say(f"  (* in the band {lo:g}-{hi:g} {unit})")
     out.warn(caught)
 

@@ -21,7 +21,7 @@ def _diagnostics(page: HtmlReport, r: dict, labels) -> None:
         + {"estimated": " (estimated from the data)", "given": " (given)",
            "repeats": " (from the scatter of the repeats)",
            "file variance": " (from the variances in the file)"}.get(
-               r.get("noise_source"), " (estimated from the data)"
+               str(r.get("noise_source")), " (estimated from the data)"
                if r.get("noise_estimated", True) else " (given)"),
         **({"noise-only FRFs": ", ".join(r["noise_only"])} if r.get("noise_only") else {}),
         "threshold": f"{r['threshold']:.3g} (3 × noise, or the round-off floor of "

@@ -303,7 +303,7 @@ def grid_frame(
     T = np.kron(np.eye(2), R)
     Kv, Mv = T.T @ Kh @ T, T.T @ Mh @ T
 
-    idx = np.int32 if n_full < np.iinfo(np.int32).max else np.int64
+    idx: type[np.signedinteger] = np.int32 if n_full < np.iinfo(np.int32).max else np.int64
     node = np.arange(nx * ny, dtype=idx).reshape(nx, ny)  # node(i, j) = i ny + j
     comp = np.arange(3, dtype=idx)
     groups = []

@@ -170,8 +170,8 @@ def fabunmi_1988() -> System:
     ``FABUNMI_PAIRS`` and ``add_noise(..., FABUNMI_NOISE)`` to reproduce the
     example's data.
     """
-    k = np.array([1.0, 1.0, 10.0])
-    return chain([1.0, 0.5, 0.5], k, hysteretic=0.05 * k)
+    k = [1.0, 1.0, 10.0]
+    return chain([1.0, 0.5, 0.5], k, hysteretic=[0.05 * v for v in k])
 
 
 def fabunmi_1988_omega() -> np.ndarray:

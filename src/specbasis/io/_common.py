@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -34,7 +35,7 @@ class MatrixFormat:
     description: str
     read: Callable
     read_labels: Callable
-    write: Callable
+    write: Callable | None  # None: a format read only
     named: bool  # holds several named arrays; ``name`` selects one
     labels: bool  # carries coordinate labels
     sparse: bool  # keeps sparse matrices sparse
@@ -139,7 +140,10 @@ def check_npy_claims(path) -> None:
             )
 
 
-def format_of(path, formats: dict, what: str, suffixes) -> tuple[Path, object]:
+Fmt = TypeVar("Fmt")
+
+
+def format_of(path, formats: dict[str, Fmt], what: str, suffixes) -> tuple[Path, Fmt]:
     """``(Path(path), formats[suffix])``, or a SpecbasisError naming the path and suffixes.
 
     ``what`` names the kind of file in the message ("matrix", "FRF").

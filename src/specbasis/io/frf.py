@@ -13,10 +13,12 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
 from .._atomic import atomic_path
+from .._typing import PathLike
 from ..data import FRF_KINDS, FRFData
 from ..errors import (
     EmptyDataError,
@@ -42,7 +44,7 @@ FRF_FORMATS = MappingProxyType({s: _FORMATS[s].DESCRIPTION for s in sorted(_FORM
 _READ_ERRORS = (Exception,)
 
 
-def _format_of(path):
+def _format_of(path: PathLike) -> tuple[Path, Any]:
     return format_of(path, _FORMATS, "FRF", FRF_FORMATS)
 
 
@@ -91,7 +93,7 @@ def _usable_lines(path, H, omega, kind, extras):
     return H[keep], omega[keep], {k: None if v is None else v[keep] for k, v in extras.items()}
 
 
-def read_frf(path, *, reciprocity: bool = False, kind: str | None = None) -> FRFData:
+def read_frf(path: PathLike, *, reciprocity: bool = False, kind: str | None = None) -> FRFData:
     """Read FRFs from a file; the suffix picks the format.
 
     Parameters
@@ -157,7 +159,9 @@ def read_frf(path, *, reciprocity: bool = False, kind: str | None = None) -> FRF
     return FRFData(H, omega, kind, responses, references, **extras)
 
 
-def write_frf(path, frf: FRFData, *, binary: bool = False, averages: int | None = None) -> Path:
+def write_frf(
+    path: PathLike, frf: FRFData, *, binary: bool = False, averages: int | None = None
+) -> Path:
     """Write FRFs to a file atomically; the suffix picks the format.
 
     Parameters

@@ -9,13 +9,16 @@ every write atomic.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 
 from .._atomic import atomic_path
+from .._typing import MatrixLike, PathLike
 from .._validate import str_sequence
 from ..errors import (
     EmptyDataError,
@@ -133,7 +136,7 @@ def _checked_matrix(what: str, A):
         if sp.issparse(A):
             coo = A.tocoo()
             first = int(np.flatnonzero(~np.isfinite(coo.data))[0])
-            where = (int(coo.row[first]), int(coo.col[first]))
+            where: tuple[int, ...] = (int(coo.row[first]), int(coo.col[first]))
         else:
             where = tuple(int(i) for i in np.argwhere(bad)[0])
         raise NonFiniteError(
@@ -155,7 +158,7 @@ def _checked_labels(labels, n_columns: int) -> list[str] | None:
     return list(labels)
 
 
-def read_matrix(path, name=None, *, with_labels=False):
+def read_matrix(path: PathLike, name: str | None = None, *, with_labels: bool = False) -> Any:
     """Read a model matrix from a file; the suffix (and for ``.mtx`` the content) picks the format.
 
     Parameters
@@ -229,7 +232,7 @@ def read_matrix(path, name=None, *, with_labels=False):
     return (A, labels) if with_labels else A
 
 
-def read_matrix_labels(path, name=None):
+def read_matrix_labels(path: PathLike, name: str | None = None) -> list[str] | None:
     """Read only the coordinate labels of a matrix file.
 
     Parameters
@@ -270,7 +273,9 @@ def carries_labels(path) -> bool:
     return bool(_format_of(path)[1].labels)
 
 
-def write_matrix(path, A, name=None, labels=None):
+def write_matrix(
+    path: PathLike, A: MatrixLike, name: str | None = None, labels: Sequence[str] | None = None
+) -> Path:
     """Write a model matrix to a file atomically; the suffix picks the format.
 
     Parameters
@@ -328,6 +333,7 @@ def write_matrix(path, A, name=None, labels=None):
                 f"{', '.join(s for s, f in _FORMATS.items() if f.sparse)}"
             )
         A = A.toarray()
+    assert fmt.write is not None  # _format_of refused the read-only formats
     with atomic_path(path) as tmp:
         fmt.write(tmp, A, name, labels)
     return path

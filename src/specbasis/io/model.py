@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -48,7 +49,7 @@ def write_model(path, system: System, info: dict | None = None, labels=None) -> 
     path = Path(path)
     if path.suffix.lower() != ".npz":
         raise SpecbasisError(f"path: a model file must end in .npz, got {quoted(path)}")
-    arrays = {}
+    arrays: dict[str, Any] = {}
     for name in _MATRICES:
         A = getattr(system, name)
         if A is None:

@@ -19,6 +19,7 @@ a labelled format, or give coordinates by index. Binary files with 64-bit words
 from __future__ import annotations
 
 import re
+from typing import Literal
 
 import numpy as np
 
@@ -174,7 +175,7 @@ def _records(path, data: bytes, endian: str):
         pos = end + 4
 
 
-def _read_binary(path, data: bytes, endian: str) -> list[_Matrix]:
+def _read_binary(path, data: bytes, endian: Literal["<", ">"]) -> list[_Matrix]:
     matrices: list[_Matrix] = []
     matrix = None
     for pos, rec in _records(path, data, endian):
@@ -235,6 +236,7 @@ def _pairs(v: np.ndarray, per: int) -> np.ndarray:
 def _matrices(path) -> list[_Matrix]:
     with open(path, "rb") as fh:
         data = fh.read()
+    endian: Literal["<", ">"]
     for endian in ("<", ">"):
         if len(data) >= 4 and int(np.frombuffer(data[:4], f"{endian}i4")[0]) == 24:
             return _read_binary(path, data, endian)

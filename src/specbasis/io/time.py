@@ -9,12 +9,15 @@ validation as a :class:`specbasis.TimeData`) and makes every write atomic.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
 from .._atomic import atomic_path
+from .._typing import PathLike
 from .._validate import real_number
 from ..errors import SpecbasisError, TimeFileNotFoundError, TimeReadWarning
 from ..timedata import TimeData
@@ -40,11 +43,14 @@ _READ_ERRORS = (Exception,)
 _FS_RTOL = 1e-3
 
 
-def _format_of(path):
+def _format_of(path: PathLike) -> tuple[Path, Any]:
     return format_of(path, _FORMATS, "time-data", TIME_FORMATS)
 
 
-def read_time(path, *, fs=None, labels=None, excitation=None) -> TimeData:
+def read_time(
+    path: PathLike, *, fs: float | None = None, labels: Sequence[str] | None = None,
+    excitation: Sequence[bool] | Sequence[str] | None = None
+) -> TimeData:
     """Read a multichannel time recording from a file; the suffix picks the format.
 
     Parameters
@@ -156,7 +162,7 @@ def _rate(path, stored, given) -> float:
     return given
 
 
-def write_time(path, time_data: TimeData, *, binary: bool = False) -> Path:
+def write_time(path: PathLike, time_data: TimeData, *, binary: bool = False) -> Path:
     """Write a time recording to a file atomically; the suffix picks the format.
 
     Parameters

@@ -248,7 +248,7 @@ def _run(ops, w, coords, method, chosen, rtol, cutoff, max_basis, run, chunk_siz
             budget = AUTO_BUDGET if method == "auto" else None
             outcome = modal_sweep(ops, w, coords, rtol, cutoff, max_basis, run, chunk_size,
                                   budget)
-            if outcome.failure is not None:
+            if outcome.failure is not None or outcome.H is None:
                 message = (
                     f"method: the modal sweep {outcome.failure}; falling back to the exact "
                     f"sweep (requested method {method!r})"

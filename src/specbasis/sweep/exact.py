@@ -46,16 +46,16 @@ def exact_sweep(ops: Operators, w, coords, run: Runner, chunk_size):
         parts = run.map(_dense_chunk, plan, chunks, "exact sweep", n_freq)
         timings = {"lines": time.perf_counter() - t0}
         return np.concatenate(parts, axis=0), timings
-    plan = _SparsePlan(ops, w, coords)
+    sparse_plan = _SparsePlan(ops, w, coords)
     H = np.empty((n_freq, coords.size, coords.size), dtype=complex)
     with one_blas_thread():
         # The first line fixes the fill-reducing ordering (and is solved on the way).
-        H[0] = plan.first_line()
+        H[0] = sparse_plan.first_line()
         t1 = time.perf_counter()
         rest = lines[1:]
         if rest.size:
-            parts = run.map(_sparse_chunk, plan, split_lines(rest, chunk_size), "exact sweep",
-                            n_freq, done=1)
+            parts = run.map(_sparse_chunk, sparse_plan, split_lines(rest, chunk_size),
+                            "exact sweep", n_freq, done=1)
             H[1:] = np.concatenate(parts, axis=0)
         else:
             run.bar.update("exact sweep", 1, n_freq)

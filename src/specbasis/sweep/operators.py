@@ -8,6 +8,7 @@ one step of Hager's estimator, :func:`hager_step`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -39,10 +40,11 @@ class Operators:
     2-6x faster than with CSR (1e5-DOF frame, C- or Fortran-ordered blocks).
     """
 
-    M: object
-    K: object
-    C: object
-    D: object
+    # Dense arrays, or CSC sparse arrays when ``sparse``; C and D may be None.
+    M: Any
+    K: Any
+    C: Any
+    D: Any
     n: int
     sparse: bool
     # Row sums of |K|, |M|, |C|, |D|: ||Z(omega)||_inf <= max(rK + rD + w rC + w^2 rM).
@@ -62,7 +64,8 @@ class Operators:
         rows = tuple(
             None if a is None else np.asarray(abs(a).sum(axis=1)).ravel() for a in mats
         )
-        return cls(*mats, n=system.n, sparse=sparse, rows=rows)
+        M, K, C, D = mats
+        return cls(M, K, C, D, n=system.n, sparse=sparse, rows=rows)
 
     def znorm(self, w: np.ndarray) -> np.ndarray:
         """Upper bound of ``||Z(omega)||_inf`` per line, shape (n_freq,)."""

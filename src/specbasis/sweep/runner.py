@@ -34,9 +34,10 @@ def executor_kind(executor) -> str:
     try:  # a dask.distributed.Client, when dask is installed
         from distributed import Client
     except ImportError:
-        Client = None
-    if Client is not None and isinstance(executor, Client):
-        return "dask"
+        pass
+    else:
+        if isinstance(executor, Client):
+            return "dask"
     if callable(getattr(executor, "submit", None)) and callable(getattr(executor, "gather", None)):
         return "dask"  # duck-typed: submit(fn, *args) -> future, gather(future) -> result
     raise SpecbasisError(
