@@ -4,12 +4,12 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test typecheck docs browser lint bench clean
+.PHONY: demo test typecheck docs dist browser lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e '.[test,docs]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -34,8 +34,18 @@ test: $(STAMP) browser typecheck
 	$(PY) -m ruff check src tests benchmarks examples docs
 	$(PY) -m pytest -m "not slow"
 
+# The documentation site (Sphinx, warnings as errors; the gallery runs examples/).
+docs: $(STAMP)
+	$(PY) -m sphinx -b html -W --keep-going docs docs/_build/html
+	@echo "open docs/_build/html/index.html"
+
+# A wheel and an sdist in dist/.
+dist: $(STAMP)
+	$(PY) -m build --outdir dist .
+
 bench: $(STAMP)
 	$(PY) benchmarks/bench_identify.py
 
 clean:
-	rm -rf $(VENV) demo-output build src/*.egg-info
+	rm -rf $(VENV) demo-output build dist src/*.egg-info docs/_build docs/auto_examples \
+	  docs/api docs/benchmarks docs/changelog.md docs/sg_execution_times.rst

@@ -1,4 +1,8 @@
 """Worked example (c): a real hammer test, from the recorder's samples to the rank verdict.
+========================================================================================
+
+A real hammer recording turned into FRFs with coherence by ``specbasis frf``, then a
+spectral basis whose noise threshold comes from the scatter of the repeated impacts.
 
 What it demonstrates
 --------------------
@@ -56,10 +60,13 @@ import specbasis as sb
 from specbasis.io import read_frf, write_time
 from specbasis.report import write_json
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+# The shared helper that runs the command line lives beside this script. (The docs'
+# gallery runs the scripts from this folder, without __file__.)
+HERE = Path(globals().get("__file__", "_")).resolve().parent
+sys.path.insert(0, str(HERE))
 from _cli import relative, run  # noqa: E402
 
-RECORDING = (Path(__file__).resolve().parents[1] / "data" / "hammer-impacts"
+RECORDING = (HERE.parent / "data" / "hammer-impacts"
              / "long_single_header_multi_ch.lvm.gz")
 FS = 1024.0
 BLOCK = 8192

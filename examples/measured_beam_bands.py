@@ -1,4 +1,8 @@
 """Worked example (b): what dynamical rank does a real measured beam support, band by band?
+========================================================================================
+
+Real impact-test data of a beam, analysed by ``specbasis basis`` over fourteen bands:
+how many degrees of freedom the measured responses support, band by band.
 
 What it demonstrates
 --------------------
@@ -65,11 +69,13 @@ import specbasis as sb
 from specbasis import FRFData, write_frf
 from specbasis.report import write_json
 
-# The shared helper that runs the command line lives beside this script.
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+# The shared helper that runs the command line lives beside this script. (The docs'
+# gallery runs the scripts from this folder, without __file__.)
+HERE = Path(globals().get("__file__", "_")).resolve().parent
+sys.path.insert(0, str(HERE))
 from _cli import relative, run  # noqa: E402
 
-DATA = Path(__file__).resolve().parents[1] / "data" / "beam-accelerance"
+DATA = HERE.parent / "data" / "beam-accelerance"
 #: Resonance peaks of the measured FRFs, Hz (the data's README; the same in all three).
 PEAKS_HZ = (52, 142, 279, 460, 687, 959)
 #: Bands analysed, Hz: (name, low, high).

@@ -1,4 +1,8 @@
 """Worked example (d): a simulated two-shaker random test, from time records to damping.
+=====================================================================================
+
+A simulated two-shaker random test: time records to MIMO FRFs with their variance
+(``specbasis frf``), the basis, and the damping matrix (``specbasis identify damping``).
 
 What it demonstrates
 --------------------
@@ -60,7 +64,10 @@ from specbasis.examples import chain
 from specbasis.io import read_frf, read_matrix, write_matrix, write_time
 from specbasis.report import write_json
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+# The shared helper that runs the command line lives beside this script. (The docs'
+# gallery runs the scripts from this folder, without __file__.)
+HERE = Path(globals().get("__file__", "_")).resolve().parent
+sys.path.insert(0, str(HERE))
 from _cli import relative, run  # noqa: E402
 
 MASSES = [1.0, 0.8, 0.6, 0.5]

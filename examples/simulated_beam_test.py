@@ -1,4 +1,9 @@
 """Worked example (a): a simulated beam test through ``basis`` → ``identify`` → ``validate``.
+==========================================================================================
+
+A simulated, noisy test of a clamped beam with non-proportional damping, written to UFF
+and run through ``specbasis basis``, ``identify damping`` and ``validate``: the rank, the
+damping matrix against the truth, and the FRFs it reproduces.
 
 What it demonstrates
 --------------------
@@ -80,8 +85,10 @@ from specbasis.examples import beam_translations, clamped_beam
 from specbasis.io import read_matrix, write_matrix
 from specbasis.report import write_json
 
-# The shared helper that runs the command line lives beside this script.
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+# The shared helper that runs the command line lives beside this script. (The docs'
+# gallery runs the scripts from this folder, without __file__.)
+HERE = Path(globals().get("__file__", "_")).resolve().parent
+sys.path.insert(0, str(HERE))
 from _cli import relative, run  # noqa: E402
 
 #: Steel strip 40 mm × 8 mm, 1 m long, clamped-clamped (SI units: m, kg, N).

@@ -286,3 +286,33 @@ def test_shaker_damping_is_identified_from_the_estimated_frfs(shaker):
     assert np.linalg.norm(C - truth.C) / np.linalg.norm(truth.C) < 0.02
     zeta = sb.System(truth.M, truth.K, C=C).damped_modes().damping_ratios
     np.testing.assert_allclose(zeta, truth.damped_modes().damping_ratios, rtol=0.02)
+
+
+# ----------------------------------------------------------------- (e) the paper's example
+
+
+def test_paper_example_finds_the_papers_dynamical_rank(tmp_path):
+    r = _load("paper_example").main(["--out", str(tmp_path)])
+    assert r["dynamic_rank"] == 2 and r["numerical_rank"] == 6  # the paper's Fig. 3
+    for name in ("fig2_mobilities.png", "fig3_basis.png", "results.json", "report.md"):
+        assert (tmp_path / name).stat().st_size > 0
+
+
+# ----------------------------------------------------------------- (f) condensation study
+
+
+def test_condensation_study_ranks_the_methods_by_their_band_error(tmp_path):
+    r = _load("condensation_study").main(["--out", str(tmp_path)])
+    fe = sb.examples.clamped_beam(40, ends="clamped-free")
+    w = fe.natural_frequencies()
+    assert np.allclose(r["full_natural_frequencies"], w[w < 130.0], rtol=1e-9)
+    errors = {m: v["band_error"] for m, v in r["methods"].items()}
+    # Guyan ignores the inertia of the condensed-out DOFs: the worst over a 4-mode band.
+    assert errors["guyan"] == max(errors.values()) and errors["guyan"] > 0.01
+    assert all(errors[m] < 0.01 for m in ("irs", "iterated-irs", "serep", "spectral"))
+    auto = r["methods"]["auto"]
+    assert auto["band_error"] == pytest.approx(min(errors[m] for m in errors if m != "auto"))
+    for m in ("guyan", "spectral"):
+        reduced = r["methods"][m]["reduced_natural_frequencies"]
+        assert np.allclose(reduced, r["full_natural_frequencies"], rtol=0.05)
+    assert (tmp_path / "band_errors.png").stat().st_size > 0
