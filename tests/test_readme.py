@@ -1,4 +1,4 @@
-"""The README's Python examples run, and its code layout names every module there is."""
+"""The README's Python examples run, and the docs' code layout names every module there is."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
+# "How the code is laid out" lives in the documentation site's user guide.
+LAYOUT = (ROOT / "docs" / "guide" / "layout.md").read_text(encoding="utf-8")
 
 
 @pytest.mark.parametrize("k", range(len(re.findall(r"```python\n", README))))
@@ -28,7 +30,7 @@ def test_the_readme_python_examples_run(k, capsys):
 
 
 def test_the_layout_section_names_every_module_and_package():
-    section = README.split("## How the code is laid out", 1)[1].split("\n## ", 1)[0]
+    section = LAYOUT.split("# How the code is laid out", 1)[1]
     package = ROOT / "src" / "specbasis"
     names = {p.stem for p in package.glob("*.py") if p.stem not in ("__init__", "__main__")}
     names |= {p.name for p in package.iterdir() if (p / "__init__.py").exists()}
