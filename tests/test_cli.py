@@ -187,3 +187,24 @@ def test_debug_shows_the_traceback(beam_files):
     with pytest.raises(SpecbasisError, match="--retain"):
         main(["--debug", "condense", "--mass", str(folder / "M.mtx"), "--stiffness",
               str(folder / "K.npz"), "--retain", "x", "--band", "1:30"])
+
+
+def test_condense_without_out_keeps_an_existing_default_model(beam_files, capsys, monkeypatch):
+    from specbasis.io.model import read_model
+
+    folder, _ = beam_files
+    work = folder / "cwd"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    argv = ["condense", "--mass", str(folder / "M.mtx"), "--stiffness", str(folder / "K.npz"),
+            "--retain", "26,52,78", "--band", "0.7:86", "--lines", "50"]
+    assert main(argv) == 0 and (work / "reduced.npz").exists()
+    first = (work / "reduced.npz").read_bytes()
+    capsys.readouterr()
+    # A second run would replace the first result unasked: refused, the file untouched.
+    assert main([*argv[:-2], "--lines", "60"]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (work / "reduced.npz").read_bytes() == first
+    assert main([*argv[:-2], "--lines", "60", "--force"]) == 0
+    assert read_model(work / "reduced.npz").retained == (26, 52, 78)
+    assert (work / "reduced.npz").read_bytes() != first

@@ -20,6 +20,9 @@ from .common import (
     resolve,
 )
 
+#: Where the reduced model goes without --out.
+DEFAULT_OUT = "reduced.npz"
+
 
 def _check_method_options(args) -> None:
     """Options of one method are refused with another (a silent no-op misleads)."""
@@ -59,6 +62,13 @@ def run(args) -> int:
     from ..condense import condense
     from ..io.model import write_model
 
+    if args.out is None:
+        # The default name may hold an earlier result: replacing it unasked would lose it.
+        args.out = Path(DEFAULT_OUT)
+        if args.out.exists() and not args.force:
+            raise SpecbasisError(
+                f"--out: not given, and the default {DEFAULT_OUT} exists in this folder; give "
+                "--out FILE for the new model, or --force to overwrite it")
     # A FILE:NAME argument names its file, so outputs are still kept off it.
     check_outputs({"--out": (args.out, "model"), "--report": (args.report, "html")},
                   {"--mass": matrix_path(args.mass)[0],
@@ -197,8 +207,11 @@ def add_parser(sub):
                       help="static reductions use K + shift*M: for a free-free model whose "
                       "retained coordinates leave a rigid-body motion that couples to them "
                       "(decoupled ones are constrained without it)")
-    cond.add_argument("--out", type=Path, default=Path("reduced.npz"),
-                      help="reduced model file (.npz; default %(default)s)")
+    cond.add_argument("--out", type=Path, default=None,
+                      help=f"reduced model file (.npz; default {DEFAULT_OUT}, which is not "
+                      "overwritten unless --force)")
+    cond.add_argument("--force", action="store_true",
+                      help=f"overwrite an existing {DEFAULT_OUT} when --out is not given")
     add_output_options(cond)
     cond.set_defaults(func=run)
     return cond
