@@ -316,3 +316,33 @@ def test_condensation_study_ranks_the_methods_by_their_band_error(tmp_path):
         reduced = r["methods"][m]["reduced_natural_frequencies"]
         assert np.allclose(reduced, r["full_natural_frequencies"], rtol=0.05)
     assert (tmp_path / "band_errors.png").stat().st_size > 0
+
+
+# ----------------------------------------------------------------- (e) simulated plate test
+
+
+@pytest.fixture(scope="module")
+def plate(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plate")
+    return out, _load("plate_test").main(["--out", str(out)])
+
+
+def test_plate_identification_under_model_error_fits_as_well_as_the_projected_truth(plate):
+    # Independent of the pipeline: the true damping projected on the sensors by SEREP's
+    # T = Ψ Ψ_R⁻¹ (the best a 4-DOF model can hold), and both misfits recomputed here.
+    out, r = plate
+    mod = _load("plate_test")
+    M, K, C, ret, _ = mod.plate()
+    _, psi = sla.eigh(K, M, subset_by_index=[0, len(ret) - 1])
+    T = psi @ np.linalg.inv(psi[ret])
+    model = read_matrix(out / "M_R.npy"), read_matrix(out / "K_R.npy")
+    C_id = np.asarray(read_matrix(out / "C_identified.npy"))
+    frf = sb.read_frf(out / "plate_test.uff")
+
+    def misfit(Cm):
+        H = sb.System(*model, C=Cm).frf(frf.omega)
+        return np.linalg.norm(H - frf.H) / np.linalg.norm(frf.H)
+
+    assert r["verdict"] == "model-error" and r["dynamic_rank"] == 4
+    assert misfit(C_id) <= misfit(T.T @ C @ T) * (1 + 1e-3)
+    assert np.linalg.norm(C_id - T.T @ C @ T) / np.linalg.norm(T.T @ C @ T) < 0.02

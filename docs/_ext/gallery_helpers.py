@@ -41,7 +41,7 @@ def written_figures(block, block_vars, gallery_conf) -> str:
 
 #: The gallery's order: the paper first, then the data's path from simulated to real tests.
 ORDER = ("paper_example.py", "simulated_beam_test.py", "measured_beam_bands.py",
-         "hammer_test.py", "shaker_test.py", "condensation_study.py")
+         "hammer_test.py", "shaker_test.py", "plate_test.py", "condensation_study.py")
 
 
 class ExampleOrder:
