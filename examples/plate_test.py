@@ -1,4 +1,8 @@
-"""Simulated plate test: an FE model condensed to the sensors, damping from the test.
+"""Worked example (e): a simulated plate test, an FE model condensed to its sensors.
+=================================================================================
+
+A plate-like FE model condensed to four sensors (``specbasis condense``), and the damping of
+the reduced model identified from the test under model error (``specbasis identify``).
 
 What it demonstrates
 --------------------
