@@ -100,6 +100,8 @@ def files(tmp_path_factory):
     np.save(d / "cube.npy", np.ones((2, 2, 2)))
     (d / "M.xyz").write_text("1 0\n0 1\n")
     write_model(d / "model.npz", SYS)
+    for name in ("empty.uff", "empty.npz", "empty.mtx", "empty.csv"):
+        (d / name).write_bytes(b"")
     return d
 
 
@@ -288,6 +290,26 @@ CASES = [
      CliFailed, r"index 7 is out of range"),
     ("cli-demo-noise", Cli("demo", "--noise", "-0.1", "--out", "{d}/demo"),
      CliFailed, r"specbasis demo: error: --noise: must be a fraction >= 0"),
+    # -- small inputs and mistakes (issue 15)
+    ("omega-negative", lambda: ResponseData.from_frf(H, -W[::-1]),
+     SpecbasisError, r"omega: \d+ of the \d+ lines are negative .* keep omega >= 0"),
+    ("omega-mixed-sign", lambda: ResponseData.from_frf(H, W - W[W.size // 2]),
+     SpecbasisError, r"omega: \d+ of the \d+ lines are negative"),
+    ("H-frequency-last", lambda: ResponseData.from_frf(np.moveaxis(H, 0, -1), W),
+     ShapeError, r"H looks like \(n_out, n_in, n_freq\).*np.moveaxis\(H, -1, 0\)"),
+    ("four-line-band", lambda: specbasis.spectral_basis(
+        ResponseData.from_frf(H[:4], W[:4]).X),
+     EmptyDataError, r"too few to estimate the noise level.*--hz"),
+    ("empty-uff", lambda d: specbasis.read_frf(d / "empty.uff"),
+     EmptyDataError, r"is empty \(0 bytes\); expected an FRF file"),
+    ("empty-npz-frf", lambda d: specbasis.read_frf(d / "empty.npz"),
+     EmptyDataError, r"is empty \(0 bytes\)"),
+    ("empty-mtx", lambda d: read_matrix(d / "empty.mtx"),
+     EmptyDataError, r"is empty \(0 bytes\); expected a matrix file"),
+    ("empty-csv", lambda d: read_matrix(d / "empty.csv"),
+     EmptyDataError, r"is empty \(0 bytes\)"),
+    ("cli-empty-frf", Cli("basis", "{d}/empty.uff"),
+     CliFailed, r"is empty \(0 bytes\)"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
      CliFailed, r"predict: no modification given"),
     ("cli-predict-negative-mass",

@@ -166,7 +166,8 @@ def _noise_ratios(X, load_case, order):
         raise EmptyDataError(
             f"X: only {starts.size} windows of {order + 1} consecutive frequency lines; "
             "too few to estimate the noise level, pass noise=... explicitly (command line: "
-            "--noise, or a wider --band)"
+            "--noise, or a wider --band; a band meant in Hz needs --hz, else it is read in "
+            "rad/s and holds 2π times fewer lines)"
         )
     # A few hundred thousand windows fix the median to well under 1 %; taking
     # evenly spaced ones keeps the cost independent of the size of X.

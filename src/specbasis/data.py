@@ -155,7 +155,20 @@ class ResponseData:
             raise SpecbasisError(f"kind: {kind!r} is not one of {FRF_KINDS}")
         H = finite_array("H", H, ndim=3)
         n_freq, n_out, n_in = H.shape
+        n_omega = np.shape(omega)[0] if np.ndim(omega) == 1 else None
+        if n_omega is not None and n_omega != n_freq and n_omega == H.shape[2]:
+            raise ShapeError(
+                f"H: has shape {H.shape}, and omega's {n_omega} lines match its last axis: H "
+                "looks like (n_out, n_in, n_freq); the frequency is the first axis here, "
+                "(n_freq, n_out, n_in) — pass np.moveaxis(H, -1, 0)")
         w = frequencies("omega", omega, n=n_freq)
+        if np.any(w < 0):
+            bad = np.flatnonzero(w < 0)
+            raise SpecbasisError(
+                f"omega: {bad.size} of the {w.size} lines are negative (first: omega[{bad[0]}] "
+                f"= {w[bad[0]]:.6g} rad/s); FRF lines are non-negative angular frequencies, "
+                "as the file readers require (a two-sided spectrum's negative half is the "
+                "conjugate of its positive one: keep omega >= 0)")
         if n_freq > 1 and np.any(np.diff(w) <= 0):
             f = int(np.flatnonzero(np.diff(w) <= 0)[0])
             raise ShapeError(

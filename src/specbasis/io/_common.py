@@ -10,7 +10,7 @@ from typing import TypeVar
 import numpy as np
 
 from ..budget import check_memory, check_ratio
-from ..errors import ShapeError, SpecbasisError
+from ..errors import EmptyDataError, ShapeError, SpecbasisError
 from ..labels import label
 
 #: Names tried, in this order, when a file holds several arrays and ``name`` is None.
@@ -172,6 +172,19 @@ def check_text_memory(path, kind: str, factor: int = TEXT_FACTOR) -> None:
 
 
 Fmt = TypeVar("Fmt")
+
+
+def check_input_file(path: Path, not_found, what: str) -> None:
+    """Refuse a missing file (``not_found``, a SpecbasisError and FileNotFoundError), a
+    folder, and an empty file, naming ``what`` was expected (``"an FRF file"``)."""
+    try:
+        open(path, "rb").close()
+    except FileNotFoundError as exc:
+        raise not_found(f"path: no {what.split(' ', 1)[1]} there ({exc})") from None
+    except IsADirectoryError as exc:
+        raise SpecbasisError(f"path: is a folder, expected {what} ({exc})") from None
+    if path.stat().st_size == 0:
+        raise EmptyDataError(f"path: {quoted(path)} is empty (0 bytes); expected {what}")
 
 
 def format_of(path, formats: dict[str, Fmt], what: str, suffixes) -> tuple[Path, Fmt]:

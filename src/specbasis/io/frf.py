@@ -28,7 +28,7 @@ from ..errors import (
     SpecbasisError,
 )
 from . import frf_npz, uff
-from ._common import format_of, quoted
+from ._common import check_input_file, format_of, quoted
 
 __all__ = [
     "FRF_FORMATS", "FRFData", "FRFFileNotFoundError", "FRFReadWarning", "read_frf", "write_frf",
@@ -137,12 +137,7 @@ def read_frf(path: PathLike, *, reciprocity: bool = False, kind: str | None = No
         types, (response, reference) pairs without a record (named by label).
     """
     path, fmt = _format_of(path)
-    try:
-        open(path, "rb").close()
-    except FileNotFoundError as exc:
-        raise FRFFileNotFoundError(f"path: no FRF file there ({exc})") from None
-    except IsADirectoryError as exc:
-        raise SpecbasisError(f"path: is a folder, expected an FRF file ({exc})") from None
+    check_input_file(path, FRFFileNotFoundError, "an FRF file")
     try:
         if kind is not None and kind not in FRF_KINDS:
             raise SpecbasisError(f"kind: {kind!r} is not one of {FRF_KINDS}")

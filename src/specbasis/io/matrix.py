@@ -29,7 +29,7 @@ from ..errors import (
     SpecbasisError,
 )
 from . import ansys, csv, mat, mtx, nastran, npy, op4
-from ._common import MatrixFormat, format_of, quoted
+from ._common import MatrixFormat, check_input_file, format_of, quoted
 
 __all__ = [
     "DENSIFY_LIMIT", "FE_MATRIX_FORMATS", "MATRIX_FORMATS", "carries_labels", "read_matrix",
@@ -93,12 +93,7 @@ def _check_name(name, fmt: MatrixFormat) -> None:
 
 def _reading(path: Path, fmt: MatrixFormat, reader, *args):
     """Call ``reader(path, *args)``, turning library errors into SpecbasisErrors."""
-    try:
-        open(path, "rb").close()
-    except FileNotFoundError as exc:
-        raise MatrixFileNotFoundError(f"path: no matrix file there ({exc})") from None
-    except IsADirectoryError as exc:
-        raise SpecbasisError(f"path: is a folder, expected a matrix file ({exc})") from None
+    check_input_file(path, MatrixFileNotFoundError, "a matrix file")
     try:
         return reader(path, *args)
     except SpecbasisError:

@@ -22,7 +22,7 @@ from .._validate import real_number
 from ..errors import SpecbasisError, TimeFileNotFoundError, TimeReadWarning
 from ..timedata import TimeData
 from . import tdms, time_arrays, time_uff
-from ._common import format_of, quoted
+from ._common import check_input_file, format_of, quoted
 
 __all__ = [
     "TIME_FORMATS", "TimeData", "TimeFileNotFoundError", "TimeReadWarning", "read_time",
@@ -115,12 +115,7 @@ def read_time(
     path, fmt = _format_of(path)
     if fs is not None:
         fs = real_number("fs", fs, minimum=0.0, strict=True)
-    try:
-        open(path, "rb").close()
-    except FileNotFoundError as exc:
-        raise TimeFileNotFoundError(f"path: no time-data file there ({exc})") from None
-    except IsADirectoryError as exc:
-        raise SpecbasisError(f"path: is a folder, expected a time-data file ({exc})") from None
+    check_input_file(path, TimeFileNotFoundError, "a time-data file")
     try:
         raw = fmt.read(path, fs=fs)
     except SpecbasisError:
