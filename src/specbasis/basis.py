@@ -105,17 +105,23 @@ def estimate_noise_level(
     the estimate is too high (use ``noise=`` then).
     """
     X = finite_array("X", X, ndim=2) if check_finite else np.asarray(X)
+    return _noise_estimate(X, load_case, order)[0]
+
+
+def _noise_estimate(X, load_case, order: int = NOISE_DIFF_ORDER):
+    """``(pooled level, per-FRF levels (R, n_load_cases))`` from one pass over ``X``."""
     rho2, group, n_groups = _noise_ratios(X, load_case, order)
     if not np.isfinite(rho2).any():
         raise EmptyDataError("X: all values are zero; nothing to estimate a noise level from")
+    levels = _group_levels(rho2, group, n_groups)
     # FRFs that are noise only (near-zero cross FRFs of decoupled coordinates) hold
     # no smooth trend; pooled with the others they would inflate the level.
-    signal = ~(_group_levels(rho2, group, n_groups) > NOISE_ONLY_LEVEL)
+    signal = ~(levels > NOISE_ONLY_LEVEL)
     values = rho2[signal[:, group] & np.isfinite(rho2)] if signal.any() else rho2
     values = values[np.isfinite(values)]
     if values.size == 0:
         values = rho2[np.isfinite(rho2)]
-    return float(np.sqrt(np.median(values) / log(2.0)))
+    return float(np.sqrt(np.median(values) / log(2.0))), levels
 
 
 def frf_noise_levels(X, load_case=None, order: int = NOISE_DIFF_ORDER,
@@ -558,8 +564,8 @@ def spectral_basis(
             row_noise = np.where(norms > 0, np.sqrt(total) / norms, 0.0)
         estimated = False
     elif noise is None:
-        level, estimated = estimate_noise_level(X_unit, load_case, check_finite=False), True
-        row_noise, noise_only = _row_noise(X_unit, load_case, level, norms)
+        (level, levels), estimated = _noise_estimate(X_unit, load_case), True
+        row_noise, noise_only = _row_noise(X_unit, load_case, level, levels, norms)
     else:
         level, estimated = real_number("noise", noise, minimum=0.0), False
     # X^H as an F-ordered (N, R) array is the conjugate of X's memory, one copy
@@ -583,16 +589,13 @@ def spectral_basis(
                          row_noise=row_noise, noise_only=noise_only, residuals=residuals)
 
 
-def _row_noise(X, load_case, level: float, norms):
+def _row_noise(X, load_case, level: float, levels, norms):
     """Each row's relative noise, counting its noise-only FRFs as noise whole.
 
     A row's noise is ``level`` on its FRFs that carry signal and the whole of
-    those that are noise only: ``sqrt(level² ||x_sig||² + ||x_noise||²) / ||x||``.
+    those that are noise only: ``sqrt(level² ||x_sig||² + ||x_noise||²) / ||x||``;
+    ``levels`` are the per-FRF estimates (:func:`frf_noise_levels`).
     """
-    try:
-        levels = frf_noise_levels(X, load_case, check_finite=False)
-    except EmptyDataError:
-        return None, ()
     only = levels > NOISE_ONLY_LEVEL
     if not only.any():
         return None, ()
