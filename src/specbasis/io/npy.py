@@ -43,7 +43,7 @@ _ZIP_MAGIC = b"PK\x03\x04"
 
 
 @contextlib.contextmanager
-def _refusing_pickles(path):
+def refusing_pickles(path):
     """Turn numpy's allow_pickle refusal into a SpecbasisError naming the file."""
     try:
         yield
@@ -65,9 +65,13 @@ def _refusing_pickles(path):
         ) from None
 
 
-def _load(path):
+def load_plain(path):
+    """``np.load`` of an ``.npy``/``.npz`` file, never unpickling, its size claims checked.
+
+    The members of an ``.npz`` are read lazily: read them inside :func:`refusing_pickles`.
+    """
     check_npy_claims(path)
-    with _refusing_pickles(path):
+    with refusing_pickles(path):
         return np.load(path, allow_pickle=False)
 
 
@@ -81,7 +85,7 @@ def read_npy(path, name=None):
     labels : None
     key : None
     """
-    arr = _load(path)
+    arr = load_plain(path)
     if isinstance(arr, np.lib.npyio.NpzFile):
         arr.close()
         raise SpecbasisError(
@@ -103,7 +107,7 @@ def write_npy(path, A, name=None, labels=None):
 
 
 def _open_npz(path):
-    archive = _load(path)
+    archive = load_plain(path)
     if not isinstance(archive, np.lib.npyio.NpzFile):
         raise SpecbasisError(
             f"path: {quoted(path)} is a single .npy array, not an .npz archive; "
@@ -115,7 +119,7 @@ def _open_npz(path):
 def _npz_labels(archive, path):
     if LABELS_KEY not in archive.files:
         return None
-    with _refusing_pickles(path):
+    with refusing_pickles(path):
         return labels_from_strings(archive[LABELS_KEY], path)
 
 
@@ -143,7 +147,7 @@ def read_npz(path, name=None):
                 )
             return sp.load_npz(path), labels, None
         key = select_name(sorted(keys - {LABELS_KEY}), name, path, "array")
-        with _refusing_pickles(path):
+        with refusing_pickles(path):
             return archive[key], labels, key
 
 

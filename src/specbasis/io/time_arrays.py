@@ -36,8 +36,9 @@ import warnings
 import numpy as np
 
 from ..errors import SpecbasisError, TimeReadWarning
-from ._common import check_npy_claims, labels_from_strings, quoted
+from ._common import labels_from_strings, quoted
 from .csv import read_csv
+from .npy import load_plain, refusing_pickles
 
 SUFFIXES = (".npz", ".npy", ".csv")
 DESCRIPTIONS = {
@@ -95,22 +96,7 @@ def read(path, fs=None):
 
 
 def _load(path, suffix) -> dict:
-    with open(path, "rb") as fh:
-        magic = fh.read(6)
-    # np.load takes anything else for a pickle and says so, which misleads about a damaged file.
-    if magic != b"\x93NUMPY" and magic[:4] != b"PK\x03\x04":
-        raise SpecbasisError(
-            f"path: {quoted(path)} is no NumPy .npy or .npz file (it starts with {magic!r}); "
-            "the file is damaged or of another format"
-        )
-    try:
-        check_npy_claims(path)
-        loaded = np.load(path, allow_pickle=False)
-    except ValueError as exc:
-        raise SpecbasisError(
-            f"path: {quoted(path)} is not a NumPy file of plain arrays ({exc}); specbasis "
-            "never unpickles files"
-        ) from None
+    loaded = load_plain(path)
     if suffix == ".npy":
         if not isinstance(loaded, np.ndarray):
             raise SpecbasisError(f"path: {quoted(path)} is an .npz archive, not one array; "
@@ -126,13 +112,8 @@ def _load(path, suffix) -> dict:
                 f"'data' and 'fs' (and optionally {list(OPTIONAL_KEYS)}), this one "
                 f"{sorted(loaded.files)}"
             )
-        try:
+        with refusing_pickles(path):
             return {k: loaded[k] for k in ("data", "fs", *OPTIONAL_KEYS) if k in loaded.files}
-        except ValueError as exc:
-            raise SpecbasisError(
-                f"path: {quoted(path)} holds pickled Python objects ({exc}); specbasis never "
-                "unpickles files"
-            ) from None
 
 
 def _scalar(path, arrays, key) -> float:
