@@ -102,6 +102,11 @@ def files(tmp_path_factory):
     write_model(d / "model.npz", SYS)
     for name in ("empty.uff", "empty.npz", "empty.mtx", "empty.csv"):
         (d / name).write_bytes(b"")
+    # Numbers np.loadtxt does not read, in the first line: not a header of labels.
+    (d / "hex.csv").write_text("0x1A,2\n3,4\n5,6\n")
+    (d / "comma.csv").write_text("1,5;2,25\n3,5;4,0\n")
+    (d / "comma.txt").write_text("1,5 2,25\n3,5 4,0\n")
+    (d / "comma_data.csv").write_text('"a";"b"\n1,5;2,25\n')
     return d
 
 
@@ -308,6 +313,18 @@ CASES = [
      EmptyDataError, r"is empty \(0 bytes\); expected a matrix file"),
     ("empty-csv", lambda d: read_matrix(d / "empty.csv"),
      EmptyDataError, r"is empty \(0 bytes\)"),
+    ("csv-hex-first-row", lambda d: read_matrix(d / "hex.csv"),
+     SpecbasisError, r"the first line holds '0x1A', a hexadecimal number"),
+    ("csv-decimal-comma", lambda d: read_matrix(d / "comma.csv"),
+     SpecbasisError, r"the first line holds '1,5', a number written with a decimal comma"),
+    ("txt-decimal-comma", lambda d: read_matrix(d / "comma.txt"),
+     SpecbasisError, r"the first line holds '1,5', a number written with a decimal comma"),
+    ("csv-decimal-comma-after-header", lambda d: read_matrix(d / "comma_data.csv"),
+     SpecbasisError, r"the second line holds '1,5'.*decimal comma"),
+    ("cli-hex-stiffness",
+     Cli("condense", "--mass", "{d}/M.npy", "--stiffness", "{d}/hex.csv",
+         "--retain", "0", "--band", "1:10"),
+     CliFailed, r"hexadecimal number"),
     ("cli-empty-frf", Cli("basis", "{d}/empty.uff"),
      CliFailed, r"is empty \(0 bytes\)"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),

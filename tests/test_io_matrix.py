@@ -231,6 +231,17 @@ def test_csv_delimiter_is_detected(tmp_path, text):
     np.testing.assert_array_equal(read_matrix(path), [[1, 2.5, -3], [4, 5, 6]])
 
 
+def test_comma_separated_entries_are_not_taken_for_decimal_commas(tmp_path):
+    # '1,5' is two entries in a comma-separated file; only ';' or blank-separated files
+    # can hold a decimal comma, and quoted labels are labels whatever they look like.
+    (tmp_path / "a.csv").write_text("1,5\n2,25\n")
+    (tmp_path / "b.csv").write_text('"0x1A","1,5"\n1,5\n')
+    np.testing.assert_array_equal(read_matrix(tmp_path / "a.csv"), [[1, 5], [2, 25]])
+    A, labels = read_matrix(tmp_path / "b.csv", with_labels=True)
+    np.testing.assert_array_equal(A, [[1, 5]])
+    assert labels == ["0x1A", "1,5"]
+
+
 def test_csv_complex_entries_are_read_as_complex(tmp_path):
     path = tmp_path / "Z.csv"
     path.write_text("1+2j,-3.5e-3-0j\n(4-1j),5\n")

@@ -4,7 +4,9 @@ Dense matrices only. On reading, the delimiter is found from the text: ``;`` if
 a line holds one (outside quotes), else ``,``, else runs of whitespace. Lines
 starting with ``#`` are comments. The first line is a header of labels, one per
 column, when one of its fields is not a number; labels are written quoted, so
-labels that look like numbers (node numbers) still read back as labels. Entries are
+labels that look like numbers (node numbers) still read back as labels. A first (or
+second) line of numbers in notations this reader does not take -- a decimal comma
+(``1,5;2,25``) or hexadecimal -- is refused, not taken for labels. Entries are
 written with ``'%.17g'`` (``'%.17g%+.17gj'`` for complex), which reads back to the
 same float64 bit for bit. Real files read as float64, files with complex
 entries (``1.5-2j``) as complex128.
@@ -29,6 +31,10 @@ from ..errors import EmptyDataError, SpecbasisError
 from ._common import MatrixFormat, check_text_memory, quoted
 
 _QUOTED = re.compile(r'"[^"]*"')
+# Numbers in notations np.loadtxt does not read: a first line of them must not pass for a
+# header of labels (the matrix would silently lose its first row).
+_DECIMAL_COMMA = re.compile(r"[+-]?(\d+,\d*|,\d+)([eE][+-]?\d+)?")
+_HEX = re.compile(r"[+-]?0[xX][0-9a-fA-F]+")
 
 
 def _content_lines(path) -> list[str]:
@@ -56,12 +62,42 @@ def _is_number(field: str) -> bool:
     return True
 
 
+def _foreign_numbers(line: str, delimiter: str | None, path, which: str) -> None:
+    """Refuse a line whose entries are numbers written with a decimal comma or in hex."""
+    fields = [f.strip() for f in _QUOTED.sub("", line).split(delimiter)]
+    tokens = [t for f in fields for t in f.split()]
+    hexes = [t for t in tokens if _HEX.fullmatch(t)]
+    if hexes:
+        raise SpecbasisError(
+            f"path: {quoted(path)}: the {which} line holds {hexes[0]!r}, a hexadecimal "
+            "number; write entries as decimal numbers (quote labels that look like numbers)")
+    if delimiter == ";":
+        commas = [f for f in fields if _DECIMAL_COMMA.fullmatch(f)]
+    elif delimiter == "," and len(tokens) > len(fields):
+        # '1,5 2,25': blank-separated entries with a decimal comma, split on the commas.
+        blank = _QUOTED.sub("", line).split()
+        commas = [t for t in blank if _DECIMAL_COMMA.fullmatch(t)]
+        if not all(_DECIMAL_COMMA.fullmatch(t) or _is_number(t) for t in blank):
+            commas = []
+    else:
+        commas = []
+    if commas:
+        raise SpecbasisError(
+            f"path: {quoted(path)}: the {which} line holds {commas[0]!r}, a number written "
+            "with a decimal comma; specbasis reads '.' as the decimal point: save the file "
+            "with '.' decimals (a spreadsheet's decimal-separator setting) and ',' or ';' "
+            "between entries")
+
+
 def _split(path) -> tuple[list[str] | None, list[str], str | None]:
     """Split a text file into (labels or None, data lines, delimiter)."""
     lines = _content_lines(path)
     if not lines:
         raise EmptyDataError(f"path: {quoted(path)} holds no data lines")
     delimiter = _delimiter(lines)
+    _foreign_numbers(lines[0], delimiter, path, "first")
+    if len(lines) > 1:
+        _foreign_numbers(lines[1], delimiter, path, "second")
     fields = [f.strip() for f in lines[0].split(delimiter)]
     if all(_is_number(f) for f in fields if f):
         return None, lines, delimiter
