@@ -107,6 +107,11 @@ def files(tmp_path_factory):
     (d / "comma.csv").write_text("1,5;2,25\n3,5;4,0\n")
     (d / "comma.txt").write_text("1,5 2,25\n3,5 4,0\n")
     (d / "comma_data.csv").write_text('"a";"b"\n1,5;2,25\n')
+    # One value of 1e308 among FRFs of order 1: finite, and it would decide everything.
+    labels = ["1:+X", "2:+X", "3:+X"]
+    specbasis.write_frf(d / "spike.uff", specbasis.FRFData(_with(H, (20, 1, 0), 1e308), W,
+                                                           "receptance", labels, labels),
+                        binary=True)
     return d
 
 
@@ -325,6 +330,19 @@ CASES = [
      Cli("condense", "--mass", "{d}/M.npy", "--stiffness", "{d}/hex.csv",
          "--retain", "0", "--band", "1:10"),
      CliFailed, r"hexadecimal number"),
+    # -- one value far above the lines beside it (issue 15)
+    ("X-spike-1e308", lambda: ResponseData.from_frf(_with(H, (20, 1, 0), 1e308), W),
+     SpecbasisError, r"X: 1 isolated spike\(s\), the largest at X\[1, 20\] \(coordinate 1, "
+     r"load case 0, ω = .*no structure's response peaks like that"),
+    ("basis-spike-1e308", lambda: spectral_basis(_with(X, (2, 7), 1e300)),
+     SpecbasisError, r"isolated spike.*X\[2, 7\]"),
+    ("cli-spike-uff", Cli("basis", "{d}/spike.uff"),
+     CliFailed, r"isolated spike\(s\), the largest at response 2:\+X, reference 1:\+X, "
+     r"line 21 of 40 \(.* Hz\)"),
+    ("cli-identify-spike-uff",
+     Cli("identify", "damping", "{d}/spike.uff", "--mass", "{d}/M.npy", "--stiffness",
+         "{d}/K.npy", "--out", "{d}/C_spike.npy"),
+     CliFailed, r"isolated spike.*response 2:\+X, reference 1:\+X"),
     ("cli-empty-frf", Cli("basis", "{d}/empty.uff"),
      CliFailed, r"is empty \(0 bytes\)"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),

@@ -19,6 +19,7 @@ from .errors import (
     ShapeError,
     SpecbasisError,
 )
+from .spikes import check_spikes
 
 __all__ = ["SpectralBasis", "spectral_basis", "estimate_noise_level", "frf_noise_levels"]
 
@@ -486,7 +487,13 @@ def spectral_basis(
         ``X`` not 2-D, NaN/Inf, empty, or fewer columns than rows (no right
         pseudoinverse exists then).
     SpecbasisError
-        ``noise`` negative or not finite.
+        ``noise`` negative or not finite; with ``check_finite``, a value at least
+        :data:`specbasis.spikes.REFUSE_FACTOR` times the lines beside it.
+
+    Warns
+    -----
+    SpikeWarning
+        With ``check_finite``: an isolated spike in ``X`` (:mod:`specbasis.spikes`).
 
     Notes
     -----
@@ -532,7 +539,11 @@ def spectral_basis(
     >>> b.rank, b.redundant
     (2, (2,))
     """
-    X = finite_array("X", X, ndim=2) if check_finite else np.asarray(X)
+    if check_finite:
+        X = finite_array("X", X, ndim=2)
+        check_spikes(X, load_case)
+    else:
+        X = np.asarray(X)
     R, N = X.shape
     if N < R:
         raise ShapeError(

@@ -22,6 +22,7 @@ from ._validate import check_finite, choice, finite_array, frequencies, str_sequ
 from .coordinates import resolve_coordinates
 from .errors import EmptyDataError, ShapeError, SpecbasisError, ZeroFrequencyError
 from .labels import fold_directions
+from .spikes import check_spikes
 from .timedata import TimeData  # beside FRFData: the data before FRFs are estimated
 
 __all__ = ["FRF_KINDS", "FRFData", "ResponseData", "TimeData", "to_receptance", "x_layout"]
@@ -61,6 +62,15 @@ class ResponseData:
     ------
     ShapeError, NonFiniteError, EmptyDataError
         When shapes disagree or values are NaN/Inf or empty.
+    SpecbasisError
+        A value at least :data:`specbasis.spikes.REFUSE_FACTOR` times the lines
+        beside it (:mod:`specbasis.spikes`).
+
+    Warns
+    -----
+    SpikeWarning
+        An isolated spike: a value at least :data:`specbasis.spikes.SPIKE_FACTOR`
+        times the lines beside it where the other responses show no resonance.
     """
 
     X: np.ndarray
@@ -87,6 +97,7 @@ class ResponseData:
                     f"load_case: expected {X.shape[1]} integers (one per column), "
                     f"got shape {lc.shape} of dtype {lc.dtype}"
                 )
+        check_spikes(X, lc, w)
         object.__setattr__(self, "X", X)
         object.__setattr__(self, "forces", F)
         object.__setattr__(self, "omega", w)

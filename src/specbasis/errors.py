@@ -29,6 +29,7 @@ __all__ = [
     "SingularPartitionError",
     "ShapeError",
     "SpecbasisError",
+    "SpikeWarning",
     "SuspectInputWarning",
     "TimeFileNotFoundError",
     "TimeReadWarning",
@@ -150,6 +151,26 @@ class SuspectInputWarning(UserWarning):
     reading), or a known mass or stiffness matrix that is not definite. The message
     names the suspicion and what would fix it; nothing is changed.
     """
+
+
+class SpikeWarning(SuspectInputWarning):
+    """A response holds an isolated spike: one value far above the lines beside it.
+
+    Issued (by :func:`specbasis.spikes.check_spikes`, on reading FRFs and on building
+    :class:`~specbasis.ResponseData` or a spectral basis) for a value at least
+    :data:`specbasis.spikes.SPIKE_FACTOR` times its neighbours at a line where the
+    other responses show no resonance; the message names each one. Values at least
+    :data:`specbasis.spikes.REFUSE_FACTOR` times their neighbours are refused.
+
+    Attributes
+    ----------
+    spikes : list of specbasis.spikes.Spike
+        Where they are (row, column, load case, line), their size and factor.
+    """
+
+    def __init__(self, message: str, spikes=()):
+        super().__init__(message)
+        self.spikes = list(spikes)
 
 
 class TimeFileNotFoundError(SpecbasisError, FileNotFoundError):

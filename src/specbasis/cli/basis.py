@@ -105,7 +105,8 @@ def run(args) -> int:
     # rank-many, chosen by pivoted QR of the dominant subspace, in file order.
     chosen = (np.sort(select_coordinates(X, R=basis.rank)) if basis.rank >= 1
               else np.array([], dtype=int))
-    ranks = {k: int(_basis(frf, k, args.noise).rank) if k != kind else int(basis.rank)
+    ranks = {k: int(_basis(frf, k, args.noise, check=False).rank) if k != kind
+             else int(basis.rank)
              for k in ("receptance", "mobility", "accelerance")}
     result = {
         "file": ", ".join(str(p) for p in args.frf),
@@ -186,8 +187,11 @@ def _measured(args, out: Output):
     return frf, source
 
 
-def _basis(frf, kind: str, noise):
-    """The spectral basis of ``frf`` as ``kind``, its noise given, measured or estimated."""
+def _basis(frf, kind: str, noise, check: bool = True):
+    """The spectral basis of ``frf`` as ``kind``, its noise given, measured or estimated.
+
+    ``check``: for spikes too (the other kinds' bases repeat the first one's check).
+    """
     from ..basis import spectral_basis
     from ..data import x_layout
 
@@ -195,7 +199,8 @@ def _basis(frf, kind: str, noise):
     variance = None
     if noise is None and frf.variance is not None:
         variance = x_layout((frf if kind == frf.kind else frf.as_kind(kind)).variance)
-    return spectral_basis(X, noise=noise, load_case=load_case, variance=variance)
+    return spectral_basis(X, noise=noise, load_case=load_case, variance=variance,
+                          check_finite=check)
 
 
 def _count(items, noun: str) -> str:

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from ..budget import check_memory
-from ..errors import EmptyDataError, SpecbasisError
+from ..errors import EmptyDataError, SpecbasisError, SpikeWarning
+from ..spikes import check_frf_spikes
 
 __all__ = [
     "HELP_FORMATTER", "MATRIX_OPTIONS", "Output", "add_frf_options", "add_matrix_options",
@@ -54,6 +55,7 @@ class Output:
         self._t0 = time.perf_counter()
         #: Every warning of the run, as "Category: message" (for --json and reports).
         self.warnings: list[str] = []
+        self._spikes: set = set()
 
     @property
     def text(self) -> bool:
@@ -73,10 +75,21 @@ class Output:
 
     def warn(self, caught) -> list[str]:
         """Print caught warnings on stderr and keep them in :attr:`warnings`; return them."""
-        out = [f"{w.category.__name__}: {w.message}" for w in caught]
+        out = [f"{w.category.__name__}: {w.message}" for w in caught if not self._repeat(w)]
         for line in out:
             self.note(line)
         return out
+
+    def _repeat(self, w) -> bool:
+        """A spike already reported (on reading the file, then in the X built from it)."""
+        spikes = getattr(w.message, "spikes", None)
+        if not spikes:
+            return False
+        # A roving-hammer transpose swaps response and reference: either order is one FRF.
+        keys = {(s.line, frozenset((s.row, s.load_case))) for s in spikes}
+        seen = keys <= self._spikes
+        self._spikes |= keys
+        return seen
 
     def note(self, line: str) -> None:
         """A warning of the command itself (``"Category: message"``), kept and printed."""
@@ -393,7 +406,8 @@ def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
     with catching_warnings() as caught, reading("FRF_FILE"):
         frf = read_frf(path, reciprocity=getattr(args, "reciprocity", False),
                        kind=getattr(args, "file_kind", None))
-    out.warn(caught)
+    # Spikes are judged on the lines and responses kept (below), not on the whole file.
+    out.warn([w for w in caught if not issubclass(w.category, SpikeWarning)])
     band = band_rad_s(args)
     clipped = band is not None and (band[0] < frf.omega[0] or band[1] > frf.omega[-1])
     span = (f"{hz_text(frf.omega[0])}-{hz_text(frf.omega[-1])} Hz, "
@@ -417,6 +431,9 @@ def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
             f"BandClipped: --band {args.band}{' Hz' if args.hz else ' rad/s'} reaches beyond "
             f"the file's lines ({span}); the {frf.omega.size} lines inside it are used"
         )
+    with catching_warnings() as caught, reading("FRF_FILE"):
+        check_frf_spikes(frf.H, frf.omega, frf.responses, frf.references, what=str(path))
+    out.warn(caught)
     # Labels in one standard form, negative directions folded with their sign, so that
     # "3:-Z" in the file and "3:+Z" in a matrix file are the same coordinate.
     negative = sorted({s for s in (*frf.responses, *frf.references) if ":-" in s})

@@ -169,7 +169,9 @@ def run(args) -> int:
     frf = mean_of_repeats(frfs, args.frf)
     mats = load_matrices(args, frf, out)
     _check_definite(out, mats)
-    data = frf.to_response_data()  # the mean of the repeats
+    with catching_warnings() as caught:
+        data = frf.to_response_data()  # the mean of the repeats
+    out.warn(caught)
     # FRFData, so that variances the files carry (coherence, repeats) weight the fit.
     given = frfs[0] if len(frfs) == 1 else frfs
     if all(f.variance is not None for f in frfs):

@@ -27,6 +27,7 @@ from ..errors import (
     ShapeError,
     SpecbasisError,
 )
+from ..spikes import check_frf_spikes
 from . import frf_npz, uff
 from ._common import check_input_file, format_of, quoted
 
@@ -127,6 +128,10 @@ def read_frf(path: PathLike, *, reciprocity: bool = False, kind: str | None = No
         receptance divides by omega there); the message says how many and
         which frequencies. Also: UFF records of other function types skipped
         beside the FRFs, pairs filled by reciprocity.
+    SpikeWarning
+        An isolated spike (:mod:`specbasis.spikes`), named by response, reference
+        and line; not refused here, so that the file can still be looked at
+        (:class:`~specbasis.ResponseData` and the spectral basis refuse the worst).
 
     Raises
     ------
@@ -151,7 +156,15 @@ def read_frf(path: PathLike, *, reciprocity: bool = False, kind: str | None = No
             f"{type(exc).__name__}: {exc}"
         ) from exc
     H, omega, extras = _usable_lines(path, H, omega, kind, extras)
-    return FRFData(H, omega, kind, responses, references, **extras)
+    frf = FRFData(H, omega, kind, responses, references, **extras)
+    _check_spikes(path, frf)
+    return frf
+
+
+def _check_spikes(path, frf: FRFData) -> None:
+    """Warn about isolated spikes, named by FRF and line (refused later, when used)."""
+    check_frf_spikes(frf.H, frf.omega, frf.responses, frf.references,
+                     what=f"path: {quoted(path)}", refuse=False, stacklevel=4)
 
 
 def write_frf(
