@@ -235,3 +235,58 @@ def test_a_stale_temporary_file_of_a_killed_run_is_removed_on_the_next_write(tmp
     write_text(tmp_path / "report.html", "<p>new</p>")
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         ["report.html", fresh.name, other.name])
+
+
+def test_a_write_failing_without_a_file_name_names_the_target(tmp_path):
+    # Disk full, quota, file size limit: the OSError of a write names no file.
+    import errno
+
+    from specbasis._atomic import atomic_path, recording_writes
+
+    with recording_writes() as written, pytest.raises(OSError) as info:
+        with atomic_path(tmp_path / "C.npy") as tmp:
+            tmp.write_bytes(b"half")
+            raise OSError(errno.ENOSPC, "No space left on device")
+    assert (info.value.errno, info.value.filename) == (errno.ENOSPC, str(tmp_path / "C.npy"))
+    assert list(tmp_path.iterdir()) == [] and written == []
+
+
+def _file_size_limit(limit):
+    import resource
+
+    def set_limit():
+        # Beyond the limit a write fails with EFBIG instead of the process being killed.
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    return set_limit
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGXFSZ"), reason="needs RLIMIT_FSIZE")
+def test_a_full_disk_names_the_file_and_the_outputs_already_written(tmp_path):
+    # The report is written after --out; a file size limit between their sizes makes the
+    # report's write fail as a full disk would, with the model already on disk.
+    from specbasis import FRFData
+    from specbasis.examples import random_system
+    from specbasis.io import write_frf, write_matrix
+
+    s = random_system(3, rng=0, damping="viscous")
+    w = np.linspace(0.3, 6.0, 200)
+    write_frf(tmp_path / "frf.npz", FRFData(s.frf(w), w))
+    write_matrix(tmp_path / "M.npy", s.M)
+    write_matrix(tmp_path / "K.npy", s.K)
+    out = tmp_path / "run"
+    out.mkdir()
+    run = subprocess.run(
+        [sys.executable, "-m", "specbasis.cli", "identify", "damping", str(tmp_path / "frf.npz"),
+         "--mass", str(tmp_path / "M.npy"), "--stiffness", str(tmp_path / "K.npy"),
+         "--out", str(out / "C.npy"), "--report", str(out / "report.html"), "--no-refine"],
+        capture_output=True, text=True, timeout=PATIENCE * 3,
+        preexec_fn=_file_size_limit(50_000),
+    )
+    assert run.returncode == 1, run.stderr
+    assert run.stderr.strip() == (
+        f"specbasis identify: cannot write output: File too large: '{out / 'report.html'}' "
+        f"(written before it: {out / 'C.npy'})")
+    assert [p.name for p in out.iterdir()] == ["C.npy"]  # and no temporary report file
+    np.testing.assert_allclose(np.load(out / "C.npy"), s.C, rtol=1e-8, atol=1e-12)

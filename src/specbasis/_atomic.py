@@ -19,6 +19,24 @@ def _naming(exc: OSError, path: Path) -> OSError:
     return type(exc)(exc.errno, exc.strerror, str(path))
 
 
+# The lists of :func:`recording_writes` blocks in progress (a command line run's outputs).
+_RECORDERS: list[list[Path]] = []
+
+
+@contextlib.contextmanager
+def recording_writes():
+    """Yield a list to which every file written atomically inside the block is appended.
+
+    So that a run failing after some outputs were written can say which exist.
+    """
+    written: list[Path] = []
+    _RECORDERS.append(written)
+    try:
+        yield written
+    finally:
+        _RECORDERS.remove(written)
+
+
 #: A temporary file of ours untouched for this long (s) is left from a killed run, not
 #: one being written: a writer in progress updates its file far more often.
 STALE_SECONDS = 3600.0
@@ -68,14 +86,17 @@ def atomic_path(path, suffix: str | None = None):
     except OSError as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
-        # Only errors about the temporary file are renamed; others name their own file.
-        if exc.errno is None or exc.filename is None or Path(exc.filename) != Path(tmp):
+        # Errors about the temporary file are renamed, and those that name no file (a
+        # write to it failing: disk full, quota, file size limit); others name their own.
+        if exc.errno is None or (exc.filename is not None and Path(exc.filename) != Path(tmp)):
             raise
         raise _naming(exc, path) from exc
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+    for written in _RECORDERS:
+        written.append(path)
 
 
 def write_text(path, text: str) -> Path:

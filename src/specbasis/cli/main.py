@@ -11,6 +11,7 @@ import contextlib
 import signal
 import sys
 
+from .._atomic import recording_writes
 from ..errors import SpecbasisError
 from . import basis, condense, demo, frf, identify, predict, validate
 from .common import HELP_FORMATTER
@@ -81,17 +82,29 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
+    with recording_writes() as written:
+        return _run(args, written)
+
+
+def _outputs(written) -> str:
+    """What a failed run had written already (outputs are written one after another)."""
+    if not written:
+        return ""
+    return f" (written before it: {', '.join(str(p) for p in dict.fromkeys(written))})"
+
+
+def _run(args, written) -> int:
     try:
         with _terminated_as_interrupt():
             return args.func(args)
     except _Terminated:
         # As SIGINT: outputs are atomic, the temporary files are removed on the way out.
-        print(f"specbasis {args.command}: terminated", file=sys.stderr)
+        print(f"specbasis {args.command}: terminated{_outputs(written)}", file=sys.stderr)
         return 143
     except SpecbasisError as exc:
         if args.debug:
             raise
-        print(f"specbasis {args.command}: error: {exc}", file=sys.stderr)
+        print(f"specbasis {args.command}: error: {exc}{_outputs(written)}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         # The reader of stdout went away (``specbasis ... --json | head``): not our failure
@@ -104,9 +117,10 @@ def main(argv=None) -> int:
         if args.debug:
             raise
         what = f"{exc.strerror}: {exc.filename!r}" if exc.filename and exc.strerror else exc
-        print(f"specbasis {args.command}: cannot write output: {what}", file=sys.stderr)
+        print(f"specbasis {args.command}: cannot write output: {what}{_outputs(written)}",
+              file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         # Outputs are written atomically: an interrupted run leaves the previous files.
-        print(f"specbasis {args.command}: interrupted", file=sys.stderr)
+        print(f"specbasis {args.command}: interrupted{_outputs(written)}", file=sys.stderr)
         return 130
