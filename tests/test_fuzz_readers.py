@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import io
 import pickle
+import re
 import signal
 import sys
 import tempfile
@@ -312,6 +313,73 @@ def test_truncated_file_reads_or_raises_a_specbasis_error(valid_files, scratch, 
     path = scratch / f"cut-{name}{suffix}"
     path.write_bytes(data)
     check_read(kind, path)
+
+
+# ------------------------------------------------------------------ hostile numbers (issue 15)
+
+#: Numbers (and would-be numbers) in notations or at magnitudes a reader or the analysis
+#: after it may mishandle: hex, decimal commas, overflow, subnormals, Unicode digits.
+HOSTILE_NUMBERS = [b"0x1A", b"1,5", b"1e308", b"-1.7e308", b"1e400", b"5e-324", b"1e-320",
+                   b"nan", b"-inf", b"1_000", b"1.5.2", "\u0661\u0662".encode(), b"1e+300",
+                   b"+", b"0"]
+_NUMBER = re.compile(rb"[-+]?\d+\.\d*(?:[eE][-+]?\d+)?")
+
+
+def analyse(frf):
+    """The spectral basis of FRFs that read: a result or a SpecbasisError, nothing else."""
+    from specbasis import ResponseData, spectral_basis
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            data = ResponseData.from_frf(frf.H, frf.omega, kind=frf.kind)
+            basis = spectral_basis(data.X, noise=0.01, load_case=data.load_case)
+            pinv = None if basis.singular else basis.pinv()
+    except SpecbasisError:
+        return
+    except Exception as exc:
+        pytest.fail(f"the basis of what was read raised {type(exc).__qualname__}, not a "
+                    f"SpecbasisError: {exc}")
+    assert 0 <= basis.rank <= basis.R
+    assert np.isfinite(basis.residuals).all() and np.isfinite(basis.A).all()
+    assert pinv is None or np.isfinite(pinv).all()
+
+
+@pytest.mark.parametrize("name", ["csv", "uff58", pytest.param("mtx-dense", marks=_MTX_CRASH)])
+@FUZZ
+@given(which=st.floats(0.0, 1.0, exclude_max=True), token=st.sampled_from(HOSTILE_NUMBERS))
+@example(which=0.0, token=b"0x1A")
+@example(which=0.0, token=b"1,5")
+@example(which=0.5, token=b"1e308")
+def test_a_hostile_number_in_a_text_file_reads_or_is_refused(valid_files, scratch, name,
+                                                              which, token):
+    kind, suffix, raw = valid_files[name]
+    spans = [m.span() for m in _NUMBER.finditer(raw)]
+    start, end = spans[int(which * len(spans))]
+    path = scratch / f"number-{name}{suffix}"
+    path.write_bytes(raw[:start] + token + raw[end:])
+    result = check_read(kind, path)
+    if kind == "frf" and result is not None:
+        analyse(result)
+
+
+@FUZZ
+@given(scale=st.sampled_from([1e-300, 1e-200, 1e-10, 1.0, 1e10, 1e200, 1e300]),
+       where=st.tuples(st.integers(0, OMEGA.size - 1), st.integers(0, 2), st.integers(0, 2)),
+       value=st.sampled_from([0.0, 1e308, -1e308, 5e-324, 1e-300, 1e300, 1e3, 1j * 1e308]),
+       binary=st.booleans())
+def test_frfs_at_any_scale_with_one_extreme_value_read_and_analyse(scratch, scale, where,
+                                                                    value, binary):
+    pytest.importorskip("pyuff")
+    H = examples.fabunmi_1988().frf(OMEGA) * scale
+    H[where] = value
+    path = scratch / "extreme.uff"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        write_frf(path, FRFData(H, OMEGA), binary=binary)
+    result = check_read("frf", path)
+    if result is not None:
+        analyse(result)
 
 
 # ------------------------------------------------------------------ headers claiming huge sizes

@@ -32,7 +32,7 @@ COMPUTATION = (
     "specbasis.impacts", "specbasis.spectra", "specbasis.frfestimate", "specbasis.starts",
     "specbasis.refine", "specbasis.outputerror", "specbasis.verdict", "specbasis.fisher",
     "specbasis.identification", "specbasis.freefree", "specbasis.reductions",
-    "specbasis.banderror", "specbasis.spikes",
+    "specbasis.banderror", "specbasis.spikes", "specbasis.unitscale",
 )
 PRESENTATION = ("specbasis.io", "specbasis.cli", "specbasis.plots", "specbasis.html_report",
                 "specbasis.report", "specbasis.plots_correlation")

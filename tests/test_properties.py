@@ -34,7 +34,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from helpers import rel
@@ -319,6 +319,43 @@ def test_basis_is_invariant_from_1e_minus_250_to_1e250(n, seed, omega, loading, 
     assert bs.noise == pytest.approx(b.noise, rel=1e-9)
     assert rel(bs.A / s, b.A) < 1e-12  # (norms of s·A itself would overflow)
     assert bs.moore_penrose_errors().max() < 1e-9
+
+
+@settings(max_examples=10, database=None, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(n=st.integers(1, 4), seed=seeds, omega=grids(), log_s=st.floats(-250, 250),
+       noise_seed=seeds)
+@example(n=3, seed=5, omega=np.linspace(0.2, 8.0, 150), log_s=250.0, noise_seed=1)
+@example(n=3, seed=5, omega=np.linspace(0.2, 8.0, 150), log_s=-250.0, noise_seed=1)
+def test_refined_identification_is_invariant_from_1e_minus_250_to_1e250(n, seed, omega, log_s,
+                                                                         noise_seed):
+    """The maximum-likelihood fit of noisy s·X, with M, K / s, is the fit of X over s.
+
+    Its noise estimate, weights, Levenberg–Marquardt steps and Fisher standard deviations
+    all scale with the data, so each step is that of the unscaled problem to round-off.
+    """
+    import specbasis
+
+    system = random_system(n, rng=seed, damping="viscous")
+    data = ResponseData.from_frf(specbasis.add_noise(system.frf(omega), 0.02, noise_seed),
+                                 omega)
+    s = 10.0**log_s
+    scaled = ResponseData(s * data.X, data.forces, data.omega, data.load_case)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fit = identify_damping(data, system.M, system.K, refine=True, full_output=True)
+        fits = identify_damping(scaled, system.M / s, system.K / s, refine=True,
+                                full_output=True)
+    assert np.isfinite(fits.matrix).all()
+    assert rel(fits.matrix * s, fit.matrix) < 1e-6
+    assert fits.verdict == fit.verdict
+    assert fits.frf_error == pytest.approx(fit.frf_error, rel=1e-6)
+    # The steps agree to round-off; the stopping test may take one more of them.
+    assert rel(fits.std * s, fit.std) < 1e-4
+    if abs(log_s) < 150:  # beyond, the covariance (squares of the units) leaves float range
+        assert rel(fits.covariance * s**2, fit.covariance) < 1e-4
+    assert rel(fits.basis.A / s, fit.basis.A) < 1e-12
+    np.testing.assert_allclose(fits.damping_ratios, fit.damping_ratios, rtol=1e-6)
 
 
 @SETTINGS

@@ -29,9 +29,10 @@ from .estimators import (
     prepare,
     resolve_weighting,
 )
-from .identification import DEFAULT_NOISE_FLOOR, Identification, Problem, identify_with_evidence
+from .identification import DEFAULT_NOISE_FLOOR, Identification, Problem
 from .starts import modal_mass, proportional_damping, proportional_stiffness
 from .system import System
+from .unitscale import identify_in_unit_scale
 
 __all__ = [
     "DEFAULT_WEIGHTING",
@@ -197,9 +198,8 @@ def identify_damping(
     ``"column-norm"`` — ``Θ = (B S)(X S)⁺ = B S² X^H (X S² X^H)⁻¹`` with
     ``S = diag(1/‖x_f‖)``, so every (line, load case) counts alike. The bias
     becomes ``-(Σ_f Z_f P_f / ‖x_f‖²)(Σ_f x_f x_f^H / ‖x_f‖²)⁻¹``: still
-    there and still independent of the number of lines, but no longer
-    driven by the resonance peaks, where ``|Z_f| ‖x_f‖`` is large compared
-    with the force. It reduces the bias, it does not remove it.
+    there and independent of the number of lines, but no longer driven by the
+    resonance peaks (where ``|Z_f| ‖x_f‖`` is large against the force): reduced, not removed.
 
     ``"iv"`` — instrumental variables with repeats: ``p ≥ 2`` independent
     measurements ``X_1 … X_p`` of the same test. Each repeat ``G = X_k``
@@ -209,8 +209,7 @@ def identify_damping(
     with ``S = diag(1/‖g_f‖)`` from the instrument. ``(G S)⁺`` is the
     spectral-basis pseudoinverse of Eq. (9) of the instrument,
     ``φ_G^H A_G⁻¹``, so the computation is the paper's with one extra R×R
-    solve. For two repeats, ``Θ = (B₂ S₁² X₁^H + B₁ S₂² X₂^H)
-    (X₂ S₁² X₁^H + X₁ S₂² X₂^H)⁻¹``. The noise of the regressor is
+    solve. The noise of the regressor is
     independent of the instrument and of its weights, so
     ``E[Z_f e_f s_f² g_f^H] = 0``: the estimator is consistent — its bias
     vanishes as the lines grow (what remains is of order 1/N), its scatter
@@ -239,8 +238,7 @@ def identify_damping(
     Averaging (any estimator but ``"iv"`` given repeats) — ``X̄`` and ``F̄``
     of ``p`` repeats satisfy ``Θ X̄ = B(X̄, F̄)`` exactly; the noise covariance
     ``P_f`` falls by ``p``, which reduces the bias but does not remove it
-    (measured for ``"none"`` with two repeats: 37 % to 24 %, not to half,
-    since the noise also inflates ``X X^H``).
+    (``"none"``, two repeats: 37 % to 24 %, not half: the noise inflates ``X X^H`` too).
 
     The noise study ``benchmarks/bench_noise.py``
     (``benchmarks/results/noise_study.md``) measures all of them.
@@ -298,10 +296,11 @@ def identify_damping(
     K = system_matrix("K", K, n=R)
     if model == "viscous":
         require_nonzero_omega(reps[0], "Eq. (20) (viscous damping)")
-    return identify_with_evidence(
-        _damping_problem(M, K, model), reps, weighting=weighting, noise=noise, refine=refine,
-        full_output=full_output, variance=variance, elements=elements, psd=psd,
-        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
+    return identify_in_unit_scale(
+        lambda M, K: _damping_problem(M, K, model), (M, K), reps, weighting=weighting,
+        noise=noise, refine=refine, full_output=full_output, variance=variance,
+        elements=elements, psd=psd, noise_floor=noise_floor, measure=measure,
+        return_basis=return_basis)
 
 
 def _damping_problem(M, K, model: str) -> Problem:
@@ -455,13 +454,19 @@ def identify_complex_stiffness(
     data, variance = measured(data, variance)
     reps = checked_repeats(data)
     M = system_matrix("M", M, n=reps[0].R)
+    return identify_in_unit_scale(
+        _stiffness_problem, (M,), reps, weighting=weighting, noise=noise, refine=refine,
+        full_output=full_output, variance=variance, elements=elements, psd=psd,
+        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
 
+
+def _stiffness_problem(M) -> Problem:
     def linear(reps, weighting, noise, check):
         cols, basis, iv, _ = prepare(reps, weighting, noise, check=check)
         Kc = bracket_pinv(basis, cols, 1.0, [(1.0, M, 2)], power=0, iv=iv)  # Eq. (22)
         return symmetric_part(Kc)
 
-    problem = Problem(
+    return Problem(
         quantity="complex_stiffness", model=None,
         known_impedance=lambda w: -(w**2)[:, None, None] * M[None],
         unknowns=(("K", np.ones_like, np.ones_like),
@@ -470,10 +475,6 @@ def identify_complex_stiffness(
         checks=(("M", M, True),),
         modal=lambda lines, start: proportional_stiffness(M, start[0], lines),
     )
-    return identify_with_evidence(
-        problem, reps, weighting=weighting, noise=noise, refine=refine,
-        full_output=full_output, variance=variance, elements=elements, psd=psd,
-        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
 
 
 def identify_mass(
@@ -612,12 +613,20 @@ def identify_mass(
     K = system_matrix("K", K, n=R)
     C = None if C is None else system_matrix("C", C, n=R)
     D = None if D is None else system_matrix("D", D, n=R)
+    require_nonzero_omega(reps[0], "Eqs. (23)-(24) (mass)")
+    return identify_in_unit_scale(
+        _mass_problem, (K, C, D), reps, weighting=weighting, noise=noise, refine=refine,
+        full_output=full_output, variance=variance, elements=elements, psd=psd,
+        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
+
+
+def _mass_problem(K, C, D) -> Problem:
+    R = K.shape[0]
     terms: list[tuple[complex, np.ndarray, int]] = [(1.0, K, 0)]
     if C is not None:
         terms.append((1j, C, 1))  # Eq. (23): i C X Ω
     if D is not None:
         terms.append((1j, D, 0))  # Eq. (24): i D X
-    require_nonzero_omega(reps[0], "Eqs. (23)-(24) (mass)")
 
     def linear(reps, weighting, noise, check):
         cols, basis, iv, _ = prepare(reps, weighting, noise, check=check)
@@ -632,14 +641,10 @@ def identify_mass(
             Z += 1j * D[None]
         return Z
 
-    problem = Problem(
+    return Problem(
         quantity="mass", model=None, known_impedance=known,
         unknowns=(("M", lambda w: -(w**2) + 0j, lambda s: s**2),),
         linear=linear, system=lambda A: System(A, K, C=C, D=D),
         checks=(("K", K, False),), rescalable=C is not None,
         modal=lambda lines, _: modal_mass(K, lines),
     )
-    return identify_with_evidence(
-        problem, reps, weighting=weighting, noise=noise, refine=refine,
-        full_output=full_output, variance=variance, elements=elements, psd=psd,
-        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
