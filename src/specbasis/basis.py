@@ -323,8 +323,18 @@ class SpectralBasis:
             When ``A`` is singular to working precision.
         """
         self.require_nonsingular()
+        Xp = self._unit_pinv(0)
+        if not np.isfinite(Xp).all():
+            raise NonFiniteError(
+                f"X⁺: overflows (|X| up to {float(np.abs(self._X).max()):.3g}, so |X⁺| near "
+                "its inverse is beyond the float range); rescale X towards 1, e.g. other units")
+        return Xp
+
+    def _unit_pinv(self, e: int) -> np.ndarray:
+        """The pseudoinverse of ``X · 2**-e``: ``φ^H (A · 2**-e)⁻¹``."""
         # X⁺ = Q A⁻¹  ⇔  A^T X⁺^T = Q^T (a triangular solve, never an inverse).
-        return sla.solve_triangular(self.A, self._Q.T, lower=True, trans="T").T
+        return sla.solve_triangular(times_pow2(self.A, -e), self._Q.T, lower=True,
+                                    trans="T").T
 
     def apply_pinv(self, Y, weights=None) -> np.ndarray:
         """``(Y · diag(weights)) X⁺`` without forming ``X⁺`` or an N×N matrix.
@@ -405,8 +415,9 @@ class SpectralBasis:
         """
         # The conditions are scale-free: evaluated on X scaled to magnitudes near 1, so
         # that the squares in the norms neither overflow nor underflow.
+        self.require_nonsingular()
         e = unit_exponent(self._X)
-        X, Xp = times_pow2(self._X, -e), times_pow2(self.pinv(), e)
+        X, Xp = times_pow2(self._X, -e), self._unit_pinv(e)
         XXp = X @ Xp  # (R, R)
         fro = np.linalg.norm
         e1 = fro(Xp @ XXp - Xp) / fro(Xp)

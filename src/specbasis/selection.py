@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from ._linalg import row_norms
+from ._linalg import row_norms, times_pow2, unit_exponent
 from ._typing import ArrayLike
 from ._validate import finite_array, index_array, integer
 from .basis import RANK_THRESHOLD, estimate_noise_level
@@ -358,6 +358,7 @@ def select_coordinates(
     if method not in SELECTION_METHODS:
         raise SpecbasisError(f"method: {method!r} is not one of {SELECTION_METHODS}")
     Xa, _ = _single(X)
+    Xa = times_pow2(Xa, -unit_exponent(Xa))  # exact; the choice is scale-free, squares are not
     n, N = Xa.shape
     limit = min(n, N)
     keep = _indices("keep", keep, n)

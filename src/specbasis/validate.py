@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._linalg import times_pow2, unit_exponent
 from ._validate import choice, integer, is_integer
 from .coordinates import resolve_coordinates
 from .data import FRFData
@@ -313,6 +314,9 @@ def validate(
 
 def _metrics(a: np.ndarray, m: np.ndarray):
     """Relative error, FRAC and dB rms per row of ``a`` (measured) against ``m`` (model)."""
+    # Every metric is scale-free, their squares are not: one power of two (exact) for both.
+    e = max(unit_exponent(a), unit_exponent(m))
+    a, m = times_pow2(a, -e), times_pow2(m, -e)
     na2 = np.sum(np.abs(a) ** 2, axis=1)
     nm2 = np.sum(np.abs(m) ** 2, axis=1)
     nd2 = np.sum(np.abs(m - a) ** 2, axis=1)

@@ -1,0 +1,99 @@
+"""Data in any units, end to end: the same answers from 1e-310 (subnormal) to 1e300.
+
+The property tests (test_properties.py) cover the basis and the identification; these
+cover what surrounds them: the choice of coordinates, the validation metrics, the
+Moore–Penrose check, and the command line on files written in such units.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+import specbasis
+from specbasis import FRFData, ResponseData, select_coordinates, spectral_basis, validate
+from specbasis.cli import main
+from specbasis.errors import NonFiniteError
+from specbasis.examples import random_system
+
+SYS = random_system(3, rng=0, damping="viscous")
+W = np.linspace(0.3, 6.0, 200)
+H = specbasis.add_noise(SYS.frf(W), 0.01, rng=0)
+X = ResponseData.from_frf(H, W).X
+LABELS = ["1:+X", "2:+X", "3:+X"]
+SCALES = [1e-310, 1e-300, 1e-150, 1e150, 1e300]
+
+
+@pytest.mark.parametrize("scale", SCALES)
+def test_coordinates_chosen_do_not_depend_on_the_units(scale):
+    X4 = np.vstack([X, X[0] + 0.5 * X[2]])
+    # Sensor 3 is a combination of 0 and 2, so several sets are nearly as good: the
+    # rounding of X * scale may reorder near ties, never change what is chosen.
+    for R in (1, 2, 3):
+        ref = set(select_coordinates(X4, R=R).tolist())
+        assert set(select_coordinates(X4 * scale, R=R).tolist()) == ref
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-150, 1e150, 1e300])  # M / 1e-310 overflows
+def test_validation_metrics_do_not_depend_on_the_units(scale):
+    model = specbasis.System(SYS.M * 1.02, SYS.K, C=SYS.C)
+    ref = validate(model, FRFData(H, W))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow on the way
+        got = validate(specbasis.System(model.M / scale, model.K / scale, C=model.C / scale),
+                       FRFData(H * scale, W))
+    tol = 1e-9
+    np.testing.assert_allclose(got.relative_error, ref.relative_error, rtol=tol)
+    np.testing.assert_allclose(got.frac, ref.frac, rtol=tol)
+    np.testing.assert_allclose(got.db_rms, ref.db_rms, rtol=tol, atol=1e-9)
+    assert got.overall_error == pytest.approx(ref.overall_error, rel=tol)
+
+
+def test_moore_penrose_check_of_subnormal_data_and_a_pseudoinverse_beyond_range():
+    b = spectral_basis(X * 1e-310, noise=0.01)
+    # X⁺ of data near 1e-310 is near 1e310, beyond the float range: refused, while the
+    # conditions, evaluated at unit scale, hold to the precision the data still have.
+    assert b.moore_penrose_errors().max() < 1e-9
+    with pytest.raises(NonFiniteError, match=r"X⁺: overflows .* rescale X"):
+        b.pinv()
+    assert np.isfinite(spectral_basis(X * 1e-300, noise=0.01).pinv()).all()
+
+
+@pytest.mark.parametrize("scale", [1e-310, 1e300])
+def test_command_line_basis_on_a_file_in_extreme_units(tmp_path, capsys, scale):
+    path = specbasis.write_frf(tmp_path / "x.uff", FRFData(H * scale, W, "receptance",
+                                                          LABELS, LABELS), binary=True)
+    ref = specbasis.write_frf(tmp_path / "ref.uff", FRFData(H, W, "receptance", LABELS, LABELS),
+                              binary=True)
+    results = []
+    for p in (ref, path):
+        assert main(["basis", str(p), "--json", "--plot", str(tmp_path / "b.png")]) == 0
+        results.append(json.loads(capsys.readouterr().out))
+    ref_r, got = results
+    assert got["dynamic_rank"] == ref_r["dynamic_rank"]
+    assert got["redundant"] == ref_r["redundant"]
+    assert got["suggested"] == ref_r["suggested"]
+    np.testing.assert_allclose(got["residuals"], ref_r["residuals"], rtol=1e-6)
+    assert got["moore_penrose_max_error"] < 1e-9
+
+
+def test_command_line_identification_in_units_of_1e300(tmp_path, capsys):
+    s = 1e300
+    path = specbasis.write_frf(tmp_path / "x.uff", FRFData(H * s, W, "receptance",
+                                                          LABELS, LABELS), binary=True)
+    specbasis.io.write_matrix(tmp_path / "M.npy", SYS.M / s)
+    specbasis.io.write_matrix(tmp_path / "K.npy", SYS.K / s)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning of an overflow escapes
+        rc = main(["identify", "damping", str(path), "--mass", str(tmp_path / "M.npy"),
+                   "--stiffness", str(tmp_path / "K.npy"), "--out", str(tmp_path / "C.npy"),
+                   "--report", str(tmp_path / "C.html"), "--json"])
+    assert rc == 0
+    result = json.loads(capsys.readouterr().out)
+    C = np.load(tmp_path / "C.npy") * s
+    # 1 % noise on 200 lines: the refined C is within a few tenths of a per cent.
+    assert np.linalg.norm(C - SYS.C) < 0.01 * np.linalg.norm(SYS.C)
+    assert result["verdict"] == "consistent"
