@@ -77,11 +77,26 @@ def test_a_resonance_sampled_at_its_peak_is_not_a_spike():
     assert [(s.row, s.column) for s in find_spikes(X1, lc)] == [(0, k)]
 
 
+def test_an_undamped_model_at_its_natural_frequency_is_not_refused():
+    # Every response stands ~1e15 above its neighbours there: a resonance, not a spike.
+    M, K = np.diag([1.0, 2.0]), np.array([[3.0, -1.0], [-1.0, 1.0]])
+    wn = np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real))
+    w = np.sort(np.r_[np.linspace(0.2, 2.5, 60), wn[1] * (1 + 1e-12)])
+    H = specbasis.System(M, K).frf(w)
+    k = int(np.searchsorted(w, wn[1]))
+    assert np.abs(H[k]).min() > REFUSE_FACTOR * np.abs(H[[k - 1, k + 1]]).max()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SpikeWarning)
+        ResponseData.from_frf(H, w)
+
+
 def test_lines_of_different_load_cases_are_not_neighbours():
-    # Load case 1 holds one line at 1e9 times load case 0's level; beside load case 0's
-    # last lines it would be a spike, but no window straddles two load cases.
+    # Load case 1 holds one line, its first response at 1e9 times load case 0's last;
+    # beside load case 0's last lines it would be a spike, but no window straddles two
+    # load cases.
     n = W.size
-    X = np.hstack([DATA.X[:, :n], 1e9 * DATA.X[:, n:n + 1]])
+    X = np.hstack([DATA.X[:, :n], DATA.X[:, n - 1:n]])
+    X[0, n] *= 1e9
     lc = np.r_[np.zeros(n, dtype=int), 1]
     assert find_spikes(X, lc) == []
     assert {s.column for s in find_spikes(X)} == {n}  # as one load case it is

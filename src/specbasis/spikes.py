@@ -27,7 +27,7 @@ __all__ = ["REFUSE_FACTOR", "SPIKE_FACTOR", "Spike", "check_frf_spikes", "check_
 #: resonance sampled at its peak stands ``Δω / (ζ ω)`` above the lines ``Δω`` away:
 #: 1e3 needs ζ below 1e-5 at 1 % line spacing, lighter than any built structure.
 SPIKE_FACTOR = 1e3
-#: Above this factor a value is refused whatever the other responses do.
+#: A spike this many times its neighbours is refused (where the check refuses).
 REFUSE_FACTOR = 1e8
 # A response "peaks too" at a line when it stands this far above its own neighbours;
 # a spike is a resonance when at least half the other responses peak there too.
@@ -103,7 +103,7 @@ def find_spikes(X, load_case=None, omega=None) -> list[Spike]:
         ``2 × 2`` lines beside them in their load case, at lines where fewer than
         half of the other (nonzero) responses stand 10 times above
         their own neighbours (where most do, it is a resonance sampled at its
-        peak); every value at least :data:`REFUSE_FACTOR` times its neighbours.
+        peak, however sharp: an undamped model evaluated at a natural frequency).
     """
     X = np.asarray(X)
     R, N = X.shape
@@ -124,7 +124,7 @@ def find_spikes(X, load_case=None, omega=None) -> list[Spike]:
     for row, j, value, factor in found:
         others = alive[j] - 1
         resonance = others > 0 and (peaks[j] - 1) >= 0.5 * others
-        if factor >= REFUSE_FACTOR or not resonance:
+        if not resonance:
             spikes.append(Spike(row, int(order[j]), int(rank[j]), int(position[j]), value,
                                 factor))
     return sorted(spikes, key=lambda s: -s.factor)
