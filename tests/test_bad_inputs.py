@@ -107,6 +107,11 @@ def files(tmp_path_factory):
     (d / "comma.csv").write_text("1,5;2,25\n3,5;4,0\n")
     (d / "comma.txt").write_text("1,5 2,25\n3,5 4,0\n")
     (d / "comma_data.csv").write_text('"a";"b"\n1,5;2,25\n')
+    (d / "typo.csv").write_text("0,0.125,0.0125e,0.5\n1,2,3,4\n")
+    (d / "complex_i.csv").write_text("1+2i,2\n2,3\n")
+    (d / "thousands.csv").write_text("1,000.5,2,000.25\n3,4,5,6\n")
+    (d / "thousands.txt").write_text("1.000,5;2\n3;4\n")
+    (d / "nul.csv").write_bytes(b"1,2\x00\n3,4\n")
     # One value of 1e308 among FRFs of order 1: finite, and it would decide everything.
     labels = ["1:+X", "2:+X", "3:+X"]
     specbasis.write_frf(d / "spike.uff", specbasis.FRFData(_with(H, (20, 1, 0), 1e308), W,
@@ -326,6 +331,18 @@ CASES = [
      SpecbasisError, r"the first line holds '1,5', a number written with a decimal comma"),
     ("csv-decimal-comma-after-header", lambda d: read_matrix(d / "comma_data.csv"),
      SpecbasisError, r"the second line holds '1,5'.*decimal comma"),
+    ("csv-typo-first-row", lambda d: read_matrix(d / "typo.csv"),
+     SpecbasisError, r"the first line holds '0.0125e', neither a number nor a label"),
+    ("csv-complex-i", lambda d: read_matrix(d / "complex_i.csv"),
+     SpecbasisError, r"'1\+2i'.*complex entries are written 1\+2j"),
+    ("csv-thousands", lambda d: read_matrix(d / "thousands.csv"),
+     SpecbasisError, r"'000.5', the rest of a number written with a thousands separator"),
+    ("csv-thousands-decimal-comma", lambda d: read_matrix(d / "thousands.txt"),
+     SpecbasisError, r"'1.000,5', a number written with a decimal comma"),
+    ("csv-nul", lambda d: read_matrix(d / "nul.csv"),
+     SpecbasisError, r"line 1 holds a NUL byte"),
+    ("cli-time-typo", Cli("frf", "{d}/typo.csv", "--fs", "100", "--out", "{d}/typo_frf.npz"),
+     CliFailed, r"neither a number nor a label"),
     ("cli-hex-stiffness",
      Cli("condense", "--mass", "{d}/M.npy", "--stiffness", "{d}/hex.csv",
          "--retain", "0", "--band", "1:10"),

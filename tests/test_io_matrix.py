@@ -242,6 +242,14 @@ def test_comma_separated_entries_are_not_taken_for_decimal_commas(tmp_path):
     assert labels == ["0x1A", "1,5"]
 
 
+def test_csv_inline_comments_are_comments_and_quoted_hashes_are_text(tmp_path):
+    # An inline comment on the first row does not make it a header (the row was lost).
+    (tmp_path / "a.csv").write_text("1,2 # first row\n3,4\n")
+    (tmp_path / "b.csv").write_text('"#1","x#2" # labels\n1,2\n')
+    np.testing.assert_array_equal(read_matrix(tmp_path / "a.csv"), [[1, 2], [3, 4]])
+    assert read_matrix(tmp_path / "b.csv", with_labels=True)[1] == ["#1", "x#2"]
+
+
 def test_csv_complex_entries_are_read_as_complex(tmp_path):
     path = tmp_path / "Z.csv"
     path.write_text("1+2j,-3.5e-3-0j\n(4-1j),5\n")

@@ -35,14 +35,31 @@ _QUOTED = re.compile(r'"[^"]*"')
 # header of labels (the matrix would silently lose its first row).
 _DECIMAL_COMMA = re.compile(r"[+-]?(\d+,\d*|,\d+)([eE][+-]?\d+)?")
 _HEX = re.compile(r"[+-]?0[xX][0-9a-fA-F]+")
+# '1.000,5': thousands points before a decimal comma.
+_THOUSANDS_COMMA = re.compile(r"[+-]?\d{1,3}(\.\d{3})+(,\d*)?")
+_SPLIT_THOUSANDS = re.compile(r"0\d\d(\.\d*)?")
+# A field of digits and number characters that is not a number: '1.5e', '1+2i', '1,000.5'.
+_NUMBERISH = re.compile(r"[\d.,+\-eEdDiIjJ_ \u00a0]*\d[\d.,+\-eEdDiIjJ_ \u00a0]*")
 
 
 def _content_lines(path) -> list[str]:
     check_text_memory(path, "text")
     # utf-8-sig: spreadsheet programs often start UTF-8 text with a byte-order mark.
     with open(path, encoding="utf-8-sig") as fh:
-        lines = [line.strip() for line in fh]
-    return [line for line in lines if line and not line.startswith("#")]
+        lines = [_uncommented(line).strip() for line in fh]
+    for number, line in enumerate(lines, 1):
+        if "\x00" in line:
+            raise SpecbasisError(f"path: {quoted(path)}: line {number} holds a NUL byte; "
+                                 "expected text (is it a binary file?)")
+    return [line for line in lines if line]
+
+
+def _uncommented(line: str) -> str:
+    """``line`` up to a ``#`` outside quotes (the rest is a comment, as np.loadtxt reads)."""
+    at = line.find("#")
+    while at >= 0 and line.count('"', 0, at) % 2:
+        at = line.find("#", at + 1)
+    return line if at < 0 else line[:at]
 
 
 def _delimiter(lines: list[str]) -> str | None:
@@ -72,7 +89,8 @@ def _foreign_numbers(line: str, delimiter: str | None, path, which: str) -> None
             f"path: {quoted(path)}: the {which} line holds {hexes[0]!r}, a hexadecimal "
             "number; write entries as decimal numbers (quote labels that look like numbers)")
     if delimiter == ";":
-        commas = [f for f in fields if _DECIMAL_COMMA.fullmatch(f)]
+        commas = [f for f in fields if _DECIMAL_COMMA.fullmatch(f) or _THOUSANDS_COMMA.fullmatch(f)
+                  and "," in f]
     elif delimiter == "," and len(tokens) > len(fields):
         # '1,5 2,25': blank-separated entries with a decimal comma, split on the commas.
         blank = _QUOTED.sub("", line).split()
@@ -81,12 +99,36 @@ def _foreign_numbers(line: str, delimiter: str | None, path, which: str) -> None
             commas = []
     else:
         commas = []
+    if delimiter == ",":
+        # '1,000.5' split on its thousands comma leaves a field '000.5'.
+        split = [f for f in fields if _SPLIT_THOUSANDS.fullmatch(f)]
+        if split:
+            raise SpecbasisError(
+                f"path: {quoted(path)}: the {which} line holds {split[0]!r}, the rest of a "
+                "number written with a thousands separator ('1,000.5'); write entries "
+                "without separators")
     if commas:
         raise SpecbasisError(
             f"path: {quoted(path)}: the {which} line holds {commas[0]!r}, a number written "
             "with a decimal comma; specbasis reads '.' as the decimal point: save the file "
             "with '.' decimals (a spreadsheet's decimal-separator setting) and ',' or ';' "
             "between entries")
+
+
+def _malformed_numbers(fields: list[str], path) -> None:
+    """Refuse a first line of numbers with a typo in one (it is no header of labels)."""
+    numbers = [f for f in fields if f and _is_number(f)]
+    odd = [f for f in fields if f and not _is_number(f) and _NUMBERISH.fullmatch(f)]
+    if odd and (numbers or len(odd) == len([f for f in fields if f])):
+        hint = (" (complex entries are written 1+2j)" if odd[0].rstrip().endswith(("i", "I"))
+                else "")
+        if all(_is_number(t) for t in odd[0].split()):
+            hint = (" (blank-separated numbers, while another line holds the delimiter: one "
+                    "delimiter throughout, and '.' as the decimal point)")
+        raise SpecbasisError(
+            f"path: {quoted(path)}: the first line holds {odd[0]!r}, neither a number nor a "
+            f"label{hint}; a typo in the first row of numbers? (labels that look like numbers "
+            "must be quoted)")
 
 
 def _split(path) -> tuple[list[str] | None, list[str], str | None]:
@@ -101,6 +143,7 @@ def _split(path) -> tuple[list[str] | None, list[str], str | None]:
     fields = [f.strip() for f in lines[0].split(delimiter)]
     if all(_is_number(f) for f in fields if f):
         return None, lines, delimiter
+    _malformed_numbers(fields, path)
     if delimiter is None:
         labels = shlex.split(lines[0])
     else:
