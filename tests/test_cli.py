@@ -208,3 +208,21 @@ def test_condense_without_out_keeps_an_existing_default_model(beam_files, capsys
     assert main([*argv[:-2], "--lines", "60", "--force"]) == 0
     assert read_model(work / "reduced.npz").retained == (26, 52, 78)
     assert (work / "reduced.npz").read_bytes() != first
+
+
+def test_warnings_no_command_collects_are_one_line_each_and_said_once(tmp_path, capsys):
+    # A label matplotlib's font cannot draw warns from the plot and from the report; the
+    # warning is the command's, not a source line of a library.
+    import specbasis
+    from specbasis.examples import random_system
+
+    w = np.linspace(0.3, 6.0, 120)
+    labels = ["1:+X", "rocket \N{ROCKET}", "x" * 3000]
+    H = random_system(3, rng=0, damping="viscous").frf(w)
+    path = specbasis.write_frf(tmp_path / "f.npz", specbasis.FRFData(H, w, "receptance",
+                                                                     labels, labels))
+    assert main(["basis", str(path), "--plot", str(tmp_path / "b.png"),
+                 "--report", str(tmp_path / "r.html")]) == 0
+    err = capsys.readouterr().err
+    assert err.count("Glyph 128640") == 1, err
+    assert ".py:" not in err and "constrained_layout" not in err, err

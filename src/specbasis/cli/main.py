@@ -10,6 +10,7 @@ import argparse
 import contextlib
 import signal
 import sys
+import warnings
 
 from .._atomic import recording_writes
 from ..errors import SpecbasisError
@@ -93,9 +94,27 @@ def _outputs(written) -> str:
     return f" (written before it: {', '.join(str(p) for p in dict.fromkeys(written))})"
 
 
+@contextlib.contextmanager
+def _warnings_in_one_line(quiet: bool):
+    """Warnings no command collected, printed as its own are: one line, no source line."""
+    seen = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = f"  warning ({category.__name__}: {message})"
+        if not quiet and text not in seen:
+            seen.add(text)
+            print(text, file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        # Layout advice about a crowded figure (very long labels): the figure is drawn.
+        warnings.filterwarnings("ignore", "constrained_layout not applied", UserWarning)
+        yield
+
+
 def _run(args, written) -> int:
     try:
-        with _terminated_as_interrupt():
+        with _terminated_as_interrupt(), _warnings_in_one_line(getattr(args, "quiet", False)):
             return args.func(args)
     except _Terminated:
         # As SIGINT: outputs are atomic, the temporary files are removed on the way out.
