@@ -360,6 +360,13 @@ CASES = [
      Cli("identify", "damping", "{d}/spike.uff", "--mass", "{d}/M.npy", "--stiffness",
          "{d}/K.npy", "--out", "{d}/C_spike.npy"),
      CliFailed, r"isolated spike.*response 2:\+X, reference 1:\+X"),
+    # -- data and known matrices in different units (issue 15)
+    ("units-apart-1e300", lambda: identify_damping(
+        ResponseData(X * 1e300, F, DATA.omega), M, K, refine=False),
+     SpecbasisError, r"are 1e\+30\d times the forces .* in the same units\?"),
+    ("units-apart-subnormal", lambda: identify_mass(
+        ResponseData(X * 1e-310, F, DATA.omega), K, C=C),
+     SpecbasisError, r"are 1e-3\d\d times the forces"),
     ("cli-empty-frf", Cli("basis", "{d}/empty.uff"),
      CliFailed, r"is empty \(0 bytes\)"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),

@@ -11,15 +11,17 @@ orders of unit size run as they are, bit for bit.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from ._linalg import times_pow2, unit_exponent
 from .data import ResponseData
+from .errors import SpecbasisError
 from .estimators import uniqueness_check
 from .identification import identify_with_evidence
 
-__all__ = ["SAFE_EXPONENT", "identify_in_unit_scale", "in_user_units", "unit_scaled"]
+__all__ = ["SAFE_EXPONENT", "UNITS_GAP", "identify_in_unit_scale", "in_user_units", "unit_scaled"]
 
 #: Data whose largest magnitude lies within 2**±100 (about 1e±30) are not rescaled: every
 #: square and product of squares the fit forms stays far inside the float range.
@@ -46,12 +48,34 @@ def unit_scaled(reps, variance, matrices):
         Scaled (the same objects when ``e`` is 0).
     """
     e = max(unit_exponent(d.X) for d in reps)  # the largest data set the scale
+    _check_units(e, reps, matrices)
     if abs(e) <= SAFE_EXPONENT:
         return 0, reps, variance, list(matrices)
     reps = [ResponseData(times_pow2(d.X, -e), d.forces, d.omega, d.load_case) for d in reps]
     if variance is not None:
         variance = times_pow2(np.asarray(variance, dtype=float), -2 * e)
     return e, reps, variance, [None if A is None else times_pow2(A, e) for A in matrices]
+
+
+#: Decades by which ``|A| |X| / |F|`` may stray from 1 before the units cannot agree:
+#: resonance gains (1/ζ), antiresonances and ω² over a wide band stay far inside 10**±60.
+UNITS_GAP = 60
+
+
+def _check_units(x_exponent: int, reps, matrices) -> None:
+    """Refuse known matrices and responses whose product cannot be of the forces' size."""
+    known = [A for A in matrices if A is not None and np.any(A)]
+    if not known:
+        return
+    a = max(unit_exponent(A) for A in known)
+    f = max(unit_exponent(d.forces) for d in reps)
+    gap = (x_exponent + a - f) * math.log10(2.0)
+    if abs(gap) > UNITS_GAP:
+        raise SpecbasisError(
+            f"data, known matrices: the responses (|X| ~ 2**{x_exponent}) times the known "
+            f"matrices (~ 2**{a}) are 1e{gap:+.0f} times the forces (~ 2**{f}), so no "
+            "matrix can satisfy the equation of motion: are the FRFs and the matrices in "
+            "the same units?")
 
 
 def in_user_units(result, e: int, recheck):
