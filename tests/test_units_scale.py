@@ -97,3 +97,41 @@ def test_command_line_identification_in_units_of_1e300(tmp_path, capsys):
     # 1 % noise on 200 lines: the refined C is within a few tenths of a per cent.
     assert np.linalg.norm(C - SYS.C) < 0.01 * np.linalg.norm(SYS.C)
     assert result["verdict"] == "consistent"
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e-160, 1e160, 1e200])
+def test_mac_does_not_depend_on_the_shapes_scale(scale):
+    rng = np.random.default_rng(1)
+    A = rng.standard_normal((6, 3))
+    B = A + 0.01 * rng.standard_normal((6, 3))
+    ref = specbasis.mac(A, B)
+    np.testing.assert_allclose(specbasis.mac(A * scale, B), ref, rtol=1e-12)
+    np.testing.assert_allclose(specbasis.mac(A * scale, B / scale), ref, rtol=1e-12)
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e200])
+def test_condensation_band_errors_and_auto_choice_do_not_depend_on_the_units(scale):
+    beam = specbasis.examples.clamped_beam(12)
+    kept = specbasis.examples.beam_translations(12)[[3, 7, 11]]
+    w = np.linspace(0.5, 120.0, 150)
+    ref = specbasis.condense(beam.M, beam.K, kept, w, method="auto", full_output=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        got = specbasis.condense(beam.M / scale, beam.K / scale, kept, w, method="auto",
+                                 full_output=True)
+    assert got.method == ref.method
+    for name, err in ref.band_errors.items():
+        assert got.band_errors[name] == pytest.approx(err, rel=1e-5), name
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e200])
+def test_bootstrap_spread_does_not_depend_on_the_units(scale):
+    data = ResponseData.from_frf(H, W)
+    ref = specbasis.bootstrap_identify("damping", data, SYS.M, SYS.K, n_resamples=20, rng=0)
+    scaled = ResponseData(X * scale, data.forces, data.omega, data.load_case)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        got = specbasis.bootstrap_identify("damping", scaled, SYS.M / scale, SYS.K / scale,
+                                           n_resamples=20, rng=0)
+    np.testing.assert_allclose(np.asarray(got.std) * scale, np.asarray(ref.std), rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(got.mean) * scale, np.asarray(ref.mean), rtol=1e-6)

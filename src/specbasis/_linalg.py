@@ -21,6 +21,7 @@ __all__ = [
     "row_norms",
     "symmetric_part",
     "times_pow2",
+    "unit_columns",
     "unit_exponent",
 ]
 
@@ -64,6 +65,22 @@ def times_pow2(X, e: int):
 #: Binary exponent of the largest magnitude beyond which norms are taken of a scaled copy:
 #: squares of values of 2**±500 stay far from overflow and underflow.
 _SAFE_EXPONENT = 500
+
+
+def unit_columns(X) -> np.ndarray:
+    """Each column of ``X`` (m, n) over its 2-norm, at any scale (zero columns stay zero).
+
+    Each column is first scaled by its own power of two (exact), so that the squares of
+    the norm neither overflow (values above ~1e154) nor underflow (below ~1e-154).
+    """
+    X = np.asarray(X)
+    parts = (X.real, X.imag) if np.iscomplexobj(X) else (X,)
+    peak = np.max(np.maximum.reduce([np.abs(p) for p in parts]), axis=0)
+    e = np.where(peak > 0, np.frexp(peak)[1], 0)
+    scaled = [np.ldexp(p, -e) for p in parts]
+    Xs = scaled[0] + 1j * scaled[1] if len(scaled) == 2 else scaled[0]
+    n = np.linalg.norm(Xs, axis=0)
+    return Xs / np.where(n > 0, n, 1.0)
 
 
 def _sum_of_squares(X: np.ndarray, subscripts: str) -> np.ndarray:

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._linalg import times_pow2, unit_exponent
+
 __all__ = ["BAND_LOSS_FACTOR", "REFERENCE_RTOL", "BandError", "band_frf_error"]
 
 #: Loss factor eta of the damping ``D = eta K`` added to both models for the comparison.
@@ -81,6 +83,9 @@ def band_frf_error(H_full: np.ndarray, Mr, Kr, omega,
         return BandError(np.inf, np.full(R, np.inf))
     if not np.isfinite(H).all():
         return BandError(np.inf, np.full(R, np.inf))
+    # Relative errors are scale-free, the squares of the norms are not.
+    e = unit_exponent(H_full)
+    H, H_full = times_pow2(H, -e), times_pow2(H_full, -e)
     overall = float(np.linalg.norm(H - H_full) / np.linalg.norm(H_full))
     d = np.arange(R)
     dp = (np.linalg.norm(H[:, d, d] - H_full[:, d, d], axis=0)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._linalg import unit_columns
 from ._typing import ArrayLike
 from ._validate import finite_array, index_array, real_number
 from .eigen import MAX_DENSE_EIG
@@ -206,11 +207,11 @@ def mac(phi_a: ArrayLike, phi_b: ArrayLike | None = None) -> np.ndarray:
             f"phi_b: has {B.shape[0]} coordinates but phi_a has {A.shape[0]}; the shapes "
             "must be at the same coordinates, in the same order"
         )
-    cross = np.abs(A.conj().T @ B) ** 2
-    na = np.sum(np.abs(A) ** 2, axis=0)
-    nb = np.sum(np.abs(B) ** 2, axis=0)
+    # Shapes of unit norm first: the MAC is scale-free, the squares of its norms are not
+    # (shapes near 1e±160 gave NaN or a wrong MAC).
+    cross = np.abs(unit_columns(A).conj().T @ unit_columns(B)) ** 2
     # Cauchy-Schwarz bounds the MAC by 1; rounding may exceed it by an ulp.
-    return np.minimum(cross / (na[:, None] * nb[None, :]), 1.0)
+    return np.minimum(cross, 1.0)
 
 
 def pair_modes(

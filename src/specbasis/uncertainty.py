@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._linalg import times_pow2, unit_exponent
 from ._validate import integer
 from .basis import estimate_noise_level
 from .data import ResponseData
@@ -357,11 +358,13 @@ def bootstrap_identify(
     # Self-check: unit weights must reproduce the library's estimate.
     unit_of_col = units  # the fit's columns are the data's columns, in order
     check = reg.finish(reg.solve(np.ones((1, 1)), np.zeros(units.size, dtype=np.intp)))[0]
-    scale = max(np.linalg.norm(estimate), np.finfo(float).tiny)
-    if np.linalg.norm(check - estimate) > SELF_CHECK_RTOL * scale:
+    e = unit_exponent(estimate)  # the norms' squares of matrices at 1e±200 over/underflow
+    scale = max(np.linalg.norm(times_pow2(estimate, -e)), np.finfo(float).tiny)
+    difference = np.linalg.norm(times_pow2(check - estimate, -e)) / scale
+    if difference > SELF_CHECK_RTOL:
         warnings.warn(
             f"the column-weighted fit no longer reproduces {fn.__name__}(weighting="
-            f"{weighting!r}) (relative difference {np.linalg.norm(check - estimate) / scale:.1e}); "
+            f"{weighting!r}) (relative difference {difference:.1e}); "
             "bootstrapping by identifying copies of the data instead (slower)",
             RuntimeWarning,
             stacklevel=2,
@@ -551,6 +554,16 @@ def _generic(fn, data, args, kwargs, estimate, *, gen, n_resamples, ci, method, 
     return _result(estimate, samples, ci, interval, label, keep_samples)
 
 
+def _scale_free(reduce, part):
+    """``reduce(part)`` of the samples at unit scale (their squares and sums overflow)."""
+    e = unit_exponent(part)
+    return times_pow2(reduce(times_pow2(part, -e)), e)
+
+
+def _std(part):
+    return _scale_free(lambda p: p.std(axis=0, ddof=1), part)
+
+
 def _result(estimate, samples, ci, interval, label, keep_samples) -> BootstrapResult:
     alpha = (1.0 - ci) / 2.0
     n = samples.shape[0]
@@ -560,7 +573,7 @@ def _result(estimate, samples, ci, interval, label, keep_samples) -> BootstrapRe
             from scipy.stats import norm
 
             z = norm.ppf(1.0 - alpha)
-            s = part.std(axis=0, ddof=1)
+            s = _std(part)
             return part_est - z * s, part_est + z * s
         lo, hi = np.quantile(part, [alpha, 1.0 - alpha], axis=0)
         if interval == "basic":
@@ -571,10 +584,10 @@ def _result(estimate, samples, ci, interval, label, keep_samples) -> BootstrapRe
         lr, ur = bounds(estimate.real, samples.real)
         li, ui = bounds(estimate.imag, samples.imag)
         lower, upper = lr + 1j * li, ur + 1j * ui
-        std = samples.real.std(axis=0, ddof=1) + 1j * samples.imag.std(axis=0, ddof=1)
+        std = _std(samples.real) + 1j * _std(samples.imag)
     else:
         lower, upper = bounds(estimate, samples)
-        std = samples.std(axis=0, ddof=1)
+        std = _std(samples)
     return BootstrapResult(
         estimate=estimate,
         lower=lower,
@@ -585,5 +598,5 @@ def _result(estimate, samples, ci, interval, label, keep_samples) -> BootstrapRe
         interval=interval,
         method=label,
         n_resamples=n,
-        mean=samples.mean(axis=0),
+        mean=_scale_free(lambda p: p.mean(axis=0), samples),
     )
