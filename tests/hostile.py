@@ -25,8 +25,12 @@ def _npy_header(shape, dtype) -> bytes:
     return buf.getvalue()
 
 
-def zeros_npz(path, shape, dtype="<f8", name="matrix"):
-    """Write ``path``: an .npz with member ``name`` holding zeros of ``shape``; return it."""
+def zeros_npz(path, shape, dtype="<f8", name="matrix", suffix=".npy"):
+    """Write ``path``: an .npz with member ``name + suffix`` holding zeros of ``shape``.
+
+    np.load reads a member named without the ``.npy`` suffix as an array too.
+    Returns ``path``.
+    """
     header = _npy_header(shape, dtype)
     nbytes = int(np.prod(shape, dtype=object)) * np.dtype(dtype).itemsize
     chunks, rest = divmod(nbytes, _CHUNK)
@@ -41,7 +45,7 @@ def zeros_npz(path, shape, dtype="<f8", name="matrix"):
     crc = zlib.crc32(bytes(rest), crc)
     size = len(header) + nbytes
     csize = len(head) + chunks * len(block) + len(tail)
-    fname = f"{name}.npy".encode()
+    fname = f"{name}{suffix}".encode()
     extra = struct.pack("<HHQQ", 1, 16, size, csize)  # zip64: sizes above 4 GiB
     local = struct.pack("<IHHHHHIIIHH", 0x04034B50, 45, 0, 8, 0, 0x21, crc,
                         0xFFFFFFFF, 0xFFFFFFFF, len(fname), len(extra)) + fname + extra

@@ -94,6 +94,7 @@ def files(tmp_path_factory):
     """Matrix files for the io and CLI rows."""
     d = tmp_path_factory.mktemp("bad_inputs")
     _hostile_files(d)
+    _held_out_files(d)
     write_matrix(d / "M.npy", M)
     write_matrix(d / "K.npy", K)
     np.save(d / "pickled.npy", np.array([{"a": 1}, None], dtype=object), allow_pickle=True)
@@ -129,6 +130,38 @@ def _hostile_files(d):
     _csr_npz(d / "csr_column.npz", [0, 7, 2], [0, 1, 2, 3])  # column 7 of 3
     _csr_npz(d / "csr_indptr.npz", [0, 1, 2], [0, 2, 1, 3])  # indptr goes down
     _csr_npz(d / "csr_row.npz", [0, 1, 2], [0, 1, 2, 3], shape=(2, 3))  # indptr too long
+
+
+def _claiming_npz(path, members):
+    """An .npz of ``members``: name -> array, or -> a shape that the header claims over
+    16 bytes of data (names as given: np.load reads a member without '.npy' as an array)."""
+    import io
+    import zipfile
+
+    with zipfile.ZipFile(path, "w") as zf:
+        for name, value in members.items():
+            buf = io.BytesIO()
+            if isinstance(value, tuple):
+                np.lib.format.write_array_header_1_0(
+                    buf, {"descr": "<c16", "fortran_order": False, "shape": value})
+                buf.write(bytes(16))
+            else:
+                np.save(buf, value)
+            zf.writestr(name, buf.getvalue())
+
+
+def _held_out_files(d):
+    """Files of the held-out campaign (issue 15): reader holes, each a few bytes."""
+    import hostile
+
+    hostile.zeros_npz(d / "bomb_bare.npz", (1 << 17, 1 << 10), suffix="")  # member 'matrix'
+    _claiming_npz(d / "claim_bare.npz", {"matrix": (99_999_999, 99_999)})
+    hostile.zeros_npz(d / "frf_bomb_bare.npz", (1 << 16, 32, 32), "<c16", name="H", suffix="")
+    labels = np.array(["1:+X", "2:+X", "3:+X"])
+    _claiming_npz(d / "frf_claim_bare.npz", {
+        "H": (10**6, 3, 3), "omega.npy": W, "kind.npy": np.array("receptance"),
+        "responses.npy": labels, "references.npy": labels})
+    _claiming_npz(d / "model_claim_bare.npz", {"M.npy": M, "K": (10**6, 10**6)})
 
 
 def _cond(*extra):
@@ -343,6 +376,20 @@ CASES = [
      Cli("identify", "damping", "{d}/spike.uff", "--mass", "{d}/M.npy", "--stiffness",
          "{d}/K.npy", "--out", "{d}/C_spike.npy"),
      CliFailed, r"isolated spike.*response 2:\+X, reference 1:\+X"),
+    # -- reader holes of the held-out campaign (issue 15)
+    ("npz-bomb-member-without-suffix", lambda d: read_matrix(d / "bomb_bare.npz"),
+     specbasis.MemoryBudgetError, r"bomb_bare\.npz': array 'matrix' inflates 1,0\d\d-fold"),
+    ("npz-claim-member-without-suffix", lambda d: read_matrix(d / "claim_bare.npz"),
+     SpecbasisError, r"claim_bare\.npz': array 'matrix' claims 159,998,398,400,016 bytes of "
+                     r"data but the file holds only \d+; the file is damaged"),
+    ("frf-npz-bomb-member-without-suffix", lambda d: specbasis.read_frf(d / "frf_bomb_bare.npz"),
+     specbasis.MemoryBudgetError, r"frf_bomb_bare\.npz': array 'H' inflates 1,0\d\d-fold"),
+    ("frf-npz-claim-member-without-suffix",
+     lambda d: specbasis.read_frf(d / "frf_claim_bare.npz"),
+     SpecbasisError, r"frf_claim_bare\.npz': array 'H' claims 144,000,000 bytes"),
+    ("model-npz-claim-member-without-suffix",
+     lambda d: specbasis.io.model.read_model(d / "model_claim_bare.npz"),
+     SpecbasisError, r"model_claim_bare\.npz': array 'K' claims 16,000,000,000,000 bytes"),
     ("cli-empty-frf", Cli("basis", "{d}/empty.uff"),
      CliFailed, r"is empty \(0 bytes\)"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),

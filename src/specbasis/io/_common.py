@@ -128,11 +128,14 @@ def check_npy_claims(path) -> None:
         members = []
         try:
             with zipfile.ZipFile(path) as zf:
+                # np.load reads any member that starts with the magic as an array, whatever
+                # its name, and any other member whole as bytes: every one is checked.
                 for info in zf.infolist():
-                    if info.filename.endswith(".npy"):
-                        with zf.open(info) as fh:
-                            members.append((info.filename, _npy_header(fh), info.file_size,
-                                            info.compress_size))
+                    with zf.open(info) as fh:
+                        array = fh.read(6) == b"\x93NUMPY"
+                        fh.seek(0)
+                        header = _npy_header(fh) if array else None
+                    members.append((info.filename, header, info.file_size, info.compress_size))
         except Exception:  # a damaged archive: np.load reports it
             return
     else:

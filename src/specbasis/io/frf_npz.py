@@ -28,8 +28,8 @@ def read(path, reciprocity=False, kind=None):
     ``kind``, when given, replaces the stored kind; ``extras`` holds the optional
     arrays (None where absent).
     """
+    check_npy_claims(path)  # before the try: its refusals are ValueErrors too
     try:
-        check_npy_claims(path)
         archive = np.load(path, allow_pickle=False)
     except ValueError as exc:
         raise SpecbasisError(
