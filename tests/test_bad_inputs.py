@@ -162,6 +162,11 @@ def _held_out_files(d):
         "H": (10**6, 3, 3), "omega.npy": W, "kind.npy": np.array("receptance"),
         "responses.npy": labels, "references.npy": labels})
     _claiming_npz(d / "model_claim_bare.npz", {"M.npy": M, "K": (10**6, 10**6)})
+    # A first member of an unknown compression method (99) that zipfile cannot open.
+    _claiming_npz(d / "claim_after_damaged.npz", {"a.npy": M, "matrix": (10**7, 10**7)})
+    raw = bytearray((d / "claim_after_damaged.npz").read_bytes())
+    raw[8] = raw[raw.index(b"PK\x01\x02") + 10] = 99
+    (d / "claim_after_damaged.npz").write_bytes(bytes(raw))
 
 
 def _cond(*extra):
@@ -382,6 +387,8 @@ CASES = [
     ("npz-claim-member-without-suffix", lambda d: read_matrix(d / "claim_bare.npz"),
      SpecbasisError, r"claim_bare\.npz': array 'matrix' claims 159,998,398,400,016 bytes of "
                      r"data but the file holds only \d+; the file is damaged"),
+    ("npz-claim-after-a-damaged-member", lambda d: read_matrix(d / "claim_after_damaged.npz"),
+     SpecbasisError, r"claim_after_damaged\.npz': array 'matrix' claims 1,600,000,000,000,000 "),
     ("frf-npz-bomb-member-without-suffix", lambda d: specbasis.read_frf(d / "frf_bomb_bare.npz"),
      specbasis.MemoryBudgetError, r"frf_bomb_bare\.npz': array 'H' inflates 1,0\d\d-fold"),
     ("frf-npz-claim-member-without-suffix",

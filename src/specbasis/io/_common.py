@@ -105,6 +105,18 @@ def _npy_header(fh) -> tuple[tuple, np.dtype] | None:
     return shape, dtype
 
 
+def _member_header(zf, info) -> tuple[tuple, np.dtype] | None:
+    """:func:`_npy_header` of a zip member np.load would read as an array, else None."""
+    try:
+        with zf.open(info) as fh:
+            if fh.read(6) != b"\x93NUMPY":
+                return None
+            fh.seek(0)
+            return _npy_header(fh)
+    except Exception:  # one damaged member (np.load reports it) hides none of the others
+        return None
+
+
 def check_npy_claims(path) -> None:
     """Refuse an .npy file, or an .npz member, that would allocate more than is sensible.
 
@@ -125,17 +137,12 @@ def check_npy_claims(path) -> None:
             header = _npy_header(fh)
         members = [(path.name, header, size, size)]
     elif magic[:4] == b"PK\x03\x04":
-        members = []
         try:
             with zipfile.ZipFile(path) as zf:
                 # np.load reads any member that starts with the magic as an array, whatever
                 # its name, and any other member whole as bytes: every one is checked.
-                for info in zf.infolist():
-                    with zf.open(info) as fh:
-                        array = fh.read(6) == b"\x93NUMPY"
-                        fh.seek(0)
-                        header = _npy_header(fh) if array else None
-                    members.append((info.filename, header, info.file_size, info.compress_size))
+                members = [(info.filename, _member_header(zf, info), info.file_size,
+                            info.compress_size) for info in zf.infolist()]
         except Exception:  # a damaged archive: np.load reports it
             return
     else:
