@@ -162,6 +162,9 @@ def _held_out_files(d):
         "H": (10**6, 3, 3), "omega.npy": W, "kind.npy": np.array("receptance"),
         "responses.npy": labels, "references.npy": labels})
     _claiming_npz(d / "model_claim_bare.npz", {"M.npy": M, "K": (10**6, 10**6)})
+    _csr_npz(d / "csr_indptr_short.npz", [0, 1, 2], [0, 1, 2, 2])  # entry 3 beyond indptr
+    np.savez(d / "coo_float_row.npz", format=np.array(b"coo"), shape=np.array([3, 3]),
+             data=np.ones(3), row=np.array([0.5, 1.0, 2.0]), col=np.arange(3))
     # A first member of an unknown compression method (99) that zipfile cannot open.
     _claiming_npz(d / "claim_after_damaged.npz", {"a.npy": M, "matrix": (10**7, 10**7)})
     raw = bytearray((d / "claim_after_damaged.npz").read_bytes())
@@ -389,6 +392,12 @@ CASES = [
                      r"data but the file holds only \d+; the file is damaged"),
     ("npz-claim-after-a-damaged-member", lambda d: read_matrix(d / "claim_after_damaged.npz"),
      SpecbasisError, r"claim_after_damaged\.npz': array 'matrix' claims 1,600,000,000,000,000 "),
+    ("csr-indptr-ends-short", lambda d: read_matrix(d / "csr_indptr_short.npz"),
+     ShapeError, r"csr_indptr_short\.npz': the sparse CSR matrix stores 3 indices and 3 values "
+                 r"but its indptr ends at 2; the file is damaged"),
+    ("coo-float-row-index", lambda d: read_matrix(d / "coo_float_row.npz"),
+     ShapeError, r"coo_float_row\.npz': the sparse COO matrix has 'row' of dtype float64; "
+                 r"expected integers"),
     ("frf-npz-bomb-member-without-suffix", lambda d: specbasis.read_frf(d / "frf_bomb_bare.npz"),
      specbasis.MemoryBudgetError, r"frf_bomb_bare\.npz': array 'H' inflates 1,0\d\d-fold"),
     ("frf-npz-claim-member-without-suffix",

@@ -128,6 +128,44 @@ def test_npz_from_scipy_save_npz_is_read_and_ours_is_read_by_load_npz(tmp_path):
     assert (sp.load_npz(ours) != K).nnz == 0
 
 
+@pytest.mark.parametrize("layout", ["csr", "csc", "bsr", "coo", "dia"])
+@pytest.mark.parametrize("kind", ["array", "matrix"])
+def test_every_save_npz_layout_reads_back_the_same_matrix(tmp_path, layout, kind):
+    K = sparse_stiffness(complex_=True)
+    sp.save_npz(tmp_path / "K.npz", getattr(sp, f"{layout}_{kind}")(K))
+    B = read_matrix(tmp_path / "K.npz")
+    assert isinstance(B, sp.csr_array) and (B != K).nnz == 0
+
+
+@pytest.mark.parametrize("layout", ["csr", "csc"])
+def test_sparse_npz_whose_indptr_ends_short_of_its_entries_is_refused(tmp_path, layout):
+    # scipy keeps the entries up to indptr[-1] and drops the rest without a word.
+    K = getattr(sp, f"{layout}_array")(sparse_stiffness())
+    np.savez(tmp_path / "K.npz", format=np.array(layout.encode()), shape=np.array(K.shape),
+             data=K.data, indices=K.indices, indptr=np.r_[K.indptr[:-1], K.indptr[-1] - 1])
+    with pytest.raises(ShapeError, match=rf"K\.npz': the sparse {layout.upper()} matrix "
+                       rf"stores {K.nnz} indices and {K.nnz} values but its indptr ends at "
+                       rf"{K.nnz - 1}"):
+        read_matrix(tmp_path / "K.npz")
+
+
+@pytest.mark.parametrize("key", ["row", "col"])
+def test_sparse_npz_with_fractional_indices_is_refused(tmp_path, key):
+    coords = {"row": np.array([0, 1, 2]), "col": np.array([0, 1, 2])}
+    coords[key] = coords[key] + np.array([0.5, 0.0, 0.0])  # 0.5 would be truncated to 0
+    np.savez(tmp_path / "K.npz", format=np.array(b"coo"), shape=np.array([3, 3]),
+             data=np.ones(3), **coords)
+    with pytest.raises(ShapeError, match=rf"'{key}' of dtype float64; expected integers"):
+        read_matrix(tmp_path / "K.npz")
+
+
+def test_sparse_npz_of_an_unknown_layout_is_named(tmp_path):
+    np.savez(tmp_path / "K.npz", format=np.array(b"lil"), shape=np.array([3, 3]),
+             data=np.ones(3))
+    with pytest.raises(SpecbasisError, match=r"K\.npz' holds a sparse matrix of format 'lil'"):
+        read_matrix(tmp_path / "K.npz")
+
+
 def test_sparse_matrix_is_densified_for_csv_when_small(tmp_path):
     K = sparse_stiffness()
     B = read_matrix(write_matrix(tmp_path / "K.csv", K))

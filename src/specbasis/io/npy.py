@@ -23,7 +23,7 @@ import contextlib
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import SpecbasisError
+from ..errors import ShapeError, SpecbasisError
 from ._common import (
     LABELS_KEY,
     WRITE_NAME,
@@ -145,10 +145,64 @@ def read_npz(path, name=None):
                     f"(scipy.sparse.save_npz layout), so there is no array {name!r} to "
                     "pick; pass name=None"
                 )
-            return sp.load_npz(path), labels, None
+            return _sparse(archive, path), labels, None
         key = select_name(sorted(keys - {LABELS_KEY}), name, path, "array")
         with refusing_pickles(path):
             return archive[key], labels, key
+
+
+#: The index arrays of each :func:`scipy.sparse.save_npz` layout (COO: either form).
+_INDEX_ARRAYS = {"csr": ("indices", "indptr"), "csc": ("indices", "indptr"),
+                 "bsr": ("indices", "indptr"), "coo": ("row", "col", "coords"),
+                 "dia": ("offsets",)}
+
+
+def _sparse(archive, path):
+    """The sparse matrix of a :func:`scipy.sparse.save_npz` archive, its index arrays checked.
+
+    As :func:`scipy.sparse.load_npz`, from the archive already open, but refusing what
+    scipy would quietly change: index arrays that are not integers (scipy truncates a
+    row index 0.5 to 0) and a compressed matrix whose ``indptr`` ends short of the
+    entries stored (scipy drops the entries beyond it).
+    """
+    with refusing_pickles(path):
+        arrays = {k: archive[k] for k in archive.files if k != LABELS_KEY}
+    layout = arrays["format"]
+    layout = layout.item() if layout.size == 1 else None
+    if isinstance(layout, bytes):
+        layout = layout.decode("ascii", "replace")
+    if layout not in _INDEX_ARRAYS:
+        raise SpecbasisError(
+            f"path: {quoted(path)} holds a sparse matrix of format {layout!r}, which specbasis "
+            f"does not read; expected one of {', '.join(_INDEX_ARRAYS)}"
+        )
+    what = f"path: {quoted(path)}: the sparse {layout.upper()} matrix"
+    for key in ("shape", *_INDEX_ARRAYS[layout]):
+        if key in arrays and arrays[key].dtype.kind not in "iu":
+            raise ShapeError(
+                f"{what} has {key!r} of dtype {arrays[key].dtype}; expected integers (an "
+                "index or size such as 0.5 would be truncated); the file is damaged"
+            )
+    if "shape" not in arrays or arrays["shape"].ndim != 1:
+        raise ShapeError(f"{what} has no 'shape' of (rows, columns)")
+    shape = tuple(int(n) for n in arrays["shape"])
+    cls = getattr(sp, f"{layout}_array")
+    data = arrays["data"]
+    if layout in ("csr", "csc", "bsr"):
+        indices, indptr = arrays["indices"], arrays["indptr"]
+        flat = indptr.ndim == indices.ndim == 1 and data.ndim == (3 if layout == "bsr" else 1)
+        if flat and indptr.size and {len(indices), len(data)} != {int(indptr[-1])}:
+            raise ShapeError(
+                f"{what} stores {len(indices):,} indices and {len(data):,} values but its "
+                f"indptr ends at {int(indptr[-1]):,}; the file is damaged: expected indptr to "
+                "end at the number of entries stored (else entries would be dropped)"
+            )
+        return cls((data, indices, indptr), shape=shape)
+    if layout == "dia":
+        return cls((data, arrays["offsets"]), shape=shape)
+    if "coords" in arrays:
+        return cls((data, tuple(arrays["coords"])), shape=shape)
+    return cls((data, (arrays["row"], arrays["col"])), shape=shape)
 
 
 def read_npz_labels(path):
