@@ -165,6 +165,10 @@ def _held_out_files(d):
     _csr_npz(d / "csr_indptr_short.npz", [0, 1, 2], [0, 1, 2, 2])  # entry 3 beyond indptr
     np.savez(d / "coo_float_row.npz", format=np.array(b"coo"), shape=np.array([3, 3]),
              data=np.ones(3), row=np.array([0.5, 1.0, 2.0]), col=np.arange(3))
+    from specbasis.io.nastran import write_dmig
+
+    text = write_dmig(d / "K.pch", np.diag([47.9, 37.4, 11.607568409])).read_text()
+    (d / "K_cut.pch").write_text(text.rstrip("\n")[:-27])  # '1.1607568409E+01' cut to '1.160'
     # A first member of an unknown compression method (99) that zipfile cannot open.
     _claiming_npz(d / "claim_after_damaged.npz", {"a.npy": M, "matrix": (10**7, 10**7)})
     raw = bytearray((d / "claim_after_damaged.npz").read_bytes())
@@ -398,6 +402,9 @@ CASES = [
     ("coo-float-row-index", lambda d: read_matrix(d / "coo_float_row.npz"),
      ShapeError, r"coo_float_row\.npz': the sparse COO matrix has 'row' of dtype float64; "
                  r"expected integers"),
+    ("dmig-punch-cut-short", lambda d: read_matrix(d / "K_cut.pch"),
+     SpecbasisError, r"K_cut\.pch': line 9: the file ends, without a line end, at column 45 "
+                     r"inside the field of columns 41-56 \('1\.160'\).*looks cut short"),
     ("frf-npz-bomb-member-without-suffix", lambda d: specbasis.read_frf(d / "frf_bomb_bare.npz"),
      specbasis.MemoryBudgetError, r"frf_bomb_bare\.npz': array 'H' inflates 1,0\d\d-fold"),
     ("frf-npz-claim-member-without-suffix",

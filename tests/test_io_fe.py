@@ -234,6 +234,42 @@ def test_write_dmig_round_trip_with_labels_and_atomic(tmp_path):
     assert got == [str(k) for k in range(1, 7)] and rel(A, C) < 5e-10
 
 
+# Cut inside the last value ('1.1607568409E+0', '1.16075'), and inside its Gi (the entry
+# vanished: a line of blanks).
+@pytest.mark.parametrize("cut", [17, 24, 50])
+def test_punch_file_cut_short_inside_its_last_line_is_refused(tmp_path, cut):
+    # write_dmig pads every line to 72 columns, as Nastran punches: a last line ending
+    # before that, with no line end, lost its end ('1.1607568409E+01' read as '1.160').
+    text = write_dmig(tmp_path / "K.pch", np.diag([47.9, 37.4, 11.607568409])).read_text()
+    (tmp_path / "cut.pch").write_text(text.rstrip("\n")[:-cut])
+    with pytest.raises(SpecbasisError, match=r"cut\.pch': line \d+: the file ends, without a "
+                       r"line end, at column \d+ inside the field of columns .*where its other "
+                       r"DMIG lines are all 72 columns long: it looks cut short"):
+        read_matrix(tmp_path / "cut.pch")
+    # Cut at a line's end it is a whole (smaller) file, read as it stands.
+    (tmp_path / "whole.pch").write_text(text.rstrip("\n"))
+    assert read_matrix(tmp_path / "whole.pch")[2, 2] == 11.607568409
+
+
+def test_right_justified_file_cut_inside_a_value_is_refused(tmp_path):
+    # Sequence numbers and stripped trailing blanks: every line ends where a field ends.
+    text = LARGE.split("ENDDATA")[0].rstrip("\n")[:-30]
+    assert text.endswith("05.00000000")
+    (tmp_path / "cut.pch").write_text(text)
+    with pytest.raises(SpecbasisError, match=r"line 10: .*at column 50 inside the field of "
+                       r"columns 41-56 \('5\.00000000'\), where its other DMIG lines stop "
+                       r"where a field ends"):
+        read_matrix(tmp_path / "cut.pch")
+
+
+@pytest.mark.parametrize("layout", ["small", "free", "large"])
+def test_files_without_a_last_line_end_are_read_when_complete(tmp_path, layout):
+    # SMALL is hand-written, left-justified: its lines end anywhere, so nothing is cut.
+    text = {"small": SMALL, "free": FREE, "large": LARGE.split("ENDDATA")[0]}[layout]
+    (tmp_path / "k.pch").write_text(text.rstrip("\n"))
+    np.testing.assert_allclose(dense(read_matrix(tmp_path / "k.pch")), K3, rtol=1e-15)
+
+
 @pytest.mark.parametrize(("kwargs", "message"), [
     ({"name": "2K"}, r"name: '2K' cannot name a DMIG"),
     ({"labels": ["1:-X", "2:+X"]}, r"labels: '1:-X' has no DMIG grid"),

@@ -13,7 +13,9 @@ when POLAR = 1), (GJ, CJ) the column's grid and component and (Gi, Ci, Ai, Bi)
 its entries. Small field (8 columns), large field (``DMIG*``, 16 columns, the form
 Nastran punches) and free field (commas) are read; ``$`` starts a comment, columns
 73-80 of a fixed-field line (sequence numbers in punch files) are ignored, cards
-other than DMIG are skipped and reading stops at ``ENDDATA``.
+other than DMIG are skipped and reading stops at ``ENDDATA``. A file cut short (its
+last line, without a line end, stopping inside a field where its other lines fill
+every field, as punch files do) is refused: its last value would be read incomplete.
 
 Coordinates are sorted by grid, then component, and labelled ``"grid:+X"`` ..
 ``"grid:+RZ"`` for components 1..6, ``"grid"`` for a scalar point (component 0).
@@ -73,11 +75,57 @@ def _split(text: str) -> tuple[str, list[str], int]:
     return head, [text[8 + 8 * k: 16 + 8 * k].strip() for k in range(8)], 0
 
 
+def _at_field_end(n: int, width: int) -> bool:
+    """Whether a fixed-field line of ``n`` columns stops where a field ends (or past 72)."""
+    return n <= 8 or n >= 72 or (n - 8) % width == 0
+
+
+def _check_cut_short(path, ends: list[tuple[int, str, int]]) -> None:
+    """Refuse a file cut short in the middle of the field its last line ends in.
+
+    ``ends`` holds ``(line, text, field width)`` of the file's fixed-field DMIG lines,
+    the last one being the file's last line, without a line end. Such a line stopping
+    inside a field is a truncation when the writer's other lines show it fills every
+    field: all padded to one length (as Nastran and write_dmig punch), or all ending
+    where a field ends (right-justified values, trailing blanks stripped). Hand-written
+    left-justified lines end anywhere, so nothing is concluded from those.
+    """
+    *others, (line, text, width) = ends
+    lengths = [len(t) for _, t, _ in others]
+    if not lengths:
+        return
+    n = len(text)
+    padded = min(lengths) == max(lengths) >= 72
+    if padded:
+        cut = n < lengths[0]
+    else:
+        cut = not _at_field_end(n, width) and all(_at_field_end(len(t), w)
+                                                  for _, t, w in others)
+    if not cut:
+        return
+    if n <= 8:
+        start, end = 0, 8
+    elif n > 72:
+        start, end = 72, 80
+    else:
+        start = 8 + width * ((n - 9) // width)
+        end = start + width
+    how = f"are all {lengths[0]} columns long" if padded else "stop where a field ends"
+    raise SpecbasisError(
+        f"path: {quoted(path)}: line {line}: the file ends, without a line end, at column {n} "
+        f"inside the field of columns {start + 1}-{end} ({text[start:].strip()!r}), where its "
+        f"other DMIG lines {how}: it looks cut short (a value there, or after it, would be "
+        "lost); restore the whole file"
+    )
+
+
 def _cards(path) -> tuple[list[_Card], bool]:
     """The DMIG cards of a file, and whether it has INCLUDE statements (not followed)."""
     cards, current, includes = [], None, False
+    ends: list[tuple[int, str, int]] = []  # fixed-field DMIG lines: (line, text, width)
     check_text_memory(path, "Nastran DMIG")
     with open(path, encoding="latin-1") as fh:
+        raw = ""
         for line, raw in enumerate(fh, 1):
             text = raw.rstrip("\r\n")
             cut = text.find("$")
@@ -105,6 +153,11 @@ def _cards(path) -> tuple[list[_Card], bool]:
                 )
             current.fields += fields
             current.lines += [line] * len(fields)
+            if cut < 0 and "," not in text:
+                ends.append((line, text.expandtabs(8), 16 if len(fields) == 4 else 8))
+        else:  # the whole file was read (no ENDDATA): is its last line complete?
+            if ends and ends[-1][0] == line and not raw.endswith("\n"):
+                _check_cut_short(path, ends)
     return cards, includes
 
 
@@ -227,7 +280,8 @@ def read_dmig(path, name=None):
         without ``name``; a damaged card (the line and field are named); an
         unknown IFO, TIN or POLAR; a component outside 0..6; an entry given
         twice; a symmetric matrix whose two triangles are both given and
-        disagree (the entry and both lines are named).
+        disagree (the entry and both lines are named); a fixed-field file cut
+        short inside its last field.
 
     Warns
     -----
