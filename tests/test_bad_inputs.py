@@ -169,6 +169,16 @@ def _held_out_files(d):
 
     text = write_dmig(d / "K.pch", np.diag([47.9, 37.4, 11.607568409])).read_text()
     (d / "K_cut.pch").write_text(text.rstrip("\n")[:-27])  # '1.1607568409E+01' cut to '1.160'
+    mm = "%%MatrixMarket matrix coordinate "
+    for name, text in {
+        "mm_sym_both": "real symmetric\n3 3 4\n1 1 1.0\n2 1 2.0\n1 2 5.0\n3 3 3.0\n",
+        "mm_skew_diag": "real skew-symmetric\n2 2 1\n2 2 1.0\n",
+        "mm_herm_diag": "complex hermitian\n2 2 1\n1 1 1.0 5.0\n",
+        "mm_no_imag": "complex general\n2 2 2\n1 1 1.0 0.5\n2 2 2.0\n",
+        "mm_extra": "real general\n2 2 2\n1 1 1.0\n2 2 2.0 7.0\n",
+        "mm_banner": "real symmetrical\n2 2 1\n1 1 1.0\n",
+    }.items():
+        (d / f"{name}.mtx").write_text(mm + text)
     # A first member of an unknown compression method (99) that zipfile cannot open.
     _claiming_npz(d / "claim_after_damaged.npz", {"a.npy": M, "matrix": (10**7, 10**7)})
     raw = bytearray((d / "claim_after_damaged.npz").read_bytes())
@@ -405,6 +415,21 @@ CASES = [
     ("dmig-punch-cut-short", lambda d: read_matrix(d / "K_cut.pch"),
      SpecbasisError, r"K_cut\.pch': line 9: the file ends, without a line end, at column 45 "
                      r"inside the field of columns 41-56 \('1\.160'\).*looks cut short"),
+    ("mtx-symmetric-both-triangles", lambda d: read_matrix(d / "mm_sym_both.mtx"),
+     SpecbasisError, r"mm_sym_both\.mtx': line 5: the entry \(row 1, column 2\) lies above "
+                     r"the diagonal, but a symmetric file stores the lower triangle only"),
+    ("mtx-skew-diagonal", lambda d: read_matrix(d / "mm_skew_diag.mtx"),
+     SpecbasisError, r"line 3: the entry \(row 2, column 2\) lies on the diagonal, but a "
+                     r"skew-symmetric file stores none"),
+    ("mtx-hermitian-complex-diagonal", lambda d: read_matrix(d / "mm_herm_diag.mtx"),
+     SpecbasisError, r"line 3: .* = \(1\+5j\) is complex, on the diagonal of a hermitian"),
+    ("mtx-complex-missing-imaginary", lambda d: read_matrix(d / "mm_no_imag.mtx"),
+     SpecbasisError, r"mm_no_imag\.mtx': line 4: holds 3 field\(s\) \(the imaginary part is "
+                     r"missing\)"),
+    ("mtx-extra-field", lambda d: read_matrix(d / "mm_extra.mtx"),
+     SpecbasisError, r"mm_extra\.mtx': line 4: holds 4 field\(s\) \(extra fields"),
+    ("mtx-banner-word", lambda d: read_matrix(d / "mm_banner.mtx"),
+     SpecbasisError, r"mm_banner\.mtx': line 1: the banner's symmetry is 'symmetrical'"),
     ("frf-npz-bomb-member-without-suffix", lambda d: specbasis.read_frf(d / "frf_bomb_bare.npz"),
      specbasis.MemoryBudgetError, r"frf_bomb_bare\.npz': array 'H' inflates 1,0\d\d-fold"),
     ("frf-npz-claim-member-without-suffix",

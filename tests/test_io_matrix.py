@@ -64,12 +64,7 @@ def test_dense_round_trip_is_exact(tmp_path, rng, suffix, complex_):
     B = read_matrix(path)
     assert type(B) is np.ndarray
     assert B.dtype == A.dtype and B.shape == A.shape
-    if suffix == ".mtx":
-        # scipy's Matrix Market reader drops the sign of -0: equal, not the same bits.
-        np.testing.assert_array_equal(B, A)
-        A = np.where(A == 0, 0.0, A)
-        B = np.where(B == 0, 0.0, B)
-    assert np.array_equal(bits(B), bits(A))
+    assert np.array_equal(bits(B), bits(A))  # -0 included (Matrix Market: written "-0")
 
 
 @pytest.mark.parametrize("suffix", SPARSE)
@@ -550,6 +545,91 @@ def test_write_returns_the_path_and_creates_folders(tmp_path):
 def test_matrix_formats_lists_every_suffix():
     assert set(MATRIX_FORMATS) == {".csv", ".mat", ".mtx", ".npy", ".npz", ".txt"}
     assert io_matrix.DENSIFY_LIMIT >= 10_000
+
+
+# ---------------------------------------------------------------- Matrix Market, line by line
+
+MM = "%%MatrixMarket matrix "
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    # Both triangles of a symmetric matrix were added: K[0, 1] = 2 + 5 = 7.
+    (MM + "coordinate real symmetric\n3 3 4\n1 1 1.0\n2 1 2.0\n1 2 5.0\n3 3 3.0\n",
+     r"line 5: the entry \(row 1, column 2\) lies above the diagonal, but a symmetric file "
+     r"stores the lower triangle only"),
+    (MM + "coordinate complex hermitian\n2 2 2\n1 1 1 0\n1 2 2 1\n",
+     r"line 4: the entry \(row 1, column 2\) lies above the diagonal, but a hermitian"),
+    (MM + "coordinate real skew-symmetric\n3 3 2\n2 1 2.0\n3 3 1.0\n",
+     r"line 4: the entry \(row 3, column 3\) lies on the diagonal, but a skew-symmetric"),
+    (MM + "coordinate complex hermitian\n2 2 2\n1 1 1.0 5.0\n2 1 2.0 1.0\n",
+     r"line 3: the entry \(row 1, column 1\) = \(1\+5j\) is complex, on the diagonal of a "
+     r"hermitian"),
+    (MM + "array complex hermitian\n2 2\n1 0\n2 1\n3 4\n",
+     r"line 5: the entry \(row 2, column 2\) = \(3\+4j\) is complex, on the diagonal"),
+    # The imaginary part missing on one line, or on every line.
+    (MM + "coordinate complex general\n2 2 2\n1 1 1.0 0.5\n2 2 2.0\n",
+     r"line 4: holds 3 field\(s\) \(the imaginary part is missing\); a complex coordinate "
+     r"file gives 4 on each line: a row, a column and a real and an imaginary part"),
+    (MM + "coordinate complex general\n% note\n2 2 2\n1 1 1.0\n2 2 2.0\n",
+     r"line 4: holds 3 field\(s\) \(the imaginary part is missing\)"),
+    (MM + "array complex general\n1 2\n1 0\n2\n", r"line 4: holds 1 field\(s\) \(the "
+     r"imaginary part is missing\); a complex array file gives 2 on each line"),
+    # Extra fields (a value on a line of its own was dropped).
+    (MM + "coordinate real general\n2 2 2\n1 1 1.0 7.0\n2 2 2.0\n",
+     r"line 3: holds 4 field\(s\) \(extra fields are not part of the format\)"),
+    (MM + "coordinate real general\n2 2 2\n1 1 1.0\n2 2 2.0 7.0\n", r"line 4: holds 4 field"),
+    (MM + "array real general\n2 1\n1 2\n3 4\n", r"line 3: holds 2 field\(s\) \(extra"),
+    (MM + "coordinate pattern general\n2 2 1\n1 1 1.0\n", r"line 3: holds 3 field"),
+    # The banner's words.
+    (MM + "coordinate real symmetrical\n2 2 1\n1 1 1.0\n",
+     r"line 1: the banner's symmetry is 'symmetrical'; expected one of general, symmetric, "
+     r"skew-symmetric, hermitian"),
+    (MM + "coordinate reel general\n2 2 1\n1 1 1.0\n", r"line 1: the banner's field is 'reel'"),
+    ("%%MatrixMarket vector coordinate real general\n2 2 1\n1 1 1.0\n",
+     r"line 1: the banner's object is 'vector'"),
+    (MM + "coordinate real general extra\n2 2 1\n1 1 1.0\n", r"line 1: the banner has 6 words"),
+    (MM + "array pattern general\n1 1\n1\n", r"line 1: an array file cannot be 'pattern'"),
+    (MM + "coordinate real symmetric\n2 3 1\n1 1 1.0\n",
+     r"line 2: a symmetric matrix is square, but the size line gives 2 x 3"),
+    # Indices, values and counts.
+    (MM + "coordinate real general\n3 3 2\n1 1 1.0\n1.5 2 2.0\n",
+     r"line 4: the row index 1.5 is not a whole number within 1..3"),
+    (MM + "coordinate real general\n3 3 2\n1 1 1.0\n%\n2 4 2.0\n",
+     r"line 5: the column index 4 is not a whole number within 1..3"),
+    (MM + "coordinate integer general\n2 2 1\n1 1 1.5\n",
+     r"line 3: the value 1.5 is not a whole number, in an integer file"),
+    (MM + "coordinate real general\n2 2 1\n1 1 1.0\n2 2 2.0\n",
+     r"line 4: a data line beyond the 1 the size line \(line 2\) announces"),
+    (MM + "array real general\n2 2\n1\n2\n3\n",
+     r"holds 3 data line\(s\) but the size line \(line 2\) says 4"),
+    (MM + "array real general\n2 1\n1\n1_000\n", r"line 4: '1_000' is not a number"),
+])
+def test_matrix_market_file_breaking_the_format_is_refused_naming_the_line(tmp_path, text,
+                                                                           message):
+    (tmp_path / "K.mtx").write_text(text)
+    with pytest.raises(SpecbasisError, match=r"K\.mtx': " + message):
+        read_matrix(tmp_path / "K.mtx")
+
+
+@pytest.mark.parametrize(("text", "expected"), [
+    (MM + "coordinate real symmetric\n% a comment\n\n3 3 3\n1 1 1.0\n\n3 1 2.0\n3 3 3\n",
+     [[1, 0, 2], [0, 0, 0], [2, 0, 3]]),
+    (MM + "coordinate real skew-symmetric\n2 2 1\n2 1 2.0\n", [[0, -2], [2, 0]]),
+    (MM + "coordinate complex hermitian\n2 2 2\n1 1 1 0\n2 1 2 1\n",
+     [[1, 2 - 1j], [2 + 1j, 0]]),
+    (MM + "coordinate pattern symmetric\n2 2 2\n1 1\n2 1\n", [[1, 1], [1, 0]]),
+    ("%%MATRIXMARKET MATRIX COORDINATE DOUBLE GENERAL\r\n1 2 1\r\n1 2 -4\r\n", [[0, -4]]),
+    (MM + "coordinate integer general\n1 1 1\n1\t1\t+7", [[7]]),  # no last line end
+    (MM + "array real skew-symmetric\n3 3\n1\n2\n3\n", [[0, -1, -2], [1, 0, -3], [2, 3, 0]]),
+    (MM + "array complex hermitian\n2 2\n1 0\n2 1\n3 0\n", [[1, 2 - 1j], [2 + 1j, 3]]),
+    (MM + "array real general\n2 3\n1\n2\n3\n4\n5\n6\n", [[1, 3, 5], [2, 4, 6]]),
+])
+def test_matrix_market_layouts_read_as_the_format_defines(tmp_path, text, expected):
+    (tmp_path / "K.mtx").write_text(text)
+    A = read_matrix(tmp_path / "K.mtx")
+    assert sp.issparse(A) == ("coordinate" in text.lower())
+    B = A.toarray() if sp.issparse(A) else A
+    np.testing.assert_array_equal(B, np.array(expected))
 
 
 @pytest.mark.parametrize("A", [np.eye(80), np.diag(np.arange(80.0)), np.zeros((80, 80))])
