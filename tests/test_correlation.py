@@ -301,6 +301,22 @@ def test_cli_validate_against_measured_mode_shapes(cli_files, capsys):
     assert first == [(0, 0), (1, 1)]
 
 
+def test_cli_validate_refuses_a_modes_file_claiming_terabytes(cli_files, capsys):
+    import io
+    import zipfile
+
+    f = cli_files
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (10**7, 10**6)})
+    path = f["dir"] / "huge_modes.npz"
+    with zipfile.ZipFile(path, "w") as zf:
+        zf.writestr("shapes", header.getvalue() + bytes(16))  # no '.npy': read all the same
+    rc, _, err = _run(capsys, "validate", f["frf"], "--model", f["npz"], "--modes", path)
+    assert rc == 2 and err.count("\n") == 1, err
+    assert "--modes: " in err and "array 'shapes' claims 80,000,000,000,000 bytes" in err
+
+
 @pytest.mark.parametrize(("extra", "message"), [
     (["--full-mass", "{M}"], "--full-mass: needs --full-stiffness"),
     (["--retained", "1,2"], "--retained: goes with --full-mass"),

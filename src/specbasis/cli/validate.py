@@ -351,9 +351,13 @@ def _measured_modes(path, v):
     """(shapes (R, m), omega (m,) or None, model coordinate of each row, row labels)."""
     import numpy as np
 
+    from ..io.npy import load_plain
+
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with load_plain(path) as z:  # its members' size claims checked before any is read
             data = {k: z[k] for k in z.files}
+    except SpecbasisError as exc:
+        raise SpecbasisError(f"--modes: {str(exc).removeprefix('path: ')}") from None
     except FileNotFoundError:
         raise SpecbasisError(f"--modes: {str(path)!r} does not exist") from None
     except (OSError, ValueError) as exc:
