@@ -94,6 +94,7 @@ def files(tmp_path_factory):
     """Matrix files for the io and CLI rows."""
     d = tmp_path_factory.mktemp("bad_inputs")
     _hostile_files(d)
+    _held_out_files(d)
     write_matrix(d / "M.npy", M)
     write_matrix(d / "K.npy", K)
     np.save(d / "pickled.npy", np.array([{"a": 1}, None], dtype=object), allow_pickle=True)
@@ -134,6 +135,60 @@ def _hostile_files(d):
     _csr_npz(d / "csr_column.npz", [0, 7, 2], [0, 1, 2, 3])  # column 7 of 3
     _csr_npz(d / "csr_indptr.npz", [0, 1, 2], [0, 2, 1, 3])  # indptr goes down
     _csr_npz(d / "csr_row.npz", [0, 1, 2], [0, 1, 2, 3], shape=(2, 3))  # indptr too long
+
+
+def _claiming_npz(path, members):
+    """An .npz of ``members``: name -> array, or -> a shape that the header claims over
+    16 bytes of data (names as given: np.load reads a member without '.npy' as an array)."""
+    import io
+    import zipfile
+
+    with zipfile.ZipFile(path, "w") as zf:
+        for name, value in members.items():
+            buf = io.BytesIO()
+            if isinstance(value, tuple):
+                np.lib.format.write_array_header_1_0(
+                    buf, {"descr": "<c16", "fortran_order": False, "shape": value})
+                buf.write(bytes(16))
+            else:
+                np.save(buf, value)
+            zf.writestr(name, buf.getvalue())
+
+
+def _held_out_files(d):
+    """Files of the held-out campaign (issue 15): reader holes, each a few bytes."""
+    import hostile
+
+    hostile.zeros_npz(d / "bomb_bare.npz", (1 << 17, 1 << 10), suffix="")  # member 'matrix'
+    _claiming_npz(d / "claim_bare.npz", {"matrix": (99_999_999, 99_999)})
+    hostile.zeros_npz(d / "frf_bomb_bare.npz", (1 << 16, 32, 32), "<c16", name="H", suffix="")
+    labels = np.array(["1:+X", "2:+X", "3:+X"])
+    _claiming_npz(d / "frf_claim_bare.npz", {
+        "H": (10**6, 3, 3), "omega.npy": W, "kind.npy": np.array("receptance"),
+        "responses.npy": labels, "references.npy": labels})
+    _claiming_npz(d / "model_claim_bare.npz", {"M.npy": M, "K": (10**6, 10**6)})
+    _csr_npz(d / "csr_indptr_short.npz", [0, 1, 2], [0, 1, 2, 2])  # entry 3 beyond indptr
+    np.savez(d / "coo_float_row.npz", format=np.array(b"coo"), shape=np.array([3, 3]),
+             data=np.ones(3), row=np.array([0.5, 1.0, 2.0]), col=np.arange(3))
+    from specbasis.io.nastran import write_dmig
+
+    text = write_dmig(d / "K.pch", np.diag([47.9, 37.4, 11.607568409])).read_text()
+    (d / "K_cut.pch").write_text(text.rstrip("\n")[:-27])  # '1.1607568409E+01' cut to '1.160'
+    mm = "%%MatrixMarket matrix coordinate "
+    for name, text in {
+        "mm_sym_both": "real symmetric\n3 3 4\n1 1 1.0\n2 1 2.0\n1 2 5.0\n3 3 3.0\n",
+        "mm_skew_diag": "real skew-symmetric\n2 2 1\n2 2 1.0\n",
+        "mm_herm_diag": "complex hermitian\n2 2 1\n1 1 1.0 5.0\n",
+        "mm_no_imag": "complex general\n2 2 2\n1 1 1.0 0.5\n2 2 2.0\n",
+        "mm_extra": "real general\n2 2 2\n1 1 1.0\n2 2 2.0 7.0\n",
+        "mm_banner": "real symmetrical\n2 2 1\n1 1 1.0\n",
+    }.items():
+        (d / f"{name}.mtx").write_text(mm + text)
+    # A first member of an unknown compression method (99) that zipfile cannot open.
+    _claiming_npz(d / "claim_after_damaged.npz", {"a.npy": M, "matrix": (10**7, 10**7)})
+    raw = bytearray((d / "claim_after_damaged.npz").read_bytes())
+    raw[8] = raw[raw.index(b"PK\x01\x02") + 10] = 99
+    (d / "claim_after_damaged.npz").write_bytes(bytes(raw))
 
 
 def _cond(*extra):
@@ -367,6 +422,46 @@ CASES = [
     ("units-apart-subnormal", lambda: identify_mass(
         ResponseData(X * 1e-310, F, DATA.omega), K, C=C),
      SpecbasisError, r"are 1e-3\d\d times the forces"),
+    # -- reader holes of the held-out campaign (issue 15)
+    ("npz-bomb-member-without-suffix", lambda d: read_matrix(d / "bomb_bare.npz"),
+     specbasis.MemoryBudgetError, r"bomb_bare\.npz': array 'matrix' inflates 1,0\d\d-fold"),
+    ("npz-claim-member-without-suffix", lambda d: read_matrix(d / "claim_bare.npz"),
+     SpecbasisError, r"claim_bare\.npz': array 'matrix' claims 159,998,398,400,016 bytes of "
+                     r"data but the file holds only \d+; the file is damaged"),
+    ("npz-claim-after-a-damaged-member", lambda d: read_matrix(d / "claim_after_damaged.npz"),
+     SpecbasisError, r"claim_after_damaged\.npz': array 'matrix' claims 1,600,000,000,000,000 "),
+    ("csr-indptr-ends-short", lambda d: read_matrix(d / "csr_indptr_short.npz"),
+     ShapeError, r"csr_indptr_short\.npz': the sparse CSR matrix stores 3 indices and 3 values "
+                 r"but its indptr ends at 2; the file is damaged"),
+    ("coo-float-row-index", lambda d: read_matrix(d / "coo_float_row.npz"),
+     ShapeError, r"coo_float_row\.npz': the sparse COO matrix has 'row' of dtype float64; "
+                 r"expected integers"),
+    ("dmig-punch-cut-short", lambda d: read_matrix(d / "K_cut.pch"),
+     SpecbasisError, r"K_cut\.pch': line 9: the file ends, without a line end, at column 45 "
+                     r"inside the field of columns 41-56 \('1\.160'\).*looks cut short"),
+    ("mtx-symmetric-both-triangles", lambda d: read_matrix(d / "mm_sym_both.mtx"),
+     SpecbasisError, r"mm_sym_both\.mtx': line 5: the entry \(row 1, column 2\) lies above "
+                     r"the diagonal, but a symmetric file stores the lower triangle only"),
+    ("mtx-skew-diagonal", lambda d: read_matrix(d / "mm_skew_diag.mtx"),
+     SpecbasisError, r"line 3: the entry \(row 2, column 2\) lies on the diagonal, but a "
+                     r"skew-symmetric file stores none"),
+    ("mtx-hermitian-complex-diagonal", lambda d: read_matrix(d / "mm_herm_diag.mtx"),
+     SpecbasisError, r"line 3: .* = \(1\+5j\) is complex, on the diagonal of a hermitian"),
+    ("mtx-complex-missing-imaginary", lambda d: read_matrix(d / "mm_no_imag.mtx"),
+     SpecbasisError, r"mm_no_imag\.mtx': line 4: holds 3 field\(s\) \(the imaginary part is "
+                     r"missing\)"),
+    ("mtx-extra-field", lambda d: read_matrix(d / "mm_extra.mtx"),
+     SpecbasisError, r"mm_extra\.mtx': line 4: holds 4 field\(s\) \(extra fields"),
+    ("mtx-banner-word", lambda d: read_matrix(d / "mm_banner.mtx"),
+     SpecbasisError, r"mm_banner\.mtx': line 1: the banner's symmetry is 'symmetrical'"),
+    ("frf-npz-bomb-member-without-suffix", lambda d: specbasis.read_frf(d / "frf_bomb_bare.npz"),
+     specbasis.MemoryBudgetError, r"frf_bomb_bare\.npz': array 'H' inflates 1,0\d\d-fold"),
+    ("frf-npz-claim-member-without-suffix",
+     lambda d: specbasis.read_frf(d / "frf_claim_bare.npz"),
+     SpecbasisError, r"frf_claim_bare\.npz': array 'H' claims 144,000,000 bytes"),
+    ("model-npz-claim-member-without-suffix",
+     lambda d: specbasis.io.model.read_model(d / "model_claim_bare.npz"),
+     SpecbasisError, r"model_claim_bare\.npz': array 'K' claims 16,000,000,000,000 bytes"),
     ("cli-empty-frf", Cli("basis", "{d}/empty.uff"),
      CliFailed, r"is empty \(0 bytes\)"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
