@@ -290,3 +290,46 @@ def test_a_full_disk_names_the_file_and_the_outputs_already_written(tmp_path):
         f"(written before it: {out / 'C.npy'})")
     assert [p.name for p in out.iterdir()] == ["C.npy"]  # and no temporary report file
     np.testing.assert_allclose(np.load(out / "C.npy"), s.C, rtol=1e-8, atol=1e-12)
+
+
+_FULL_DISK_CHILD = r"""
+import json, sys, warnings
+from pathlib import Path
+import numpy as np
+import specbasis
+from specbasis.io import write_matrix, write_frf
+
+folder = Path(sys.argv[1])
+A = np.arange(400.0).reshape(20, 20) / 7
+w = np.linspace(1.0, 8.0, 200)
+frf = specbasis.FRFData(specbasis.examples.fabunmi_1988().frf(w), w)
+writers = {f"A{s}": (lambda p: write_matrix(p, A)) for s in (".mtx", ".npy", ".npz", ".csv",
+                                                             ".mat", ".txt")}
+writers["f.uff"] = lambda p: write_frf(p, frf)
+writers["f58b.uff"] = lambda p: write_frf(p, frf, binary=True)
+writers["f.npz"] = lambda p: write_frf(p, frf)
+out = {}
+for name, write in writers.items():
+    target = folder / name
+    target.write_bytes(b"OLD\n")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            write(target)
+        out[name] = "no error"
+    except OSError as exc:
+        out[name] = [exc.filename, target.read_bytes().decode(errors="replace"),
+                     sorted(p.name for p in folder.iterdir() if p.name.startswith("."))]
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGXFSZ"), reason="needs RLIMIT_FSIZE")
+def test_every_writer_on_a_full_disk_names_the_file_and_keeps_the_old_one(tmp_path):
+    # scipy's Matrix Market writer ignored failed writes (a truncated file, no error).
+    run = subprocess.run([sys.executable, "-c", _FULL_DISK_CHILD, str(tmp_path)],
+                         capture_output=True, text=True, timeout=PATIENCE * 3,
+                         preexec_fn=_file_size_limit(100))
+    assert run.returncode == 0, run.stderr
+    for name, outcome in json.loads(run.stdout).items():
+        assert outcome == [str(tmp_path / name), "OLD\n", []], (name, outcome)

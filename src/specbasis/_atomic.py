@@ -16,7 +16,8 @@ from pathlib import Path
 
 def _naming(exc: OSError, path: Path) -> OSError:
     """``exc`` about ``path``, the file the caller asked for, not the temporary one."""
-    return type(exc)(exc.errno, exc.strerror, str(path))
+    # numpy reports a short write without an errno ("1600 requested and 609 written").
+    return type(exc)(exc.errno, exc.strerror or str(exc), str(path))
 
 
 # The lists of :func:`recording_writes` blocks in progress (a command line run's outputs).
@@ -88,7 +89,7 @@ def atomic_path(path, suffix: str | None = None):
             os.unlink(tmp)
         # Errors about the temporary file are renamed, and those that name no file (a
         # write to it failing: disk full, quota, file size limit); others name their own.
-        if exc.errno is None or (exc.filename is not None and Path(exc.filename) != Path(tmp)):
+        if exc.filename is not None and Path(exc.filename) != Path(tmp):
             raise
         raise _naming(exc, path) from exc
     except BaseException:

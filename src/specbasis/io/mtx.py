@@ -27,6 +27,7 @@ functions here assume validated input and write to the path given, not atomicall
 
 from __future__ import annotations
 
+import io
 import os
 import warnings
 from typing import NamedTuple
@@ -342,7 +343,12 @@ def write_mtx(path, A, name=None, labels=None):
 
     ``path`` must end in ``.mtx``, else scipy appends that suffix.
     """
-    sio.mmwrite(str(path), A, comment=" written by specbasis")
+    # scipy's writer ignores failed writes to a path (a full disk left a truncated file
+    # and no error): the text is formed in memory and written here, where they raise.
+    text = io.BytesIO()
+    sio.mmwrite(text, A, comment=" written by specbasis")
+    with open(path, "wb") as fh:
+        fh.write(text.getbuffer())
 
 
 FORMATS = (

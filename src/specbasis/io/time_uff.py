@@ -230,4 +230,9 @@ def write(path, td, binary=False):
             warnings.simplefilter("ignore", ResourceWarning)
             pyuff.UFF(str(path)).write_sets(sets, mode="add")
     except Exception as exc:  # pyuff raises bare Exceptions
+        # over the OSError of a failed write (a full disk): that one, naming the file, is
+        # the caller's to report.
+        cause = exc.__cause__ or exc.__context__
+        if isinstance(exc, OSError) or isinstance(cause, OSError):
+            raise (exc if isinstance(exc, OSError) else cause) from None
         raise SpecbasisError(f"path: writing UFF to {quoted(path)} failed: {exc}") from exc
