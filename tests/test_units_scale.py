@@ -135,3 +135,21 @@ def test_bootstrap_spread_does_not_depend_on_the_units(scale):
                                            n_resamples=20, rng=0)
     np.testing.assert_allclose(np.asarray(got.std) * scale, np.asarray(ref.std), rtol=1e-6)
     np.testing.assert_allclose(np.asarray(got.mean) * scale, np.asarray(ref.mean), rtol=1e-6)
+
+
+def test_the_misfit_per_degree_of_freedom_under_model_error_is_dimensionless():
+    # K + iD fitted to viscously damped data: model error, so the fit is made in the plain
+    # FRF misfit, whose chi2 was in the data's units squared (x4 for data x2).
+    data = ResponseData.from_frf(H, W)
+    fits = []
+    for scale in (1.0, 2.0, 1e5):
+        scaled = ResponseData(X * scale, data.forces, data.omega, data.load_case)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            fits.append(specbasis.identify_complex_stiffness(scaled, SYS.M / scale,
+                                                             full_output=True))
+    assert {f.verdict for f in fits} == {"model-error"}
+    for f in fits[1:]:
+        assert f.chi2 == pytest.approx(fits[0].chi2, rel=1e-6)
+    # Of the order of the squared relative misfit (the plain fit's weights are uniform).
+    assert 0.1 < fits[0].chi2 / fits[0].frf_error**2 < 10

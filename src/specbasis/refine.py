@@ -21,9 +21,10 @@ Minimises ``Σ |x - x̂(θ)|² / σ²`` over the parameters of the unknown matri
     and ``a = 1``.
 ``"uniform"``
     The same weight for every value of a line, ``|ω|^(2k)`` (``k`` = 1 for mobility,
-    2 for accelerance): the plain relative misfit ``‖x̂ − x‖_F / ‖x‖_F`` that
-    :func:`specbasis.validate` reports — the fit in the user's measure when the model
-    does not describe the structure and no weighting is right.
+    2 for accelerance), over the data's mean weighted power: the plain relative misfit
+    ``‖x̂ − x‖_F / ‖x‖_F`` that :func:`specbasis.validate` reports — the fit in the
+    user's measure when the model does not describe the structure and no weighting is
+    right.
 
 Each iteration is a Gauss–Newton step with the exact gradient, damped
 (Levenberg–Marquardt, Jacobi-scaled) until it lowers the misfit with the current
@@ -98,6 +99,13 @@ class NoiseModel:
         else:
             s = np.broadcast_to(np.abs(lines.omega)[:, None, None] ** (-2.0 * self.power),
                                 Xh.shape).copy()
+            # In units of the data's mean weighted power, so that chi2 is the squared
+            # relative misfit per degree of freedom, whatever the units (the fit is not
+            # changed by a common factor of the weights).
+            present = np.broadcast_to(lines.present[:, None, :], s.shape)
+            power = np.abs(lines.X[present]) ** 2 / s[present]
+            level = float(np.mean(power)) if power.size else 0.0
+            s *= level if level > 0 and np.isfinite(level) else 1.0
         s[~np.broadcast_to(lines.present[:, None, :], s.shape)] = np.inf
         # A value of zero variance (exact zero response and no floor) would get infinite
         # weight; give it the smallest positive variance seen instead.

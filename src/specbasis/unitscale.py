@@ -101,9 +101,13 @@ def in_user_units(result, e: int, recheck):
         return in_user_units(result[0], e, recheck), recheck()
     if isinstance(result, np.ndarray):
         return times_pow2(result, -e)
+    # The covariance holds squares of the units: beyond 1e±154 it leaves the float range
+    # (inf or 0, while the standard deviations are exact).
+    with np.errstate(over="ignore", under="ignore"):
+        covariance = times_pow2(result.covariance, -2 * e)
     return dataclasses.replace(
         result, matrix=times_pow2(result.matrix, -e), std=times_pow2(result.std, -e),
-        covariance=times_pow2(result.covariance, -2 * e), basis=recheck())
+        covariance=covariance, basis=recheck())
 
 
 def identify_in_unit_scale(build, matrices, reps, *, variance, noise, **options):
