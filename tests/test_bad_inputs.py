@@ -112,7 +112,18 @@ def files(tmp_path_factory):
     specbasis.write_frf(d / "spike.uff", specbasis.FRFData(_with(H, (20, 1, 0), 1e308), W,
                                                            "receptance", labels, labels),
                         binary=True)
+    _campaign_files(d)
     return d
+
+
+def _campaign_files(d):
+    """Inputs of the held-out campaign's command-line rows (issue 15)."""
+    labels = ["1:+X", "2:+X", "3:+X"]
+    specbasis.write_frf(d / "frf.npz", specbasis.FRFData(H, W, "receptance", labels, labels))
+    write_matrix(d / "K_rect.npy", K[:, :2])
+    write_matrix(d / "K_order2.npy", K[:2, :2])
+    write_matrix(d / "K_unsym.npy", _nonsymmetric(K))
+    write_matrix(d / "M_neg.npy", -M)
 
 
 def _csr_npz(path, indices, indptr, shape=(3, 3)):
@@ -345,6 +356,34 @@ CASES = [
      CliFailed, r"isolated spike.*response 2:\+X, reference 1:\+X"),
     ("cli-empty-frf", Cli("basis", "{d}/empty.uff"),
      CliFailed, r"is empty \(0 bytes\)"),
+    # -- command-line holes of the held-out campaign (issue 15)
+    ("cli-condense-K-not-square", Cli(*_cond()[:4], "{d}/K_rect.npy", "--retain", "0",
+                                      "--band", "1:10"),
+     CliFailed, r"--stiffness: '.*K_rect\.npy' holds a 3 x 2 matrix; a model matrix must be "
+                r"square"),
+    ("cli-condense-K-order", Cli(*_cond()[:4], "{d}/K_order2.npy", "--retain", "0",
+                                 "--band", "1:10"),
+     CliFailed, r"--stiffness: '.*K_order2\.npy' is 2 x 2 but --mass '.*M\.npy' is 3 x 3"),
+    ("cli-condense-K-nonsymmetric", Cli(*_cond()[:4], "{d}/K_unsym.npy", "--retain", "0",
+                                        "--band", "1:10"),
+     CliFailed, r"condense: error: --stiffness: '.*K_unsym\.npy': must be symmetric"),
+    ("cli-condense-M-negative", Cli("condense", "--mass", "{d}/M_neg.npy", "--stiffness",
+                                    "{d}/K.npy", "--retain", "0", "--band", "1:10"),
+     CliFailed, r"--mass: '.*M_neg\.npy': must be positive definite"),
+    ("cli-identify-K-nonsymmetric",
+     Cli("identify", "damping", "{d}/frf.npz", "--mass", "{d}/M.npy", "--stiffness",
+         "{d}/K_unsym.npy", "--out", "{d}/C_unsym.npy"),
+     CliFailed, r"identify: error: --stiffness: '.*K_unsym\.npy': must be symmetric"),
+    ("cli-validate-K-nonsymmetric",
+     Cli("validate", "{d}/frf.npz", "--mass", "{d}/M.npy", "--stiffness", "{d}/K_unsym.npy"),
+     CliFailed, r"validate: error: --stiffness: '.*K_unsym\.npy': must be symmetric"),
+    ("cli-validate-K-order",
+     Cli("validate", "{d}/frf.npz", "--mass", "{d}/M.npy", "--stiffness", "{d}/K_order2.npy"),
+     CliFailed, r"--stiffness: '.*K_order2\.npy' is 2 x 2 but --mass '.*M\.npy' is 3 x 3"),
+    ("cli-validate-full-K-nonsymmetric",
+     Cli("validate", "{d}/frf.npz", "--model", "{d}/model.npz", "--full-mass", "{d}/M.npy",
+         "--full-stiffness", "{d}/K_unsym.npy", "--retained", "0,1,2"),
+     CliFailed, r"--full-stiffness: '.*K_unsym\.npy': must be symmetric"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
      CliFailed, r"predict: no modification given"),
     ("cli-predict-negative-mass",

@@ -13,15 +13,21 @@ from pathlib import Path
 import numpy as np
 
 from ..budget import check_memory
-from ..errors import EmptyDataError, SpecbasisError, SpikeWarning
+from ..errors import (
+    EmptyDataError,
+    MatrixPropertyError,
+    ShapeError,
+    SpecbasisError,
+    SpikeWarning,
+)
 from ..spikes import check_frf_spikes
 
 __all__ = [
     "HELP_FORMATTER", "MATRIX_OPTIONS", "Output", "add_frf_options", "add_matrix_options",
-    "add_output_options", "band_rad_s", "catching_warnings", "check_outputs", "frf_matrix", "hz",
-    "hz_text", "load_frf", "load_matrices", "matrix_inputs", "matrix_path", "mean_of_repeats",
-    "parse_band", "parse_indices", "read_matrix_argument", "reading", "refuse_overwriting_inputs",
-    "resolve",
+    "add_output_options", "band_rad_s", "catching_warnings", "check_model_orders",
+    "check_outputs", "frf_matrix", "hz", "hz_text", "load_frf", "load_matrices", "matrix_inputs",
+    "matrix_names", "matrix_path", "mean_of_repeats", "naming", "parse_band", "parse_indices",
+    "read_matrix_argument", "reading", "refuse_overwriting_inputs", "resolve",
 ]
 
 #: Help formatter of every subcommand: descriptions and examples keep their line breaks.
@@ -233,6 +239,56 @@ def reading(option: str):
     except SpecbasisError as exc:
         message = str(exc).removeprefix("path: ")
         raise SpecbasisError(f"{option}: {message}") from exc
+
+
+@contextlib.contextmanager
+def naming(names: dict):
+    """Errors of the library about one of its arguments name what the command line gave.
+
+    ``names`` maps the library's name (``"K"``, ``"omega"``) to the words that replace
+    it at the head of a message (``"--stiffness: 'K.npy'"``, ``"--band"``), so that
+    ``"K: must be symmetric; ..."`` reads ``"--stiffness: 'K.npy': must be symmetric; ..."``.
+    The error keeps its class.
+    """
+    try:
+        yield
+    except SpecbasisError as exc:
+        name, sep, rest = str(exc).partition(": ")
+        if not sep or names.get(name) is None:
+            raise
+        # Mutated, not re-raised as new: subclasses carry attributes (coordinates, spikes).
+        exc.args = (f"{names[name]}: {rest}", *exc.args[1:])
+        raise
+
+
+def matrix_names(given: dict) -> dict:
+    """:func:`naming`'s words for model matrices: ``{"K": ("--stiffness", path)}`` gives
+    ``{"K": "--stiffness: 'K.npy'"}`` (matrices not given, ``path`` None, are left out)."""
+    return {name: f"{option}: {str(path)!r}" for name, (option, path) in given.items()
+            if path is not None}
+
+
+def check_model_orders(mats: dict) -> None:
+    """Refuse model matrices that are not square, or not of one order, naming option and file.
+
+    ``mats`` maps each option to ``(path, matrix)``; ``None`` matrices are skipped.
+    """
+    first = None
+    for option, (path, A) in mats.items():
+        if A is None:
+            continue
+        rows, cols = A.shape
+        if rows != cols:
+            raise MatrixPropertyError(
+                f"{option}: {str(path)!r} holds a {rows} x {cols} matrix; a model matrix "
+                "must be square")
+        if first is None:
+            first = (option, path, rows)
+        elif rows != first[2]:
+            raise ShapeError(
+                f"{option}: {str(path)!r} is {rows} x {rows} but {first[0]} "
+                f"{str(first[1])!r} is {first[2]} x {first[2]}; the matrices of one model "
+                "must have one order")
 
 
 @contextlib.contextmanager

@@ -12,8 +12,11 @@ from .common import (
     add_output_options,
     catching_warnings,
     check_lines,
+    check_model_orders,
     check_outputs,
+    matrix_names,
     matrix_path,
+    naming,
     parse_band,
     read_matrix_argument,
     reading,
@@ -84,6 +87,7 @@ def run(args) -> int:
         M = read_matrix_argument(args.mass)
     with reading("--stiffness"):
         K, labels = read_matrix_argument(args.stiffness, with_labels=True)
+    check_model_orders({"--mass": (args.mass, M), "--stiffness": (args.stiffness, K)})
     retained = resolve(args.retain, labels, K.shape[0], "--retain")
     # The spectral method's X_R and the band FRFs of the full and the reduced model: a few
     # complex R x R blocks per line.
@@ -101,7 +105,9 @@ def run(args) -> int:
     out.say(f"full model: L = {K.shape[0]} coordinates ({kind}), "
             f"read in {time.perf_counter() - t0:.1f} s")
     out.stage(f"condensing to {len(retained)} coordinates by {args.method!r}")
-    with catching_warnings() as caught, out.silenced():
+    # The library names its arguments ("K: must be symmetric"): here, the options and files.
+    names = matrix_names({"M": ("--mass", args.mass), "K": ("--stiffness", args.stiffness)})
+    with catching_warnings() as caught, out.silenced(), naming(names):
         condensation = condense(
             M, K, retained, omega, method=args.method, load_cases=args.load_cases,
             weighting=args.weighting, n_modes=args.n_modes,

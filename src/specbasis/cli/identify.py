@@ -19,7 +19,9 @@ from .common import (
     load_frf,
     load_matrices,
     matrix_inputs,
+    matrix_names,
     mean_of_repeats,
+    naming,
     resolve,
 )
 
@@ -185,7 +187,11 @@ def run(args) -> int:
     options = dict(weighting=args.weighting, noise=noise, refine=args.refine,
                    full_output=True, return_basis=True, elements=elements, psd=args.psd,
                    noise_floor=args.noise_floor, measure=frf.kind)
-    with catching_warnings() as caught:
+    # The library names its arguments ("K: must be symmetric"): here, the options and files.
+    names = matrix_names({"M": ("--mass", args.mass), "K": ("--stiffness", args.stiffness),
+                          "C": ("--damping", args.damping),
+                          "D": ("--hysteretic", args.hysteretic)})
+    with catching_warnings() as caught, naming(names):
         M, K = mats.get("mass"), mats.get("stiffness")
         C, D = mats.get("damping"), mats.get("hysteretic")
         extra = {}

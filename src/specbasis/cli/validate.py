@@ -13,11 +13,14 @@ from .common import (
     add_matrix_options,
     add_output_options,
     catching_warnings,
+    check_model_orders,
     check_outputs,
     hz,
     load_frf,
     matrix_inputs,
+    matrix_names,
     matrix_path,
+    naming,
     reading,
 )
 
@@ -127,8 +130,13 @@ def _model(args, frf, out):
                 mats[attr], file_labels = read_matrix_argument(path, with_labels=True)
             if attr == "stiffness" or labels is None:
                 labels = file_labels or labels
-    model = System(mats["mass"], mats["stiffness"], C=mats.get("damping"),
-                   D=mats.get("hysteretic"))
+    check_model_orders({f"--{attr}": (getattr(args, attr), A) for attr, A in mats.items()})
+    names = matrix_names({"M": ("--mass", args.mass), "K": ("--stiffness", args.stiffness),
+                          "C": ("--damping", args.damping),
+                          "D": ("--hysteretic", args.hysteretic)})
+    with naming(names):
+        model = System(mats["mass"], mats["stiffness"], C=mats.get("damping"),
+                       D=mats.get("hysteretic"))
     return model, labels
 
 
@@ -344,7 +352,10 @@ def _full_model(args, out: Output):
         with reading(option):
             mats[option], file_labels = read_matrix_argument(path, with_labels=True)
         labels = file_labels or labels
-    return System(mats["--full-mass"], mats["--full-stiffness"]), labels
+    check_model_orders({o: (getattr(args, o[2:].replace("-", "_")), A) for o, A in mats.items()})
+    with naming(matrix_names({"M": ("--full-mass", args.full_mass),
+                              "K": ("--full-stiffness", args.full_stiffness)})):
+        return System(mats["--full-mass"], mats["--full-stiffness"]), labels
 
 
 def _measured_modes(path, v):
