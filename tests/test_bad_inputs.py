@@ -124,6 +124,9 @@ def _campaign_files(d):
     write_matrix(d / "K_order2.npy", K[:2, :2])
     write_matrix(d / "K_unsym.npy", _nonsymmetric(K))
     write_matrix(d / "M_neg.npy", -M)
+    # The FRFs of the rows above at 1e300 times their frequencies.
+    specbasis.write_frf(d / "huge_w.npz", specbasis.FRFData(H, W * 1e300, "receptance", labels,
+                                                            labels))
 
 
 def _csr_npz(path, indices, indptr, shape=(3, 3)):
@@ -384,6 +387,28 @@ CASES = [
      Cli("validate", "{d}/frf.npz", "--model", "{d}/model.npz", "--full-mass", "{d}/M.npy",
          "--full-stiffness", "{d}/K_unsym.npy", "--retained", "0,1,2"),
      CliFailed, r"--full-stiffness: '.*K_unsym\.npy': must be symmetric"),
+    ("cli-condense-kidder-1e155", Cli(*_cond("--retain", "0,1", "--band", "1:10", "--method",
+                                             "kidder", "--frequency", "1e155")),
+     CliFailed, r"--frequency: 1e\+155 rad/s has a square beyond the float range"),
+    ("cli-condense-band-1e-308", Cli(*_cond("--retain", "0,1", "--band", "1e-308:1e-307")),
+     CliFailed, r"--band: the lowest line, 1e-308 rad/s, has a square below the smallest"),
+    ("cli-condense-band-1e154", Cli(*_cond("--retain", "0,1", "--band", "1e153:1e154")),
+     CliFailed, r"--band: at the top line, 1e\+154 rad/s, omega² M reaches about 1e3\d\d"),
+    ("cli-condense-shift-1e308", Cli(*_cond("--retain", "0,1", "--band", "1:10", "--method",
+                                            "guyan", "--shift", "1e308")),
+     CliFailed, r"--shift: 1e\+308 times M \(max \|M\| = .*\) is beyond the float range"),
+    ("cli-condense-band-inf", Cli(*_cond("--retain", "0,1", "--band", "0.1:inf")),
+     CliFailed, r"--band: expected two finite numbers W1:WF, got '0\.1:inf'"),
+    ("cli-predict-band-1e155",
+     Cli("predict", "--model", "{d}/model.npz", "--band", "1e154:1e155", "--add-mass", "0:1"),
+     CliFailed, r"--band: the top line, 1e\+155 rad/s, has a square beyond the float range"),
+    ("cli-predict-mass-1e200",
+     Cli("predict", "--model", "{d}/model.npz", "--band", "1:10", "--add-mass", "0:1e200"),
+     CliFailed, r"--add-mass: the modified model cannot be solved on the band where the model "
+                r"alone can \(the impedance"),
+    ("cli-validate-omega-1e300", Cli("validate", "{d}/huge_w.npz", "--model", "{d}/model.npz"),
+     CliFailed, r"FRF_FILE '.*huge_w\.npz': omega: the top line, .* rad/s, has a square "
+                r"beyond the float range"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
      CliFailed, r"predict: no modification given"),
     ("cli-predict-negative-mass",

@@ -337,3 +337,51 @@ def test_condensation_without_a_band_has_no_band_diagnostics(chain10):
     result = condense(M, K, [1, 4, 7, 9], method="guyan", full_output=True)
     assert result.band_rad_s is None and result.modes_below_band_top is None
     assert result.as_dict() == {"method": "guyan", "R": 4, "L": 10}
+
+
+@pytest.mark.parametrize("scale", [2.0**300, 2.0**-300, 1e100, 1e-100])
+@pytest.mark.filterwarnings("ignore::specbasis.OvertruncationWarning")
+@pytest.mark.filterwarnings("ignore::specbasis.NonUniqueWarning")
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_a_model_in_other_units_of_frequency_is_condensed_alike(scale):
+    # omega -> s omega with M -> M / s² is the same model: every method's reduced model and
+    # band error are too (the band error once divided 0 by 0: squares of 1e-200 receptances).
+    s = random_system(4, rng=1)
+    w = np.linspace(0.5, 8.0, 60)
+    for method in ("spectral", "guyan", "kidder", "serep", "auto"):
+        base = condense(s.M, s.K, [0, 2], w, method=method, full_output=True)
+        got = condense(s.M / scale**2, s.K, [0, 2], w * scale, method=method,
+                       full_output=True)
+        assert got.method == base.method
+        assert got.band_error == pytest.approx(base.band_error, rel=1e-9)
+        np.testing.assert_allclose(got.model.M * scale**2, base.model.M, rtol=1e-9, atol=0)
+        np.testing.assert_allclose(got.reduced_natural_frequencies / scale,
+                                   base.reduced_natural_frequencies, rtol=1e-9)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"omega": np.linspace(1e154, 1e155, 20)},
+     r"omega: the top line, 1e\+155 rad/s, has a square beyond the float range"),
+    ({"omega": np.linspace(1e153, 1e154, 20)},
+     r"omega: at the top line, 1e\+154 rad/s, omega² M reaches about 1e3\d\d \(max \|M\|"),
+    ({"omega": np.linspace(1.0, 10.0, 20), "method": "kidder", "frequency": 1e155},
+     r"frequency: 1e\+155 rad/s has a square beyond the float range"),
+    ({"omega": np.linspace(1.0, 10.0, 20), "method": "guyan", "shift": 1e308},
+     r"shift: 1e\+308 times M .* is beyond the float range"),
+    ({"omega": np.linspace(1e-308, 1e-307, 20)},
+     r"omega: the lowest line, 1e-308 rad/s, has a square below the smallest normal float"),
+])
+def test_frequencies_beyond_the_float_range_are_refused_naming_them(kwargs, match):
+    # Once an OverflowError from frequency**2 (Kidder), a ValueError of asarray_chkfinite
+    # (spectral at 1e-308) or a reduced model of NaN beside overflow warnings.
+    s = random_system(3, rng=0)
+    with pytest.raises(SpecbasisError, match=match):
+        condense(s.M, s.K, [0, 1], **kwargs)
+
+
+def test_auto_skips_the_spectral_method_on_a_band_whose_squares_underflow():
+    s = random_system(3, rng=0)
+    got = quiet(condense, s.M, s.K, [0, 1], np.linspace(1e-308, 1e-307, 20), method="auto",
+                full_output=True)
+    assert "spectral" in got.failed_methods and got.method != "spectral"
+    assert np.isfinite(got.band_error)

@@ -118,6 +118,43 @@ def frequencies(name: str, value, n: int | None = None, nonzero: bool = False) -
     return w
 
 
+#: log2 of the largest term ``omega² max|M|`` or ``omega max|C|`` of an impedance let
+#: through: room is left beside it for K and for the sums of the solves.
+MAX_LOG2_IMPEDANCE = 1020
+
+
+def impedance_frequencies(name: str, top: float, M, C=None, what: str = "the top line") -> None:
+    """Refuse a frequency whose impedance ``K + iωC − ω²M`` leaves the float range.
+
+    Beyond it the impedance is infinite and every answer NaN (or a "singular impedance"
+    that says nothing of the cause), so it is refused naming ``name``; ``what`` says
+    which value of it ``top`` (rad/s, the largest) is, or ``""`` for a single value.
+
+    Raises
+    ------
+    SpecbasisError
+        ``top`` above ~1.3e154 rad/s (its square overflows, whatever the model), or
+        ``top² max|M|`` (``top max|C|``) above ~1e307.
+    """
+    if not top > 0:
+        return
+    at = f"{what}, {top:.6g} rad/s," if what else f"{top:.6g} rad/s"
+    log_w = math.log2(top)
+    if 2 * log_w >= 1024:
+        raise SpecbasisError(
+            f"{name}: {at} has a square beyond the float range (above "
+            f"{math.sqrt(np.finfo(float).max):.3g} rad/s): no model in double precision "
+            "resonates near it; check the units (rad/s)")
+    for power, A, term in ((2, M, "omega² M"), (1, C, "omega C")):
+        peak = 0.0 if A is None or not A.shape[0] else float(abs(A).max())
+        if peak > 0 and power * log_w + math.log2(peak) > MAX_LOG2_IMPEDANCE:
+            size = (power * log_w + math.log2(peak)) * math.log10(2)
+            raise SpecbasisError(
+                f"{name}: at {at} {term} reaches about 1e{size:.0f} (max |{term[-1]}| = "
+                f"{peak:.3g}), beyond the float range, so the impedance cannot be formed; "
+                f"check the units of the frequencies and of {term[-1]}")
+
+
 def choice(name: str, value, options, what: str = "value") -> str:
     """Return ``value`` if it is one of the string ``options``, else raise naming ``name``.
 

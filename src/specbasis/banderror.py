@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._linalg import times_pow2, unit_exponent
+
 __all__ = ["BAND_LOSS_FACTOR", "REFERENCE_RTOL", "BandError", "band_frf_error"]
 
 #: Loss factor eta of the damping ``D = eta K`` added to both models for the comparison.
@@ -75,8 +77,13 @@ def band_frf_error(H_full: np.ndarray, Mr, Kr, omega,
     w = np.asarray(omega, dtype=float)
     Z = (1.0 + 1j * loss_factor) * Kr[None] - (w**2)[:, None, None] * Mr[None]
     R = Kr.shape[0]
+    # Solved and compared at unit scale (both receptances times 2**e, exact): far above the
+    # model's frequencies they are 1e-200 and their squares in the norms underflow to 0/0.
+    e = unit_exponent(Z)
+    H_full = times_pow2(H_full, e)
     try:
-        H = np.linalg.solve(Z, np.broadcast_to(np.eye(R, dtype=complex), Z.shape))
+        H = np.linalg.solve(times_pow2(Z, -e),
+                            np.broadcast_to(np.eye(R, dtype=complex), Z.shape))
     except np.linalg.LinAlgError:
         return BandError(np.inf, np.full(R, np.inf))
     if not np.isfinite(H).all():

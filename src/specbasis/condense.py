@@ -19,7 +19,14 @@ import numpy as np
 import scipy.linalg as sla
 
 from ._typing import ArrayLike, MatrixLike
-from ._validate import frequencies, integer, real_number, system_matrix
+from ._validate import (
+    MAX_LOG2_IMPEDANCE,
+    frequencies,
+    impedance_frequencies,
+    integer,
+    real_number,
+    system_matrix,
+)
 from .banderror import BAND_LOSS_FACTOR, REFERENCE_RTOL, band_frf_error
 from .errors import (
     NonUniqueWarning,
@@ -268,7 +275,9 @@ def condense(
         the lowest ``max(2 n_modes, n_modes + 8)``, or the ``modes`` given are
         not independent there.
     SpecbasisError
-        Bad arguments; ``"auto"`` when no method condenses the model.
+        Bad arguments; ``"auto"`` when no method condenses the model; a band
+        top or ``frequency`` whose square, or whose ``omega² M`` (``shift M``
+        for ``shift``), is beyond the float range.
 
     Warns
     -----
@@ -357,9 +366,10 @@ def condense(
                 f"labels: expected one label per DOF of the model ({np.shape(K)[0]}), got "
                 f"{len(labels)}"
             )
-    part = Partition(M, K, retained, shift, labels=labels)
     w = None if omega is None else frequencies(
         "omega", omega, nonzero=method in ("spectral", "auto"))
+    check_scales(M, w, frequency, shift)
+    part = Partition(M, K, retained, shift, labels=labels)
     if method == "auto" and w is None:
         raise SpecbasisError(
             "omega: method='auto' picks the method by its band FRF error, so it needs the "
@@ -393,6 +403,23 @@ def condense(
     if full_output:
         return result
     return (reduced, result.as_dict()) if return_info else reduced
+
+
+def check_scales(M, w, frequency, shift) -> None:
+    """Refuse frequencies and a shift whose dynamic stiffness leaves the float range.
+
+    Every method forms ``K - omega² M`` (the band error, Kidder at ``frequency``) or
+    ``K + shift M``: beyond the float range they are infinite and the answer NaN or a
+    traceback (:func:`~specbasis._validate.impedance_frequencies`).
+    """
+    impedance_frequencies("omega", 0.0 if w is None or not w.size else float(w.max()), M)
+    impedance_frequencies("frequency", frequency or 0.0, M, what="")
+    peak = float(abs(M).max()) if M.shape[0] else 0.0
+    if shift and peak and np.log2(shift) + np.log2(peak) > MAX_LOG2_IMPEDANCE:
+        raise SpecbasisError(
+            f"shift: {shift:g} times M (max |M| = {peak:.3g}) is beyond the float range: "
+            "K + shift M cannot be formed; a shift of the order of the lowest flexible "
+            "eigenvalue (rad²/s²) is enough")
 
 
 def _best_method(part: Partition, w, H_ref, kwargs: dict, info: dict):

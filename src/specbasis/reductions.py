@@ -29,6 +29,7 @@ from .errors import (
     SingularPartitionError,
     SpecbasisError,
     SuspectInputWarning,
+    ZeroFrequencyError,
 )
 from .freefree import (
     NULL_RTOL,
@@ -482,6 +483,14 @@ def spectral(part, omega, load_cases="per-coordinate", weighting="none", noise=0
     if omega is None:
         raise SpecbasisError("omega: the spectral method needs the band's frequency lines (rad/s)")
     w = frequencies("omega", omega, nonzero=True)
+    low = float(w.min())
+    if low * low < np.finfo(float).tiny:
+        # Eq. (32) divides by omega²: 0 (or subnormal) there, M_R would be inf or NaN.
+        raise ZeroFrequencyError(
+            f"omega: the lowest line, {low:.3g} rad/s, has a square below the smallest "
+            f"normal float (at {np.sqrt(np.finfo(float).tiny):.3g} rad/s), and the spectral "
+            "method divides by omega²; start the band higher (so far below the model's "
+            "frequencies its responses are static, and a static method, guyan, is exact)")
     _, Kr = guyan(part)  # Eq. (31)
     # Eq. (27) by solving the full model (never forming Z_SS⁻¹).
     H, engine = full_frf(part, w, frf_method)

@@ -25,7 +25,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from ._validate import frequencies, index_array, system_matrix
+from ._validate import frequencies, impedance_frequencies, index_array, system_matrix
 from .edits import apply_changes
 from .eigen import MAX_DENSE_EIG, UndampedModes, massless_condensation, undamped_modes
 from .errors import ShapeError, SpecbasisError
@@ -252,7 +252,8 @@ class System:
             Unknown ``method`` or bad option, or the impedance is singular
             (to working precision) at some frequency, e.g. 0 rad/s for a
             model with rigid-body modes, or an undamped model exactly at a
-            natural frequency; the message names the line.
+            natural frequency; the message names the line. A top frequency
+            whose ``omega² M`` (or square) is beyond the float range.
 
         Notes
         -----
@@ -329,6 +330,7 @@ class System:
         """
         method = check_method(method)
         w = frequencies("omega", omega)
+        impedance_frequencies("omega", float(np.abs(w).max(initial=0.0)), self.M, self.C)
         if coordinates is None and self.is_sparse and self.n > _MAX_FULL_SPARSE:
             raise SpecbasisError(
                 f"coordinates: is required for a sparse model of order n = {self.n} > "

@@ -433,6 +433,8 @@ def parse_band(text: str, option: str = "--band", positive: bool = True) -> tupl
         lo, hi = (float(v) for v in text.split(":"))
     except ValueError:
         raise SpecbasisError(f"{option}: expected W1:WF (two numbers), got {text!r}") from None
+    if np.isinf([lo, hi]).any():
+        raise SpecbasisError(f"{option}: expected two finite numbers W1:WF, got {text!r}")
     if not (0 < lo < hi if positive else 0 <= lo < hi):
         bound = "0 <" if positive else "0 <="
         raise SpecbasisError(f"{option}: expected {bound} W1 < WF, got {lo:g}:{hi:g}")

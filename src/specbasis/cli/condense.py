@@ -106,7 +106,8 @@ def run(args) -> int:
             f"read in {time.perf_counter() - t0:.1f} s")
     out.stage(f"condensing to {len(retained)} coordinates by {args.method!r}")
     # The library names its arguments ("K: must be symmetric"): here, the options and files.
-    names = matrix_names({"M": ("--mass", args.mass), "K": ("--stiffness", args.stiffness)})
+    names = {**matrix_names({"M": ("--mass", args.mass), "K": ("--stiffness", args.stiffness)}),
+             "omega": "--band", "frequency": "--frequency", "shift": "--shift"}
     with catching_warnings() as caught, out.silenced(), naming(names):
         condensation = condense(
             M, K, retained, omega, method=args.method, load_cases=args.load_cases,

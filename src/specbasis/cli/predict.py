@@ -12,10 +12,15 @@ from .common import (
     catching_warnings,
     check_lines,
     check_outputs,
+    naming,
     parse_band,
     parse_indices,
     reading,
 )
+
+#: The options that add to the model (``args`` attributes).
+_MODIFICATION_OPTIONS = ("add_mass", "add_spring", "ground_spring", "add_damper",
+                         "ground_damper")
 
 # Largest model whose every coordinate is plotted by default; larger ones plot the
 # coordinates the modification touches.
@@ -106,9 +111,22 @@ def run(args) -> int:
     for line in mod.describe():
         out.say(f"  + {line}")
     with catching_warnings() as caught, out.silenced():
-        H1, new = predict_modification(model, mod, omega, coordinates=coords,
-                                       return_model=True)
-        H0 = predict_modification(model, Modification(), omega, coordinates=coords)
+        with naming({"omega": "--band"}):
+            H0 = predict_modification(model, Modification(), omega, coordinates=coords)
+        try:
+            H1, new = predict_modification(model, mod, omega, coordinates=coords,
+                                           return_model=True)
+        except SpecbasisError as exc:
+            if not str(exc).startswith("omega: "):
+                raise
+            # The model alone was solved on these lines: the modification is the cause.
+            given = [f"--{a.replace('_', '-')}" for a in _MODIFICATION_OPTIONS
+                     if getattr(args, a)]
+            reason = str(exc).removeprefix("omega: ").split(";")[0]
+            raise SpecbasisError(
+                f"{', '.join(given)}: the modified model cannot be solved on the band where "
+                f"the model alone can ({reason}); check the values of the modification and "
+                "their units") from exc
         before = model.natural_frequencies() / scale
         after = new.natural_frequencies() / scale
     out.say(f"  {'mode':>4}  {'before (' + unit + ')':>16}  {'after':>14}  {'change':>9}")

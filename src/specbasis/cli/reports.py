@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .._linalg import times_pow2, unit_exponent
 from ..html_report import HtmlReport
 from .common import hz, hz_text
 
@@ -305,8 +306,11 @@ def condense_report(r: dict, reduced, omega_unit, unit: str) -> HtmlReport:
         pairs = [(i, j) for i in range(R) for j in range(i, R)][:12]
         meas = np.array([Hf[:, i, j] for i, j in pairs])
         mod = np.array([Hr[:, i, j] for i, j in pairs])
-        errs = [float(np.linalg.norm(m - f) / np.linalg.norm(f)) for m, f in zip(mod, meas,
-                                                                                 strict=True)]
+        # At unit scale (one power of two, exact): squares of 1e-200 responses underflow.
+        unit_e = unit_exponent(meas)
+        errs = [float(np.linalg.norm(m - f) / np.linalg.norm(f))
+                for m, f in zip(times_pow2(mod, -unit_e), times_pow2(meas, -unit_e),
+                                strict=True)]
         page.heading("Full and reduced FRFs at the retained coordinates")
         page.figure(plot_frf_overlay(omega_unit, meas, mod,
                                      [f"{labels[i]} / {labels[j]}" for i, j in pairs],

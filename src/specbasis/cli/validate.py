@@ -219,7 +219,9 @@ def run(args) -> int:
         ref_coords = _given(args.reference_coordinates, "--reference-coordinates", model,
                             labels, frf.references)
     out.stage(f"model FRFs at {frf.omega.size} lines, {len(frf.responses)} coordinates")
-    with catching_warnings() as caught, out.silenced():
+    # The model's FRFs are computed at the file's lines: what is wrong with them is the file's.
+    with catching_warnings() as caught, out.silenced(), \
+            naming({"omega": f"FRF_FILE {str(args.frf)!r}: omega"}):
         v = validate(model, frf, coordinates=coords, reference_coordinates=ref_coords)
     result = {"file": str(args.frf), **v.to_dict()}
     n_in = len(v.references)
