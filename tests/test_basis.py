@@ -288,6 +288,14 @@ def test_dynamical_threshold_is_three_times_the_noise_level(paper_mobilities):
     assert b.redundant == tuple(np.flatnonzero(~b.dynamical))
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_a_noise_level_whose_threshold_overflows_leaves_no_dynamics_and_no_warning(
+        paper_mobilities):
+    # 3 x 1e308 overflowed with a RuntimeWarning (printed raw by the command line).
+    b = spectral_basis(paper_mobilities, noise=1e308)
+    assert b.rank == 0 and np.isinf(b.thresholds).all()
+
+
 def test_noise_estimate_is_recorded_when_noise_is_none(paper_mobilities):
     noisy = add_noise(paper_mobilities, 0.05, 2)
     b = spectral_basis(noisy)

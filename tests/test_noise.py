@@ -112,3 +112,19 @@ def test_nan_in_data_is_refused():
 def test_bad_rng_is_refused():
     with pytest.raises(SpecbasisError, match="rng: cannot make a numpy random Generator"):
         add_noise(np.ones(3), LEVEL, rng="seed")
+
+
+def test_a_level_wider_than_the_float_range_of_its_draws_is_scaled_not_a_traceback():
+    # uniform(-level, level) raised OverflowError for level > ~9e307 (its width overflows).
+    noisy = add_noise(np.ones(4), 1e308, rng=0)
+    assert np.isfinite(noisy).all() and np.abs(noisy).max() > 1e306
+    with pytest.raises(SpecbasisError, match=r"level: 1e\+308 makes noisy values beyond the "
+                                             r"float range \(max \|H\| = 10\)"):
+        add_noise(np.full(4, 10.0), 1e308, rng=0)
+
+
+def test_ordinary_levels_keep_their_draws():
+    H = np.arange(1.0, 7.0)
+    g = np.random.default_rng(3)
+    before = H * ((1 + g.uniform(-0.05, 0.05, 6)) + 1j * g.uniform(-0.05, 0.05, 6))
+    np.testing.assert_array_equal(add_noise(H, 0.05, rng=3), before)

@@ -274,7 +274,8 @@ class SpectralBasis:
         self.row_noise = (np.full(R, self.noise) if row_noise is None
                           else np.asarray(row_noise, dtype=float))
         self.noise_only = tuple((int(i), int(j)) for i, j in noise_only)
-        self.thresholds = np.maximum(RANK_THRESHOLD * self.row_noise, tol)
+        with np.errstate(over="ignore"):  # an infinite threshold is right for such noise
+            self.thresholds = np.maximum(RANK_THRESHOLD * self.row_noise, tol)
         self.dynamical = self.residuals > self.thresholds
         self.rank = int(self.dynamical.sum())
         self.redundant = tuple(int(i) for i in np.flatnonzero(~self.dynamical))

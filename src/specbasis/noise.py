@@ -75,9 +75,19 @@ def add_noise(H: ArrayLike, level: float, rng: SeedLike = None) -> np.ndarray:
             f"rng: cannot make a numpy random Generator from {rng!r} ({exc}); expected None, "
             "an int seed or a numpy.random.Generator"
         ) from None
-    e_r = gen.uniform(-level, level, size=values.shape)
-    e_i = gen.uniform(-level, level, size=values.shape)
-    return values * ((1.0 + e_r) + 1j * e_i)
+    # uniform(-level, level) needs the width 2 level as a float: beyond, unit draws scaled
+    # (the same numbers drawn, so ordinary levels keep their results bit for bit).
+    wide = 2 * level > np.finfo(float).max
+    low, high = (-1.0, 1.0) if wide else (-level, level)
+    e_r = gen.uniform(low, high, size=values.shape) * (level if wide else 1.0)
+    e_i = gen.uniform(low, high, size=values.shape) * (level if wide else 1.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        noisy = values * ((1.0 + e_r) + 1j * e_i)
+    if not np.isfinite(noisy).all():
+        raise SpecbasisError(
+            f"level: {level:g} makes noisy values beyond the float range (max |H| = "
+            f"{np.abs(values).max():.3g}); a relative error bound is a fraction (0.05 for 5 %)")
+    return noisy
 
 
 def _level(level) -> float:

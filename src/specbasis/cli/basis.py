@@ -12,6 +12,7 @@ from .common import (
     add_frf_options,
     add_output_options,
     catching_warnings,
+    check_fraction,
     check_outputs,
     frf_matrix,
     hz,
@@ -79,10 +80,7 @@ def add_parser(sub):
 def run(args) -> int:
     from ..selection import select_coordinates
 
-    if args.noise is not None and not args.noise >= 0:
-        from ..errors import SpecbasisError
-
-        raise SpecbasisError(f"--noise: expected a fraction >= 0, got {args.noise}")
+    check_fraction("--noise", args.noise)
     check_outputs(
         {"--plot": (args.plot, "figure"), "--residual-plot": (args.residual_plot, "figure"),
          "--report": (args.report, "html")},

@@ -24,10 +24,11 @@ from ..spikes import check_frf_spikes
 
 __all__ = [
     "HELP_FORMATTER", "MATRIX_OPTIONS", "Output", "add_frf_options", "add_matrix_options",
-    "add_output_options", "band_rad_s", "catching_warnings", "check_model_orders",
-    "check_outputs", "frf_matrix", "hz", "hz_text", "load_frf", "load_matrices", "matrix_inputs",
-    "matrix_names", "matrix_path", "mean_of_repeats", "naming", "parse_band", "parse_indices",
-    "read_matrix_argument", "reading", "refuse_overwriting_inputs", "resolve",
+    "add_output_options", "band_rad_s", "catching_warnings", "check_fraction",
+    "check_model_orders", "check_outputs", "frf_matrix", "hz", "hz_text", "load_frf",
+    "load_matrices", "matrix_inputs", "matrix_names", "matrix_path", "mean_of_repeats",
+    "naming", "parse_band", "parse_indices", "read_matrix_argument", "reading",
+    "refuse_overwriting_inputs", "resolve",
 ]
 
 #: Help formatter of every subcommand: descriptions and examples keep their line breaks.
@@ -402,6 +403,22 @@ def check_lines(lines: int, per_line: int, what: str) -> None:
         raise SpecbasisError(f"--lines: expected at least 2 frequency lines, got {lines}")
     check_memory(lines * per_line, f"--lines: {lines:,} lines of {what}",
                  "give fewer --lines (a few hundred resolve a band; 2,000 its sharpest peaks)")
+
+
+def check_fraction(option: str, value, example: str = "0.02 for 2 %") -> None:
+    """Refuse a relative level (``--noise``, ``--noise-floor``) outside [0, 1] (None passes).
+
+    At 1 the noise is as large as the data, so nothing is left above it; far beyond, the
+    squares the fit forms overflow.
+    """
+    if value is None:
+        return
+    if not value >= 0:  # NaN too
+        raise SpecbasisError(f"{option}: expected a fraction >= 0, got {value}")
+    if not value <= 1:
+        raise SpecbasisError(
+            f"{option}: expected a fraction <= 1 ({example}), got {value:g}; at 1 the noise "
+            "is as large as the data")
 
 
 def parse_indices(text: str, option: str = "--retain") -> list[int]:

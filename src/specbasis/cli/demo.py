@@ -6,7 +6,7 @@ import time
 from pathlib import Path
 
 from ..errors import SpecbasisError
-from .common import HELP_FORMATTER, Output, add_output_options, check_outputs
+from .common import HELP_FORMATTER, Output, add_output_options, check_fraction, check_outputs
 
 
 def run(args) -> int:
@@ -15,6 +15,10 @@ def run(args) -> int:
 
     if not args.noise >= 0:
         raise SpecbasisError(f"--noise: must be a fraction >= 0 (0.05 for 5 %), got {args.noise}")
+    check_fraction("--noise", args.noise, "0.05 for 5 %")
+    if args.seed < 0:
+        # numpy seeds are non-negative integers (SeedSequence refuses others).
+        raise SpecbasisError(f"--seed: expected an integer >= 0, got {args.seed}")
     if args.out.exists() and not args.out.is_dir():
         raise SpecbasisError(f"--out: {str(args.out)!r} is a file; --out names a folder")
     check_outputs({"--report": (args.report, "html")}, {})

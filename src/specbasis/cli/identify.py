@@ -14,6 +14,7 @@ from .common import (
     add_matrix_options,
     add_output_options,
     catching_warnings,
+    check_fraction,
     check_outputs,
     hz_text,
     load_frf,
@@ -134,8 +135,7 @@ def _check_options(args) -> None:
         )
     if args.quantity == "mass" and args.damping is not None and args.hysteretic is not None:
         raise SpecbasisError("identify mass: give --damping (viscous) or --hysteretic, not both")
-    if args.noise is not None and not args.noise >= 0:
-        raise SpecbasisError(f"--noise: expected a fraction >= 0, got {args.noise}")
+    check_fraction("--noise", args.noise)
 
 
 def fit_error(data, M, K, C=None, D=None) -> float:
@@ -158,8 +158,7 @@ def run(args) -> int:
     from ..io.matrix import carries_labels
 
     _check_options(args)
-    if not args.noise_floor >= 0:
-        raise SpecbasisError(f"--noise-floor: expected a fraction >= 0, got {args.noise_floor}")
+    check_fraction("--noise-floor", args.noise_floor, "1e-5 for 100 dB below the peak")
     inputs = matrix_inputs(args)
     inputs.update({f"FRF_FILE {p}": p for p in args.frf})
     check_outputs(
