@@ -124,6 +124,15 @@ def _campaign_files(d):
     write_matrix(d / "K_order2.npy", K[:2, :2])
     write_matrix(d / "K_unsym.npy", _nonsymmetric(K))
     write_matrix(d / "M_neg.npy", -M)
+    # A hammer test: four hits 1 s apart and a ringing response.
+    force = np.zeros(4000)
+    force[[500, 1500, 2500, 3500]] = 1.0
+    ring = np.convolve(force, np.exp(-np.arange(200) / 20.0) * np.sin(np.arange(200) / 3.0))
+    samples = np.vstack([force, ring[:4000]])
+    np.savez(d / "hammer.npz", data=samples, fs=np.float64(1000.0),
+             labels=np.array(["1:+Z", "2:+Z"]), excitation=np.array([True, False]),
+             quantities=np.array(["force", "acceleration"]))
+    np.save(d / "samples.npy", samples)
     # The FRFs of the rows above at 1e300 times their frequencies.
     specbasis.write_frf(d / "huge_w.npz", specbasis.FRFData(H, W * 1e300, "receptance", labels,
                                                             labels))
@@ -424,6 +433,21 @@ CASES = [
      CliFailed, r"demo: error: --noise: expected a fraction <= 1 \(0\.05 for 5 %\)"),
     ("cli-demo-seed-negative", Cli("demo", "--seed", "-1", "--out", "{d}/demo_seed"),
      CliFailed, r"demo: error: --seed: expected an integer >= 0, got -1"),
+    ("cli-frf-pretrigger-1e308",
+     Cli("frf", "{d}/hammer.npz", "--out", "{d}/h1.npz", "--impacts", "--pretrigger", "1e308"),
+     CliFailed, r"frf: error: --pretrigger: .*hammer\.npz: 1e\+308 s is longer than the "
+                r"recording \(4 s, 4000 samples\)"),
+    ("cli-frf-length-1e308",
+     Cli("frf", "{d}/hammer.npz", "--out", "{d}/h2.npz", "--impacts", "--length", "1e308"),
+     CliFailed, r"frf: error: --length: .*hammer\.npz: 1e\+308 s is longer than the recording"),
+    ("cli-frf-force-window-1e-320",
+     Cli("frf", "{d}/hammer.npz", "--out", "{d}/h3.npz", "--impacts", "--window", "force",
+         "--force-window", "1e-320"),
+     CliFailed, r"--force-window: .* s keeps no sample of the force"),
+    ("cli-frf-fs-1e308",
+     Cli("frf", "{d}/samples.npy", "--fs", "1e308", "--excitation", "1:+X", "--kind",
+         "accelerance", "--out", "{d}/h4.npz"),
+     CliFailed, r"frf: error: .*fs: 1e\+308 Hz puts the spectrum's top line \(pi fs rad/s\)"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
      CliFailed, r"predict: no modification given"),
     ("cli-predict-negative-mass",

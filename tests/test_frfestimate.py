@@ -411,6 +411,10 @@ BAD_INPUTS = {
                         "exponential_decay"),
     "force window past the end": (lambda d: _td(d), {"window": "force", "force_window": 100.0},
                                   "force_window"),
+    # Once a window of zeros: "carries no power", which named no cause.
+    "force window under a sample": (lambda d: _td(d), {"window": "force", "force_window": 1e-320},
+                                    r"force_window: 9\.99989e-321 s keeps no sample of the "
+                                    r"force \(they are .* s apart\)"),
     "unknown estimator": (lambda d: _td(d), {"estimator": "H3"}, "estimator"),
     "unknown window": (lambda d: _td(d), {"window": "hamming"}, "window"),
     "zero force": (lambda d: _td(d * [[0.0], [1.0]]), {}, "excitation: 'f' carries no power"),

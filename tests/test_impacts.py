@@ -184,6 +184,11 @@ def test_trigger_channel_is_marked_excitation_in_the_result():
         ({"length": 0.005}, r"length: 0\.005 s \(10 samples\) must exceed the pretrigger"),
         ({"double_hit": "maybe"}, "double_hit: unknown double-hit policy 'maybe'"),
         ({"min_spacing": 0.0}, "min_spacing: must be > 0"),
+        # Once int(round(1e308 * fs)): an OverflowError traceback.
+        ({"pretrigger": 1e308}, r"pretrigger: 1e\+308 s is longer than the recording \(5 s, "
+                                r"10000 samples\)"),
+        ({"length": 1e308}, r"length: 1e\+308 s is longer than the recording"),
+        ({"length": 6.0}, r"length: 6 s is longer than the recording"),
     ],
 )
 def test_bad_options_are_refused_naming_them(kwargs, match):

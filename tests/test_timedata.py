@@ -101,6 +101,11 @@ def test_repr_is_short(rig):
         ({"data": [["a", "b"]]}, ShapeError, "data: expected a numeric array"),
         ({"fs": 0.0}, SpecbasisError, "fs: must be > 0"),
         ({"fs": float("nan")}, SpecbasisError, "fs: expected a finite real number"),
+        # The spectrum's top line, pi fs rad/s, and the record's length, n / fs, are floats.
+        ({"fs": 1e308}, SpecbasisError,
+         r"fs: 1e\+308 Hz puts the spectrum's top line \(pi fs rad/s\) or the record's length "
+         r"\(4 samples / fs\) beyond the float range"),
+        ({"fs": 1e-308}, SpecbasisError, r"fs: 1e-308 Hz puts .* beyond the float range"),
         ({"t0": float("inf")}, SpecbasisError, "t0: expected a finite real number"),
         ({"labels": ["a"]}, ShapeError, "labels: got 1 labels for 2 channels"),
         ({"labels": "ab"}, SpecbasisError, "labels: expected a sequence of str"),

@@ -267,7 +267,7 @@ def find_impacts(
     else:
         level = real_number("level", level, 0.0, strict=True)
     fs, n = td.fs, td.n_samples
-    pre = int(round(real_number("pretrigger", pretrigger, 0.0) * fs))
+    pre = _samples("pretrigger", pretrigger, fs, n)
 
     above = np.sign(peak) * force >= level
     onsets = np.flatnonzero(above & ~np.concatenate(([False], above[:-1])))
@@ -287,13 +287,23 @@ def find_impacts(
                 "them); shorten it, or pass length= or min_spacing="
             )
     else:
-        n_rec = int(round(real_number("length", length, 0.0, strict=True) * fs))
+        n_rec = _samples("length", length, fs, n, strict=True)
         if n_rec <= pre:
             raise SpecbasisError(
                 f"length: {length:g} s ({n_rec} samples) must exceed the pretrigger "
                 f"{pretrigger:g} s ({pre} samples)"
             )
     return _cut(td, c, onsets, pre, n_rec, double_hit, level)
+
+
+def _samples(name: str, seconds, fs: float, n: int, strict: bool = False) -> int:
+    """``seconds`` (>= 0, or > 0 if strict) in samples at ``fs``: at most the recording's ``n``."""
+    seconds = real_number(name, seconds, 0.0, strict=strict)
+    # Compared in seconds: 1e308 s times fs is no integer of samples.
+    if seconds > n / fs:
+        raise SpecbasisError(
+            f"{name}: {seconds:g} s is longer than the recording ({n / fs:.6g} s, {n} samples)")
+    return int(round(seconds * fs))
 
 
 def _force_channel(td: TimeData, channel) -> int:

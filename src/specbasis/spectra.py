@@ -332,6 +332,10 @@ def _windows(window, n, fs, force_window, decay):
             raise SpecbasisError(
                 f"force_window: {cut:g} s lies beyond the record's end ({n / fs:.6g} s)")
         kept = min(n, int(np.ceil(cut * fs - 1e-9)))
+        if kept == 0:
+            raise SpecbasisError(
+                f"force_window: {cut:g} s keeps no sample of the force (they are "
+                f"{1 / fs:.6g} s apart); give the pulse's length or more")
         wx[:, kept:] = 0.0
         words.append(f"force (cut-off {kept / fs:.6g} s, {kept} samples)")
     if "exponential" in window:

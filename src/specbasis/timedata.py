@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -202,6 +203,13 @@ class TimeData:
             labels, excitation, quantities = check_channels(n, labels, excitation, quantities)
         data = signal_array("data", self.data, 2, labels if n is not None else None)
         fs = real_number("fs", self.fs, minimum=0.0, strict=True)
+        n_samples = data.shape[1]
+        if not (math.isfinite(math.pi * fs) and math.isfinite(n_samples / fs)):
+            # A spectrum's lines reach pi fs rad/s; the record lasts n_samples / fs s.
+            raise SpecbasisError(
+                f"fs: {fs:g} Hz puts the spectrum's top line (pi fs rad/s) or the record's "
+                f"length ({n_samples} samples / fs) beyond the float range; check the units "
+                "(Hz)")
         t0 = real_number("t0", self.t0)
         object.__setattr__(self, "data", data)
         object.__setattr__(self, "fs", fs)

@@ -346,6 +346,8 @@ def _impacts(args, out: Output, recs, names):
             try:
                 return find_impacts(td, length=length, **options), caught
             except SpecbasisError as exc:
+                if str(exc).partition(": ")[0] in _OPTION_OF:
+                    raise  # named as the option, with the file, by _as_options
                 # "time_data: no impact left ..." is about the file, not an argument.
                 raise SpecbasisError(f"TIME_FILE: {name}: "
                                      + str(exc).removeprefix("time_data: ")) from exc
