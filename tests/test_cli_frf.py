@@ -303,3 +303,20 @@ def test_bad_inputs_exit_2_with_one_clear_line(case, words, hammer_uff, tmp_path
     assert words in err and err.count("\n") == 1 and "Traceback" not in err
     if case in ("fs", "channels"):
         assert str(args[1]) in err                             # the file that differs
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e-300])
+def test_samples_of_any_scale_give_the_frf_of_unit_ones_and_no_warning(scale, tmp_path, capsys):
+    # At 1e300 the crest factor's x * x and the spectra overflowed: a raw RuntimeWarning
+    # line from cli/frf.py, then "H: holds 1024 NaN" for a file holding none.
+    td = periodic_random(4)
+    paths = [write_time(tmp_path / "unit.npz", td),
+             write_time(tmp_path / "scaled.npz", TimeData(td.data * scale, FS, LABELS,
+                                                          quantities=QUANTITIES))]
+    frfs = []
+    for k, path in enumerate(paths):
+        r, err = run_json([path, "--out", tmp_path / f"frf{k}.npz"], capsys)
+        assert "RuntimeWarning" not in err and ".py:" not in err
+        frfs.append(read_frf(tmp_path / f"frf{k}.npz"))
+    np.testing.assert_allclose(frfs[1].H, frfs[0].H, rtol=1e-9)
+    np.testing.assert_allclose(frfs[1].coherence, frfs[0].coherence, atol=1e-12)

@@ -458,3 +458,66 @@ def test_average_of_repeats_carries_the_variance_of_the_mean():
         average_frfs([reps[0], reps[0]])
     with pytest.raises(SpecbasisError, match="is not a repeat"):
         average_frfs([reps[0], reps[1].select(band=(2.0, 9.0))])
+
+
+def _mimo(rng, n=8192):
+    """Two independent forces through two filters each into three responses, with noise."""
+    f = rng.standard_normal((2, n))
+    y = np.vstack([scipy.signal.lfilter([0.1], [1, -0.9], f[0])
+                   + scipy.signal.lfilter([0.2], [1, -0.5], f[1]),
+                   scipy.signal.lfilter([0.05], [1, -0.5], f[0]),
+                   scipy.signal.lfilter([0.3, 0.1], [1, -0.2], f[1])])
+    return np.vstack([f, y + 0.01 * rng.standard_normal(y.shape)])
+
+
+_SCALES = [([1e300] * 5, FS), ([1e-300] * 5, FS), ([1.0] * 5, 1e300), ([1.0] * 5, 1e-300)]
+_MIXED = ([1e200, 3e190, 1e250, 1e150, 1e180], FS)
+
+
+# Hv weighs every channel's noise alike, so it depends on their units: not with _MIXED.
+@pytest.mark.parametrize(("estimator", "scales", "fs"),
+                         [(e, *c) for e in ("H1", "H2", "Hv") for c in _SCALES]
+                         + [(e, *_MIXED) for e in ("H1", "H2")])
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_signals_and_rates_of_any_scale_give_the_frf_of_unit_ones(estimator, scales, fs):
+    # Spectra square the samples: at 1e300 they overflowed to "H holds NaN"; the density's
+    # 1/fs did the same far from 1 Hz. The channels are now taken at unit scale.
+    data = _mimo(np.random.default_rng(5))
+    labels = ["f0", "f1", "y0", "y1", "y2"]
+    quantities = ["force"] * 2 + ["displacement"] * 3
+    if estimator == "H2":  # square MIMO H2: as many responses as references
+        data, labels, quantities = data[:4], labels[:4], quantities[:4]
+        scales = scales[:4]
+    base = estimate_frf(TimeData(data, FS, labels, quantities=quantities), segment=512,
+                        estimator=estimator, full_output=True)
+    s = np.asarray(scales)[:, None]
+    got = estimate_frf(TimeData(data * s, fs, labels, quantities=quantities), segment=512,
+                       estimator=estimator, full_output=True)
+    k = len(labels) - 2
+    ratio = s[2:] / s[None, :2, 0]                   # response over force, per FRF
+    np.testing.assert_allclose(got.frf.H / ratio, base.frf.H, rtol=1e-9, atol=0)
+    np.testing.assert_allclose(got.coherence, base.coherence, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(got.frf.variance / ratio**2, base.frf.variance, rtol=1e-6)
+    np.testing.assert_allclose(got.frf.omega, base.frf.omega * fs / FS, rtol=1e-12)
+    assert got.spectra.Gyx.shape == (base.frf.omega.size, k, 2)
+
+
+def test_an_frf_beyond_the_float_range_is_refused_naming_its_channels():
+    data = _mimo(np.random.default_rng(6))[[0, 2]]
+    td = TimeData(data * [[1e-200], [1e200]], FS, ["f", "y"],
+                  quantities=["force", "displacement"])
+    with pytest.raises(SpecbasisError, match=r"excitation: the FRF of response y per force f is "
+                                             r"beyond the float range"):
+        estimate_frf(td, segment=512)
+
+
+def test_signals_near_unit_size_are_estimated_bit_for_bit_as_before():
+    # Channels within 2**±100 run as they are: the unit-scale path is not taken.
+    data = _mimo(np.random.default_rng(7))
+    td = TimeData(data, FS, ["f0", "f1", "y0", "y1", "y2"],
+                  quantities=["force"] * 2 + ["displacement"] * 3)
+    est = estimate_frf(td, segment=512, full_output=True)
+    sp = cross_spectra(data[:2], data[2:], FS, segment=512).positive_lines()
+    H, coh, _, var = frf_from_spectra(sp, "H1")
+    np.testing.assert_array_equal(est.frf.H, H)
+    np.testing.assert_array_equal(est.spectra.Gyx, sp.Gyx)

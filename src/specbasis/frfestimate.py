@@ -10,10 +10,12 @@ does the division for spectra of plain arrays (:func:`~specbasis.spectra.cross_s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from ._linalg import unit_exponent
 from ._validate import choice
 from .coordinates import resolve_coordinates
 from .data import FRF_KINDS, FRFData
@@ -37,6 +39,10 @@ COHERENT_RCOND = 1e-8
 # A reference whose power at a line is below this fraction of its peak carries only
 # round-off there (a measured force never does: its noise floor lies far above).
 _DEAD_POWER = 1e-24
+
+#: Signals within 2**±100 of unit size, at rates within 2**±100 Hz, are estimated as they
+#: are: every square and product of squares the estimators form stays far from the limits.
+_SAFE_EXPONENT = 100
 
 _KIND_OF_QUANTITY = {"displacement": "receptance", "velocity": "mobility",
                      "acceleration": "accelerance"}
@@ -184,6 +190,13 @@ def estimate_frf(
     overlap that understates the variance by about 5 %), and with one
     average the coherence is 1 and the variance 0 by construction.
 
+    Signals of any size and rate are estimated alike: channels beyond 2**±100 of
+    unit size, or a rate beyond 2**±100 Hz, are taken at unit scale (each channel
+    times a power of two, exact) and the FRFs answered in their units; an FRF
+    or variance beyond the float range is refused naming its channels. The
+    ``spectra`` of such an estimate are infinite or zero where the densities
+    themselves lie beyond the float range.
+
     The exponential window is a decaying exponential on every channel, so a
     mode's pole moves left by the window's decay rate ``σ``
     (``FRFEstimate.decay_rate``): the FRF shows the apparent damping ratio
@@ -252,14 +265,20 @@ def estimate_frf(
             f"estimator: H2 = G_yy G_xy⁻¹ with {len(refs)} references needs as many "
             f"responses, got {len(outs)}; use H1 or Hv"
         )
+    e = _unit_exponents(blocks, fs, estimator)
+    if e is not None:
+        blocks = [np.ldexp(b, -e[None, :, None]) for b in blocks]
     spectra = record_spectra(
         [b[:, refs] for b in blocks], [b[:, outs] for b in blocks], fs, window=window,
         segment=segment, overlap=overlap, detrend=detrend, force_window=force_window,
         exponential_decay=exponential_decay,
-        response_matrix=estimator == "H2" and len(refs) > 1,
+        response_matrix=estimator == "H2" and len(refs) > 1, per_hz=e is None,
     ).positive_lines()
     ref_labels = [labels[i] for i in refs]
     H, coh, mcoh, var = frf_from_spectra(spectra, estimator, references=ref_labels)
+    if e is not None:
+        H, var, spectra = _in_signal_units(H, var, spectra, e[outs], e[refs], fs,
+                                           [labels[i] for i in outs], ref_labels)
     frf = FRFData(H, 2 * np.pi * spectra.frequencies, kind, [labels[i] for i in outs],
                   ref_labels, coherence=coh, variance=var)
     if not full_output:
@@ -267,6 +286,54 @@ def estimate_frf(
     assert frf.coherence is not None and frf.variance is not None  # estimates carry both
     return FRFEstimate(frf, frf.coherence, mcoh, frf.variance, spectra.n_averages, estimator,
                        spectra.window, spectra.decay_rate, spectra)
+
+
+def _unit_exponents(blocks, fs: float, estimator: str):
+    """Binary exponents taking each channel to unit scale, or None to run as they are.
+
+    Spectra square the signals: near 1e±154 they overflow or underflow, and far from
+    1 Hz the density's ``1 / fs`` takes them there too. Channels within 2**±100 of unit
+    size at ``fs`` within 2**±100 Hz are left as they are (bit for bit); otherwise each
+    channel is scaled by a power of two (exact) and the spectra are taken without
+    ``1 / fs``. Hv weighs the channels' noise alike, so it gets one exponent for all.
+    """
+    e = np.array([max(unit_exponent(b[:, c]) for b in blocks) for c in range(blocks[0].shape[1])])
+    if np.abs(e).max() <= _SAFE_EXPONENT and abs(math.frexp(fs)[1]) <= _SAFE_EXPONENT:
+        return None
+    return np.full_like(e, e.max()) if estimator == "Hv" else e
+
+
+def _in_signal_units(H, variance, spectra: Spectra, e_out, e_in, fs, outs, refs):
+    """The FRFs, their variance and the spectra of unit-scaled channels, in the signals' units.
+
+    ``H[f, i, j]`` is scaled by ``2**(e_out[i] - e_in[j])`` and the variance by its square;
+    the spectra by the exponents of their channels and ``1 / fs`` (infinite or zero where
+    the signals' densities lie beyond the float range: the FRFs do not depend on them).
+    """
+    d = e_out[:, None] - e_in[None, :]
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        H = np.ldexp(H.real, d) + 1j * np.ldexp(H.imag, d)
+        variance = np.ldexp(variance, 2 * d)
+
+        def back(G, e):
+            return (np.ldexp(G.real, e) + 1j * np.ldexp(G.imag, e)) / fs
+
+        Gxx = back(spectra.Gxx, e_in[:, None] + e_in[None, :])
+        Gyy_matrix = (None if spectra.Gyy_matrix is None
+                      else back(spectra.Gyy_matrix, e_out[:, None] + e_out[None, :]))
+        spectra = Spectra(spectra.frequencies, Gxx, back(spectra.Gyx, d + 2 * e_in[None, :]),
+                          back(spectra.Gyy, 2 * e_out).real, spectra.n_averages,
+                          spectra.window, spectra.decay_rate, Gyy_matrix)
+    for what, A, power in (("FRF", H, 1), ("variance", variance, 2)):
+        bad = np.argwhere(~np.isfinite(A))
+        if bad.size:
+            i, j = bad[0, 1:]
+            raise SpecbasisError(
+                f"excitation: the {what} of response {outs[i]} per force {refs[j]} is beyond "
+                f"the float range (the response is about 2**{int(e_out[i])} in its units, the "
+                f"force 2**{int(e_in[j])}{', squared' if power == 2 else ''}); record them in "
+                "units nearer each other's size")
+    return H, variance, spectra
 
 
 def frf_from_spectra(spectra: Spectra, estimator: str = "H1", *, references=None):

@@ -197,11 +197,14 @@ def cross_spectra(
 
 
 def record_spectra(xs, ys, fs, *, window, segment, overlap, detrend, force_window,
-                   exponential_decay, response_matrix) -> Spectra:
+                   exponential_decay, response_matrix, per_hz: bool = True) -> Spectra:
     """:func:`cross_spectra` of validated blocks ``(n_records, n_ch, n_samples)`` of any lengths.
 
     Segments of all blocks are pooled; without ``segment`` the blocks must
-    have equal lengths (each record is one segment).
+    have equal lengths (each record is one segment). ``per_hz=False`` leaves out
+    the density's ``1 / fs`` (the spectra are ``fs`` times the density): the FRF
+    estimators' ratios do not depend on it, and at unit-scale signals the spectra
+    then stay far inside the float range whatever ``fs``.
     """
     window = choice("window", window, SPECTRA_WINDOWS, "window")
     detrend = _detrend(detrend)
@@ -257,7 +260,7 @@ def record_spectra(xs, ys, fs, *, window, segment, overlap, detrend, force_windo
         sums = parts if sums is None else [a + b for a, b in zip(sums, parts, strict=True)]
     assert sums is not None  # the segments were counted: at least one
     freqs = np.fft.rfftfreq(n_seg, 1.0 / fs)
-    scale = np.full(freqs.size, 2.0 / (fs * float(np.sum(wy * wy)) * n_avg))
+    scale = np.full(freqs.size, 2.0 / ((fs if per_hz else 1.0) * float(np.sum(wy * wy)) * n_avg))
     scale[0] /= 2
     if n_seg % 2 == 0:
         scale[-1] /= 2

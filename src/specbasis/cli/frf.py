@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._linalg import unit_exponent
 from ..errors import EmptyDataError, SpecbasisError
 from .common import (
     HELP_FORMATTER,
@@ -285,6 +286,8 @@ def _crest_factor(recs) -> float:
     """Peak over rms of the first force channel, all files together."""
     c = int(recs[0].forces[0])
     x = np.concatenate([td.data[c] - td.data[c].mean() for td in recs])
+    # A ratio, taken at unit scale: x * x of samples near 1e±154 overflows or underflows.
+    x = np.ldexp(x, -unit_exponent(x))
     rms = float(np.sqrt(np.mean(x * x)))
     return float(np.max(np.abs(x)) / rms) if rms > 0 else float("inf")
 
