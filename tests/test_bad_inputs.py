@@ -448,6 +448,10 @@ CASES = [
      Cli("frf", "{d}/samples.npy", "--fs", "1e308", "--excitation", "1:+X", "--kind",
          "accelerance", "--out", "{d}/h4.npz"),
      CliFailed, r"frf: error: .*fs: 1e\+308 Hz puts the spectrum's top line \(pi fs rad/s\)"),
+    ("cli-basis-accelerance-at-1e300", Cli("basis", "{d}/huge_w.npz", "--kind", "accelerance"),
+     CliFailed, r"basis: error: --kind accelerance: the accelerance of these receptance FRFs "
+                r"\(times \(i omega\)\^2, omega .* rad/s\) reaches about 1e60\d, beyond the "
+                r"float range"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
      CliFailed, r"predict: no modification given"),
     ("cli-predict-negative-mass",

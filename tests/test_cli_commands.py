@@ -91,6 +91,23 @@ def test_basis_json_matches_the_api_on_the_same_file(files, capsys):
     assert r["moore_penrose_max_error"] < 1e-10
 
 
+@pytest.mark.parametrize("scale", [1e300, 1e-300])
+def test_basis_of_frfs_at_any_frequency_scale_ranks_every_kind_alike(files, capsys, scale):
+    # The ranks of the other kinds converted (i omega)**2 H: at 1e300 rad/s that printed a
+    # raw overflow warning from data.py, then "H: holds NaN" for a file holding none.
+    frf = read_frf(files["vis_noisy"])
+    path = write_frf(files["dir"] / f"scaled_{scale:g}.npz",
+                     FRFData(frf.H, frf.omega * scale, frf.kind, frf.responses,
+                             frf.references))
+    base = run_json(capsys, "basis", files["vis_noisy"], "--kind", "file")
+    rc, out, err = run(capsys, "basis", path, "--kind", "file", "--json")
+    assert rc == 0 and "Warning:" not in err and ".py:" not in err, err
+    r = json.loads(out)
+    assert r["rank_by_kind"] == base["rank_by_kind"]
+    assert r["dynamic_rank"] == base["dynamic_rank"]
+    np.testing.assert_allclose(r["residuals"], base["residuals"], rtol=1e-9)
+
+
 def test_basis_names_a_sensor_that_is_a_combination_of_others(files, capsys):
     frf = read_frf(files["vis_exact"])
     H = frf.H

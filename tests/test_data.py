@@ -328,6 +328,32 @@ def test_coherence_and_variance_follow_selection_folding_and_kind():
     assert specbasis.FRFData(frf.H, frf.omega).response_variance() is None
 
 
+@pytest.mark.parametrize(("scale", "source", "target", "match"), [
+    (1e300, "receptance", "accelerance", r"omega: the accelerance of these receptance FRFs "
+     r"\(times \(i omega\)\^2, omega 1e\+300-1e\+301 rad/s\) reaches about 1e60\d, beyond"),
+    (1e300, "accelerance", "receptance", r"omega: the receptance of these accelerance FRFs "
+     r"\(times \(i omega\)\^-2, .*\) falls to about 1e-60\d, below the float range"),
+    (1e-300, "receptance", "accelerance", r"omega: the accelerance of these receptance FRFs .* "
+     r"falls to about 1e-60\d"),
+])
+def test_a_kind_beyond_the_float_range_is_refused_naming_omega(scale, source, target, match):
+    # Once: overflow warnings, then "H: holds 60 NaN" for data holding none.
+    frf = _measured("receptance")
+    frf = specbasis.FRFData(frf.H, frf.omega * scale, source, variance=frf.variance)
+    with pytest.raises(SpecbasisError, match=match):
+        frf.as_kind(target)
+
+
+def test_a_variance_beyond_the_float_range_is_refused_as_its_kind_is_converted():
+    frf = _measured("receptance")
+    big = specbasis.FRFData(frf.H, frf.omega * 1e50, variance=frf.variance)
+    assert np.isfinite(big.as_kind("accelerance").variance).all()   # times 1e200: a float
+    # Times 1e320: H is (1e160), its variance is not.
+    with pytest.raises(SpecbasisError, match=r"omega: the variance of the accelerance .* "
+                                             r"reaches about 1e3\d\d, beyond"):
+        specbasis.FRFData(frf.H, frf.omega * 1e80, variance=frf.variance).as_kind("accelerance")
+
+
 @pytest.mark.parametrize("name, value, match", [
     ("coherence", 1.2, r"coherence: values must lie in \[0, 1\]"),
     ("variance", -1.0, r"variance: values must lie in \[0, inf\]"),

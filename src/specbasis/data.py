@@ -244,8 +244,34 @@ def to_receptance(H: np.ndarray, omega: np.ndarray, kind: str) -> np.ndarray:
             "cannot be converted to receptance (division by omega); drop the 0 Hz line "
             "(command line: start --band above 0)"
         )
+    power = 1 if kind == "mobility" else 2
+    check_conversion(H, omega, -power, f"the receptance of these {kind} FRFs")
     factor = 1j * omega if kind == "mobility" else -(omega**2)
     return H / factor.reshape((-1,) + (1,) * (H.ndim - 1))
+
+
+def check_conversion(H: np.ndarray, omega: np.ndarray, step: int, what: str) -> None:
+    """Refuse ``(i omega)**step H`` (``what``) when its values leave the float range.
+
+    Judged in logarithms, before converting: a receptance at 1e300 rad/s has an
+    accelerance near 1e600 (an overflow: NaN downstream, for data holding none), one
+    at 1e-300 rad/s an accelerance that underflows to 0. Lines at 0 rad/s are left to
+    the zero-frequency checks.
+    """
+    w = np.abs(np.asarray(omega, dtype=float)).reshape((-1,) + (1,) * (H.ndim - 1))
+    with np.errstate(divide="ignore", over="ignore"):
+        size = np.log2(np.abs(H)) + step * np.log2(np.where(w > 0, w, 1.0))
+    size = size[(H != 0) & (w > 0)]
+    # Below 2**-1074 a value is 0: lost, where subnormal ones keep some digits.
+    if not step or not size.size or -1074 <= size.min() and size.max() < 1024:
+        return
+    over = size.max() >= 1024
+    reach = f"reaches about 1e{size.max() * np.log10(2):.0f}, beyond" if over else \
+        f"falls to about 1e{size.min() * np.log10(2):.0f}, below"
+    raise SpecbasisError(
+        f"omega: {what} (times (i omega)^{step}, omega {w.min():.3g}-{w.max():.3g} rad/s) "
+        f"{reach} the float range; give omega in other units (or the FRFs in the kind they "
+        "were measured in)")
 
 
 def x_layout(A: np.ndarray) -> np.ndarray:
@@ -574,7 +600,8 @@ class FRFData:
         Raises
         ------
         SpecbasisError
-            Unknown ``kind``.
+            Unknown ``kind``; converted values beyond the float range (the
+            accelerance at 1e300 rad/s), the message names omega's range.
         ZeroFrequencyError
             The conversion divides by omega (to receptance from mobility or
             accelerance, to mobility from accelerance) and a line is 0 rad/s;
@@ -582,6 +609,7 @@ class FRFData:
         """
         kind = choice("kind", kind, FRF_KINDS)
         step = _POWER_OF_I_OMEGA[kind] - _POWER_OF_I_OMEGA[self.kind]
+        check_conversion(self.H, self.omega, step, f"the {kind} of these {self.kind} FRFs")
         if step >= 0:
             H = self.H * ((1j * self.omega) ** step)[:, None, None]
         else:
@@ -597,6 +625,7 @@ class FRFData:
                 ) from None
         variance = None
         if self.variance is not None:
+            check_conversion(self.variance, self.omega, 2 * step, f"the variance of the {kind}")
             variance = self.variance * (np.abs(self.omega) ** (2 * step))[:, None, None]
         return FRFData(H, self.omega, kind, self.responses, self.references,
                        coherence=self.coherence, variance=variance)

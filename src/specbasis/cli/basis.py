@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._linalg import times_pow2, unit_exponent
+from ..errors import SpecbasisError, ZeroFrequencyError
 from .common import (
     HELP_FORMATTER,
     Output,
@@ -18,6 +20,7 @@ from .common import (
     hz,
     load_frf,
     mean_of_repeats,
+    naming,
 )
 
 HELP = "spectral basis of measured FRFs: dynamical rank, residuals, redundant sensors"
@@ -89,7 +92,8 @@ def run(args) -> int:
     out = Output(args)
     frf, source = _measured(args, out)
     kind = frf.kind if args.kind == "file" else args.kind
-    X, load_case = frf_matrix(frf, kind)
+    with naming({"omega": f"--kind {kind}"}):
+        X, load_case = frf_matrix(frf, kind)
     R, N = X.shape
     out.stage(f"spectral basis of X ({R} x {N})")
     with catching_warnings() as caught:
@@ -103,8 +107,7 @@ def run(args) -> int:
     # rank-many, chosen by pivoted QR of the dominant subspace, in file order.
     chosen = (np.sort(select_coordinates(X, R=basis.rank)) if basis.rank >= 1
               else np.array([], dtype=int))
-    ranks = {k: int(_basis(frf, k, args.noise, check=False).rank) if k != kind
-             else int(basis.rank)
+    ranks = {k: _rank_as(frf, k, args.noise) if k != kind else int(basis.rank)
              for k in ("receptance", "mobility", "accelerance")}
     result = {
         "file": ", ".join(str(p) for p in args.frf),
@@ -138,10 +141,10 @@ def run(args) -> int:
     }
     _print(out, result)
     out.warn(caught)
-    if len(set(ranks.values())) > 1:
+    if len({v for v in ranks.values() if v is not None}) > 1:
         out.note(
             "RankDependsOnKind: the dynamical rank is "
-            + ", ".join(f"{v} in {k}" for k, v in ranks.items())
+            + ", ".join(f"{v} in {k}" for k, v in ranks.items() if v is not None)
             + ": a basis function sits near the noise threshold, where weighting the band "
             "differently (accelerance stresses the top, receptance the bottom) tips it; the "
             "modes it carries are weakly excited in the band")
@@ -199,6 +202,29 @@ def _basis(frf, kind: str, noise, check: bool = True):
         variance = x_layout((frf if kind == frf.kind else frf.as_kind(kind)).variance)
     return spectral_basis(X, noise=noise, load_case=load_case, variance=variance,
                           check_finite=check)
+
+
+def _rank_as(frf, kind: str, noise) -> int | None:
+    """The dynamical rank of ``frf`` as another ``kind``; None if that is beyond the floats.
+
+    Data far from unit size (beyond 2**±100) are taken at unit scale: omega and H times
+    powers of two (exact). That multiplies every value of a kind by one factor, which no
+    rank depends on, and keeps ``(i omega)**2 H`` of data at 1e300 rad/s a float.
+    """
+    from ..data import FRFData
+
+    e_w, e_h = unit_exponent(frf.omega), unit_exponent(frf.H)
+    if max(abs(e_w), abs(e_h)) > 100:
+        var = None if frf.variance is None else times_pow2(frf.variance, -2 * e_h)
+        frf = FRFData(times_pow2(frf.H, -e_h), times_pow2(frf.omega, -e_w), frf.kind,
+                      frf.responses, frf.references, coherence=frf.coherence, variance=var)
+    try:
+        return int(_basis(frf, kind, noise, check=False).rank)
+    except SpecbasisError as exc:
+        # Only omega spanning more than the float range of (i omega)**2 has no rank here.
+        if isinstance(exc, ZeroFrequencyError) or not str(exc).startswith("omega: "):
+            raise
+        return None
 
 
 def _count(items, noun: str) -> str:
