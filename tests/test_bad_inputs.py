@@ -124,6 +124,9 @@ def _campaign_files(d):
     write_matrix(d / "K_order2.npy", K[:2, :2])
     write_matrix(d / "K_unsym.npy", _nonsymmetric(K))
     write_matrix(d / "M_neg.npy", -M)
+    # The FRFs at 1e-310 (subnormal): of a model 1e310 times stiffer than K.
+    specbasis.write_frf(d / "tiny_H.npz", specbasis.FRFData(H * 1e-310, W, "receptance",
+                                                            labels, labels))
     # A hammer test: four hits 1 s apart and a ringing response.
     force = np.zeros(4000)
     force[[500, 1500, 2500, 3500]] = 1.0
@@ -452,6 +455,16 @@ CASES = [
      CliFailed, r"basis: error: --kind accelerance: the accelerance of these receptance FRFs "
                 r"\(times \(i omega\)\^2, omega .* rad/s\) reaches about 1e60\d, beyond the "
                 r"float range"),
+    ("cli-identify-omega-1e300",
+     Cli("identify", "damping", "{d}/huge_w.npz", "--mass", "{d}/M.npy", "--stiffness",
+         "{d}/K.npy", "--out", "{d}/C_huge_w.npy"),
+     CliFailed, r"identify: error: FRF_FILE '.*huge_w\.npz': omega: the lines span .* rad/s; "
+                r"identification forms omega⁴ \(the refinement\)"),
+    ("cli-identify-matrix-beyond-range",
+     Cli("identify", "damping", "{d}/tiny_H.npz", "--mass", "{d}/M.npy", "--stiffness",
+         "{d}/K.npy", "--out", "{d}/C_tiny.npy"),
+     CliFailed, r"identify: error: FRF_FILE '.*tiny_H\.npz': the identified matrix is beyond "
+                r"the float range"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
      CliFailed, r"predict: no modification given"),
     ("cli-predict-negative-mass",

@@ -97,3 +97,38 @@ def test_command_line_identification_in_units_of_1e300(tmp_path, capsys):
     # 1 % noise on 200 lines: the refined C is within a few tenths of a per cent.
     assert np.linalg.norm(C - SYS.C) < 0.01 * np.linalg.norm(SYS.C)
     assert result["verdict"] == "consistent"
+
+
+@pytest.mark.parametrize(("scale", "refine", "fits"), [
+    (1e80, True, "omega⁴ \\(the refinement\\)"), (1e-80, True, "omega⁴ \\(the refinement\\)"),
+    (1e160, False, "omega² and its inverse"), (1e-160, False, "omega² and its inverse"),
+])
+def test_frequency_lines_the_fit_cannot_power_are_refused_naming_their_range(scale, refine,
+                                                                              fits):
+    # The mass fit raised LinAlgError beyond ~1e77 rad/s (for the same model in other units
+    # of frequency), the linear fits a ValueError of asarray_chkfinite at 1e300, and both
+    # overflowed or divided 0 by 0 on the way. Refused at the door, whatever the matrices.
+    data = ResponseData.from_frf(H, W * scale)
+    with pytest.raises(specbasis.SpecbasisError,
+                       match=rf"omega: the lines span .* rad/s; identification forms {fits}"):
+        specbasis.identify_mass(data, SYS.K, C=SYS.C, noise=0, refine=refine)
+
+
+@pytest.mark.parametrize("scale", [1e50, 1e-50, 1e140])
+def test_the_linear_fit_takes_any_frequency_unit_it_can_power(scale):
+    sys_ = specbasis.System(SYS.M / scale**2, SYS.K, C=SYS.C / scale)
+    data = ResponseData.from_frf(sys_.frf(W * scale), W * scale)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        M = specbasis.identify_mass(data, sys_.K, C=sys_.C, noise=0, refine=False)
+    np.testing.assert_allclose(M * scale**2, SYS.M, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.filterwarnings("ignore::specbasis.SuspectInputWarning")
+def test_an_identified_matrix_beyond_the_float_range_is_refused_not_written_as_inf():
+    # Responses of 1e-310 to unit forces with K of order 1: C of order 1e310 (was returned as
+    # inf, and the command line then said "A: holds 9 NaN or infinite value(s)").
+    with pytest.raises(specbasis.SpecbasisError,
+                       match=r"data: the identified matrix is beyond the float range"):
+        specbasis.identify_damping(ResponseData.from_frf(H * 1e-310, W), SYS.M, SYS.K,
+                                   noise=0.01)

@@ -16,10 +16,12 @@ import numpy as np
 
 from ._linalg import times_pow2, unit_exponent
 from .data import ResponseData
+from .errors import SpecbasisError
 from .estimators import uniqueness_check
 from .identification import identify_with_evidence
 
-__all__ = ["SAFE_EXPONENT", "identify_in_unit_scale", "in_user_units", "unit_scaled"]
+__all__ = ["MAX_LINEAR_OMEGA_EXPONENT", "MAX_OMEGA_EXPONENT", "SAFE_EXPONENT",
+           "check_omega_range", "identify_in_unit_scale", "in_user_units", "unit_scaled"]
 
 #: Data whose largest magnitude lies within 2**±100 (about 1e±30) are not rescaled: every
 #: square and product of squares the fit forms stays far inside the float range.
@@ -75,11 +77,52 @@ def in_user_units(result, e: int, recheck):
         return result
     if isinstance(result, tuple):
         return in_user_units(result[0], e, recheck), recheck()
+    matrix = result if isinstance(result, np.ndarray) else result.matrix
+    with np.errstate(over="ignore"):
+        back = times_pow2(matrix, -e)
+    if not np.isfinite(back).all():
+        # Found at unit scale, the matrix of data 2**e in size is 2**-e times it.
+        raise SpecbasisError(
+            f"data: the identified matrix is beyond the float range (its largest entry is "
+            f"about 2**{unit_exponent(matrix) - e} in the data's units, the responses about "
+            f"2**{e}); give the FRFs and the known matrices in units of one model")
     if isinstance(result, np.ndarray):
-        return times_pow2(result, -e)
+        return back
     return dataclasses.replace(
         result, matrix=times_pow2(result.matrix, -e), std=times_pow2(result.std, -e),
         covariance=times_pow2(result.covariance, -2 * e), basis=recheck())
+
+
+#: Frequency lines beyond 2**±200 rad/s (about 1e±60) are refused for the refinement: it
+#: forms omega⁴ (the mass term's normal equations), which overflows above about 1e77 rad/s.
+MAX_OMEGA_EXPONENT = 200
+
+#: The linear estimators form omega² and its inverse: lines within 2**±510 rad/s.
+MAX_LINEAR_OMEGA_EXPONENT = 510
+
+
+def check_omega_range(reps, refine: bool = True) -> None:
+    """Refuse frequency lines (rad/s) whose powers the identification cannot form.
+
+    Raises
+    ------
+    SpecbasisError
+        A non-zero line beyond 2**±200 rad/s (about 1e±60) with the refinement, or
+        beyond 2**±510 (about 1e±153) for the linear estimate alone; the message names
+        the lines' range.
+    """
+    w = np.abs(np.concatenate([d.omega for d in reps]))
+    w = w[w > 0]
+    if not w.size:
+        return
+    lo, hi = float(w.min()), float(w.max())
+    limit = MAX_OMEGA_EXPONENT if refine else MAX_LINEAR_OMEGA_EXPONENT
+    if max(abs(np.frexp(lo)[1]), abs(np.frexp(hi)[1])) > limit:
+        forms = "omega⁴ (the refinement)" if refine else "omega² and its inverse"
+        raise SpecbasisError(
+            f"omega: the lines span {lo:.3g}-{hi:.3g} rad/s; identification forms {forms}, "
+            f"so it takes lines within {2.0**-limit:.1e}-{2.0**limit:.1e} rad/s: give omega "
+            "(and the matrices) in other units")
 
 
 def identify_in_unit_scale(build, matrices, reps, *, variance, noise, **options):
@@ -87,8 +130,10 @@ def identify_in_unit_scale(build, matrices, reps, *, variance, noise, **options)
     on ``reps``, computed at unit scale and answered in the data's units.
 
     ``build`` makes the :class:`~specbasis.identification.Problem` of the known
-    matrices given to it (scaled with the data); ``options`` are passed on.
+    matrices given to it (scaled with the data); ``options`` are passed on. Lines
+    beyond what the fit can form are refused (:func:`check_omega_range`).
     """
+    check_omega_range(reps, refine=bool(options.get("refine", True)))
     e, scaled, variance, known = unit_scaled(reps, variance, matrices)
     result = identify_with_evidence(build(*known), scaled, variance=variance, noise=noise,
                                     **options)

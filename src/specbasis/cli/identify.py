@@ -190,6 +190,8 @@ def run(args) -> int:
     names = matrix_names({"M": ("--mass", args.mass), "K": ("--stiffness", args.stiffness),
                           "C": ("--damping", args.damping),
                           "D": ("--hysteretic", args.hysteretic)})
+    files = f"FRF_FILE {', '.join(repr(str(p)) for p in args.frf)}"
+    names.update(omega=f"{files}: omega", data=files)
     with catching_warnings() as caught, naming(names):
         M, K = mats.get("mass"), mats.get("stiffness")
         C, D = mats.get("damping"), mats.get("hysteretic")
