@@ -136,7 +136,15 @@ def _campaign_files(d):
              labels=np.array(["1:+Z", "2:+Z"]), excitation=np.array([True, False]),
              quantities=np.array(["force", "acceleration"]))
     np.save(d / "samples.npy", samples)
-    # The FRFs of the rows above at 1e300 times their frequencies.
+    # Two responses under one label, in an archive and in a CSV header.
+    np.savez(d / "dup_labels.npz", data=samples[[0, 1, 1]], fs=np.float64(1000.0),
+             labels=np.array(["1:+Z", "2:+Z", "2:+Z"]),
+             excitation=np.array([True, False, False]),
+             quantities=np.array(["force", "acceleration", "acceleration"]))
+    rows = np.column_stack([np.arange(4000) / 1000.0, samples[[0, 1, 1]].T])
+    (d / "dup_labels.csv").write_text('"time [s]","1:+Z","2:+Z","2:+Z"\n' + "\n".join(
+        ",".join(f"{v:.17g}" for v in row) for row in rows) + "\n")
+    # The FRFs of frf.npz at 1e300 times their frequencies.
     specbasis.write_frf(d / "huge_w.npz", specbasis.FRFData(H, W * 1e300, "receptance", labels,
                                                             labels))
 
@@ -465,6 +473,15 @@ CASES = [
          "{d}/K.npy", "--out", "{d}/C_tiny.npy"),
      CliFailed, r"identify: error: FRF_FILE '.*tiny_H\.npz': the identified matrix is beyond "
                 r"the float range"),
+    ("cli-frf-duplicate-response-labels",
+     Cli("frf", "{d}/dup_labels.npz", "--out", "{d}/dup1.npz"),
+     CliFailed, r"frf: error: TIME_FILE: .*dup_labels\.npz.*labels: '2:\+Z' names more than "
+                r"one channel"),
+    ("cli-frf-duplicate-csv-labels",
+     Cli("frf", "{d}/dup_labels.csv", "--excitation", "1:+Z", "--kind", "accelerance", "--out",
+         "{d}/dup2.npz"),
+     CliFailed, r"frf: error: TIME_FILE: .*dup_labels\.csv.*labels: '2:\+Z' names more than "
+                r"one channel"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
      CliFailed, r"predict: no modification given"),
     ("cli-predict-negative-mass",

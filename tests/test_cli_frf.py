@@ -320,3 +320,18 @@ def test_samples_of_any_scale_give_the_frf_of_unit_ones_and_no_warning(scale, tm
         frfs.append(read_frf(tmp_path / f"frf{k}.npz"))
     np.testing.assert_allclose(frfs[1].H, frfs[0].H, rtol=1e-9)
     np.testing.assert_allclose(frfs[1].coherence, frfs[0].coherence, atol=1e-12)
+
+
+def test_a_driving_point_label_shared_by_force_and_response_labels_the_frf_right(tmp_path,
+                                                                                 capsys):
+    # A force and a response at one coordinate share its label (UFF writes them so): the FRF
+    # of that response is the response channel's, as when its label were another one.
+    td = periodic_random(5)
+    frfs = []
+    for k, labels in enumerate((["1:+Z", "1:+Z", "2:+Z", "3:+Z"], LABELS)):
+        path = write_time(tmp_path / f"dp{k}.npz", TimeData(td.data, FS, labels,
+                                                            quantities=QUANTITIES))
+        run_json([path, "--out", tmp_path / f"frf{k}.npz"], capsys)
+        frfs.append(read_frf(tmp_path / f"frf{k}.npz"))
+    assert frfs[0].responses == ("1:+Z", "2:+Z", "3:+Z") and frfs[0].references == ("1:+Z",)
+    np.testing.assert_array_equal(frfs[0].H, frfs[1].H)
