@@ -482,6 +482,10 @@ CASES = [
          "{d}/dup2.npz"),
      CliFailed, r"frf: error: TIME_FILE: .*dup_labels\.csv.*labels: '2:\+Z' names more than "
                 r"one channel"),
+    ("cli-validate-n-modes-100",
+     Cli("validate", "{d}/frf.npz", "--model", "{d}/model.npz", "--full-mass", "{d}/M.npy",
+         "--full-stiffness", "{d}/K.npy", "--retained", "0,1,2", "--n-modes", "100"),
+     CliFailed, r"validate: error: --n-modes: asks for 100 modes but the model has n = 3"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
      CliFailed, r"predict: no modification given"),
     ("cli-predict-negative-mass",

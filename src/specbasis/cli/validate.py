@@ -323,7 +323,7 @@ def _correlation(args, model, v, out: Output, result: dict):
                 "coordinates, in order"
             )
         out.stage(f"modes of the model and of the full model ({full.n} coordinates)")
-        with out.silenced():
+        with out.silenced(), naming({"n": "--n-modes", "n_modes": "--n-modes"}):
             corr = correlate(model, full, retained, n_modes=args.n_modes, threshold=threshold)
         source = {"full_mass": str(args.full_mass), "full_stiffness": str(args.full_stiffness),
                   "retained": [int(c) for c in retained]}
@@ -331,8 +331,9 @@ def _correlation(args, model, v, out: Output, result: dict):
     else:
         shapes, omega, coords, names = _measured_modes(args.modes, v)
         out.stage(f"modes of the model against {shapes.shape[1]} measured shapes")
-        corr = correlate_shapes(model, shapes, coords, omega, n_modes=args.n_modes,
-                                threshold=threshold)
+        with naming({"n": "--n-modes", "n_modes": "--n-modes"}):
+            corr = correlate_shapes(model, shapes, coords, omega, n_modes=args.n_modes,
+                                    threshold=threshold)
         source = {"modes": str(args.modes), "coordinates": names}
         what = f"the measured modes of {args.modes} ({len(names)} coordinates)"
     d = corr.to_dict()
