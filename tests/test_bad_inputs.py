@@ -136,6 +136,13 @@ def _campaign_files(d):
              labels=np.array(["1:+Z", "2:+Z"]), excitation=np.array([True, False]),
              quantities=np.array(["force", "acceleration"]))
     np.save(d / "samples.npy", samples)
+    # Random excitation whose response holds one sample of 1e200.
+    rng = np.random.default_rng(0)
+    shaker = np.vstack([rng.standard_normal(4096), rng.standard_normal(4096)])
+    shaker[1, 2000] = 1e200
+    np.savez(d / "spike_time.npz", data=shaker, fs=np.float64(1000.0),
+             labels=np.array(["1:+Z", "2:+Z"]), excitation=np.array([True, False]),
+             quantities=np.array(["force", "acceleration"]))
     # Two responses under one label, in an archive and in a CSV header.
     np.savez(d / "dup_labels.npz", data=samples[[0, 1, 1]], fs=np.float64(1000.0),
              labels=np.array(["1:+Z", "2:+Z", "2:+Z"]),
@@ -486,6 +493,10 @@ CASES = [
      Cli("validate", "{d}/frf.npz", "--model", "{d}/model.npz", "--full-mass", "{d}/M.npy",
          "--full-stiffness", "{d}/K.npy", "--retained", "0,1,2", "--n-modes", "100"),
      CliFailed, r"validate: error: --n-modes: asks for 100 modes but the model has n = 3"),
+    ("cli-frf-spike-1e200", Cli("frf", "{d}/spike_time.npz", "--segment", "512", "--out",
+                                "{d}/spike_frf.npz"),
+     CliFailed, r"frf: error: TIME_FILE '.*spike_time\.npz': the variance of response 2:\+Z "
+                r"per force 1:\+Z is beyond the float range .* or cut the spike"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
      CliFailed, r"predict: no modification given"),
     ("cli-predict-negative-mass",

@@ -506,7 +506,7 @@ def test_an_frf_beyond_the_float_range_is_refused_naming_its_channels():
     data = _mimo(np.random.default_rng(6))[[0, 2]]
     td = TimeData(data * [[1e-200], [1e200]], FS, ["f", "y"],
                   quantities=["force", "displacement"])
-    with pytest.raises(SpecbasisError, match=r"excitation: the FRF of response y per force f is "
+    with pytest.raises(SpecbasisError, match=r"source: the FRF of response y per force f is "
                                              r"beyond the float range"):
         estimate_frf(td, segment=512)
 

@@ -329,10 +329,11 @@ def _in_signal_units(H, variance, spectra: Spectra, e_out, e_in, fs, outs, refs)
         if bad.size:
             i, j = bad[0, 1:]
             raise SpecbasisError(
-                f"excitation: the {what} of response {outs[i]} per force {refs[j]} is beyond "
+                f"source: the {what} of response {outs[i]} per force {refs[j]} is beyond "
                 f"the float range (the response is about 2**{int(e_out[i])} in its units, the "
                 f"force 2**{int(e_in[j])}{', squared' if power == 2 else ''}); record them in "
-                "units nearer each other's size")
+                "units nearer each other's size, or cut the spike if one sample towers over "
+                "the rest")
     return H, variance, spectra
 
 

@@ -17,6 +17,7 @@ from .common import (
     catching_warnings,
     check_outputs,
     hz,
+    naming,
     reading,
     refuse_overwriting_inputs,
 )
@@ -391,7 +392,9 @@ def _estimate(args, out: Output, source, segment, overlap, first):
 
     unknown = _unknown_quantities(first)
     out.stage(f"estimating FRFs ({args.estimator})")
-    with catching_warnings() as caught, _as_options():
+    # Errors of the data themselves (an FRF beyond the float range) name the file(s).
+    files = {"source": "TIME_FILE " + ", ".join(repr(str(p)) for p in args.time)}
+    with catching_warnings() as caught, _as_options(), naming(files):
         est = estimate_frf(source, estimator=args.estimator, window=args.window,
                            segment=segment, overlap=overlap, exponential_decay=args.decay,
                            force_window=args.force_window,
