@@ -385,3 +385,15 @@ def test_auto_skips_the_spectral_method_on_a_band_whose_squares_underflow():
                 full_output=True)
     assert "spectral" in got.failed_methods and got.method != "spectral"
     assert np.isfinite(got.band_error)
+
+
+@pytest.mark.filterwarnings("ignore::specbasis.OvertruncationWarning")
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_the_band_error_far_above_the_model_is_that_of_the_mass_line():
+    # Receptances of 1e-200 have squares that underflow: the band error was 0 / 0 = nan
+    # ("invalid value encountered in scalar divide"), now taken at unit scale.
+    s = random_system(3, rng=0)
+    for method in ("guyan", "kidder", "spectral"):
+        errors = [condense(s.M, s.K, [0, 1], np.linspace(top / 10, top, 50), method=method,
+                           full_output=True).band_error for top in (1e10, 1e100, 1e150)]
+        assert np.allclose(errors, errors[0], rtol=1e-6, atol=1e-13), (method, errors)
