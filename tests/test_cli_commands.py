@@ -8,6 +8,7 @@ damping matrix it was made with, a zero validation error for the true model.
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -325,6 +326,25 @@ def test_reports_of_basis_identify_validate(files, capsys):
     assert f"{C[0, 0]:.4g}" in ident and f"{C[1, 2]:.4g}" in ident
     overall = f"overall relative error {results['validate']['overall_error']:.3g}"
     assert overall in (d / "validate.html").read_text()
+
+
+def test_condense_report_far_above_the_models_frequencies_warns_of_no_overflow(tmp_path,
+                                                                               capsys):
+    # The report's per-FRF errors divided 0 by 0 for receptances of 1e-240 (a raw
+    # RuntimeWarning line from cli/reports.py on the command line).
+    from specbasis.examples import random_system
+
+    s = random_system(3, rng=0)
+    write_matrix(tmp_path / "M.npy", s.M)
+    write_matrix(tmp_path / "K.npy", s.K)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        rc, _, err = run(capsys, "condense", "--mass", tmp_path / "M.npy", "--stiffness",
+                         tmp_path / "K.npy", "--retain", "0,1", "--band", "1e120:1e121",
+                         "--method", "guyan", "--out", tmp_path / "r.npz", "--report",
+                         tmp_path / "r.html")
+    assert rc == 0, err
+    assert "error nan" not in (tmp_path / "r.html").read_text()
 
 
 def test_condense_with_labelled_retained_coordinates_and_report(tmp_path, capsys):
