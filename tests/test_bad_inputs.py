@@ -118,7 +118,48 @@ def files(tmp_path_factory):
     specbasis.write_frf(d / "spike.uff", specbasis.FRFData(_with(H, (20, 1, 0), 1e308), W,
                                                            "receptance", labels, labels),
                         binary=True)
+    _campaign_files(d)
     return d
+
+
+def _campaign_files(d):
+    """Inputs of the held-out campaign's command-line rows (issue 15)."""
+    labels = ["1:+X", "2:+X", "3:+X"]
+    specbasis.write_frf(d / "frf.npz", specbasis.FRFData(H, W, "receptance", labels, labels))
+    write_matrix(d / "K_rect.npy", K[:, :2])
+    write_matrix(d / "K_order2.npy", K[:2, :2])
+    write_matrix(d / "K_unsym.npy", _nonsymmetric(K))
+    write_matrix(d / "M_neg.npy", -M)
+    # The FRFs at 1e-310 (subnormal): of a model 1e310 times stiffer than K.
+    specbasis.write_frf(d / "tiny_H.npz", specbasis.FRFData(H * 1e-310, W, "receptance",
+                                                            labels, labels))
+    # A hammer test: four hits 1 s apart and a ringing response.
+    force = np.zeros(4000)
+    force[[500, 1500, 2500, 3500]] = 1.0
+    ring = np.convolve(force, np.exp(-np.arange(200) / 20.0) * np.sin(np.arange(200) / 3.0))
+    samples = np.vstack([force, ring[:4000]])
+    np.savez(d / "hammer.npz", data=samples, fs=np.float64(1000.0),
+             labels=np.array(["1:+Z", "2:+Z"]), excitation=np.array([True, False]),
+             quantities=np.array(["force", "acceleration"]))
+    np.save(d / "samples.npy", samples)
+    # Random excitation whose response holds one sample of 1e200.
+    rng = np.random.default_rng(0)
+    shaker = np.vstack([rng.standard_normal(4096), rng.standard_normal(4096)])
+    shaker[1, 2000] = 1e200
+    np.savez(d / "spike_time.npz", data=shaker, fs=np.float64(1000.0),
+             labels=np.array(["1:+Z", "2:+Z"]), excitation=np.array([True, False]),
+             quantities=np.array(["force", "acceleration"]))
+    # Two responses under one label, in an archive and in a CSV header.
+    np.savez(d / "dup_labels.npz", data=samples[[0, 1, 1]], fs=np.float64(1000.0),
+             labels=np.array(["1:+Z", "2:+Z", "2:+Z"]),
+             excitation=np.array([True, False, False]),
+             quantities=np.array(["force", "acceleration", "acceleration"]))
+    rows = np.column_stack([np.arange(4000) / 1000.0, samples[[0, 1, 1]].T])
+    (d / "dup_labels.csv").write_text('"time [s]","1:+Z","2:+Z","2:+Z"\n' + "\n".join(
+        ",".join(f"{v:.17g}" for v in row) for row in rows) + "\n")
+    # The FRFs of frf.npz at 1e300 times their frequencies.
+    specbasis.write_frf(d / "huge_w.npz", specbasis.FRFData(H, W * 1e300, "receptance", labels,
+                                                            labels))
 
 
 def _csr_npz(path, indices, indptr, shape=(3, 3)):
@@ -464,6 +505,117 @@ CASES = [
      SpecbasisError, r"model_claim_bare\.npz': array 'K' claims 16,000,000,000,000 bytes"),
     ("cli-empty-frf", Cli("basis", "{d}/empty.uff"),
      CliFailed, r"is empty \(0 bytes\)"),
+    # -- command-line holes of the held-out campaign (issue 15)
+    ("cli-condense-K-not-square", Cli(*_cond()[:4], "{d}/K_rect.npy", "--retain", "0",
+                                      "--band", "1:10"),
+     CliFailed, r"--stiffness: '.*K_rect\.npy' holds a 3 x 2 matrix; a model matrix must be "
+                r"square"),
+    ("cli-condense-K-order", Cli(*_cond()[:4], "{d}/K_order2.npy", "--retain", "0",
+                                 "--band", "1:10"),
+     CliFailed, r"--stiffness: '.*K_order2\.npy' is 2 x 2 but --mass '.*M\.npy' is 3 x 3"),
+    ("cli-condense-K-nonsymmetric", Cli(*_cond()[:4], "{d}/K_unsym.npy", "--retain", "0",
+                                        "--band", "1:10"),
+     CliFailed, r"condense: error: --stiffness: '.*K_unsym\.npy': must be symmetric"),
+    ("cli-condense-M-negative", Cli("condense", "--mass", "{d}/M_neg.npy", "--stiffness",
+                                    "{d}/K.npy", "--retain", "0", "--band", "1:10"),
+     CliFailed, r"--mass: '.*M_neg\.npy': must be positive definite"),
+    ("cli-identify-K-nonsymmetric",
+     Cli("identify", "damping", "{d}/frf.npz", "--mass", "{d}/M.npy", "--stiffness",
+         "{d}/K_unsym.npy", "--out", "{d}/C_unsym.npy"),
+     CliFailed, r"identify: error: --stiffness: '.*K_unsym\.npy': must be symmetric"),
+    ("cli-validate-K-nonsymmetric",
+     Cli("validate", "{d}/frf.npz", "--mass", "{d}/M.npy", "--stiffness", "{d}/K_unsym.npy"),
+     CliFailed, r"validate: error: --stiffness: '.*K_unsym\.npy': must be symmetric"),
+    ("cli-validate-K-order",
+     Cli("validate", "{d}/frf.npz", "--mass", "{d}/M.npy", "--stiffness", "{d}/K_order2.npy"),
+     CliFailed, r"--stiffness: '.*K_order2\.npy' is 2 x 2 but --mass '.*M\.npy' is 3 x 3"),
+    ("cli-validate-full-K-nonsymmetric",
+     Cli("validate", "{d}/frf.npz", "--model", "{d}/model.npz", "--full-mass", "{d}/M.npy",
+         "--full-stiffness", "{d}/K_unsym.npy", "--retained", "0,1,2"),
+     CliFailed, r"--full-stiffness: '.*K_unsym\.npy': must be symmetric"),
+    ("cli-condense-kidder-1e155", Cli(*_cond("--retain", "0,1", "--band", "1:10", "--method",
+                                             "kidder", "--frequency", "1e155")),
+     CliFailed, r"--frequency: 1e\+155 rad/s has a square beyond the float range"),
+    ("cli-condense-band-1e-308", Cli(*_cond("--retain", "0,1", "--band", "1e-308:1e-307")),
+     CliFailed, r"--band: the lowest line, 1e-308 rad/s, has a square below the smallest"),
+    ("cli-condense-band-1e154", Cli(*_cond("--retain", "0,1", "--band", "1e153:1e154")),
+     CliFailed, r"--band: at the top line, 1e\+154 rad/s, omega² M reaches about 1e3\d\d"),
+    ("cli-condense-shift-1e308", Cli(*_cond("--retain", "0,1", "--band", "1:10", "--method",
+                                            "guyan", "--shift", "1e308")),
+     CliFailed, r"--shift: 1e\+308 times M \(max \|M\| = .*\) is beyond the float range"),
+    ("cli-condense-band-inf", Cli(*_cond("--retain", "0,1", "--band", "0.1:inf")),
+     CliFailed, r"--band: expected two finite numbers W1:WF, got '0\.1:inf'"),
+    ("cli-predict-band-1e155",
+     Cli("predict", "--model", "{d}/model.npz", "--band", "1e154:1e155", "--add-mass", "0:1"),
+     CliFailed, r"--band: the top line, 1e\+155 rad/s, has a square beyond the float range"),
+    ("cli-predict-mass-1e200",
+     Cli("predict", "--model", "{d}/model.npz", "--band", "1:10", "--add-mass", "0:1e200"),
+     CliFailed, r"--add-mass: the modified model cannot be solved on the band where the model "
+                r"alone can \(the impedance"),
+    ("cli-validate-omega-1e300", Cli("validate", "{d}/huge_w.npz", "--model", "{d}/model.npz"),
+     CliFailed, r"FRF_FILE '.*huge_w\.npz': omega: the top line, .* rad/s, has a square "
+                r"beyond the float range"),
+    ("cli-basis-noise-1e308", Cli("basis", "{d}/frf.npz", "--noise", "1e308"),
+     CliFailed, r"basis: error: --noise: expected a fraction <= 1 \(0\.02 for 2 %\), got "
+                r"1e\+308"),
+    ("cli-identify-noise-inf",
+     Cli("identify", "damping", "{d}/frf.npz", "--mass", "{d}/M.npy", "--stiffness",
+         "{d}/K.npy", "--out", "{d}/C_noise.npy", "--noise", "inf"),
+     CliFailed, r"identify: error: --noise: expected a fraction <= 1"),
+    ("cli-identify-noise-floor-1e200",
+     Cli("identify", "damping", "{d}/frf.npz", "--mass", "{d}/M.npy", "--stiffness",
+         "{d}/K.npy", "--out", "{d}/C_floor.npy", "--noise-floor", "1e200"),
+     CliFailed, r"--noise-floor: expected a fraction <= 1 \(1e-5 for 100 dB below the peak\)"),
+    ("cli-demo-noise-1e308", Cli("demo", "--noise", "1e308", "--out", "{d}/demo_big"),
+     CliFailed, r"demo: error: --noise: expected a fraction <= 1 \(0\.05 for 5 %\)"),
+    ("cli-demo-seed-negative", Cli("demo", "--seed", "-1", "--out", "{d}/demo_seed"),
+     CliFailed, r"demo: error: --seed: expected an integer >= 0, got -1"),
+    ("cli-frf-pretrigger-1e308",
+     Cli("frf", "{d}/hammer.npz", "--out", "{d}/h1.npz", "--impacts", "--pretrigger", "1e308"),
+     CliFailed, r"frf: error: --pretrigger: .*hammer\.npz: 1e\+308 s is longer than the "
+                r"recording \(4 s, 4000 samples\)"),
+    ("cli-frf-length-1e308",
+     Cli("frf", "{d}/hammer.npz", "--out", "{d}/h2.npz", "--impacts", "--length", "1e308"),
+     CliFailed, r"frf: error: --length: .*hammer\.npz: 1e\+308 s is longer than the recording"),
+    ("cli-frf-force-window-1e-320",
+     Cli("frf", "{d}/hammer.npz", "--out", "{d}/h3.npz", "--impacts", "--window", "force",
+         "--force-window", "1e-320"),
+     CliFailed, r"--force-window: .* s keeps no sample of the force"),
+    ("cli-frf-fs-1e308",
+     Cli("frf", "{d}/samples.npy", "--fs", "1e308", "--excitation", "1:+X", "--kind",
+         "accelerance", "--out", "{d}/h4.npz"),
+     CliFailed, r"frf: error: .*fs: 1e\+308 Hz puts the spectrum's top line \(pi fs rad/s\)"),
+    ("cli-basis-accelerance-at-1e300", Cli("basis", "{d}/huge_w.npz", "--kind", "accelerance"),
+     CliFailed, r"basis: error: --kind accelerance: the accelerance of these receptance FRFs "
+                r"\(times \(i omega\)\^2, omega .* rad/s\) reaches about 1e60\d, beyond the "
+                r"float range"),
+    ("cli-identify-omega-1e300",
+     Cli("identify", "damping", "{d}/huge_w.npz", "--mass", "{d}/M.npy", "--stiffness",
+         "{d}/K.npy", "--out", "{d}/C_huge_w.npy"),
+     CliFailed, r"identify: error: FRF_FILE '.*huge_w\.npz': omega: the lines span .* rad/s; "
+                r"identification forms omega⁴ \(the refinement\)"),
+    ("cli-identify-matrix-beyond-range",
+     Cli("identify", "damping", "{d}/tiny_H.npz", "--mass", "{d}/M.npy", "--stiffness",
+         "{d}/K.npy", "--out", "{d}/C_tiny.npy"),
+     CliFailed, r"identify: error: FRF_FILE '.*tiny_H\.npz': the identified matrix is beyond "
+                r"the float range"),
+    ("cli-frf-duplicate-response-labels",
+     Cli("frf", "{d}/dup_labels.npz", "--out", "{d}/dup1.npz"),
+     CliFailed, r"frf: error: TIME_FILE: .*dup_labels\.npz.*labels: '2:\+Z' names more than "
+                r"one channel"),
+    ("cli-frf-duplicate-csv-labels",
+     Cli("frf", "{d}/dup_labels.csv", "--excitation", "1:+Z", "--kind", "accelerance", "--out",
+         "{d}/dup2.npz"),
+     CliFailed, r"frf: error: TIME_FILE: .*dup_labels\.csv.*labels: '2:\+Z' names more than "
+                r"one channel"),
+    ("cli-validate-n-modes-100",
+     Cli("validate", "{d}/frf.npz", "--model", "{d}/model.npz", "--full-mass", "{d}/M.npy",
+         "--full-stiffness", "{d}/K.npy", "--retained", "0,1,2", "--n-modes", "100"),
+     CliFailed, r"validate: error: --n-modes: asks for 100 modes but the model has n = 3"),
+    ("cli-frf-spike-1e200", Cli("frf", "{d}/spike_time.npz", "--segment", "512", "--out",
+                                "{d}/spike_frf.npz"),
+     CliFailed, r"frf: error: TIME_FILE '.*spike_time\.npz': the variance of response 2:\+Z "
+                r"per force 1:\+Z is beyond the float range .* or cut the spike"),
     ("cli-predict-empty", Cli("predict", "--model", "{d}/model.npz", "--band", "1:10"),
      CliFailed, r"predict: no modification given"),
     ("cli-predict-negative-mass",

@@ -8,6 +8,7 @@ damping matrix it was made with, a zero validation error for the true model.
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -89,6 +90,23 @@ def test_basis_json_matches_the_api_on_the_same_file(files, capsys):
     # The estimate sees the 1 % uniform noise (rms 0.82 %) within a factor 2.
     assert 0.004 < r["noise_level"] < 0.016
     assert r["moore_penrose_max_error"] < 1e-10
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e-300])
+def test_basis_of_frfs_at_any_frequency_scale_ranks_every_kind_alike(files, capsys, scale):
+    # The ranks of the other kinds converted (i omega)**2 H: at 1e300 rad/s that printed a
+    # raw overflow warning from data.py, then "H: holds NaN" for a file holding none.
+    frf = read_frf(files["vis_noisy"])
+    path = write_frf(files["dir"] / f"scaled_{scale:g}.npz",
+                     FRFData(frf.H, frf.omega * scale, frf.kind, frf.responses,
+                             frf.references))
+    base = run_json(capsys, "basis", files["vis_noisy"], "--kind", "file")
+    rc, out, err = run(capsys, "basis", path, "--kind", "file", "--json")
+    assert rc == 0 and "Warning:" not in err and ".py:" not in err, err
+    r = json.loads(out)
+    assert r["rank_by_kind"] == base["rank_by_kind"]
+    assert r["dynamic_rank"] == base["dynamic_rank"]
+    np.testing.assert_allclose(r["residuals"], base["residuals"], rtol=1e-9)
 
 
 def test_basis_names_a_sensor_that_is_a_combination_of_others(files, capsys):
@@ -308,6 +326,25 @@ def test_reports_of_basis_identify_validate(files, capsys):
     assert f"{C[0, 0]:.4g}" in ident and f"{C[1, 2]:.4g}" in ident
     overall = f"overall relative error {results['validate']['overall_error']:.3g}"
     assert overall in (d / "validate.html").read_text()
+
+
+def test_condense_report_far_above_the_models_frequencies_warns_of_no_overflow(tmp_path,
+                                                                               capsys):
+    # The report's per-FRF errors divided 0 by 0 for receptances of 1e-240 (a raw
+    # RuntimeWarning line from cli/reports.py on the command line).
+    from specbasis.examples import random_system
+
+    s = random_system(3, rng=0)
+    write_matrix(tmp_path / "M.npy", s.M)
+    write_matrix(tmp_path / "K.npy", s.K)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        rc, _, err = run(capsys, "condense", "--mass", tmp_path / "M.npy", "--stiffness",
+                         tmp_path / "K.npy", "--retain", "0,1", "--band", "1e120:1e121",
+                         "--method", "guyan", "--out", tmp_path / "r.npz", "--report",
+                         tmp_path / "r.html")
+    assert rc == 0, err
+    assert "error nan" not in (tmp_path / "r.html").read_text()
 
 
 def test_condense_with_labelled_retained_coordinates_and_report(tmp_path, capsys):

@@ -303,3 +303,35 @@ def test_bad_inputs_exit_2_with_one_clear_line(case, words, hammer_uff, tmp_path
     assert words in err and err.count("\n") == 1 and "Traceback" not in err
     if case in ("fs", "channels"):
         assert str(args[1]) in err                             # the file that differs
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e-300])
+def test_samples_of_any_scale_give_the_frf_of_unit_ones_and_no_warning(scale, tmp_path, capsys):
+    # At 1e300 the crest factor's x * x and the spectra overflowed: a raw RuntimeWarning
+    # line from cli/frf.py, then "H: holds 1024 NaN" for a file holding none.
+    td = periodic_random(4)
+    paths = [write_time(tmp_path / "unit.npz", td),
+             write_time(tmp_path / "scaled.npz", TimeData(td.data * scale, FS, LABELS,
+                                                          quantities=QUANTITIES))]
+    frfs = []
+    for k, path in enumerate(paths):
+        r, err = run_json([path, "--out", tmp_path / f"frf{k}.npz"], capsys)
+        assert "RuntimeWarning" not in err and ".py:" not in err
+        frfs.append(read_frf(tmp_path / f"frf{k}.npz"))
+    np.testing.assert_allclose(frfs[1].H, frfs[0].H, rtol=1e-9)
+    np.testing.assert_allclose(frfs[1].coherence, frfs[0].coherence, atol=1e-12)
+
+
+def test_a_driving_point_label_shared_by_force_and_response_labels_the_frf_right(tmp_path,
+                                                                                 capsys):
+    # A force and a response at one coordinate share its label (UFF writes them so): the FRF
+    # of that response is the response channel's, as when its label were another one.
+    td = periodic_random(5)
+    frfs = []
+    for k, labels in enumerate((["1:+Z", "1:+Z", "2:+Z", "3:+Z"], LABELS)):
+        path = write_time(tmp_path / f"dp{k}.npz", TimeData(td.data, FS, labels,
+                                                            quantities=QUANTITIES))
+        run_json([path, "--out", tmp_path / f"frf{k}.npz"], capsys)
+        frfs.append(read_frf(tmp_path / f"frf{k}.npz"))
+    assert frfs[0].responses == ("1:+Z", "2:+Z", "3:+Z") and frfs[0].references == ("1:+Z",)
+    np.testing.assert_array_equal(frfs[0].H, frfs[1].H)

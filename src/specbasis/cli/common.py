@@ -13,15 +13,22 @@ from pathlib import Path
 import numpy as np
 
 from ..budget import check_memory
-from ..errors import EmptyDataError, SpecbasisError, SpikeWarning
+from ..errors import (
+    EmptyDataError,
+    MatrixPropertyError,
+    ShapeError,
+    SpecbasisError,
+    SpikeWarning,
+)
 from ..spikes import check_frf_spikes
 
 __all__ = [
     "HELP_FORMATTER", "MATRIX_OPTIONS", "Output", "add_frf_options", "add_matrix_options",
-    "add_output_options", "band_rad_s", "catching_warnings", "check_outputs", "frf_matrix", "hz",
-    "hz_text", "load_frf", "load_matrices", "matrix_inputs", "matrix_path", "mean_of_repeats",
-    "parse_band", "parse_indices", "read_matrix_argument", "reading", "refuse_overwriting_inputs",
-    "resolve",
+    "add_output_options", "band_rad_s", "catching_warnings", "check_fraction",
+    "check_model_orders", "check_outputs", "frf_matrix", "hz", "hz_text", "load_frf",
+    "load_matrices", "matrix_inputs", "matrix_names", "matrix_path", "mean_of_repeats",
+    "naming", "parse_band", "parse_indices", "read_matrix_argument", "reading",
+    "refuse_overwriting_inputs", "resolve",
 ]
 
 #: Help formatter of every subcommand: descriptions and examples keep their line breaks.
@@ -236,6 +243,56 @@ def reading(option: str):
 
 
 @contextlib.contextmanager
+def naming(names: dict):
+    """Errors of the library about one of its arguments name what the command line gave.
+
+    ``names`` maps the library's name (``"K"``, ``"omega"``) to the words that replace
+    it at the head of a message (``"--stiffness: 'K.npy'"``, ``"--band"``), so that
+    ``"K: must be symmetric; ..."`` reads ``"--stiffness: 'K.npy': must be symmetric; ..."``.
+    The error keeps its class.
+    """
+    try:
+        yield
+    except SpecbasisError as exc:
+        name, sep, rest = str(exc).partition(": ")
+        if not sep or names.get(name) is None:
+            raise
+        # Mutated, not re-raised as new: subclasses carry attributes (coordinates, spikes).
+        exc.args = (f"{names[name]}: {rest}", *exc.args[1:])
+        raise
+
+
+def matrix_names(given: dict) -> dict:
+    """:func:`naming`'s words for model matrices: ``{"K": ("--stiffness", path)}`` gives
+    ``{"K": "--stiffness: 'K.npy'"}`` (matrices not given, ``path`` None, are left out)."""
+    return {name: f"{option}: {str(path)!r}" for name, (option, path) in given.items()
+            if path is not None}
+
+
+def check_model_orders(mats: dict) -> None:
+    """Refuse model matrices that are not square, or not of one order, naming option and file.
+
+    ``mats`` maps each option to ``(path, matrix)``; ``None`` matrices are skipped.
+    """
+    first = None
+    for option, (path, A) in mats.items():
+        if A is None:
+            continue
+        rows, cols = A.shape
+        if rows != cols:
+            raise MatrixPropertyError(
+                f"{option}: {str(path)!r} holds a {rows} x {cols} matrix; a model matrix "
+                "must be square")
+        if first is None:
+            first = (option, path, rows)
+        elif rows != first[2]:
+            raise ShapeError(
+                f"{option}: {str(path)!r} is {rows} x {rows} but {first[0]} "
+                f"{str(first[1])!r} is {first[2]} x {first[2]}; the matrices of one model "
+                "must have one order")
+
+
+@contextlib.contextmanager
 def catching_warnings():
     """Collect every warning raised inside (to print them once, after the summary)."""
     with warnings.catch_warnings(record=True) as caught:
@@ -348,6 +405,22 @@ def check_lines(lines: int, per_line: int, what: str) -> None:
                  "give fewer --lines (a few hundred resolve a band; 2,000 its sharpest peaks)")
 
 
+def check_fraction(option: str, value, example: str = "0.02 for 2 %") -> None:
+    """Refuse a relative level (``--noise``, ``--noise-floor``) outside [0, 1] (None passes).
+
+    At 1 the noise is as large as the data, so nothing is left above it; far beyond, the
+    squares the fit forms overflow.
+    """
+    if value is None:
+        return
+    if not value >= 0:  # NaN too
+        raise SpecbasisError(f"{option}: expected a fraction >= 0, got {value}")
+    if not value <= 1:
+        raise SpecbasisError(
+            f"{option}: expected a fraction <= 1 ({example}), got {value:g}; at 1 the noise "
+            "is as large as the data")
+
+
 def parse_indices(text: str, option: str = "--retain") -> list[int]:
     """``"3,5,10-12"`` -> ``[3, 5, 10, 11, 12]`` (zero-based coordinate indices)."""
     out: list[int] = []
@@ -377,6 +450,8 @@ def parse_band(text: str, option: str = "--band", positive: bool = True) -> tupl
         lo, hi = (float(v) for v in text.split(":"))
     except ValueError:
         raise SpecbasisError(f"{option}: expected W1:WF (two numbers), got {text!r}") from None
+    if np.isinf([lo, hi]).any():
+        raise SpecbasisError(f"{option}: expected two finite numbers W1:WF, got {text!r}")
     if not (0 < lo < hi if positive else 0 <= lo < hi):
         bound = "0 <" if positive else "0 <="
         raise SpecbasisError(f"{option}: expected {bound} W1 < WF, got {lo:g}:{hi:g}")

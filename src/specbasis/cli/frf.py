@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._linalg import unit_exponent
 from ..errors import EmptyDataError, SpecbasisError
 from .common import (
     HELP_FORMATTER,
@@ -16,6 +17,7 @@ from .common import (
     catching_warnings,
     check_outputs,
     hz,
+    naming,
     reading,
     refuse_overwriting_inputs,
 )
@@ -285,6 +287,8 @@ def _crest_factor(recs) -> float:
     """Peak over rms of the first force channel, all files together."""
     c = int(recs[0].forces[0])
     x = np.concatenate([td.data[c] - td.data[c].mean() for td in recs])
+    # A ratio, taken at unit scale: x * x of samples near 1e±154 overflows or underflows.
+    x = np.ldexp(x, -unit_exponent(x))
     rms = float(np.sqrt(np.mean(x * x)))
     return float(np.max(np.abs(x)) / rms) if rms > 0 else float("inf")
 
@@ -346,6 +350,8 @@ def _impacts(args, out: Output, recs, names):
             try:
                 return find_impacts(td, length=length, **options), caught
             except SpecbasisError as exc:
+                if str(exc).partition(": ")[0] in _OPTION_OF:
+                    raise  # named as the option, with the file, by _as_options
                 # "time_data: no impact left ..." is about the file, not an argument.
                 raise SpecbasisError(f"TIME_FILE: {name}: "
                                      + str(exc).removeprefix("time_data: ")) from exc
@@ -386,7 +392,9 @@ def _estimate(args, out: Output, source, segment, overlap, first):
 
     unknown = _unknown_quantities(first)
     out.stage(f"estimating FRFs ({args.estimator})")
-    with catching_warnings() as caught, _as_options():
+    # Errors of the data themselves (an FRF beyond the float range) name the file(s).
+    files = {"source": "TIME_FILE " + ", ".join(repr(str(p)) for p in args.time)}
+    with catching_warnings() as caught, _as_options(), naming(files):
         est = estimate_frf(source, estimator=args.estimator, window=args.window,
                            segment=segment, overlap=overlap, exponential_decay=args.decay,
                            force_window=args.force_window,

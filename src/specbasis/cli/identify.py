@@ -14,12 +14,15 @@ from .common import (
     add_matrix_options,
     add_output_options,
     catching_warnings,
+    check_fraction,
     check_outputs,
     hz_text,
     load_frf,
     load_matrices,
     matrix_inputs,
+    matrix_names,
     mean_of_repeats,
+    naming,
     resolve,
 )
 
@@ -132,8 +135,7 @@ def _check_options(args) -> None:
         )
     if args.quantity == "mass" and args.damping is not None and args.hysteretic is not None:
         raise SpecbasisError("identify mass: give --damping (viscous) or --hysteretic, not both")
-    if args.noise is not None and not args.noise >= 0:
-        raise SpecbasisError(f"--noise: expected a fraction >= 0, got {args.noise}")
+    check_fraction("--noise", args.noise)
 
 
 def fit_error(data, M, K, C=None, D=None) -> float:
@@ -156,8 +158,7 @@ def run(args) -> int:
     from ..io.matrix import carries_labels
 
     _check_options(args)
-    if not args.noise_floor >= 0:
-        raise SpecbasisError(f"--noise-floor: expected a fraction >= 0, got {args.noise_floor}")
+    check_fraction("--noise-floor", args.noise_floor, "1e-5 for 100 dB below the peak")
     inputs = matrix_inputs(args)
     inputs.update({f"FRF_FILE {p}": p for p in args.frf})
     check_outputs(
@@ -185,7 +186,13 @@ def run(args) -> int:
     options = dict(weighting=args.weighting, noise=noise, refine=args.refine,
                    full_output=True, return_basis=True, elements=elements, psd=args.psd,
                    noise_floor=args.noise_floor, measure=frf.kind)
-    with catching_warnings() as caught:
+    # The library names its arguments ("K: must be symmetric"): here, the options and files.
+    names = matrix_names({"M": ("--mass", args.mass), "K": ("--stiffness", args.stiffness),
+                          "C": ("--damping", args.damping),
+                          "D": ("--hysteretic", args.hysteretic)})
+    files = f"FRF_FILE {', '.join(repr(str(p)) for p in args.frf)}"
+    names.update(omega=f"{files}: omega", data=files)
+    with catching_warnings() as caught, naming(names):
         M, K = mats.get("mass"), mats.get("stiffness")
         C, D = mats.get("damping"), mats.get("hysteretic")
         extra = {}

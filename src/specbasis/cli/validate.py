@@ -13,11 +13,14 @@ from .common import (
     add_matrix_options,
     add_output_options,
     catching_warnings,
+    check_model_orders,
     check_outputs,
     hz,
     load_frf,
     matrix_inputs,
+    matrix_names,
     matrix_path,
+    naming,
     reading,
 )
 
@@ -127,8 +130,13 @@ def _model(args, frf, out):
                 mats[attr], file_labels = read_matrix_argument(path, with_labels=True)
             if attr == "stiffness" or labels is None:
                 labels = file_labels or labels
-    model = System(mats["mass"], mats["stiffness"], C=mats.get("damping"),
-                   D=mats.get("hysteretic"))
+    check_model_orders({f"--{attr}": (getattr(args, attr), A) for attr, A in mats.items()})
+    names = matrix_names({"M": ("--mass", args.mass), "K": ("--stiffness", args.stiffness),
+                          "C": ("--damping", args.damping),
+                          "D": ("--hysteretic", args.hysteretic)})
+    with naming(names):
+        model = System(mats["mass"], mats["stiffness"], C=mats.get("damping"),
+                       D=mats.get("hysteretic"))
     return model, labels
 
 
@@ -211,7 +219,9 @@ def run(args) -> int:
         ref_coords = _given(args.reference_coordinates, "--reference-coordinates", model,
                             labels, frf.references)
     out.stage(f"model FRFs at {frf.omega.size} lines, {len(frf.responses)} coordinates")
-    with catching_warnings() as caught, out.silenced():
+    # The model's FRFs are computed at the file's lines: what is wrong with them is the file's.
+    with catching_warnings() as caught, out.silenced(), \
+            naming({"omega": f"FRF_FILE {str(args.frf)!r}: omega"}):
         v = validate(model, frf, coordinates=coords, reference_coordinates=ref_coords)
     result = {"file": str(args.frf), **v.to_dict()}
     n_in = len(v.references)
@@ -313,7 +323,7 @@ def _correlation(args, model, v, out: Output, result: dict):
                 "coordinates, in order"
             )
         out.stage(f"modes of the model and of the full model ({full.n} coordinates)")
-        with out.silenced():
+        with out.silenced(), naming({"n": "--n-modes", "n_modes": "--n-modes"}):
             corr = correlate(model, full, retained, n_modes=args.n_modes, threshold=threshold)
         source = {"full_mass": str(args.full_mass), "full_stiffness": str(args.full_stiffness),
                   "retained": [int(c) for c in retained]}
@@ -321,8 +331,9 @@ def _correlation(args, model, v, out: Output, result: dict):
     else:
         shapes, omega, coords, names = _measured_modes(args.modes, v)
         out.stage(f"modes of the model against {shapes.shape[1]} measured shapes")
-        corr = correlate_shapes(model, shapes, coords, omega, n_modes=args.n_modes,
-                                threshold=threshold)
+        with naming({"n": "--n-modes", "n_modes": "--n-modes"}):
+            corr = correlate_shapes(model, shapes, coords, omega, n_modes=args.n_modes,
+                                    threshold=threshold)
         source = {"modes": str(args.modes), "coordinates": names}
         what = f"the measured modes of {args.modes} ({len(names)} coordinates)"
     d = corr.to_dict()
@@ -344,7 +355,10 @@ def _full_model(args, out: Output):
         with reading(option):
             mats[option], file_labels = read_matrix_argument(path, with_labels=True)
         labels = file_labels or labels
-    return System(mats["--full-mass"], mats["--full-stiffness"]), labels
+    check_model_orders({o: (getattr(args, o[2:].replace("-", "_")), A) for o, A in mats.items()})
+    with naming(matrix_names({"M": ("--full-mass", args.full_mass),
+                              "K": ("--full-stiffness", args.full_stiffness)})):
+        return System(mats["--full-mass"], mats["--full-stiffness"]), labels
 
 
 def _measured_modes(path, v):
