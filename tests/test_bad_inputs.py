@@ -597,8 +597,7 @@ CASES = [
     ("cli-identify-matrix-beyond-range",
      Cli("identify", "damping", "{d}/tiny_H.npz", "--mass", "{d}/M.npy", "--stiffness",
          "{d}/K.npy", "--out", "{d}/C_tiny.npy"),
-     CliFailed, r"identify: error: FRF_FILE '.*tiny_H\.npz': the identified matrix is beyond "
-                r"the float range"),
+     CliFailed, r"identify: error: .*are 1e-30\d times the forces .* in the same units\?"),
     ("cli-frf-duplicate-response-labels",
      Cli("frf", "{d}/dup_labels.npz", "--out", "{d}/dup1.npz"),
      CliFailed, r"frf: error: TIME_FILE: .*dup_labels\.npz.*labels: '2:\+Z' names more than "

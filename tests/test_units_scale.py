@@ -186,6 +186,6 @@ def test_an_identified_matrix_beyond_the_float_range_is_refused_not_written_as_i
     # inf, and the command line then said "A: holds 9 NaN or infinite value(s)"). The units
     # gap of data and matrices refuses it first; the range of the answer is checked too.
     with pytest.raises(specbasis.SpecbasisError,
-                       match=r"are 1e-307 times the forces .* in the same units\?"):
+                       match=r"are 1e-30\d times the forces .* in the same units\?"):
         specbasis.identify_damping(ResponseData.from_frf(H * 1e-310, W), SYS.M, SYS.K,
                                    noise=0.01)

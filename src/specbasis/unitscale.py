@@ -64,19 +64,29 @@ UNITS_GAP = 60
 
 
 def _check_units(x_exponent: int, reps, matrices) -> None:
-    """Refuse known matrices and responses whose product cannot be of the forces' size."""
+    """Refuse known matrices and responses whose product cannot be of the forces' size.
+
+    Each known matrix multiplies the responses with a power 0 to 2 of the frequency
+    (``K``, ``ω C``, ``ω² M``): the products span from the lowest to the highest of these
+    factors; refused when that span lies :data:`UNITS_GAP` decades from the forces.
+    """
     known = [A for A in matrices if A is not None and np.any(A)]
-    if not known:
+    w = np.abs(np.concatenate([d.omega for d in reps]))
+    w = w[w > 0]
+    if not known or not w.size:
         return
     a = max(unit_exponent(A) for A in known)
     f = max(unit_exponent(d.forces) for d in reps)
-    gap = (x_exponent + a - f) * math.log10(2.0)
-    if abs(gap) > UNITS_GAP:
+    lo = x_exponent + a + 2 * min(0, int(np.frexp(w.min())[1])) - f
+    hi = x_exponent + a + 2 * max(0, int(np.frexp(w.max())[1])) - f
+    gap = UNITS_GAP / math.log10(2.0)
+    if hi < -gap or lo > gap:
+        off = (hi if hi < -gap else lo) * math.log10(2.0)
         raise SpecbasisError(
             f"data, known matrices: the responses (|X| ~ 2**{x_exponent}) times the known "
-            f"matrices (~ 2**{a}) are 1e{gap:+.0f} times the forces (~ 2**{f}), so no "
-            "matrix can satisfy the equation of motion: are the FRFs and the matrices in "
-            "the same units?")
+            f"matrices (~ 2**{a}) and the frequencies' powers are 1e{off:+.0f} times the "
+            f"forces (~ 2**{f}), so no matrix can satisfy the equation of motion: are the "
+            "FRFs, the frequencies and the matrices in the same units?")
 
 
 def in_user_units(result, e: int, recheck):
