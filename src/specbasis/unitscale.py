@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import numpy as np
 
 from ._linalg import times_pow2, unit_exponent
 from .data import ResponseData
-from .errors import SpecbasisError
+from .errors import SpecbasisError, SpikeWarning
 from .estimators import uniqueness_check
 from .identification import identify_with_evidence
 
@@ -52,7 +53,11 @@ def unit_scaled(reps, variance, matrices):
     _check_units(e, reps, matrices)
     if abs(e) <= SAFE_EXPONENT:
         return 0, reps, variance, list(matrices)
-    reps = [ResponseData(times_pow2(d.X, -e), d.forces, d.omega, d.load_case) for d in reps]
+    with warnings.catch_warnings():
+        # The data's spikes were named when they were built; the copies would say it again.
+        warnings.simplefilter("ignore", SpikeWarning)
+        reps = [ResponseData(times_pow2(d.X, -e), d.forces, d.omega, d.load_case)
+                for d in reps]
     if variance is not None:
         variance = times_pow2(np.asarray(variance, dtype=float), -2 * e)
     return e, reps, variance, [None if A is None else times_pow2(A, e) for A in matrices]
