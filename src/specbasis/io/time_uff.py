@@ -41,6 +41,7 @@ from ._common import quoted
 from .uff import describe as _describe
 from .uff import load_pyuff as _pyuff
 from .uff import read_records as _read_records
+from .uff import write_sets
 
 SUFFIXES = (".uff", ".unv")
 DESCRIPTIONS = {s: "Universal File Format, dataset 58/58b (time records)" for s in SUFFIXES}
@@ -222,17 +223,4 @@ def write(path, td, binary=False):
             ordinate_spec_data_type=_ordinate(td.quantities[i], td.excitation[i]),
             orddenom_spec_data_type=0,
         ))
-    try:
-        # "add" to the empty temporary file: pyuff's "overwrite" truncates its own 58b header.
-        # pyuff reopens the file for each binary block and drops the handle (closed when it
-        # returns, all written): its ResourceWarning is not the caller's concern.
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ResourceWarning)
-            pyuff.UFF(str(path)).write_sets(sets, mode="add")
-    except Exception as exc:  # pyuff raises bare Exceptions
-        # over the OSError of a failed write (a full disk): that one, naming the file, is
-        # the caller's to report.
-        cause = exc.__cause__ or exc.__context__
-        if isinstance(exc, OSError) or isinstance(cause, OSError):
-            raise (exc if isinstance(exc, OSError) else cause) from None
-        raise SpecbasisError(f"path: writing UFF to {quoted(path)} failed: {exc}") from exc
+    write_sets(path, sets)

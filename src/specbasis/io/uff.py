@@ -51,7 +51,7 @@ from ._common import check_text_memory, quoted
 
 # The label grammar ("12:+Z") lives in specbasis.labels; its names stay importable from here.
 __all__ = ["DESCRIPTION", "DIRECTIONS", "SUFFIXES", "describe", "label", "load_pyuff",
-           "node_direction", "read", "read_records", "write"]
+           "node_direction", "read", "read_records", "write", "write_sets"]
 
 SUFFIXES = (".uff", ".unv")
 DESCRIPTION = "Universal File Format, dataset 58/58b (FRFs)"
@@ -415,14 +415,29 @@ def write(path, frf, binary=False, averages=None):
                     data=np.ascontiguousarray(frf.coherence[:, i, j], dtype=float),
                     ordinate_spec_data_type=1, orddenom_spec_data_type=0, **pair, **common,
                 ))
+    write_sets(path, sets)
+
+
+def write_sets(path, sets) -> None:
+    """Write pyuff's prepared ``sets`` to the (empty, temporary) file ``path``.
+
+    Raises
+    ------
+    OSError
+        A failed write (a full disk), for the caller to report naming its file.
+    SpecbasisError
+        pyuff refusing the sets.
+    """
+    pyuff = load_pyuff()
     try:
         # "add" to the empty temporary file: pyuff's "overwrite" truncates its own 58b header.
+        # pyuff reopens the file for each binary block and drops the handle (closed when it
+        # returns, all written): its ResourceWarning is not the caller's concern.
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ResourceWarning)  # pyuff leaves a handle open
+            warnings.simplefilter("ignore", ResourceWarning)
             pyuff.UFF(str(path)).write_sets(sets, mode="add")
     except Exception as exc:  # pyuff raises bare Exceptions
-        # over the OSError of a failed write (a full disk): that one, naming the file, is
-        # the caller's to report.
+        # ... over the OSError of a failed write, which is the one to report.
         cause = exc.__cause__ or exc.__context__
         if isinstance(exc, OSError) or isinstance(cause, OSError):
             raise (exc if isinstance(exc, OSError) else cause) from None
