@@ -438,7 +438,7 @@ def write_sets(path, sets) -> None:
             pyuff.UFF(str(path)).write_sets(sets, mode="add")
     except Exception as exc:  # pyuff raises bare Exceptions
         # ... over the OSError of a failed write, which is the one to report.
-        cause = exc.__cause__ or exc.__context__
-        if isinstance(exc, OSError) or isinstance(cause, OSError):
-            raise (exc if isinstance(exc, OSError) else cause) from None
+        failed = exc if isinstance(exc, OSError) else exc.__cause__ or exc.__context__
+        if isinstance(failed, OSError):
+            raise failed from None
         raise SpecbasisError(f"path: writing UFF to {quoted(path)} failed: {exc}") from exc
