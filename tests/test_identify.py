@@ -547,3 +547,22 @@ def test_return_basis_gives_the_uniqueness_check_of_the_data():
     Kc, b2 = identify_complex_stiffness(data, system.M, return_basis=True, noise=1e-9)
     M, b3 = identify_mass(data, system.K, C=system.C, return_basis=True, noise=1e-9)
     assert rel(M, system.M) < 1e-8 and b2.rank == b3.rank == 4
+
+
+def test_warnings_of_the_identification_point_at_the_callers_line():
+    # Every layer between the caller and the warning (identify_*, the unit-scale wrapper,
+    # the pipeline) is counted: a warning attributed to the library hides where it came from.
+    import warnings
+
+    import specbasis
+    from specbasis.examples import random_system
+
+    s = random_system(3, rng=0, damping="viscous")
+    w = np.linspace(0.3, 6.0, 120)
+    data = specbasis.ResponseData.from_frf(specbasis.add_noise(s.frf(w), 0.05, rng=1), w)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        specbasis.identify_damping(data, s.M, -s.K, refine=False)  # an indefinite K
+        specbasis.identify_damping(data, s.M, s.K, full_output=True)
+    assert caught and {c.filename for c in caught} == {__file__}, [
+        (c.category.__name__, c.filename) for c in caught]

@@ -345,8 +345,9 @@ def _definiteness(problem: Problem, matrix, issued: list) -> None:
             what = "positive definite" if strict else "positive semi-definite"
             message = (f"the identified {name} is not {what} (eigenvalues {lam.min():.3g} .. "
                        f"{lam.max():.3g}): not a physical matrix; psd=True constrains it")
-            # Stack: warnings.warn <- here <- identify_with_evidence <- identify_* <- caller.
-            warnings.warn(message, NotPositiveDefiniteWarning, stacklevel=4)
+            # Stack: warnings.warn <- here <- identify_with_evidence <- identify_in_unit_scale <-
+            # identify_* <- caller.
+            warnings.warn(message, NotPositiveDefiniteWarning, stacklevel=5)
             issued.append(message)
 
 
@@ -403,13 +404,14 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     power = MEASURES[measure]
     R = reps[0].R
     issued = []
-    # Stack: warnings.warn <- warn_suspect <- here <- identify_* <- the caller.
+    # Stack: warnings.warn <- warn_suspect <- here <- identify_in_unit_scale <- identify_*
+    # <- the caller.
     for name, A, definite in problem.checks:
         message = check_known_matrix(name, A, definite)
         if message:
-            issued.append(warn_suspect(message, stacklevel=4))
+            issued.append(warn_suspect(message, stacklevel=5))
     # Eq. (19) on the data, as the paper judges it; the verdict adds the fit's information.
-    check = uniqueness_check(reps, noise, stacklevel=5)
+    check = uniqueness_check(reps, noise, stacklevel=6)
     Xm, Fm = mean_of(reps)
     if problem.natural_frequencies is not None:
         # Response power per unit force power, line by line: the FRFs' peaks whatever the
@@ -422,7 +424,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         spectrum = np.bincount(line, weights=power_ratio, minlength=omega.size)
         message = frequency_unit_suspicion(omega, spectrum, problem.natural_frequencies)
         if message:
-            issued.append(warn_suspect(message, stacklevel=4))
+            issued.append(warn_suspect(message, stacklevel=5))
     p = len(reps)
     if not refine and not full_output:
         # The linear estimator as it is: its checks, no verdict to make.
@@ -498,7 +500,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     elif refine:
         message = (f"refine: {model.n_params} parameters exceed the {MAX_PARAMETERS} a "
                    f"refinement forms; the linear estimate ({start}) is returned unrefined")
-        warnings.warn(message, RuntimeWarning, stacklevel=3)
+        warnings.warn(message, RuntimeWarning, stacklevel=4)
         issued.append(message)
     _, Xh = model.predict(theta)
     stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
@@ -513,7 +515,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         if fit.hessian == "separable":
             message = (f"std: the standard deviations come from an approximate normal "
                        f"matrix (R = {R}: separable weights), within a factor of a few")
-            warnings.warn(message, RuntimeWarning, stacklevel=3)
+            warnings.warn(message, RuntimeWarning, stacklevel=4)
             issued.append(message)
     elif full_output and model.n_params <= MAX_PARAMETERS:
         cov = covariance_at(model, theta, nm, stats.noise_fit)
@@ -553,7 +555,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     if outcome == "non-unique" and check.rank == R:
         # Full rank, yet the fit leaves the matrix undetermined (the basis check is silent).
         warnings.warn(f"{reasons[0]}; the identified matrix is not unique to the structure",
-                      NonUniqueWarning, stacklevel=3)
+                      NonUniqueWarning, stacklevel=4)
 
     if not refine:
         reasons = reasons + (
@@ -564,7 +566,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         readings = _readings(problem, reps, noise, check, power, floor)
         message = alternative_readings(nominal, readings, stats.noise_white)
         if message:
-            issued.append(warn_suspect(message, stacklevel=4))
+            issued.append(warn_suspect(message, stacklevel=5))
 
     mats = model.matrices(theta)
     if E is None and fit is None:
