@@ -157,3 +157,19 @@ def test_a_spike_outside_the_band_is_not_reported(tmp_path, capsys):
                    for w in json.loads(capsys.readouterr().out)["warnings"])
     assert main(["basis", str(path)]) == 2
     assert "isolated spike" in capsys.readouterr().err
+
+
+def test_the_warning_points_at_the_callers_line_whatever_the_route(tmp_path):
+    # ResponseData is built directly, by from_frf and by to_response_data: each a different
+    # depth below the user's line (the dataclass __init__ pointed the warning at "<string>").
+    Hs = _spiked(5e3)
+    path = specbasis.write_frf(tmp_path / "s.npz", FRFData(Hs, W, "receptance", LABELS, LABELS))
+    X = np.moveaxis(Hs, 0, -1).reshape(4, -1)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SpikeWarning)
+        ResponseData.from_frf(Hs, W)
+        ResponseData(X, np.ones_like(X), np.tile(W, 4))
+        spectral_basis(X)
+        specbasis.read_frf(path).to_response_data()
+    assert len(caught) == 5
+    assert {c.filename for c in caught} == {__file__}

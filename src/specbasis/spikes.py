@@ -11,6 +11,8 @@ their neighbours that no structure could produce them.
 
 from __future__ import annotations
 
+import os
+import sys
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -138,9 +140,22 @@ def _default_name(spike: Spike, omega) -> str:
     return at + ")"
 
 
+def _outside_stacklevel() -> int:
+    """``stacklevel`` for a warning issued by the caller of this function that names the
+    first frame outside specbasis (ResponseData is built by users, by ``from_frf`` and by
+    the library itself, each a different depth below the user's line)."""
+    package = os.path.dirname(os.path.abspath(__file__))
+    frame, level = sys._getframe(1), 1
+    # "<string>": the __init__ that dataclasses generate for ResponseData.
+    while frame.f_back is not None and (frame.f_code.co_filename.startswith(package)
+                                        or frame.f_code.co_filename == "<string>"):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
 def check_spikes(X, load_case=None, omega=None, *, what: str = "X",
                  name: Callable[[Spike], str] | None = None, refuse: bool = True,
-                 stacklevel: int = 3) -> list[Spike]:
+                 stacklevel: int | None = None) -> list[Spike]:
     """Warn about the isolated spikes of ``X``; refuse those no structure could give.
 
     Parameters
@@ -154,8 +169,8 @@ def check_spikes(X, load_case=None, omega=None, *, what: str = "X",
         its row, column, load case and frequency.
     refuse : bool
         Raise on spikes of :data:`REFUSE_FACTOR` or more (else only warn).
-    stacklevel : int
-        Passed on to :func:`warnings.warn`.
+    stacklevel : int, optional
+        Passed on to :func:`warnings.warn`; default: the first frame outside specbasis.
 
     Returns
     -------
@@ -185,12 +200,13 @@ def check_spikes(X, load_case=None, omega=None, *, what: str = "X",
             "the basis and every fit alone; remove or re-measure that line")
     warnings.warn(SpikeWarning(
         f"{head}{tail}: the other responses show no resonance there; it dominates the basis "
-        "and every fit: remove or re-measure that line", spikes), stacklevel=stacklevel)
+        "and every fit: remove or re-measure that line", spikes),
+        stacklevel=_outside_stacklevel() if stacklevel is None else stacklevel)
     return spikes
 
 
 def check_frf_spikes(H, omega, responses, references, *, what: str = "H",
-                     refuse: bool = True, stacklevel: int = 3) -> list[Spike]:
+                     refuse: bool = True, stacklevel: int | None = None) -> list[Spike]:
     """:func:`check_spikes` on FRFs, naming each spike by its labels and frequency.
 
     Parameters
@@ -219,4 +235,4 @@ def check_frf_spikes(H, omega, responses, references, *, what: str = "H",
                 f"line {s.line + 1} of {n_freq} ({w / (2 * np.pi):.6g} Hz)")
 
     return check_spikes(X, np.repeat(np.arange(n_in), n_freq), np.tile(omega, n_in),
-                        what=what, name=name, refuse=refuse, stacklevel=stacklevel + 1)
+                        what=what, name=name, refuse=refuse, stacklevel=stacklevel)

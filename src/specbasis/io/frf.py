@@ -164,7 +164,7 @@ def read_frf(path: PathLike, *, reciprocity: bool = False, kind: str | None = No
 def _check_spikes(path, frf: FRFData) -> None:
     """Warn about isolated spikes, named by FRF and line (refused later, when used)."""
     check_frf_spikes(frf.H, frf.omega, frf.responses, frf.references,
-                     what=f"path: {quoted(path)}", refuse=False, stacklevel=4)
+                     what=f"path: {quoted(path)}", refuse=False)
 
 
 def write_frf(
