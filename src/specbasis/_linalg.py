@@ -1,4 +1,4 @@
-"""Small numerical helpers shared across modules: norms, symmetric parts, definiteness.
+"""Small numerical helpers shared across modules: sums, norms, symmetric parts, definiteness.
 
 Each is written once here so that every module computes them the same way:
 row and column norms of complex data without an ``(R, N)`` temporary, the
@@ -9,11 +9,14 @@ by the inertia of a symmetric LDLᵀ factorisation, never densified).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 __all__ = [
+    "array_sum",
     "column_norms",
     "definiteness",
     "is_psd_modification",
@@ -32,6 +35,28 @@ PD_RTOL = 1e-12
 # Largest sparse order densified when the LDL^T inertia cannot be read (SuperLU pivoted off
 # the diagonal): a dense eigvalsh of that size takes a few seconds.
 MAX_DENSE_CHECK = 3000
+
+
+def array_sum(terms: Iterable[np.ndarray]) -> np.ndarray:
+    """The sum of one or more arrays (broadcast as ``+`` does), as an ndarray.
+
+    What ``sum(generator)`` computes, one temporary at a time, without its start value
+    ``0``: that made the result ``int | ndarray`` to type checkers, and an empty
+    generator a silent ``0`` instead of an error.
+
+    Raises
+    ------
+    ValueError
+        No terms.
+    """
+    it = iter(terms)
+    try:
+        total = np.asarray(next(it))
+    except StopIteration:
+        raise ValueError("array_sum: no terms to add") from None
+    for term in it:
+        total = total + term
+    return total
 
 
 def unit_exponent(X) -> int:

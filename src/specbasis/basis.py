@@ -9,7 +9,7 @@ from math import comb, log
 import numpy as np
 import scipy.linalg as sla
 
-from ._linalg import row_norms, times_pow2, unit_exponent
+from ._linalg import array_sum, row_norms, times_pow2, unit_exponent
 from ._typing import ArrayLike
 from ._validate import finite_array, real_number
 from .errors import (
@@ -378,11 +378,11 @@ class SpectralBasis:
                 for cols in _column_slices(self.R, self.N)
             )
         if self._well_conditioned:
-            P = sum(Yb @ self._X[:, cols].conj().T for cols, Yb in blocks)
+            P = array_sum(Yb @ self._X[:, cols].conj().T for cols, Yb in blocks)
             Y1 = sla.solve_triangular(self.A, P.conj().T, lower=True).conj().T
         else:
             Q = self._Q
-            Y1 = sum(Yb @ Q[cols] for cols, Yb in blocks)
+            Y1 = array_sum(Yb @ Q[cols] for cols, Yb in blocks)
         return sla.solve_triangular(self.A, Y1.T, lower=True, trans="T").T
 
     def require_nonsingular(self) -> None:

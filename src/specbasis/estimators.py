@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._linalg import column_norms
+from ._linalg import array_sum, column_norms
 from ._validate import real_number
 from .basis import spectral_basis
 from .data import FRFData, ResponseData
@@ -232,7 +232,7 @@ def mean_of(reps) -> tuple[np.ndarray, np.ndarray]:
     if p == 1:
         return reps[0].X, reps[0].forces
     # Eqs. (5)-(6) are linear: the mean response answers the mean force.
-    return sum(d.X for d in reps) / p, sum(d.forces for d in reps) / p
+    return array_sum(d.X for d in reps) / p, array_sum(d.forces for d in reps) / p
 
 
 def uniqueness_check(reps, noise: float | None, stacklevel: int = 4, warn: bool = True):

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._linalg import unit_exponent
+from ._linalg import array_sum, unit_exponent
 from ._validate import choice
 from .coordinates import resolve_coordinates
 from .data import FRF_KINDS, FRFData
@@ -589,7 +589,7 @@ def average_frfs(frfs, *, names=None, variance: str = "scatter") -> FRFData:
     H = np.mean([f.H for f in frfs], axis=0)
     var = None
     if variance == "scatter":
-        var = sum(np.abs(f.H - H) ** 2 for f in frfs) / (p * (p - 1))
+        var = array_sum(np.abs(f.H - H) ** 2 for f in frfs) / (p * (p - 1))
     elif all(f.variance is not None for f in frfs):
         var = np.mean([f.variance for f in frfs], axis=0) / p
     return FRFData(H, first.omega, first.kind, first.responses, first.references,

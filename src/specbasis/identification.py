@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._linalg import column_norms
+from ._linalg import array_sum, column_norms
 from ._validate import choice, finite_array, real_number, system_matrix
 from .basis import SpectralBasis
 from .data import ResponseData
@@ -286,7 +286,7 @@ def _repeat_level(reps, lines: Lines, floor: float) -> float:
     """Relative rms noise of the mean of the repeats, from their scatter."""
     p = len(reps)
     Xm, _ = mean_of(reps)
-    scatter = sum(np.abs(d.X - Xm) ** 2 for d in reps) / (p * (p - 1))
+    scatter = array_sum(np.abs(d.X - Xm) ** 2 for d in reps) / (p * (p - 1))
     s = lines.from_columns(scatter)
     ref = np.abs(lines.X) ** 2 + (floor * lines.peaks()) ** 2
     ok = np.broadcast_to(lines.present[:, None, :], ref.shape) & (ref > 0)

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from ._linalg import array_sum
 from .data import ResponseData
 from .errors import SpecbasisError
 
@@ -230,7 +231,7 @@ class OutputErrorModel:
         """
         Hn = np.sum(np.abs(H) ** 2, axis=2)
         Xn = np.sum(np.abs(Xh) ** 2, axis=1)
-        coef = sum(np.abs(u.coef) ** 2 for u in self.unknowns)
+        coef = array_sum(np.abs(u.coef) ** 2 for u in self.unknowns)
         return np.einsum("frc,fr,fc->f", W, Hn, Xn) * coef
 
     # ------------------------------------------------------------------ parameters

@@ -24,6 +24,7 @@ from ._linalg import column_norms
 from ._validate import system_matrix
 from .data import ResponseData
 from .errors import SpecbasisError
+from .estimators import mean_of
 from .identify import identify_complex_stiffness, identify_damping
 
 __all__ = [
@@ -127,9 +128,7 @@ class Regression:
         """
         first = reps[0]
         terms, force_sign, power, finish = equation_terms(fn, first.R, matrices, kwargs)
-        p = len(reps)
-        X = first.X if p == 1 else sum(d.X for d in reps) / p
-        F = first.forces if p == 1 else sum(d.forces for d in reps) / p
+        X, F = mean_of(reps)
         w = first.omega
         if column_norm:
             norms = column_norms(X)

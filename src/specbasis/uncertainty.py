@@ -48,6 +48,7 @@ from ._validate import integer
 from .basis import estimate_noise_level
 from .data import ResponseData
 from .errors import EmptyDataError, NonUniqueWarning, ShapeError, SpecbasisError
+from .estimators import mean_of
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
 from .resampling import Regression, as_repeats, resampling_units, unit_counts
 
@@ -500,7 +501,7 @@ def _generic(fn, data, args, kwargs, estimate, *, gen, n_resamples, ci, method, 
         takes_noise = False
     if takes_noise and kwargs.get("noise") is None:
         reps = as_repeats(data)
-        X = reps[0].X if len(reps) == 1 else sum(d.X for d in reps) / len(reps)
+        X = mean_of(reps)[0]
         try:
             kwargs["noise"] = estimate_noise_level(X, reps[0].load_case, check_finite=False)
         except EmptyDataError:
