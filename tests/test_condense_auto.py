@@ -70,15 +70,18 @@ def test_band_error_is_the_relative_frf_error_at_the_retained_coordinates(chain1
 
 def test_guyan_is_exact_at_zero_frequency_so_its_band_error_vanishes_as_omega_to_the_4(chain10):
     # Guyan keeps the static flexibility and its first mass moment (F M F at R), so the
-    # reduced receptance departs from the full one at order omega^4.
+    # reduced receptance departs from the full one at order omega^4. Both bands sit far
+    # above the round-off of the dense inverses (~1e-15, which at 1e-3 wn[0] made the
+    # ratio 0.92e4 on one LAPACK and 1e4 on another); the next term of the series,
+    # (omega / wn[0])^2 = 1 % at the upper band, bounds the departure from 1e4.
     M, K, wn = chain10
     red = quiet(condense, M, K, [2, 5, 9], method="guyan")
     errs = []
-    for top in (1e-3 * wn[0], 1e-2 * wn[0]):
+    for top in (1e-2 * wn[0], 1e-1 * wn[0]):
         w = np.linspace(0.5 * top, top, 20)
         errs.append(band_frf_error(brute_force_receptance(M, K, [2, 5, 9], w), red.M, red.K,
                                    w).overall)
-    assert errs[0] < 1e-12 and errs[1] / errs[0] == pytest.approx(1e4, rel=0.05)
+    assert errs[0] < 1e-9 and errs[1] / errs[0] == pytest.approx(1e4, rel=0.05)
 
 
 def test_every_method_is_exact_where_the_response_at_R_holds_only_R_modes(serep_exact):

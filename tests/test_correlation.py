@@ -205,7 +205,10 @@ def test_measured_shapes_with_arbitrary_phase_and_order():
     c = correlate_shapes(BEAM, shapes, RETAINED, wn[order] * 1.02)
     # Model mode order[j] pairs with measured column j.
     assert c.pairs[:, 0].tolist() == order and c.pair_mac.min() > 0.999
-    np.testing.assert_allclose(c.frequency_error, 1 / 1.02 - 1, rtol=1e-6)
+    # The model's frequencies come from another eigensolve (12 modes, the measured 6): this
+    # beam's cond(M^-1 K) = 7.4e8 leaves its lowest frequency determined to eps cond / 2 =
+    # 8e-8 relative (solvers differed by 2.9e-8), so the ratio is compared to 2e-7.
+    np.testing.assert_allclose(c.frequency_error, 1 / 1.02 - 1, rtol=0, atol=2e-7)
     with pytest.raises(ShapeError, match="shapes: has 8 rows but the model has n = 80"):
         correlate_shapes(BEAM, shapes)
 

@@ -333,8 +333,10 @@ def test_chain_with_r_modes_in_band_gets_full_dynamical_rank(uniform_chain):
             first_fails += spectral_basis(X[:R]).rank < R
         assert first_fails >= 10
         fails.append(pivoted_fails)
-    # The raw-row pivoting, by contrast, fell short in [0, 2, 0, 6] of the 20.
-    assert fails == [0, 2, 0, 6]
+    # The raw-row pivoting, by contrast, falls short in some: [0, 2, 0, 6] of the 20 with
+    # one LAPACK build, [0, 1, 0, 9] with another (it breaks near-ties of its pivots by
+    # round-off), so only that it fails at all, and not rarely, is asserted.
+    assert sum(fails) >= 4
 
 
 def test_pivot_order_gives_non_increasing_residuals():
