@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -378,13 +376,10 @@ def test_grid_frame_dof_finds_the_interior_node_diagonal_masses():
     assert M[k, k] == pytest.approx(2 * m / 3 + 156 * m / 420, rel=1e-14)
 
 
-def test_grid_185_by_185_builds_over_1e5_dofs_in_seconds_with_bounded_rows():
-    start = time.perf_counter()
+def test_grid_185_by_185_builds_over_1e5_dofs_with_bounded_rows():
+    # Its build time is measured in benchmarks/bench_scale.py, not asserted here.
     system = grid_frame(185, 185)
-    elapsed = time.perf_counter() - start
     assert system.n == 3 * 185**2 >= 1e5
-    # About 0.3 s on a 2-core machine; 5 s leaves room for slow CI without hiding a loop.
-    assert elapsed < 5.0
     assert system.is_sparse
     for A in (system.K, system.M):
         # A node couples to itself and its <= 4 neighbours, and of their 15 DOFs only 11 can

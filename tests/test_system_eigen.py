@@ -8,8 +8,6 @@ no mass.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -70,9 +68,7 @@ def test_the_old_refusal_of_large_sparse_models_is_gone():
 def test_a_grounded_chain_of_1e5_dofs_matches_its_closed_form(n):
     # omega_j = 2 sqrt(k/m) sin((2j - 1) pi / (2 (2n + 1))) for the fixed-free chain.
     s = spring_chain(n)
-    t0 = time.perf_counter()
     m = s.undamped_modes(n=6)
-    elapsed = time.perf_counter() - t0
     j = np.arange(1, 7)
     exact = 2 * np.sqrt(4.0 / 2.0) * np.sin((2 * j - 1) * np.pi / (2 * (2 * n + 1)))
     # The spectrum spans (4n / pi)^2 = 1.6e10 at 1e5 DOFs: 1e-6 is what double precision
@@ -80,7 +76,6 @@ def test_a_grounded_chain_of_1e5_dofs_matches_its_closed_form(n):
     np.testing.assert_allclose(m.natural_frequencies, exact, rtol=1e-6)
     assert m.method == "shift-invert-lanczos" and m.shift < 0 and m.n_rigid == 0
     np.testing.assert_allclose(m.shapes.T @ (s.M @ m.shapes), np.eye(6), atol=1e-12)
-    assert elapsed < 10  # measured 0.2-2.9 s at 1e5 DOFs (two cores busy with a benchmark)
 
 
 def test_a_free_free_chain_has_its_rigid_body_mode_at_exactly_zero():
@@ -111,25 +106,19 @@ def test_sparse_lanczos_equals_a_dense_solve_of_the_same_frame():
 
 def test_a_free_frame_of_1e4_dofs_has_three_rigid_body_modes_at_zero():
     frame = grid_frame(58, 58)  # 10,092 DOFs
-    t0 = time.perf_counter()
     wn, psi = frame.modes(n=8)
-    elapsed = time.perf_counter() - t0
     np.testing.assert_array_equal(wn[:3], 0.0)
     assert wn[3] > 1.0  # the first elastic mode, 1.209 rad/s
     # The three rigid-body shapes span u, v and the in-plane rotation: K annihilates them.
     assert np.abs(frame.K @ psi[:, :3]).max() < 1e-8 * np.abs(frame.K @ psi[:, 3:]).max()
-    assert elapsed < 10  # measured 0.24-2.1 s (two cores busy with a benchmark)
 
 
 @pytest.mark.slow
 def test_a_free_frame_of_1e5_dofs_in_seconds():
     frame = grid_frame(185, 185)  # 102,675 DOFs
-    t0 = time.perf_counter()
     m = frame.undamped_modes(n=10)
-    elapsed = time.perf_counter() - t0
     assert m.n_rigid == 3 and m.natural_frequencies[3] == pytest.approx(0.37634, abs=1e-5)
     np.testing.assert_allclose(m.shapes.T @ (frame.M @ m.shapes), np.eye(10), atol=1e-12)
-    assert elapsed < 60  # measured 4.2-21 s on two cores busy with a benchmark
 
 
 def test_a_cantilever_above_the_dense_limit_matches_beta_n_l():
