@@ -3,13 +3,19 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# Every package make installs, at the exact version CI ran (`make lock` writes it). pip
+# reads it from the environment, so the package's isolated build (setuptools) and the
+# builds and venvs the tests make are pinned too.
+CONSTRAINTS := $(CURDIR)/constraints.txt
+PINNED := PIP_CONSTRAINT=$(CONSTRAINTS) PIP_DISABLE_PIP_VERSION_CHECK=1
+CHECKS := src tests benchmarks examples docs .ci
 
-.PHONY: demo test typecheck docs dist browser lint bench clean
+.PHONY: demo test typecheck docs dist browser lint bench clean lock test-latest test-oldest
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,docs]'
+	$(PINNED) $(PY) -m pip install --quiet --upgrade pip
+	$(PINNED) $(PY) -m pip install --quiet -e '.[test,docs]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -31,8 +37,46 @@ typecheck: $(STAMP)
 	$(PY) -m mypy
 
 test: $(STAMP) browser typecheck
-	$(PY) -m ruff check src tests benchmarks examples docs
-	$(PY) -m pytest -m "not slow"
+	$(PY) -m ruff check $(CHECKS)
+	$(PINNED) $(PY) -m pytest -m "not slow"
+
+# The suite on the newest releases of everything (no pins): run it on a schedule, so that a
+# release that breaks specbasis is seen before it reaches constraints.txt. It lists what
+# differs from the pins first, runs every check even when one fails, and fails if any did.
+test-latest: browser
+	rm -rf .venv-latest
+	$(PYTHON) -m venv .venv-latest
+	.venv-latest/bin/python -m pip install --quiet --upgrade pip
+	.venv-latest/bin/python -m pip install --quiet --upgrade --upgrade-strategy eager -e '.[test,docs]'
+	.venv-latest/bin/python .ci/pins.py drift
+	@failed=""; \
+	.venv-latest/bin/python -m mypy || failed="$$failed mypy"; \
+	.venv-latest/bin/python -m ruff check $(CHECKS) || failed="$$failed ruff"; \
+	.venv-latest/bin/python -m pytest -m "not slow" || failed="$$failed pytest"; \
+	if [ -n "$$failed" ]; then echo "test-latest: failed:$$failed (see the drift list above)"; exit 1; fi; \
+	echo "test-latest: every check passed on the newest releases"
+
+# The suite on the lowest runtime dependencies pyproject.toml admits (numpy, scipy,
+# matplotlib, pyuff at their lower bounds; the tools as pinned): the bounds are tested.
+test-oldest:
+	rm -rf .venv-oldest
+	$(PYTHON) -m venv .venv-oldest
+	$(PINNED) .venv-oldest/bin/python -m pip install --quiet --upgrade pip
+	.venv-oldest/bin/python .ci/pins.py oldest > .venv-oldest/constraints.txt
+	PIP_CONSTRAINT=$(CURDIR)/.venv-oldest/constraints.txt .venv-oldest/bin/python -m pip install \
+	  --quiet -e '.[test,docs]'
+	.venv-oldest/bin/python -m pip list --format=freeze | grep -iE '^(numpy|scipy|matplotlib|pyuff)=='
+	PIP_CONSTRAINT=$(CURDIR)/.venv-oldest/constraints.txt .venv-oldest/bin/python -m pytest -m "not slow"
+
+# Rewrite constraints.txt from a fresh install of the newest releases (then run
+# `make test` and commit both when it passes).
+lock:
+	rm -rf .venv-lock
+	$(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet --upgrade pip setuptools
+	.venv-lock/bin/python -m pip install --quiet -e '.[test,docs]'
+	.venv-lock/bin/python .ci/pins.py lock
+	rm -rf .venv-lock
 
 # The documentation site (Sphinx, warnings as errors; the gallery runs examples/).
 docs: $(STAMP)
@@ -41,11 +85,12 @@ docs: $(STAMP)
 
 # A wheel and an sdist in dist/.
 dist: $(STAMP)
-	$(PY) -m build --outdir dist .
+	$(PINNED) $(PY) -m build --outdir dist .
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_identify.py
 
 clean:
-	rm -rf $(VENV) demo-output build dist src/*.egg-info docs/_build docs/auto_examples \
-	  docs/api docs/benchmarks docs/changelog.md docs/sg_execution_times.rst
+	rm -rf $(VENV) .venv-latest .venv-oldest .venv-lock demo-output build dist src/*.egg-info \
+	  docs/_build docs/auto_examples docs/api docs/benchmarks docs/changelog.md \
+	  docs/sg_execution_times.rst
