@@ -348,9 +348,44 @@ def test_labels_with_dollars_are_drawn_literally(tmp_path, omega, noisy, label):
                            legend=("full model", "reduced model"))
     path = save_figure(fig, tmp_path / "dollar.png")
     assert imread(path).std() > 0
-    texts = [t for t in fig.findobj(lambda a: hasattr(a, "get_parse_math"))]
+    texts = [t for t in fig.findobj(lambda a: hasattr(a, "get_parse_math"))
+             if label in t.get_text()]
     assert texts and not any(t.get_parse_math() for t in texts)
-    assert any(label in t.get_text() for t in texts)
     page = HtmlReport("dollars")
     page.figure(plot_frf_overlay(omega, noisy[:2], noisy[:2], [label, "b"]), label)
     assert "data:image/png;base64," in page.to_html()
+
+
+def test_log_axes_label_their_decades_as_powers_of_ten(tmp_path, omega, noisy):
+    # Labels from files are drawn literally, but the tick labels are matplotlib's own
+    # mathtext: drawn literally, a log axis showed "$\\mathdefault{10^{-3}}$" for 10⁻³.
+    fig = plot_frf_overlay(omega, noisy[:2], noisy[:2], ["$x^2$", "b"])
+    save_figure(fig, tmp_path / "log.png")
+    renderer = fig.canvas.get_renderer()
+    decades = [t for ax in fig.axes if ax.get_yscale() == "log"
+               for t in ax.get_yticklabels() if t.get_visible() and t.get_text().startswith("$")]
+    assert decades
+    for tick in decades:
+        literal = fig.text(0, 0, tick.get_text(), fontproperties=tick.get_fontproperties(),
+                           parse_math=False)
+        # Typeset, "10^{-3}" is four glyphs wide against 23 characters as written:
+        # well under 0.6 of the literal width at any font.
+        assert tick.get_parse_math()
+        assert (tick.get_window_extent(renderer).width
+                < 0.6 * literal.get_window_extent(renderer).width), tick.get_text()
+    legend = [t.get_text() for t in fig.legends[0].get_texts()] if fig.legends else []
+    labels = [t for t in fig.findobj(lambda a: hasattr(a, "get_parse_math"))
+              if "$x^2$" in t.get_text()]
+    assert labels and not any(t.get_parse_math() for t in labels), legend
+
+
+@pytest.mark.parametrize("label", [r"$\frac{a$", "$x^2$"])
+def test_coordinate_names_on_ticks_are_drawn_literally(tmp_path, label):
+    # Ticks named by coordinate labels (matrix maps, residual bars) come from files too,
+    # unlike the numbers matplotlib formats; "$\frac{a$" would raise at drawing.
+    names = [label, "2:+Z", "3:+Z"]
+    basis = spectral_basis(np.random.default_rng(0).standard_normal((3, 50)) + 0j)
+    for fig in (plot_matrix(np.eye(3) + 0.1, names), plot_residuals(basis, names)):
+        assert imread(save_figure(fig, tmp_path / "names.png")).std() > 0
+        named = [t for ax in fig.axes for t in ax.get_xticklabels() if t.get_text() == label]
+        assert named and not any(t.get_parse_math() for t in named)

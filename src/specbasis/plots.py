@@ -495,12 +495,28 @@ def literal_text(fig):
     """Draw every text of ``fig`` literally: no mathtext, so ``$`` in a label is a ``$``.
 
     Labels come from users' files (``"$\\frac{a$"`` crashed every plot, ``"$x^2$"`` was
-    drawn as maths); no figure here uses mathtext on purpose. Returns ``fig``.
+    drawn as maths); no figure here uses mathtext on purpose. Only the numbers that
+    matplotlib's numeric formatters write on the axes stay mathtext, which they are (a log
+    axis labels its decades ``$\\mathdefault{10^{2}}$``); ticks named by the caller
+    (coordinate labels) are text like the others. Returns ``fig``.
     """
     from matplotlib.text import Text
+    from matplotlib.ticker import LogFormatter, ScalarFormatter
 
+    numeric = (LogFormatter, ScalarFormatter)
+    formatted = set()
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for formatter, ticks in ((axis.get_major_formatter(), axis.get_major_ticks()),
+                                     (axis.get_minor_formatter(), axis.get_minor_ticks())):
+                if isinstance(formatter, numeric):
+                    formatted.update(label for tick in ticks
+                                     for label in (tick.label1, tick.label2))
+            if isinstance(axis.get_major_formatter(), numeric):
+                formatted.add(axis.get_offset_text())
     for text in fig.findobj(Text):
-        text.set_parse_math(False)
+        if text not in formatted:
+            text.set_parse_math(False)
     return fig
 
 
