@@ -25,10 +25,12 @@ def shell_line(args) -> str:
     return "specbasis " + shlex.join(str(a) for a in args)
 
 
-def run(args, *, echo: bool = True) -> dict | str:
-    """Run ``specbasis ARGS`` through :func:`specbasis.cli.main`.
+def run(args, *, cwd=None, echo: bool = True) -> dict | str:
+    """Run ``specbasis ARGS`` through :func:`specbasis.cli.main`, in folder ``cwd``.
 
-    The command is printed first (``$ specbasis ...``). Its standard output is
+    ``cwd`` (default: the current folder) is where the command runs: its relative file
+    names are read there, as a shell in that folder would. The command is printed
+    first (``$ specbasis ...``). Its standard output is
     captured: parsed as JSON when ``--json`` is among the arguments, returned as
     text otherwise. Warnings and the standard error pass through to the
     terminal, one line each, as the installed command would show them.
@@ -44,7 +46,8 @@ def run(args, *, echo: bool = True) -> dict | str:
     out, err = io.StringIO(), io.StringIO()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+                contextlib.chdir(cwd if cwd is not None else "."):
             code = specbasis_main(args)
     for w in caught:
         print(f"  warning ({w.category.__name__}): {w.message}", file=sys.stderr)
@@ -67,9 +70,21 @@ def run(args, *, echo: bool = True) -> dict | str:
     return text
 
 
-def relative(path: Path) -> str:
-    """``path`` relative to the current folder when it lies below it (shorter commands)."""
+def command_folder(out) -> Path:
+    """Where the commands of an example writing into ``out`` run.
+
+    The current folder when ``out`` lies below it (``--out results`` from the project
+    folder: the commands name ``results/...``, as typed there); otherwise the folder that
+    holds ``out``, so that the commands name ``OUT_NAME/...`` rather than an absolute path
+    of this machine (the documentation's gallery writes outside the current folder).
+    """
+    out, here = Path(out).resolve(), Path.cwd().resolve()
+    return here if out.is_relative_to(here) else out.parent
+
+
+def relative(path, start=None) -> str:
+    """``path`` relative to ``start`` (default: the current folder) when it lies below it."""
     try:
-        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+        return str(Path(path).resolve().relative_to(Path(start or Path.cwd()).resolve()))
     except ValueError:
         return str(path)

@@ -60,7 +60,7 @@ from specbasis.io import write_matrix  # noqa: E402
 # gallery runs the scripts from this folder without __file__.)
 HERE = Path(globals().get("__file__", "_")).resolve().parent
 sys.path.insert(0, str(HERE))
-from _cli import run  # noqa: E402
+from _cli import command_folder, relative, run  # noqa: E402
 
 N_ELEMENTS = 40
 #: Retained nodes (of 1..40): x = 0.25, 0.5, 0.75 and 1.
@@ -78,6 +78,8 @@ def main(argv=None) -> dict:
                         help="output folder (default: %(default)s)")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    here = command_folder(args.out)  # where the commands run: they name OUT/... from there
+    o = relative(args.out, here)
 
     fe = clamped_beam(N_ELEMENTS, ends="clamped-free")
     write_matrix(args.out / "M.mtx", fe.M)
@@ -87,9 +89,9 @@ def main(argv=None) -> dict:
 
     results = {}
     for method in METHODS:
-        r = run(["condense", "--mass", args.out / "M.mtx", "--stiffness", args.out / "K.mtx",
+        r = run(["condense", "--mass", f"{o}/M.mtx", "--stiffness", f"{o}/K.mtx",
                  "--retain", retain, "--band", f"{BAND[0]}:{BAND[1]}", "--method", method,
-                 "--out", args.out / f"{method}.npz", "--json", "--quiet"])
+                 "--out", f"{o}/{method}.npz", "--json", "--quiet"], cwd=here)
         results[method] = {
             "method": r["method"],
             "band_error": r["band_error"],

@@ -20,7 +20,7 @@ from the scatter of the repeated impacts instead of a guess from the FRFs themse
 2. **The analysis**, with the ``specbasis`` command line::
 
        specbasis frf OUT/impact1.uff OUT/impact2.uff --impacts --length 7.8 \\
-           --out OUT/frf.uff --binary --report OUT/frf.html --json --quiet
+           --out OUT/frf.uff --binary --plot OUT/frf.png --report OUT/frf.html --json --quiet
        specbasis frf OUT/impact1.uff --impacts --length 7.8 --out OUT/frf_1.npz --json --quiet
        specbasis frf OUT/impact2.uff --impacts --length 7.8 --out OUT/frf_2.npz --json --quiet
        specbasis basis OUT/frf_1.npz OUT/frf_2.npz --hz --band 5:400 --json --quiet
@@ -37,7 +37,7 @@ What to look at
 - ``frf``: the impacts found (one per file, at 0.083 s), the windows (force, then an
   exponential that adds its decay rate to every mode's damping: the summary gives it),
   the coherence: near 1 at the resonances, lower at the anti-resonances and at the top
-  of the band where the hammer puts little energy in (``frf.html``).
+  of the band where the hammer puts little energy in (``frf.png``, ``frf.html``).
 - ``basis`` from the repeats: noise "from the scatter of the repeats" — a measured
   level (4 % here); from the coherence, a like one (3 %); the line-difference estimate
   of the windowed, averaged FRF sees only the roughness the windows left and errs low
@@ -64,7 +64,7 @@ from specbasis.report import write_json
 # gallery runs the scripts from this folder, without __file__.)
 HERE = Path(globals().get("__file__", "_")).resolve().parent
 sys.path.insert(0, str(HERE))
-from _cli import relative, run  # noqa: E402
+from _cli import command_folder, relative, run  # noqa: E402
 
 RECORDING = (HERE.parent / "data" / "hammer-impacts"
              / "long_single_header_multi_ch.lvm.gz")
@@ -91,6 +91,7 @@ def main(argv=None) -> dict:
     args = parser.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
+    here = command_folder(out)  # where the commands run: they name OUT/... from there
 
     # ---- 1. the recorder's samples as two time files (Python API: conversion only)
     samples = read_recording()
@@ -99,25 +100,26 @@ def main(argv=None) -> dict:
         block = sb.TimeData(samples[:, k * BLOCK:(k + 1) * BLOCK], FS, LABELS,
                             quantities=QUANTITIES)
         files.append(write_time(out / f"impact{k + 1}.uff", block, binary=True))
+    o = relative(out, here)
+    names = [relative(f, here) for f in files]
     print(f"Recording: {samples.shape[1]} samples at {FS:g} Hz, channels F (hammer), m_1, m_2;"
-          f" {len(files)} blocks of {BLOCK} written as {', '.join(relative(f) for f in files)}\n")
+          f" {len(files)} blocks of {BLOCK} written as {', '.join(names)}\n")
 
     # ---- 2. the command line
-    o = relative(out)
-    names = [relative(f) for f in files]
     # One record length for every impact (the time to the block's end differs by a sample
     # between the blocks), so that the FRFs of the impacts share their lines: repeats.
     cut = ["--impacts", "--length", f"{LENGTH_S:g}"]
     pooled = run(["frf", *names, *cut, "--out", f"{o}/frf.uff", "--binary",
-                  "--report", f"{o}/frf.html", "--json", "--quiet"])
+                  "--plot", f"{o}/frf.png", "--report", f"{o}/frf.html", "--json", "--quiet"],
+                 cwd=here)
     print(f"  {pooled['n_averages']} averages; window {pooled['window']}; impacts at "
           + ", ".join(f"{t:.3f} s" for t in pooled["impacts"]) + "\n")
-    single = [run(["frf", n, *cut, "--out", f"{o}/frf_{k + 1}.npz", "--json", "--quiet"])
-              for k, n in enumerate(names)]
+    single = [run(["frf", n, *cut, "--out", f"{o}/frf_{k + 1}.npz", "--json", "--quiet"],
+                  cwd=here) for k, n in enumerate(names)]
     band = ["--hz", "--band", f"{BAND_HZ[0]:g}:{BAND_HZ[1]:g}"]
     repeats = run(["basis", *(f"{o}/frf_{k + 1}.npz" for k in range(len(names))), *band,
-                   "--json", "--quiet"])
-    alone = run(["basis", f"{o}/frf.uff", *band, "--json", "--quiet"])
+                   "--json", "--quiet"], cwd=here)
+    alone = run(["basis", f"{o}/frf.uff", *band, "--json", "--quiet"], cwd=here)
     print(f"  basis of the repeats: rank {repeats['dynamic_rank']} of "
           f"{len(repeats['responses'])}, noise {repeats['noise_level']:.3g} "
           f"({repeats['noise_source']})")

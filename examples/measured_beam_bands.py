@@ -73,7 +73,7 @@ from specbasis.report import write_json
 # gallery runs the scripts from this folder, without __file__.)
 HERE = Path(globals().get("__file__", "_")).resolve().parent
 sys.path.insert(0, str(HERE))
-from _cli import relative, run  # noqa: E402
+from _cli import command_folder, relative, run  # noqa: E402
 
 DATA = HERE.parent / "data" / "beam-accelerance"
 #: Resonance peaks of the measured FRFs, Hz (the data's README; the same in all three).
@@ -197,16 +197,17 @@ def main(argv=None) -> dict:
     args = parser.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
+    here = command_folder(out)  # where the commands run: they name OUT/... from there
 
     # ---- 1. the measured data as a UFF file (Python API: data preparation only)
     frf = read_measured(args.data)
     uff = write_frf(out / "beam_accelerance.uff", frf)
-    print(f"Measured beam: {frf!r}\nWrote {relative(uff)} (0 Hz line included, as measured)\n")
-    u, o = relative(uff), relative(out)
+    u, o = relative(uff, here), relative(out, here)
+    print(f"Measured beam: {frf!r}\nWrote {u} (0 Hz line included, as measured)\n")
 
     # Noise over the whole range, for the second pass with one common level. Not --quiet,
     # so that the reader's warning about the 0 Hz line shows once.
-    whole = run(["basis", u, "--hz", "--band", "5:1000", "--json"])
+    whole = run(["basis", u, "--hz", "--band", "5:1000", "--json"], cwd=here)
     eps_all = whole["noise_level"]
 
     # ---- 2. the command line over each band
@@ -219,9 +220,9 @@ def main(argv=None) -> dict:
             cmd += ["--plot", f"{o}/basis_{s}.png", "--residual-plot", f"{o}/residuals_{s}.png"]
             if name == PLOTTED[0]:
                 cmd += ["--report", f"{o}/basis_{s}.html"]
-        res = run(cmd + ["--json", "--quiet"])
-        fixed = run(["basis", u, *band, "--noise", f"{eps_all:.6g}", "--json", "--quiet"])
-        accel = run(["basis", u, *band, "--kind", "file", "--json", "--quiet"])
+        res = run(cmd + ["--json", "--quiet"], cwd=here)
+        fixed = run(["basis", u, *band, "--noise", f"{eps_all:.6g}", "--json", "--quiet"], cwd=here)
+        accel = run(["basis", u, *band, "--kind", "file", "--json", "--quiet"], cwd=here)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the warnings were shown by the command above
             svd = svd_rank(frf, lo, hi)

@@ -36,7 +36,7 @@ from pathlib import Path
 # gallery runs the scripts from this folder, without __file__.)
 HERE = Path(globals().get("__file__", "_")).resolve().parent
 sys.path.insert(0, str(HERE))
-from _cli import run  # noqa: E402
+from _cli import command_folder, relative, run  # noqa: E402
 
 DESCRIPTION = "The paper's numerical example: specbasis demo"
 
@@ -48,7 +48,9 @@ def main(argv=None) -> dict:
                         help="output folder (default: %(default)s)")
     parser.add_argument("--seed", type=int, default=0, help="noise seed (default: %(default)s)")
     args = parser.parse_args(argv)
-    r = run(["demo", "--out", args.out, "--seed", args.seed, "--json", "--quiet"])
+    here = command_folder(args.out)  # where the command runs: it names OUT from there
+    r = run(["demo", "--out", relative(args.out, here), "--seed", args.seed, "--json",
+             "--quiet"], cwd=here)
     print(f"dynamical rank {r['dynamic_rank']} (paper: 2), numerical rank "
           f"{r['numerical_rank']}")
     print("basis residuals:", ", ".join(f"{v:.3g}" for v in r["basis_residuals"]))

@@ -26,7 +26,7 @@ damped structure, so no 4 × 4 model reproduces them exactly.
        specbasis identify damping OUT/plate_test.uff --mass OUT/M_R.npy \\
            --stiffness OUT/K_R.npy --out OUT/C_identified.npy --json --quiet
        specbasis validate OUT/plate_test.uff --mass OUT/M_R.npy --stiffness OUT/K_R.npy \\
-           --damping OUT/C_identified.npy --json --quiet
+           --damping OUT/C_identified.npy --plot OUT/overlay.png --json --quiet
 
    (``M_R``, ``K_R`` are the SEREP model's matrices, written from ``reduced.npz``.)
 
@@ -39,7 +39,8 @@ What to look at
   plate's damping exactly — and yet the identified C reproduces the test's FRFs as well
   as the true damping projected on the sensors does (the misfit of ``T^T C T``, printed
   beside it), which is the best a reduced model can do.
-- ``validate``: the same misfit, FRF by FRF.
+- ``validate``: the same misfit, FRF by FRF (``overlay.png``: the FRFs the misfit is
+  largest on, measured against the identified model's).
 
 Run::
 
@@ -67,7 +68,7 @@ from specbasis.report import write_json
 # gallery runs the scripts from this folder, without __file__.)
 HERE = Path(globals().get("__file__", "_")).resolve().parent
 sys.path.insert(0, str(HERE))
-from _cli import relative, run  # noqa: E402
+from _cli import command_folder, relative, run  # noqa: E402
 
 NX, NY = 14, 14
 SUPPORT = "clamped-edge"
@@ -106,6 +107,7 @@ def main(argv=None) -> dict:
     args = parser.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
+    here = command_folder(out)  # where the commands run: they name OUT/... from there
 
     # ---- 1. the structure and the simulated test (Python API: data generation only)
     M, K, C, r, (lo, hi) = plate()
@@ -117,23 +119,24 @@ def main(argv=None) -> dict:
                     binary=True)
     write_matrix(out / "M.npz", sp.csr_array(M))
     write_matrix(out / "K.npz", sp.csr_array(K))
+    u, o = relative(uff, here), relative(out, here)
     print(f"Simulated plate: {M.shape[0]} DOFs, sensors at DOFs {r}; {LINES} lines over "
-          f"{lo:.4g}-{hi:.4g} rad/s, noise {args.noise:g}; wrote {relative(uff)}, M.npz, K.npz\n")
+          f"{lo:.4g}-{hi:.4g} rad/s, noise {args.noise:g}; wrote {u}, M.npz, K.npz\n")
 
     # ---- 2. the command line
-    o = relative(out)
     cond = run(["condense", "--mass", f"{o}/M.npz", "--stiffness", f"{o}/K.npz",
                 "--retain", ",".join(map(str, r)), "--band", f"{lo}:{hi}", "--lines", str(LINES),
-                "--method", "serep", "--out", f"{o}/reduced.npz", "--json", "--quiet"])
+                "--method", "serep", "--out", f"{o}/reduced.npz", "--json", "--quiet"], cwd=here)
     reduced = read_model(out / "reduced.npz")
     write_matrix(out / "M_R.npy", np.asarray(reduced.M))
     write_matrix(out / "K_R.npy", np.asarray(reduced.K))
-    basis = run(["basis", relative(uff), "--json", "--quiet"])
-    ident = run(["identify", "damping", relative(uff), "--mass", f"{o}/M_R.npy",
+    basis = run(["basis", u, "--json", "--quiet"], cwd=here)
+    ident = run(["identify", "damping", u, "--mass", f"{o}/M_R.npy",
                  "--stiffness", f"{o}/K_R.npy", "--out", f"{o}/C_identified.npy",
-                 "--json", "--quiet"])
-    valid = run(["validate", relative(uff), "--mass", f"{o}/M_R.npy", "--stiffness",
-                 f"{o}/K_R.npy", "--damping", f"{o}/C_identified.npy", "--json", "--quiet"])
+                 "--json", "--quiet"], cwd=here)
+    valid = run(["validate", u, "--mass", f"{o}/M_R.npy", "--stiffness", f"{o}/K_R.npy",
+                 "--damping", f"{o}/C_identified.npy", "--plot", f"{o}/overlay.png",
+                 "--json", "--quiet"], cwd=here)
 
     # ---- 3. against the truth: the full damping projected on the sensors (SEREP's T)
     _, psi = sla.eigh(K, M, subset_by_index=[0, len(r) - 1])

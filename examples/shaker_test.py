@@ -25,7 +25,8 @@ against the truth.
 3. **The analysis**, with the ``specbasis`` command line::
 
        specbasis frf OUT/shaker.uff --segment 2048 --overlap 0 --window none \\
-           --estimator H1 --hz --band 0.5:12 --out OUT/frf.npz --json --quiet
+           --estimator H1 --hz --band 0.5:12 --out OUT/frf.npz --plot OUT/frf.png \\
+           --json --quiet
        specbasis basis OUT/frf.npz --json --quiet
        specbasis identify damping OUT/frf.npz --mass OUT/M.mtx --stiffness OUT/K.mtx \\
            --out OUT/C_identified.mtx --json --quiet
@@ -40,7 +41,8 @@ against the truth.
 What to look at
 ---------------
 - ``frf``: 30 averages; the coherence is near 1 at the resonances and drops at the
-  anti-resonances of each FRF, where the 2 % response noise is all there is.
+  anti-resonances of each FRF, where the 2 % response noise is all there is
+  (``frf.png``).
 - ``basis``: rank 4 (four masses, four modes), noise "from the variances in the file".
 - ``identify damping``: verdict ``consistent`` (chi2 per degree of freedom near 1: the
   model explains the FRFs to the noise their variances predict), C within about 0.3 %
@@ -68,7 +70,7 @@ from specbasis.report import write_json
 # gallery runs the scripts from this folder, without __file__.)
 HERE = Path(globals().get("__file__", "_")).resolve().parent
 sys.path.insert(0, str(HERE))
-from _cli import relative, run  # noqa: E402
+from _cli import command_folder, relative, run  # noqa: E402
 
 MASSES = [1.0, 0.8, 0.6, 0.5]
 SPRINGS = [900.0, 700.0, 500.0, 300.0]
@@ -118,6 +120,7 @@ def main(argv=None) -> dict:
     args = parser.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
+    here = command_folder(out)  # where the commands run: they name OUT/... from there
 
     # ---- 1. the structure and the simulated test (Python API: data generation only)
     truth = chain(MASSES, SPRINGS, viscous=DASHPOTS)
@@ -134,22 +137,23 @@ def main(argv=None) -> dict:
           f"accelerometers at {', '.join(coords)}; {td.n_samples} samples at {FS:g} Hz "
           f"({N_PERIODS} periods of {PERIOD}); noise {args.noise:g} of rms, seed {args.seed}")
     print("Natural frequencies (Hz): " + ", ".join(f"{x:.2f}" for x in f_n))
-    print(f"Wrote {relative(uff)}, M.mtx, K.mtx, C_true.mtx\n")
+    print(f"Wrote {relative(uff, here)}, M.mtx, K.mtx, C_true.mtx\n")
 
     # ---- 2. the command line, as a user would run it
-    u, o = relative(uff), relative(out)
+    u, o = relative(uff, here), relative(out, here)
     frf = run(["frf", u, "--segment", str(PERIOD), "--overlap", "0", "--window", "none",
                "--estimator", "H1", "--hz", "--band", f"{BAND_HZ[0]:g}:{BAND_HZ[1]:g}",
-               "--out", f"{o}/frf.npz", "--json", "--quiet"])
+               "--out", f"{o}/frf.npz", "--plot", f"{o}/frf.png", "--json", "--quiet"],
+              cwd=here)
     measured = read_frf(out / "frf.npz")
     print(f"  {frf['n_averages']} averages; coherence from {float(measured.coherence.min()):.3g}"
           f" (anti-resonances) to {float(measured.coherence.max()):.4f}\n")
-    basis = run(["basis", f"{o}/frf.npz", "--json", "--quiet"])
+    basis = run(["basis", f"{o}/frf.npz", "--json", "--quiet"], cwd=here)
     print(f"  dynamical rank {basis['dynamic_rank']} of {len(basis['responses'])}; noise "
           f"{basis['noise_level']:.3g} ({basis['noise_source']})\n")
     ident = run(["identify", "damping", f"{o}/frf.npz", "--mass", f"{o}/M.mtx",
                  "--stiffness", f"{o}/K.mtx", "--out", f"{o}/C_identified.mtx",
-                 "--json", "--quiet"])
+                 "--json", "--quiet"], cwd=here)
     print(f"  verdict {ident['verdict']} ({ident['estimator']}); FRF misfit "
           f"{ident['frf_error']:.3g}\n")
 

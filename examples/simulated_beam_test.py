@@ -89,7 +89,7 @@ from specbasis.report import write_json
 # gallery runs the scripts from this folder, without __file__.)
 HERE = Path(globals().get("__file__", "_")).resolve().parent
 sys.path.insert(0, str(HERE))
-from _cli import relative, run  # noqa: E402
+from _cli import command_folder, relative, run  # noqa: E402
 
 #: Steel strip 40 mm × 8 mm, 1 m long, clamped-clamped (SI units: m, kg, N).
 LENGTH, WIDTH, THICKNESS = 1.0, 0.040, 0.008
@@ -153,6 +153,7 @@ def main(argv=None) -> dict:
     args = parser.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
+    here = command_folder(out)  # where the commands run: they name OUT/... from there
 
     # ---- 1. the structure and the simulated test (Python API: data generation only)
     M, K, C_true, (alpha, beta), labels = beam_model()
@@ -169,10 +170,10 @@ def main(argv=None) -> dict:
           f"{f.size} lines {BAND_HZ[0]:g}-{BAND_HZ[1]:g} Hz; noise bound {args.noise:g} "
           f"(rms {args.noise * np.sqrt(2 / 3):.3g}), seed {args.seed}")
     print("Natural frequencies (Hz): " + ", ".join(f"{x:.1f}" for x in f_n))
-    print(f"Wrote {relative(uff)}, M.mtx, K.mtx, C_true.mtx\n")
+    print(f"Wrote {relative(uff, here)}, M.mtx, K.mtx, C_true.mtx\n")
 
     # ---- 2. the command line, as a user would run it
-    u, o = relative(uff), relative(out)
+    u, o = relative(uff, here), relative(out, here)
     band = ["--hz", "--band", f"{BAND_HZ[0]:g}:{BAND_HZ[1]:g}"]
     def figures(*options):
         return [] if args.no_figures else list(options)
@@ -180,7 +181,7 @@ def main(argv=None) -> dict:
     basis = run(["basis", u, *band,
                  *figures("--plot", f"{o}/basis.png", "--residual-plot", f"{o}/residuals.png",
                           "--report", f"{o}/basis.html"),
-                 "--json", "--quiet"])
+                 "--json", "--quiet"], cwd=here)
     print(f"  dynamical rank {basis['dynamic_rank']} of {len(basis['responses'])}, "
           f"numerical rank {basis['numerical_rank']}; noise "
           f"{'estimated' if basis['noise_estimated'] else 'given'} {basis['noise_level']:.4g}, "
@@ -190,7 +191,7 @@ def main(argv=None) -> dict:
 
     ident = run(["identify", "damping", u, "--mass", f"{o}/M.mtx", "--stiffness", f"{o}/K.mtx",
                  "--model", "viscous", "--out", f"{o}/C_identified.mtx", *band,
-                 *figures("--report", f"{o}/identify.html"), "--json", "--quiet"])
+                 *figures("--report", f"{o}/identify.html"), "--json", "--quiet"], cwd=here)
     C_id = _dense(read_matrix(out / "C_identified.mtx"))
     print(f"  unique: {ident['unique']}; dynamic rank {ident['dynamic_rank']} of R = "
           f"{ident['R']}; warnings: {ident['warnings'] or 'none'}; equation-of-motion "
@@ -199,7 +200,7 @@ def main(argv=None) -> dict:
     valid = run(["validate", u, "--mass", f"{o}/M.mtx", "--stiffness", f"{o}/K.mtx",
                  "--damping", f"{o}/C_identified.mtx", *band,
                  *figures("--plot", f"{o}/overlay.png", "--report", f"{o}/validate.html"),
-                 "--json", "--quiet"])
+                 "--json", "--quiet"], cwd=here)
     per_frf = valid["per_frf"]
     rel = np.array([p["relative_error"] for p in per_frf])
     frac = np.array([p["frac"] for p in per_frf])
