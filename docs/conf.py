@@ -29,6 +29,7 @@ extensions = [
     "numpydoc",
     "myst_parser",
     "sphinx_gallery.gen_gallery",
+    "cli_reference",  # docs/_ext: the command-line reference, read from the parsers
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
@@ -160,7 +161,8 @@ def _write_api_page() -> None:
               "   :toctree: generated", "", *[f"   {n}" for n in io_names], "",
               "Command line", "------------", "",
               "The ``specbasis`` command is :func:`specbasis.cli.main`; "
-              "``specbasis COMMAND --help`` shows each subcommand with examples.", "",
+              ":doc:`../cli` lists every subcommand, its options and examples "
+              "(``specbasis COMMAND --help`` shows the same).", "",
               ".. currentmodule:: specbasis.cli", "", ".. autosummary::",
               "   :toctree: generated", "", "   main", ""]
     (HERE / "api").mkdir(exist_ok=True)
