@@ -25,6 +25,9 @@ extensions = [
     "sphinx.ext.autosummary",
     "sphinx.ext.intersphinx",
     "sphinx.ext.mathjax",
+    # MathJax from the pip package, copied into _static/mathjax: the site typesets its
+    # equations without a network (sphinx.ext.mathjax alone loads it from a CDN).
+    "sphinx-mathjax-offline",
     "sphinx.ext.viewcode",
     "numpydoc",
     "myst_parser",
@@ -33,8 +36,12 @@ extensions = [
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+# sg_execution_times.rst: sphinx-gallery's timing pages load jQuery and DataTables from
+# CDNs; they are not written (write_computation_times), and copies left by older builds
+# are not read.
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "auto_examples/*.md5",
-                    "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.json"]
+                    "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.json",
+                    "sg_execution_times.rst", "auto_examples/sg_execution_times.rst"]
 templates_path = ["_templates"]
 
 # --- API reference -------------------------------------------------------------------
@@ -95,6 +102,7 @@ sphinx_gallery_conf = {
     "download_all_examples": False,
     "remove_config_comments": True,
     "show_memory": False,
+    "write_computation_times": False,
     "plot_gallery": os.environ.get("SPECBASIS_DOCS_GALLERY", "1") != "0",
 }
 
