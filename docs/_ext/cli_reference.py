@@ -108,12 +108,16 @@ def signature(action: argparse.Action) -> str:
     elif nargs in ("*", "+"):
         arg = f"{m} [{m} ...]" if nargs == "+" else f"[{m} ...]"
     elif isinstance(nargs, int):
-        arg = " ".join([m] * nargs)
+        # a tuple metavar names each value already
+        arg = m if isinstance(action.metavar, tuple) else " ".join([m] * nargs)
     else:  # argparse.REMAINDER and the like
         arg = "..."
     if not action.option_strings:
-        # A positional: its name, then how many (Sphinx takes the first word as the name).
-        return m if nargs in (None, 1) else f"{m} {arg.removeprefix(m).strip() or '...'}"
+        # A positional: its name first (Sphinx takes the first word as the name), then
+        # how many; whether it may be left out is said in its text (see options()).
+        if nargs in (None, 1, "?"):
+            return m
+        return f"{m} [{m} ...]" if nargs == "+" else f"{m} ..."
     return ", ".join(f"{s} {arg}".rstrip() for s in action.option_strings)
 
 
@@ -135,7 +139,7 @@ def _subcommands(parser: argparse.ArgumentParser):
     # help formatter reads, stable since Python 3.2.
     for action in parser._actions:
         if isinstance(action, argparse._SubParsersAction):
-            summaries = {a.dest: a.help for a in action._choices_actions}
+            summaries = {a.dest: help_text(a, parser.prog) for a in action._choices_actions}
             seen = set()
             for name, sub in action.choices.items():
                 if id(sub) not in seen:  # aliases share a parser
@@ -174,6 +178,8 @@ def options(parser: argparse.ArgumentParser, program: str) -> list[str]:
             out += [f"   {inline(text)}" if text else "   (no help text)", ""]
             if action.required and action.option_strings:
                 out += ["   *Required.*", ""]
+            elif not action.option_strings and action.nargs in ("?", "*"):
+                out += ["   *Optional.*", ""]
     for exclusive in parser._mutually_exclusive_groups:
         names = [a.option_strings[0] if a.option_strings else _metavar(a)
                  for a in exclusive._group_actions if a.help is not argparse.SUPPRESS]
