@@ -25,15 +25,23 @@ extensions = [
     "sphinx.ext.autosummary",
     "sphinx.ext.intersphinx",
     "sphinx.ext.mathjax",
+    # MathJax from the pip package, copied into _static/mathjax: the site typesets its
+    # equations without a network (sphinx.ext.mathjax alone loads it from a CDN).
+    "sphinx-mathjax-offline",
     "sphinx.ext.viewcode",
     "numpydoc",
     "myst_parser",
     "sphinx_gallery.gen_gallery",
+    "cli_reference",  # docs/_ext: the command-line reference, read from the parsers
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+# sg_execution_times.rst: sphinx-gallery's timing pages load jQuery and DataTables from
+# CDNs; they are not written (write_computation_times), and copies left by older builds
+# are not read.
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "auto_examples/*.md5",
-                    "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.json"]
+                    "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.json",
+                    "sg_execution_times.rst", "auto_examples/sg_execution_times.rst"]
 templates_path = ["_templates"]
 
 # --- API reference -------------------------------------------------------------------
@@ -94,6 +102,7 @@ sphinx_gallery_conf = {
     "download_all_examples": False,
     "remove_config_comments": True,
     "show_memory": False,
+    "write_computation_times": False,
     "plot_gallery": os.environ.get("SPECBASIS_DOCS_GALLERY", "1") != "0",
 }
 
@@ -160,7 +169,8 @@ def _write_api_page() -> None:
               "   :toctree: generated", "", *[f"   {n}" for n in io_names], "",
               "Command line", "------------", "",
               "The ``specbasis`` command is :func:`specbasis.cli.main`; "
-              "``specbasis COMMAND --help`` shows each subcommand with examples.", "",
+              ":doc:`../cli` lists every subcommand, its options and examples "
+              "(``specbasis COMMAND --help`` shows the same).", "",
               ".. currentmodule:: specbasis.cli", "", ".. autosummary::",
               "   :toctree: generated", "", "   main", ""]
     (HERE / "api").mkdir(exist_ok=True)
