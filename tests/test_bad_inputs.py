@@ -359,12 +359,15 @@ CASES = [
     ("mtx-3e9", lambda d: read_matrix(d / "huge.mtx"),
      specbasis.MemoryBudgetError, r"3,000,000,000 x 3,000,000,000 .* 22\.4 GiB"),
     ("csr-column-range", lambda d: read_matrix(d / "csr_column.npz"),
-     ShapeError, r"the sparse CSR matrix of shape \(3, 3\) is inconsistent \(indices must be "
+     # The words in brackets are scipy's: "indices must be < 3" in 1.17, "column index
+     # values must be < 3" in 1.13.
+     ShapeError, r"the sparse CSR matrix of shape \(3, 3\) is inconsistent \([a-z ]*must be "
                  r"< 3\); the file is damaged"),
     ("csr-indptr-down", lambda d: read_matrix(d / "csr_indptr.npz"),
      ShapeError, r"is inconsistent \(.*indptr"),
     ("csr-indptr-length", lambda d: read_matrix(d / "csr_row.npz"),
-     SpecbasisError, r"csr_row\.npz.*index pointer size 4 should be 3"),
+     # scipy's words: "size 4 should be 3" in 1.17, "size (4) should be (3)" in 1.13.
+     SpecbasisError, r"csr_row\.npz.*index pointer size \(?4\)? should be \(?3\)?"),
     ("cli-npz-bomb", Cli(*_cond()[:4], "{d}/bomb.npz", "--retain", "0", "--band", "1:10"),
      CliFailed, r"--stiffness: .*bomb\.npz.* decompression bomb"),
     ("cli-lines-billion", Cli(*_cond("--retain", "0,1", "--band", "1:10", "--lines",
