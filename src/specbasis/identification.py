@@ -4,15 +4,17 @@ Every identify function (:mod:`specbasis.identify`) runs the same pipeline on it
 :class:`Problem` — the known part of the dynamic stiffness and the unknown
 matrices with their frequency factors:
 
-1. the uniqueness check of the data (Eq. 19), and checks of the given matrices
-   and of the frequency units (:mod:`specbasis.suspects`);
+1. the uniqueness check of the data (Eq. 19), and checks of the given matrices,
+   of the frequency units and of the sensors against the model's mode shapes
+   (:mod:`specbasis.readings`);
 2. the linear spectral-basis estimators (``weighting=``) and a modal fit
    (:mod:`specbasis.starts`), each scored by its weighted FRF misfit;
 3. the maximum-likelihood refinement (:func:`specbasis.refine.fit_output_error`)
    from the starts, with the noise variances given, from repeats, or multiplicative;
 4. the verdict (:mod:`specbasis.verdict`); on model error, the fit is made again
    in the user's measure (plain relative FRF misfit) from the candidates that
-   reproduce the FRFs best, and other readings of the input are tried;
+   reproduce the FRFs best, and other readings of the input are tried: one that
+   fits far better makes its suspicion decisive (``Identification.suspects``);
 5. the standard deviations from the Fisher information and the damped modes with
    theirs (first-order perturbation of the poles).
 
@@ -29,7 +31,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._linalg import column_norms
 from ._validate import choice, finite_array, real_number, system_matrix
 from .basis import SpectralBasis
 from .data import ResponseData
@@ -37,6 +38,7 @@ from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
 from .estimators import mean_of, resolve_weighting, uniqueness_check
 from .fisher import Modal, covariance_at, damped_modes_with_std, determined, entry_std
 from .outputerror import Lines, OutputErrorModel, Unknown
+from .readings import confirmed_suspects, data_suspects, matrix_suspects, misfits
 from .refine import (
     HESSIAN_BUDGET,
     MAX_PARAMETERS,
@@ -45,12 +47,7 @@ from .refine import (
     screened_fit,
 )
 from .starts import modal_fit
-from .suspects import (
-    alternative_readings,
-    check_known_matrix,
-    frequency_unit_suspicion,
-    warn_suspect,
-)
+from .suspects import warn_suspect
 from .verdict import chi2_of_variances, residual_statistics, verdict
 
 __all__ = ["MEASURES", "Identification", "Modal", "Problem", "identify_with_evidence"]
@@ -129,6 +126,13 @@ class Identification:
         The uniqueness check of the data.
     warnings : tuple of str
         The warnings issued on the way (also issued as warnings).
+    suspects : tuple of Suspect
+        The inputs that look like a mistake (:class:`~specbasis.suspects.Suspect`:
+        ``check``, ``message``, ``correction``, ``reading``, ``coordinates``,
+        ``misfit_given``, ``misfit_corrected``, ``decisive``), each also issued as a
+        :class:`~specbasis.SuspectInputWarning`. A decisive one — the data fit far
+        better under the corrected reading — means the result answers the wrong
+        question: the command line stops on it (exit code 3).
     """
 
     matrix: np.ndarray
@@ -152,6 +156,7 @@ class Identification:
     covariance: np.ndarray
     basis: SpectralBasis
     warnings: tuple = field(default=())
+    suspects: tuple = field(default=())
 
     @property
     def damping_ratios(self) -> np.ndarray:
@@ -186,6 +191,7 @@ class Identification:
             "damping_ratios": plain(self.modal.damping_ratios),
             "damping_ratio_std": plain(self.modal.damping_ratio_std),
             "dynamic_rank": int(self.basis.rank), "warnings": list(self.warnings),
+            "suspects": [s.to_dict() for s in self.suspects],
         }
 
 
@@ -220,6 +226,9 @@ class Problem:
     rescalable : bool
         Whether a frequency axis off by 2π would show in the fit (not for a mass
         without viscous damping, which absorbs it: ``(2πω)² M = ω² (4π² M)``).
+    modes : tuple or None
+        ``(natural frequencies (m,), shapes (R, m))`` of the given ``M`` and ``K``,
+        for the sensor check (:mod:`specbasis.sensorcheck`; damping only).
     """
 
     quantity: str
@@ -233,6 +242,7 @@ class Problem:
     modal: Callable | None = None
     swapped: Callable | None = None
     rescalable: bool = True
+    modes: tuple | None = None
 
     def split(self, matrix: np.ndarray) -> list[np.ndarray]:
         if len(self.unknowns) == 2:
@@ -293,20 +303,6 @@ def _repeat_level(reps, lines: Lines, floor: float) -> float:
     return math.sqrt(float(np.mean(s[ok] / ref[ok])))
 
 
-def _misfits(model: OutputErrorModel, theta, lines: Lines, floor: float, power: int):
-    """(weighted misfit with the data's multiplicative weights, FRF error) of ``theta``."""
-    try:
-        _, Xh = model.predict(theta)
-    except np.linalg.LinAlgError:
-        return math.inf, math.inf
-    present = np.broadcast_to(lines.present[:, None, :], Xh.shape)
-    E = np.where(present, lines.X - Xh, 0.0)
-    S = np.abs(lines.X) ** 2 + (floor * lines.peaks()) ** 2
-    W = np.where(present & (S > 0), 1.0 / np.where(S > 0, S, 1.0), 0.0)
-    return float(np.sum(W * np.abs(E) ** 2)), residual_statistics(
-        lines, Xh, power, floor).frf_error
-
-
 def _refit_in_measure(model: OutputErrorModel, problem: Problem, starts: dict, refined,
                       spec, uniform: NoiseModel, psd: bool):
     """The least-squares fit in the user's measure, and the start it came from.
@@ -325,13 +321,13 @@ def _refit_in_measure(model: OutputErrorModel, problem: Problem, starts: dict, r
             candidates["modal"] = model.parameters(modal_fit(model, spec, uniform, psd=psd))
         except SpecbasisError:
             pass
-    error = {n: _misfits(model, th, model.lines, floor, power)[1]
+    error = {n: misfits(model, th, model.lines, floor, power)[1]
              for n, th in candidates.items()}
     order = sorted(error, key=lambda n: error[n])
     if model.lines.L * model.normal_cost() * len(order) > HESSIAN_BUDGET / 8:
         order = order[:2]
     fit, n = screened_fit(model, {n: candidates[n] for n in order}, uniform, psd,
-                       lambda f: _misfits(model, f.theta, model.lines, floor, power)[1])
+                       lambda f: misfits(model, f.theta, model.lines, floor, power)[1])
     return fit, name if n is None else n
 
 
@@ -384,7 +380,7 @@ def _refine(model: OutputErrorModel, starts: dict, scores: dict, problem: Proble
         # Relative weights have a trivial minimum under model error: a model that
         # predicts almost nothing leaves every entry a 100 % error, chi2 ~ 1. A fit
         # that leaves more than half the response unexplained ranks after the others.
-        useless = _misfits(model, fit.theta, model.lines, floor, 0)[1] > 0.5
+        useless = misfits(model, fit.theta, model.lines, floor, 0)[1] > 0.5
         return (useless, fit.chi2)
 
     stage1, name = screened_fit(
@@ -398,42 +394,36 @@ def _refine(model: OutputErrorModel, starts: dict, scores: dict, problem: Proble
 def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=True,
                            full_output=False, variance=None, elements=None, psd=False,
                            noise_floor=DEFAULT_NOISE_FLOOR, measure="receptance",
-                           return_basis=False):
-    """Run the identification pipeline (module notes) for ``problem`` on the repeats ``reps``."""
+                           return_basis=False, labels=None):
+    """Run the identification pipeline (module notes) for ``problem`` on the repeats ``reps``.
+
+    ``labels`` (one per response, optional) name the responses in the messages.
+    """
     measure, floor = _options(refine, full_output, psd, measure, noise_floor)
     power = MEASURES[measure]
     R = reps[0].R
     issued = []
     # Stack: warnings.warn <- warn_suspect <- here <- identify_in_unit_scale <- identify_*
     # <- the caller.
-    for name, A, definite in problem.checks:
-        message = check_known_matrix(name, A, definite)
-        if message:
-            issued.append(warn_suspect(message, stacklevel=5))
+    suspects = matrix_suspects(problem)
+    for s in suspects:
+        issued.append(warn_suspect(s.message, stacklevel=5))
     # Eq. (19) on the data, as the paper judges it; the verdict adds the fit's information.
     check = uniqueness_check(reps, noise, stacklevel=6)
     Xm, Fm = mean_of(reps)
-    if problem.natural_frequencies is not None:
-        # Response power per unit force power, line by line: the FRFs' peaks whatever the
-        # forces were.
-        omega, line = np.unique(reps[0].omega, return_inverse=True)
-        # Relative to its peak (only the shape is used), so that no square overflows.
-        force = column_norms(Fm)
-        ratio = column_norms(Xm) / np.where(force > 0, force, np.inf)
-        power_ratio = (ratio / max(float(ratio.max()), np.finfo(float).tiny)) ** 2
-        spectrum = np.bincount(line, weights=power_ratio, minlength=omega.size)
-        message = frequency_unit_suspicion(omega, spectrum, problem.natural_frequencies)
-        if message:
-            issued.append(warn_suspect(message, stacklevel=5))
+    mean = reps[0] if len(reps) == 1 else ResponseData(Xm, Fm, reps[0].omega,
+                                                        reps[0].load_case)
+    lines = Lines.from_data(mean)
+    found = data_suspects(problem, reps, lines, labels)
+    for s in found:
+        issued.append(warn_suspect(s.message, stacklevel=5))
+    suspects += found
     p = len(reps)
     if not refine and not full_output:
         # The linear estimator as it is: its checks, no verdict to make.
         matrix = problem.linear(reps, resolve_weighting(weighting, p), noise, check)
         _definiteness(problem, matrix, issued)
         return (matrix, check) if return_basis else matrix
-    mean = reps[0] if len(reps) == 1 else ResponseData(Xm, Fm, reps[0].omega,
-                                                        reps[0].load_case)
-    lines = Lines.from_data(mean)
 
     E = _elements(elements, R)
     model = OutputErrorModel(
@@ -455,7 +445,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         except SpecbasisError:
             if len(names) == 1:
                 raise
-    scores = {n: _misfits(model, model.parameters(problem.split(A)), lines, floor, power)
+    scores = {n: misfits(model, model.parameters(problem.split(A)), lines, floor, power)
               for n, A in starts.items()}
     start = min(scores, key=lambda n: scores[n][0])
 
@@ -483,7 +473,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         weights = NoiseModel("data", floor) if nm.kind == "multiplicative" else nm
         try:
             starts["modal"] = problem.join(modal_fit(model, spec, weights, psd=psd))
-            scores["modal"] = _misfits(model, model.parameters(problem.split(starts["modal"])),
+            scores["modal"] = misfits(model, model.parameters(problem.split(starts["modal"])),
                                        lines, floor, power)
         except SpecbasisError:
             pass  # a modal start that makes Z singular is no start
@@ -561,12 +551,16 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         reasons = reasons + (
             f"this is the linear estimate ({start}): its misfit holds the estimator's own "
             "error too (refine=True separates it from model error)",)
-    if refine and outcome == "model-error":
+    if outcome == "model-error":
+        # Other readings of the input, each fitted: one that explains the data far better
+        # makes a suspicion decisive (the command line stops on it).
         nominal = min(v for n, v in start_errors.items() if n != "modal")
-        readings = _readings(problem, reps, noise, check, power, floor)
-        message = alternative_readings(nominal, readings, stats.noise_white)
-        if message:
-            issued.append(warn_suspect(message, stacklevel=5))
+        confirmed = confirmed_suspects(problem, reps, suspects, nominal, stats.noise_white,
+                                       floor, power)
+        for s in confirmed:
+            if s.check == "reading":  # not suspected before: the others warned above
+                issued.append(warn_suspect(s.message, stacklevel=5))
+        suspects = confirmed
 
     mats = model.matrices(theta)
     if E is None and fit is None:
@@ -596,48 +590,6 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         reasons=reasons, quantity=problem.quantity, model=problem.model, measure=measure,
         noise_estimated=known_level is None, whiteness=stats.whiteness, chi2=float(chi2),
         iterations=int(iterations), converged=bool(converged), start_frf_errors=start_errors,
-        covariance=cov, basis=check, warnings=tuple(issued),
+        covariance=cov, basis=check, warnings=tuple(issued), suspects=tuple(suspects),
     )
     return (result, check) if return_basis else result
-
-
-def _readings(problem: Problem, reps, noise, check, power: int, floor: float):
-    """Alternative readings of the input, each with a function fitting it (linear)."""
-
-    def misfit(prob, new_reps):
-        Xm, Fm = mean_of(new_reps)
-        mean = ResponseData(Xm, Fm, new_reps[0].omega, new_reps[0].load_case)
-        lines = Lines.from_data(mean)
-        model = OutputErrorModel(
-            lines, prob.known_impedance(lines.omega).astype(complex),
-            [Unknown(name, coef(lines.omega).astype(complex)) for name, coef, _ in
-             prob.unknowns])
-        best = math.inf
-        # Two linear estimators: neither alone fits every case well (the paper's is biased
-        # by noise, the column-normalised one can miss a lightly damped peak).
-        for weighting in ("none", "column-norm"):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                A = prob.linear(new_reps, weighting, None, None)
-            best = min(best, _misfits(model, model.parameters(prob.split(A)), lines, floor,
-                                      power)[1])
-        return best
-
-    def scaled(X_factor=None, w_factor=1.0):
-        out = []
-        for d in reps:
-            X = d.X if X_factor is None else d.X / X_factor(d.omega)[None, :]
-            out.append(ResponseData(X, d.forces, d.omega * w_factor, d.load_case))
-        return out
-
-    yield ("the data are mobility (velocity per force), passed as receptance",
-           lambda: misfit(problem, scaled(lambda w: 1j * w)))
-    yield ("the data are accelerance (acceleration per force), passed as receptance",
-           lambda: misfit(problem, scaled(lambda w: -(w**2))))
-    if problem.rescalable:
-        yield ("the frequencies are in Hz, passed as rad/s",
-               lambda: misfit(problem, scaled(w_factor=2 * math.pi)))
-        yield ("the frequencies were divided by 2π once too often",
-               lambda: misfit(problem, scaled(w_factor=1 / (2 * math.pi))))
-    if problem.swapped is not None:
-        yield ("M and K are swapped", lambda: misfit(problem.swapped(), reps))

@@ -11,7 +11,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import scipy.linalg as sla
 
 from ._linalg import real_symmetric_part, symmetric_part
 from ._typing import ArrayLike, MatrixLike
@@ -30,6 +29,7 @@ from .estimators import (
     resolve_weighting,
 )
 from .identification import DEFAULT_NOISE_FLOOR, Identification, Problem
+from .readings import response_labels, undamped_modes
 from .starts import modal_mass, proportional_damping, proportional_stiffness
 from .system import System
 from .unitscale import identify_in_unit_scale
@@ -289,6 +289,7 @@ def identify_damping(
     """
     if model not in DAMPING_MODELS:
         raise SpecbasisError(f"model: {model!r} is not one of {DAMPING_MODELS}")
+    labels = response_labels(data)
     data, variance = measured(data, variance)
     reps = checked_repeats(data)
     R = reps[0].R
@@ -300,7 +301,7 @@ def identify_damping(
         lambda M, K: _damping_problem(M, K, model), (M, K), reps, weighting=weighting,
         noise=noise, refine=refine, full_output=full_output, variance=variance,
         elements=elements, psd=psd, noise_floor=noise_floor, measure=measure,
-        return_basis=return_basis)
+        return_basis=return_basis, labels=labels)
 
 
 def _damping_problem(M, K, model: str) -> Problem:
@@ -320,23 +321,17 @@ def _damping_problem(M, K, model: str) -> Problem:
     else:
         unknowns = (("D", lambda w: 1j * np.ones_like(w), lambda s: 1j * np.ones_like(s)),)
         system = (lambda A: System(M, K, D=A))  # noqa: E731
+    modes = undamped_modes(M, K)
     return Problem(
         quantity="damping", model=model,
         known_impedance=lambda w: K[None] - (w**2)[:, None, None] * M[None],
         unknowns=unknowns, linear=linear, system=system,
         checks=(("M", M, True), ("K", K, False)),
-        natural_frequencies=_natural_frequencies(M, K),
+        natural_frequencies=None if modes is None else modes[0],
         modal=lambda lines, _: proportional_damping(M, K, model),
         swapped=lambda: _damping_problem(K, M, model),
+        modes=modes,
     )
-
-
-def _natural_frequencies(M, K) -> np.ndarray | None:
-    try:
-        lam = sla.eigh(K, M, eigvals_only=True)
-    except (np.linalg.LinAlgError, ValueError):
-        return None  # M not positive definite: reported by its own check
-    return np.sqrt(np.clip(lam, 0.0, None))
 
 
 def identify_complex_stiffness(

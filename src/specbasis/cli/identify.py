@@ -25,6 +25,7 @@ from .common import (
     naming,
     resolve,
 )
+from .mistakes import add_force_option, stop_if_mistaken
 
 HELP = "identify the damping, complex stiffness or mass matrix from FRFs (Eqs. 20-24)"
 
@@ -52,7 +53,11 @@ identified model with theirs, and a verdict:
                in the plain FRF misfit, the measure the report and validate use)
   non-unique   the data support fewer degrees of freedom than coordinates (Eq. 19)
 Inputs that look like a mistake (frequencies in Hz, accelerance read as
-receptance, M and K swapped) are named in a warning."""
+receptance, M and K swapped, two sensors' labels swapped against a labelled model)
+are named in a warning. When the data fit far better under the corrected reading,
+the command stops with exit code 3, writes nothing and says what to change
+(--force writes anyway); a check that only suspects (a given M not positive
+definite) warns and goes on."""
 
 EPILOG = """\
 examples:
@@ -66,7 +71,10 @@ examples:
   specbasis identify damping test.uff --mass M.mtx --stiffness K.mtx --out C.npy \\
       --no-refine --weighting none     # the paper's estimator, Eq. (20), as it is
   specbasis identify stiffness test.uff --mass M.mtx --out K.mtx --out-damping D.mtx
-  specbasis identify mass test.uff --stiffness K.mtx --damping C.mtx --out M.mtx --json"""
+  specbasis identify mass test.uff --stiffness K.mtx --damping C.mtx --out M.mtx --json
+
+exit codes: 0 success, 2 bad usage or input, 3 an input that looks like a mistake the
+  data confirm (nothing written; --force writes anyway), 1 other failures"""
 
 QUANTITIES = ("damping", "stiffness", "mass")
 
@@ -107,6 +115,7 @@ def add_parser(sub):
                    help="relative rms noise of one measurement, for the rank check and the "
                    "verdict (default: estimated)")
     add_frf_options(p)
+    add_force_option(p)
     add_output_options(p)
     p.set_defaults(func=run)
     return p
@@ -215,6 +224,11 @@ def run(args) -> int:
         residual = fit_error(data, M, K, C, D)
     # The given matrices' definiteness is reported above, naming their options.
     caught = [w for w in caught if not str(w.message).startswith(("M: is not", "K: is not"))]
+    if any(s.decisive for s in ident.suspects) and not args.force:
+        out.warn(caught)
+    stop_if_mistaken(args, out, ident.suspects, labels=labels, file_kind=frf.kind,
+                     payload={"file": ", ".join(str(p) for p in args.frf), "quantity": q,
+                              "verdict": ident.verdict, "frf_error": ident.frf_error})
     model = args.model if q == "damping" else ("hysteretic" if q == "stiffness" else
                                               "hysteretic" if D is not None else
                                               "viscous" if C is not None else "undamped")
@@ -267,6 +281,7 @@ def run(args) -> int:
         "damping_ratios": ident.modal.damping_ratios,
         "damping_ratio_std": ident.modal.damping_ratio_std,
         "start_frf_errors": dict(ident.start_frf_errors),
+        "suspects": [s.to_dict() for s in ident.suspects],
         "repeats": len(frfs),
         "out": written["out"],
     }

@@ -1,7 +1,10 @@
 """The ``specbasis`` command line: one entry point, a module per subcommand.
 
 Exit codes: 0 success, 1 unexpected failure (e.g. an output that cannot be
-written), 2 bad usage or input, 130 interrupted (SIGINT), 143 terminated (SIGTERM).
+written), 2 bad usage or input, 3 an input that looks like a mistake the data confirm
+(frequencies in Hz as rad/s, accelerance as receptance, M and K swapped, two sensor
+labels swapped: nothing is written, the message says what to change; ``--force``
+writes anyway), 130 interrupted (SIGINT), 143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from .._atomic import recording_writes
 from ..errors import SpecbasisError
 from . import basis, condense, demo, frf, identify, predict, validate
 from .common import HELP_FORMATTER
+from .mistakes import EXIT_SUSPECT, MistakeStop
 
 EXAMPLES = """\
 examples:
@@ -29,6 +33,10 @@ examples:
       --band 5:400 --lines 400 --method spectral --out reduced.npz
   specbasis predict --model reduced.npz --add-mass 30:0.4 --add-spring 10-20:3e4 \\
       --band 5:400 --lines 400 --report predicted.html
+
+exit codes: 0 success, 1 unexpected failure, 2 bad usage or input, 3 an input that
+  looks like a mistake the data confirm (nothing written; --force writes anyway),
+  130 interrupted, 143 terminated
 """
 
 
@@ -120,6 +128,9 @@ def _run(args, written) -> int:
         # As SIGINT: outputs are atomic, the temporary files are removed on the way out.
         print(f"specbasis {args.command}: terminated{_outputs(written)}", file=sys.stderr)
         return 143
+    except MistakeStop as exc:
+        print(f"specbasis {args.command}: stopped: {exc}{_outputs(written)}", file=sys.stderr)
+        return EXIT_SUSPECT
     except SpecbasisError as exc:
         if args.debug:
             raise
