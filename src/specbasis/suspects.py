@@ -58,6 +58,9 @@ READINGS = {
     "swap-mk": "M and K are swapped",
     "swap-responses": "two responses are exchanged (their labels swapped)",
     "flip-response": "a response has the wrong sign (a sensor mounted the other way)",
+    "kind-receptance": "the FRFs are receptance, not what the file says",
+    "kind-mobility": "the FRFs are mobility, not what the file says",
+    "kind-accelerance": "the FRFs are accelerance, not what the file says",
 }
 
 _CORRECTIONS = {
@@ -128,19 +131,24 @@ def warn_suspect(message: str, stacklevel: int = 4) -> str:
     return message
 
 
-def far_better(given: float, corrected: float, noise_level: float = 0.0) -> bool:
+def far_better(given: float, corrected: float, noise_level: float | None = 0.0) -> bool:
     """Whether a misfit of ``corrected`` explains the data far better than ``given``.
 
     Below a fifth of ``given`` and at the data's noise: below
     ``max(3 noise_level, 0.02)`` (a mistaken input, once read right, fits to the
     noise; a model that merely fits less badly under another reading is model error,
-    not a mistake).
+    not a mistake). ``noise_level=None`` (unknown, as when a finished model is compared
+    with data) leaves the ratio alone.
     """
     if not (math.isfinite(given) and math.isfinite(corrected)):
         return False
+    if corrected >= _ALTERNATIVE_RATIO * given:
+        return False
+    if noise_level is None:
+        return True
     near_noise = max(3.0 * noise_level, _ALTERNATIVE_MAX) if math.isfinite(noise_level) \
         else _ALTERNATIVE_MAX
-    return corrected < _ALTERNATIVE_RATIO * given and corrected < near_noise
+    return corrected < near_noise
 
 
 def check_known_matrix(name: str, A: np.ndarray, definite: bool) -> Suspect | None:

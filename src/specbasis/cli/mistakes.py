@@ -59,6 +59,9 @@ def fix_in_cli_terms(suspect, labels=None, file_kind: str = "receptance") -> str
                     f"--file-kind {_KIND[power]}")
         return (f"the FRFs read as {file_kind} look {_POWER[reading]} power(s) of iω too "
                 "high: check the file's kind (--file-kind)")
+    if reading is not None and reading.startswith("kind-"):
+        kind = reading.removeprefix("kind-")
+        return f"the FRFs look like {kind}, not {file_kind}: give --file-kind {kind}"
     if reading == "swap-mk":
         return "M and K look swapped: exchange the files of --mass and --stiffness"
     if reading == "swap-responses":

@@ -23,6 +23,7 @@ from .common import (
     naming,
     reading,
 )
+from .mistakes import add_force_option, stop_if_mistaken
 
 HELP = ("compare a model's FRFs with measured ones (per-FRF error, FRAC, overlays) and its "
         "modes with a full model's or measured ones (MAC)")
@@ -54,7 +55,16 @@ examples:
       --report validation.html
   specbasis validate test.uff --model reduced.npz --full-mass M_fe.mtx \\
       --full-stiffness K_fe.mtx --report validation.html
-  specbasis validate test.uff --model reduced.npz --modes test_modes.npz --json"""
+  specbasis validate test.uff --model reduced.npz --modes test_modes.npz --json
+
+The measured FRFs are also compared under other readings: as another kind, with
+the frequencies scaled by 2π, with two responses exchanged or one negated (from
+the model's mode shapes at the responses). When one fits far better (a fifth of
+the misfit), the command stops with exit code 3 and writes nothing, saying what to
+change; --force writes anyway.
+
+exit codes: 0 success, 2 bad usage or input, 3 an input that looks like a mistake
+  the data confirm (nothing written; --force writes anyway), 1 other failures"""
 
 
 def add_parser(sub):
@@ -95,6 +105,7 @@ def add_parser(sub):
     g.add_argument("--mac-threshold", type=float, default=None, metavar="MAC",
                    help="smallest MAC of a pair, in [0, 1] (default: 0.6)")
     add_frf_options(p)
+    add_force_option(p)
     add_output_options(p)
     p.set_defaults(func=run)
     return p
@@ -223,7 +234,9 @@ def run(args) -> int:
     with catching_warnings() as caught, out.silenced(), \
             naming({"omega": f"FRF_FILE {str(args.frf)!r}: omega"}):
         v = validate(model, frf, coordinates=coords, reference_coordinates=ref_coords)
+    suspects = _suspects(args, out, model, frf, v, coords, ref_coords)
     result = {"file": str(args.frf), **v.to_dict()}
+    result["suspects"] = [s.to_dict() for s in suspects]
     n_in = len(v.references)
     result["per_frf"] = [
         {"response": v.responses[k // n_in], "reference": v.references[k % n_in],
@@ -250,6 +263,21 @@ def run(args) -> int:
         files["report"] = str(validate_report(result, v, fig, args, correlation=corr,
                                               mac_fig=mac_fig).write(args.report))
     return out.finish(result, files)
+
+
+def _suspects(args, out: Output, model, frf, v, coords, ref_coords):
+    """Readings of the data the model fits far better: warned, and the command stopped."""
+    from ..validatecheck import validation_suspects
+
+    with catching_warnings() as caught, out.silenced():
+        suspects = validation_suspects(model, frf, v, coordinates=coords,
+                                       reference_coordinates=ref_coords)
+    for s in suspects:
+        out.note(f"SuspectInputWarning: {s.message}")
+    stop_if_mistaken(args, out, suspects, labels=list(v.responses), file_kind=frf.kind,
+                     payload={"file": str(args.frf), "overall_error": v.overall_error})
+    del caught  # the model's FRFs at other lines warn as the first sweep did
+    return suspects
 
 
 def _print(out: Output, v, args) -> None:
