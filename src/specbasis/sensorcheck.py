@@ -61,7 +61,9 @@ def _groups(wn: np.ndarray) -> list[np.ndarray]:
 
 def _measured_subspaces(X, omega, wn, groups):
     """Per group: (model mode indices, lines used) where the FRFs peak near the modes."""
-    power = np.einsum("lrn,lrn->l", X, X.conj()).real
+    # |X|² summed per line on the real and imaginary views: no copy of X.
+    re, im = X.real, X.imag
+    power = np.einsum("lrn,lrn->l", re, re) + np.einsum("lrn,lrn->l", im, im)
     out = []
     for g, idx in enumerate(groups):
         lo = wn[idx[0]] * (1 - _WINDOW)
