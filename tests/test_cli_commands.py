@@ -655,10 +655,13 @@ def test_identify_names_frequencies_in_hz_read_as_rad_s(files, capsys):
     H = _accelerance(vis, OMEGA)
     path = write_frf(d / "hz.npz", FRFData(H * 1.0, OMEGA / (2 * np.pi), "accelerance",
                                            LABELS, LABELS))
-    r = run_json(capsys, "identify", "damping", path, "--mass", files["M"], "--stiffness",
-                 files["K"], "--out", d / "C_hz.npy")
-    assert r["verdict"] == "model-error"
+    rc, out, err = run(capsys, "identify", "damping", path, "--mass", files["M"],
+                       "--stiffness", files["K"], "--out", d / "C_hz.npy", "--json")
+    # The fit under the Hz reading explains the data: the command stops, writing nothing.
+    r = json.loads(out)
+    assert rc == 3 and r["stopped"] and r["verdict"] == "model-error"
     assert any(w.startswith("SuspectInputWarning") and "Hz" in w for w in r["warnings"])
+    assert not (d / "C_hz.npy").exists()
 
 
 def test_identify_free_free_article_names_its_rigid_body_mode(files, capsys):
