@@ -88,12 +88,14 @@ def test_plot_residuals_colours_dynamical_bars_and_greys_noise_bars(basis):
 
 
 def test_plot_residuals_draws_the_threshold_line_labelled(basis):
-    ax = plot_residuals(basis).axes[0]
+    fig = plot_residuals(basis)
+    ax = fig.axes[0]
     lines = [ln for ln in ax.get_lines() if "threshold" in ln.get_label()]
     assert len(lines) == 1
     np.testing.assert_allclose(lines[0].get_ydata(), basis.threshold)
     assert f"{basis.threshold:.3g}" in lines[0].get_label()
-    assert f"{basis.threshold:.3g}" in [t.get_text() for t in ax.get_legend().get_texts()][2]
+    # The legend is the figure's, below the axes, where it covers no bar.
+    assert f"{basis.threshold:.3g}" in [t.get_text() for t in fig.legends[0].get_texts()][2]
 
 
 def test_plot_residuals_default_tick_labels_are_one_to_R(basis):
@@ -292,6 +294,49 @@ def test_plot_basis_labels_the_frequency_axis_under_each_column_for_odd_R(omega,
     assert [ax.get_xlabel() for ax in visible] == ["", "f (Hz)", "f (Hz)"]
 
 
+def _separate_load_cases(omega, n_lc):
+    """X of n_lc coordinates, coordinate j responding in load case j alone (a mode only
+    reference j excites), so basis function j lives in load case j."""
+    n = omega.size
+    X = np.zeros((n_lc, n_lc * n), dtype=complex)
+    for j in range(n_lc):
+        X[j, j * n:(j + 1) * n] = 1 / (1 + 0.1 * j - omega**2 + 0.05j)
+    return spectral_basis(X, noise=1e-6)
+
+
+def test_plot_basis_draws_every_load_case_and_names_where_each_function_lives(omega):
+    b = _separate_load_cases(omega, 2)
+    fig = plot_basis(omega, b, labels=["p", "q"], load_cases=["A", "B"])
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    n = omega.size
+    for i, ax in enumerate(visible):
+        # One magnitude per load case: the function's lines in load case A, then in B.
+        ys = [line.get_ydata() for line in ax.get_lines()[:2]]
+        np.testing.assert_allclose(ys[0], np.abs(b.phi[i, :n]))
+        np.testing.assert_allclose(ys[1], np.abs(b.phi[i, n:]))
+        assert f"100% in {'AB'[i]}" in ax.get_title()
+    # Function 2 lives in load case B alone: drawn in A only, it would look like nothing.
+    assert np.abs(b.phi[1, :n]).max() < 1e-12 < np.abs(b.phi[1, n:]).max()
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["|φ| in A", "|φ| in B"]
+
+
+def test_plot_basis_of_many_load_cases_draws_each_function_in_its_strongest(omega):
+    b = _separate_load_cases(omega, 8)
+    fig = plot_basis(omega, b, unit="Hz")
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(visible) == 8
+    n = omega.size
+    for i, ax in enumerate(visible):
+        np.testing.assert_allclose(ax.get_lines()[0].get_ydata(),
+                                   np.abs(b.phi[i, i * n:(i + 1) * n]))
+        assert f"strongest of 8: load case {i + 1} (100%)" in ax.get_title()
+
+
+def test_plot_basis_refuses_columns_that_are_not_load_cases_of_omega(omega, basis):
+    with pytest.raises(ShapeError, match="multiple of omega.size"):
+        plot_basis(omega[:-1], basis)
+
+
 # --------------------------------------------------------------------------- PNG output
 
 
@@ -339,18 +384,50 @@ def test_plot_frf_overlay_legend_names(omega, noisy):
                                                                   "reduced model"]
 
 
-@pytest.mark.parametrize("label", [r"$\frac{a$", "$x^2$", "a $ b"])
+def drawn_texts(fig):
+    """``(string laid out, is mathtext)`` of every non-empty text of a drawn figure.
+
+    ``Text._preprocess_math`` is what ``Text.draw`` lays out: mathtext, or the string
+    with its escaped dollars unescaped.
+    """
+    from matplotlib.text import Text
+
+    return [t._preprocess_math(t.get_text()) for t in fig.findobj(Text) if t.get_text()]
+
+
+@pytest.mark.parametrize("label", [r"$\frac{a$", "$x^2$", "a $ b", r"a \$ b"])
 def test_labels_with_dollars_are_drawn_literally(tmp_path, omega, noisy, label):
-    # Labels come from files: "$\frac{a$" made matplotlib's mathtext raise at drawing.
+    # Labels come from files: "$\frac{a$" made matplotlib's mathtext raise at drawing, and
+    # "$x^2$" was drawn as a superscript.
     from specbasis.html_report import HtmlReport
 
-    fig = plot_frf_overlay(omega, noisy[:2], noisy[:2], [label, "b"],
-                           legend=("full model", "reduced model"))
+    fig = plot_frf_overlay(omega, noisy[:2], noisy[:2], [label, "b"], legend=(label, "model"))
     path = save_figure(fig, tmp_path / "dollar.png")
     assert imread(path).std() > 0
-    texts = [t for t in fig.findobj(lambda a: hasattr(a, "get_parse_math"))]
-    assert texts and not any(t.get_parse_math() for t in texts)
-    assert any(label in t.get_text() for t in texts)
+    save_figure(fig, tmp_path / "again.png")  # a second pass does not escape again
+    drawn = drawn_texts(fig)
+    # The panel title and the legend entry: the label's very characters, not mathtext.
+    assert drawn.count((label, False)) == 2
+    # The log axes' tick labels stay matplotlib's mathtext (10^{-1} drawn as a power).
+    assert any(math and r"\mathdefault{10^{" in s for s, math in drawn)
+    assert not any(r"\mathdefault" in s for s, math in drawn if not math)
     page = HtmlReport("dollars")
-    page.figure(plot_frf_overlay(omega, noisy[:2], noisy[:2], [label, "b"]), label)
+    page.figure(fig, label)
     assert "data:image/png;base64," in page.to_html()
+    assert drawn_texts(fig).count((label, False)) == 2
+
+
+@pytest.mark.parametrize("plot", ["residuals", "matrix"])
+def test_tick_labels_from_names_are_literal_and_numeric_ones_mathtext(tmp_path, basis, plot):
+    names = [r"$\frac{a$", "$x^2$", "a $ b", "4", "5", "6"]
+    fig = (plot_residuals(basis, labels=names) if plot == "residuals"
+           else plot_matrix(np.eye(6) + 0.1, labels=names))
+    save_figure(fig, tmp_path / "ticks.png")
+    ax = fig.axes[0]
+    drawn = [t._preprocess_math(t.get_text()) for t in ax.get_xticklabels()]
+    assert drawn == [(s, False) for s in names]
+    if plot == "residuals":  # log axis: 10^{-1} as mathtext
+        ticks = [t._preprocess_math(t.get_text()) for t in ax.get_yticklabels()]
+        assert any(math and "10^{-1}" in s for s, math in ticks)
+
+

@@ -311,7 +311,7 @@ class HtmlReport:
             if not png.startswith(_PNG_SIGNATURE):
                 raise SpecbasisError("fig: the bytes given are not a PNG image")
         elif hasattr(fig, "savefig"):
-            from .plots import literal_text  # labels from files are text, not mathtext
+            from .plots_common import literal_text  # labels from files drawn literally
 
             buf = io.BytesIO()
             literal_text(fig).savefig(buf, format="png", dpi=dpi)

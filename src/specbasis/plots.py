@@ -5,18 +5,33 @@ structural modification, and FRFs estimated from time data with their coherence
 and the impacts found.
 
 Uses matplotlib's object API with the Agg canvas, never pyplot, so it works
-headless and importing specbasis does not import matplotlib.
+headless and importing specbasis does not import matplotlib. The basis figures
+live in :mod:`specbasis.plots_basis`, what all figures share (the canvas,
+literal labels, saving) in :mod:`specbasis.plots_common`; both are re-exported
+here. Every figure's own texts are literal (a ``$`` of a label is drawn as a
+``$``) and every text is placed on the canvas, however long the labels.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from ._atomic import atomic_path
 from ._validate import coordinate_names, dense_square
 from .errors import ShapeError, SpecbasisError
+from .plots_basis import plot_basis, plot_residuals
+from .plots_common import (
+    COLORS,
+    fit_text,
+    frequency_label,
+    legend_columns,
+    literal_text,
+    mark_frequencies,
+    new_figure,
+    save_figure,
+    shorten,
+    text_chars,
+    text_width,
+)
 
 __all__ = [
     "literal_text",
@@ -31,39 +46,6 @@ __all__ = [
     "plot_residuals",
     "save_figure",
 ]
-
-_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
-
-
-def new_figure(**kwargs):
-    """A matplotlib ``Figure`` on the Agg canvas, without pyplot (headless, no global state).
-
-    Parameters
-    ----------
-    **kwargs
-        Passed to :class:`matplotlib.figure.Figure` (``figsize``, ``layout``, ...).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        Ready for ``fig.subplots(...)`` and :func:`save_figure`.
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(**kwargs)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _mark_frequencies(ax, natural_frequencies, lo, hi):
-    for wn in natural_frequencies if natural_frequencies is not None else ():
-        if lo <= wn <= hi:
-            ax.axvline(wn, color="0.6", lw=0.8, ls="--", zorder=0)
-
-
-def _frequency_label(unit: str) -> str:
-    return "f (Hz)" if unit == "Hz" else f"ω ({unit})"
 
 
 def plot_frfs(omega, Y, labels, natural_frequencies=None, title=None, quantity="receptance",
@@ -93,161 +75,30 @@ def plot_frfs(omega, Y, labels, natural_frequencies=None, title=None, quantity="
     fig = new_figure(figsize=(8, 6.5), layout="constrained")
     ax_mag, ax_ph = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     for k, (row, label) in enumerate(zip(Y, labels, strict=True)):
-        color = _COLORS[k % len(_COLORS)]
-        ax_mag.semilogy(omega, np.abs(row), color=color, lw=1.2, label=label)
+        color = COLORS[k % len(COLORS)]
+        ax_mag.semilogy(omega, np.abs(row), color=color, lw=1.2, label=shorten(label, 40))
         ax_ph.plot(omega, np.degrees(np.angle(row)), ".", color=color, ms=2.5)
     for ax in (ax_mag, ax_ph):
-        _mark_frequencies(ax, natural_frequencies, omega[0], omega[-1])
+        mark_frequencies(ax, natural_frequencies, omega[0], omega[-1])
         ax.grid(True, which="both", alpha=0.3)
     ax_mag.set_ylabel(f"|{quantity}|")
-    ax_mag.legend(ncol=3, fontsize=8)
+    _place_legend(fig, ax_mag, 7.0)
     ax_ph.set_ylabel("phase (deg)")
     ax_ph.set_yticks([-180, -90, 0, 90, 180])
-    ax_ph.set_xlabel(_frequency_label(unit))
-    ax_mag.set_title(title or "Frequency response functions")
-    return fig
+    ax_ph.set_xlabel(frequency_label(unit))
+    ax_mag.set_title(fit_text(title or "Frequency response functions", 7.5, 12))
+    return literal_text(fig)
 
 
-def plot_basis(omega, basis, labels=None, natural_frequencies=None, title=None, unit="rad/s"):
-    """The orthonormal spectral basis functions against frequency (cf. Fig. 3).
-
-    One panel per row of ``basis.phi``: magnitude, real and imaginary part.
-    Dynamical basis functions (``basis.dynamical``) are drawn in colour, the
-    ones at the noise level in grey, each titled with its residual.
-
-    Parameters
-    ----------
-    omega : ndarray, shape (N,)
-        Frequency of each column of the basis, in ``unit`` (one load case).
-    basis : SpectralBasis
-    labels : sequence of str, optional
-        Coordinate names (the row of X each basis function starts from).
-    natural_frequencies : ndarray, optional
-        Drawn as dashed vertical lines where they fall in the band.
-    title : str, optional
-    unit : str
-        Unit of ``omega``, for the axis label (only drawn).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    phi = basis.phi
-    R = phi.shape[0]
-    ncols = 2 if R > 1 else 1
-    nrows = -(-R // ncols)
-    fig = new_figure(figsize=(9, 1.9 * nrows + 1.0), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(nrows, ncols, sharex=True, squeeze=False)).ravel()
-    for i, ax in enumerate(axes):
-        if i >= R:
-            ax.set_visible(False)
-            continue
-        dyn = bool(basis.dynamical[i])
-        color = "tab:blue" if dyn else "0.55"
-        ax.plot(omega, np.abs(phi[i]), color=color, lw=1.4, label="|φ|")
-        ax.plot(omega, phi[i].real, color=color, lw=0.7, ls="--", alpha=0.8, label="Re φ")
-        ax.plot(omega, phi[i].imag, color=color, lw=0.7, ls=":", alpha=0.8, label="Im φ")
-        _mark_frequencies(ax, natural_frequencies, omega[0], omega[-1])
-        name = f" ({labels[i]})" if labels is not None else ""
-        verdict = "dynamical" if dyn else "noise level"
-        ax.set_title(
-            f"basis {i + 1}{name}: {verdict}, residual {basis.residuals[i]:.3g}",
-            fontsize=9,
-            color="black" if dyn else "0.4",
-        )
-        ax.grid(True, alpha=0.3)
-        if i == 0:
-            ax.legend(fontsize=7, loc="upper right")
-    # The lowest visible panel of each column carries the axis: with an odd R
-    # the bottom-right panel is hidden and sharex has hidden the labels above it.
-    for col in range(ncols):
-        lowest = axes[max(i for i in range(col, R, ncols))]
-        lowest.xaxis.set_tick_params(labelbottom=True)
-        lowest.set_xlabel(_frequency_label(unit))
-    fig.suptitle(
-        title
-        or (
-            f"Orthonormal spectral basis: dynamical rank {basis.rank} of {R} "
-            f"(threshold {basis.threshold:.3g} = 3 × noise {basis.noise:.3g})"
-        ),
-        fontsize=10,
-    )
-    return fig
-
-
-def plot_residuals(basis, labels=None, title=None):
-    """Bar chart of the Gram–Schmidt residuals that decide the dynamical rank.
-
-    One bar per basis function, in coordinate order: coloured when the
-    function is dynamical (residual above ``basis.threshold``), grey when it
-    is at the noise level; the threshold is drawn as a labelled horizontal
-    line. The y axis is logarithmic.
-
-    Parameters
-    ----------
-    basis : SpectralBasis
-        Uses ``residuals`` (R,), ``dynamical`` (R,), ``threshold``,
-        ``noise`` and ``rank``.
-    labels : sequence of str, length R, optional
-        Coordinate names (the row of X each basis function starts from);
-        default 1..R.
-    title : str, optional
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        One axes; its bar heights are the residuals (dimensionless, 0–1),
-        except that a residual of exactly 0 (a row that is a combination of
-        earlier rows) is drawn at a floor a decade below the smallest
-        positive value, since a log axis cannot show 0.
-    """
-    residuals = np.asarray(basis.residuals, dtype=float)
-    dynamical = np.asarray(basis.dynamical, dtype=bool)
-    R = residuals.size
-    names = coordinate_names("labels", labels, R)
-    threshold = float(basis.threshold)
-    positive = residuals[residuals > 0]
-    floor = 0.1 * min(positive.min() if positive.size else threshold, threshold)
-    heights = np.maximum(residuals, floor)
-    fig = new_figure(figsize=(min(14.0, max(6.5, 0.45 * R + 2.5)), 4.0), layout="constrained")
-    ax = fig.subplots()
-    x = np.arange(1, R + 1)
-    colors = np.where(dynamical, "tab:blue", "0.65")
-    ax.bar(x, heights, color=colors, edgecolor="0.25", linewidth=0.5)
-    ax.set_yscale("log")
-    ax.set_axisbelow(True)  # grid lines behind the bars
-    ax.axhline(threshold, color="tab:red", ls="--", lw=1.0,
-               label=f"threshold {threshold:.3g} (dynamical above)")
-    own = np.asarray(getattr(basis, "thresholds", np.full(R, threshold)), dtype=float)
-    if not np.allclose(own, threshold, rtol=1e-9, atol=0):
-        # Coordinates with noise-only FRFs (or measured noise) have their own threshold.
-        ax.scatter(x, own, marker="_", s=300, color="tab:red", zorder=3,
-                   label="threshold of the coordinate")
-    ax.set_ylim(floor / 2, max(1.0, heights.max()) * 1.6)
-    # Every tick labelled up to 40 bars; beyond, every step-th so they stay legible.
-    step = -(-R // 40)
-    long_names = max(map(len, names)) > 3
-    ax.set_xticks(x[::step], names[::step], rotation=45 if long_names else 0,
-                  ha="right" if long_names else "center", fontsize=8)
-    ax.set_xlim(0.4, R + 0.6)
-    ax.set_xlabel("coordinate (row of X the basis function starts from)")
-    ax.set_ylabel("Gram–Schmidt residual |A_ii| / ||x_i||")
-    ax.grid(True, axis="y", which="both", alpha=0.3)
-    from matplotlib.patches import Patch
-
-    handles = [Patch(color="tab:blue", label="dynamical"), Patch(color="0.65", label="noise level"),
-               *ax.get_legend_handles_labels()[0]]
-    # Above the axes: inside, "best" can still cover the tallest bars.
-    ax.legend(handles=handles, fontsize=8, loc="lower left", bbox_to_anchor=(0, 1.01),
-              ncol=3, frameon=False)
-    estimated = " (estimated)" if getattr(basis, "noise_estimated", False) else ""
-    ax.set_title(
-        title
-        or f"Gram–Schmidt residuals: dynamical rank {basis.rank} of {R}, "
-        f"noise {basis.noise:.3g}{estimated}",
-        fontsize=9, pad=22,
-    )
-    return fig
+def _place_legend(fig, ax, width: float, fontsize: float = 8, max_rows: int = 4):
+    """The legend of ``ax``'s lines in the axes, in as many columns (up to 3) as fit
+    ``width`` inches; beyond ``max_rows`` rows, outside on the right of the figure
+    (constrained layout). Returns the legend."""
+    handles, labels = ax.get_legend_handles_labels()
+    ncol = min(3, legend_columns(labels, width, fontsize))
+    if -(-len(labels) // ncol) <= max_rows:
+        return ax.legend(ncol=ncol, fontsize=fontsize)
+    return fig.legend(handles, labels, loc="outside right upper", fontsize=fontsize)
 
 
 def plot_matrix(A, labels=None, title=None, quantity=None):
@@ -281,10 +132,13 @@ def plot_matrix(A, labels=None, title=None, quantity=None):
     """
     A = dense_square("A", A)
     R = A.shape[0]
-    names = coordinate_names("labels", labels, R)
+    names = [shorten(s, 24) for s in coordinate_names("labels", labels, R)]
     parts = [("Re", A.real), ("Im", A.imag)] if np.iscomplexobj(A) else [(None, A)]
     side = min(7.0, max(3.2, 0.5 * R + 2.0))
-    fig = new_figure(figsize=(side * len(parts) + 0.8 * len(parts), side), layout="constrained")
+    # The names beside and below the map take their length (8 pt) on top of it.
+    extra = text_width(max(names, key=len), 8) if R <= 40 else 0.0
+    fig = new_figure(figsize=(side * len(parts) + 0.8 * len(parts) + extra, side + extra),
+                     layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(parts), squeeze=False)).ravel()
     ticks = np.arange(R)
     # Label every tick while they fit; beyond, let matplotlib pick.
@@ -306,8 +160,9 @@ def plot_matrix(A, labels=None, title=None, quantity=None):
                         color="white" if abs(v) > 0.6 * vmax else "black")
         if part is not None:
             ax.set_title(f"{part} part", fontsize=9)
-    fig.suptitle(title or f"Matrix ({R} × {R})", fontsize=10)
-    return fig
+    fig.suptitle(fit_text(title or f"Matrix ({R} × {R})", fig.get_figwidth() - 0.3, 10),
+                 fontsize=10)
+    return literal_text(fig)
 
 
 def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="receptance",
@@ -376,13 +231,31 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
     shown = min(n_frf, int(max_panels))
     ncols = 1 if shown == 1 else 2 if shown <= 4 else 3
     nrows = -(-shown // ncols)
-    width, height = 4.2 * ncols + 0.6, 3.1 * nrows + 0.9
-    fig = new_figure(figsize=(width, height))
+    width = 4.2 * ncols + 0.6
+    panel = (width - 1.1) / (ncols + 0.25 * (ncols - 1))  # axes width, inches
+    chars = text_chars(panel, 9)
+    titles = []
+    for k in range(shown):
+        err = "" if errors is None else f"err {100 * errors[k]:.1f} %"
+        one = f"{names[k]}  {err}".strip()
+        # The name cut to a line, the error below it: both always shown.
+        two = f"{_short_pair(names[k], chars)}\n{err}".strip()
+        titles.append(one if len(one) <= chars else two)
+    heading = title or ("Measured and model FRFs" if model is not None else "Measured FRFs")
+    if shown < n_frf:
+        heading += f" (first {shown} of {n_frf} FRFs shown)"
+    heading = fit_text(heading, width - 0.4, 10, max_lines=3)
     # Fixed margins, not constrained layout: that costs seconds on a grid of 24 axes
-    # (half the time of a report) for the same look on this regular grid.
+    # (half the time of a report) for the same look on this regular grid. In inches:
+    # the heading's lines (0.18 each), the legend below it, the first titles' lines.
+    lines = max(t.count("\n") + 1 for t in titles)
+    top = 0.12 + 0.18 * (heading.count("\n") + 1) + 0.3 + 0.17 * lines
+    rows, gap, bottom = 2.42, 0.75 + 0.17 * (lines - 1), 0.5
+    height = top + bottom + nrows * rows + (nrows - 1) * gap
+    fig = new_figure(figsize=(width, height))
     outer = fig.add_gridspec(nrows, ncols, left=0.95 / width, right=1 - 0.15 / width,
-                             bottom=0.5 / height, top=1 - 0.75 / height, wspace=0.25,
-                             hspace=0.35)
+                             bottom=bottom / height, top=1 - top / height, wspace=0.25,
+                             hspace=gap / rows)
     grid = np.empty((2 * nrows, ncols), dtype=object)
     first = None
     for row in range(nrows):
@@ -406,13 +279,10 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
         ax_ph.plot(omega, np.degrees(np.angle(measured[k])), ls="none", marker=".",
                    ms=1.5, color="0.25")
         if model is not None:
-            color = _COLORS[k % len(_COLORS)]
+            color = COLORS[k % len(COLORS)]
             ax_mag.semilogy(omega, np.abs(model[k]), color=color, lw=1.4, label=legend[1])
             ax_ph.plot(omega, np.degrees(np.angle(model[k])), color=color, lw=1.0)
-        name = names[k]
-        if errors is not None:
-            name = f"{name}  err {100 * errors[k]:.1f} %"
-        ax_mag.set_title(name, fontsize=9)
+        ax_mag.set_title(titles[k], fontsize=9)
         ax_ph.set_ylim(-200, 200)
         ax_ph.set_yticks([-180, 0, 180])
         for ax in (ax_mag, ax_ph):
@@ -428,14 +298,23 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
         last = max(k for k in range(col, shown, ncols)) // ncols
         ax = grid[2 * last + 1, col]
         ax.xaxis.set_tick_params(labelbottom=True)
-        ax.set_xlabel(_frequency_label(unit), fontsize=8)
-    fig.legend(*handles, loc="upper right", ncol=2, fontsize=8,
-               bbox_to_anchor=(1 - 0.15 / width, 1 - 0.05 / height))
-    heading = title or ("Measured and model FRFs" if model is not None else "Measured FRFs")
-    if shown < n_frf:
-        heading += f" (first {shown} of {n_frf} FRFs shown)"
-    fig.suptitle(heading, fontsize=10)
-    return fig
+        ax.set_xlabel(frequency_label(unit), fontsize=8)
+    fig.suptitle(heading, fontsize=10, y=1 - 0.1 / height, va="top")
+    # Below the heading, on the right, above the first panels' titles.
+    fig.legend(*handles, loc="upper right", ncol=2, fontsize=8, frameon=False,
+               bbox_to_anchor=(1 - 0.15 / width,
+                               1 - (0.12 + 0.18 * (heading.count("\n") + 1)) / height))
+    return literal_text(fig)
+
+
+def _short_pair(name: str, chars: int) -> str:
+    """``"response / reference"`` cut to ``chars``, each side cut alone (the ``/`` kept)."""
+    a, sep, b = name.partition(" / ")
+    if not sep or len(name) <= chars:
+        return shorten(name, chars)
+    half = (chars - 3) // 2
+    a = shorten(a, max(half, chars - 3 - len(b)))
+    return f"{a} / {shorten(b, chars - 3 - len(a))}"
 
 
 def plot_prediction(omega, original, predicted, labels, natural_frequencies=None, title=None,
@@ -464,9 +343,10 @@ def plot_prediction(omega, original, predicted, labels, natural_frequencies=None
     fig = new_figure(figsize=(8, 6.5), layout="constrained")
     ax_mag, ax_ph = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     for k, label in enumerate(labels):
-        color = _COLORS[k % len(_COLORS)]
+        color = COLORS[k % len(COLORS)]
         ax_mag.semilogy(omega, np.abs(original[k]), color=color, lw=0.9, ls="--", alpha=0.7)
-        ax_mag.semilogy(omega, np.abs(predicted[k]), color=color, lw=1.4, label=label)
+        ax_mag.semilogy(omega, np.abs(predicted[k]), color=color, lw=1.4,
+                        label=shorten(label, 40))
         ax_ph.plot(omega, np.degrees(np.angle(original[k])), "--", color=color, lw=0.7,
                    alpha=0.7)
         ax_ph.plot(omega, np.degrees(np.angle(predicted[k])), color=color, lw=1.0)
@@ -483,34 +363,12 @@ def plot_prediction(omega, original, predicted, labels, natural_frequencies=None
     ax_mag.plot([], [], "k--", lw=0.9, label="original (dashed)")
     ax_mag.plot([], [], "k-", lw=1.4, label="modified (solid)")
     ax_mag.set_ylabel("|receptance|")
-    ax_mag.legend(ncol=3, fontsize=8)
+    _place_legend(fig, ax_mag, 7.0)
     ax_ph.set_ylabel("phase (deg)")
     ax_ph.set_yticks([-180, -90, 0, 90, 180])
-    ax_ph.set_xlabel("f (Hz)" if unit == "Hz" else f"ω ({unit})")
-    ax_mag.set_title(title or "Predicted effect of the modification")
-    return fig
-
-
-def literal_text(fig):
-    """Draw every text of ``fig`` literally: no mathtext, so ``$`` in a label is a ``$``.
-
-    Labels come from users' files (``"$\\frac{a$"`` crashed every plot, ``"$x^2$"`` was
-    drawn as maths); no figure here uses mathtext on purpose. Returns ``fig``.
-    """
-    from matplotlib.text import Text
-
-    for text in fig.findobj(Text):
-        text.set_parse_math(False)
-    return fig
-
-
-def save_figure(fig, path, dpi: int = 130) -> Path:
-    """Save ``fig`` to ``path`` atomically (format from the extension), its text literal."""
-    path = Path(path)
-    literal_text(fig)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi)
-    return path
+    ax_ph.set_xlabel(frequency_label(unit))
+    ax_mag.set_title(fit_text(title or "Predicted effect of the modification", 7.5, 12))
+    return literal_text(fig)
 
 
 def plot_frf_coherence(omega, Y, coherence, labels, quantity="receptance", unit="rad/s",
@@ -552,13 +410,13 @@ def plot_frf_coherence(omega, Y, coherence, labels, quantity="receptance", unit=
     fig = new_figure(figsize=(8, 2.4 * panels + 1.0), layout="constrained")
     axes = fig.subplots(panels, 1, sharex=True, height_ratios=(2, 1, 1)[:panels])
     for k in range(shown):
-        color = _COLORS[k % len(_COLORS)]
-        axes[0].semilogy(omega, np.abs(Y[k]), color=color, lw=1.1, label=names[k])
+        color = COLORS[k % len(COLORS)]
+        axes[0].semilogy(omega, np.abs(Y[k]), color=color, lw=1.1, label=shorten(names[k], 40))
         axes[1].plot(omega, np.degrees(np.angle(Y[k])), ".", color=color, ms=2.0)
         if coherence is not None:
             axes[2].plot(omega, np.asarray(coherence)[k], color=color, lw=1.0)
     axes[0].set_ylabel(f"|{quantity}|")
-    axes[0].legend(ncol=3, fontsize=8)
+    _place_legend(fig, axes[0], 7.0)
     axes[1].set_ylabel("phase (deg)")
     axes[1].set_yticks([-180, -90, 0, 90, 180])
     if coherence is not None:
@@ -568,12 +426,12 @@ def plot_frf_coherence(omega, Y, coherence, labels, quantity="receptance", unit=
         axes[2].set_ylabel("coherence γ²")
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
-    axes[-1].set_xlabel(_frequency_label(unit))
+    axes[-1].set_xlabel(frequency_label(unit))
     heading = title or "Estimated FRFs and coherence"
     if shown < Y.shape[0]:
         heading += f" (first {shown} of {Y.shape[0]} shown)"
-    axes[0].set_title(heading)
-    return fig
+    axes[0].set_title(fit_text(heading, 7.5, 12))
+    return literal_text(fig)
 
 
 def plot_impacts(time, force, triggers, pretrigger, duration, rejected=(), label="force",
@@ -634,6 +492,6 @@ def plot_impacts(time, force, triggers, pretrigger, duration, rejected=(), label
     ax.set_xlabel("t (s)")
     ax.set_ylabel(label)
     ax.grid(True, alpha=0.3)
-    ax.set_title(title or f"{label}: {np.size(triggers)} impacts, {len(rejected)} rejected",
-                 fontsize=10)
-    return fig
+    ax.set_title(fit_text(title or f"{label}: {np.size(triggers)} impacts, "
+                          f"{len(rejected)} rejected", 8.5, 10), fontsize=10)
+    return literal_text(fig)

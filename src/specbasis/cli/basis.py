@@ -286,11 +286,10 @@ def _write_outputs(args, out: Output, frf, basis, result) -> dict:
     need_basis = args.plot is not None or args.report is not None
     need_res = args.residual_plot is not None or args.report is not None
     title = f"{Path(args.frf[0]).name}: {result['kind']}"
-    # The basis functions of the first load case carry the frequency axis.
-    n_freq = omega.size
     if need_basis:
-        first = _FirstLoadCase(basis, n_freq)
-        fig_basis = plot_basis(hz(omega), first, labels, unit="Hz")
+        # Every load case: a basis function may be seen by one reference alone.
+        fig_basis = plot_basis(hz(omega), basis, labels, unit="Hz",
+                               load_cases=list(frf.references))
         if args.plot is not None:
             files["plot"] = str(save_figure(fig_basis, args.plot))
     if need_res:
@@ -317,14 +316,3 @@ def _frf_figure(frf, result):
     return plot_frfs(hz(frf.omega), Y, labels, quantity=frf.kind, unit="Hz",
                      title=f"Measured FRFs ({frf.kind}; first {len(pairs)} shown)"
                      if len(pairs) < R * n_in else f"Measured FRFs ({frf.kind})")
-
-
-class _FirstLoadCase:
-    """A view of a basis with ``phi`` cut to the first load case's columns (for plots)."""
-
-    def __init__(self, basis, n_freq):
-        self._basis = basis
-        self.phi = basis.phi[:, :n_freq]
-
-    def __getattr__(self, name):
-        return getattr(self._basis, name)

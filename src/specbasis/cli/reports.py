@@ -90,8 +90,8 @@ def basis_report(r: dict, fig_frf, fig_basis, fig_res, basis) -> HtmlReport:
                 "grey bars are at the noise level.")
     _residual_table(page, r, labels)
     page.heading("Basis functions")
-    page.figure(fig_basis, caption="Orthonormal basis functions φ (first load case), as the "
-                "paper's Fig. 3.")
+    page.figure(fig_basis, caption="Orthonormal basis functions φ, as the paper's Fig. 3, in "
+                "every load case (or, beyond 6, in the strongest one).")
     page.heading("Transformation matrix A (X = A φ)")
     page.matrix(basis.A, labels=labels, caption="lower triangular; |A_ii| is the new "
                 "information coordinate i adds")
