@@ -21,7 +21,8 @@ from .errors import (
 )
 from .spikes import check_spikes
 
-__all__ = ["SpectralBasis", "spectral_basis", "estimate_noise_level", "frf_noise_levels"]
+__all__ = ["SpectralBasis", "spectral_basis", "estimate_noise_level", "frf_noise_levels",
+           "noise_only_frfs"]
 
 #: A basis function counts as dynamical when its Gram–Schmidt residual exceeds
 #: this many times the relative noise level (see :func:`spectral_basis`).
@@ -117,7 +118,7 @@ def _noise_estimate(X, load_case, order: int = NOISE_DIFF_ORDER):
     levels = _group_levels(rho2, group, n_groups)
     # FRFs that are noise only (near-zero cross FRFs of decoupled coordinates) hold
     # no smooth trend; pooled with the others they would inflate the level.
-    signal = ~(levels > NOISE_ONLY_LEVEL)
+    signal = ~noise_only_frfs(levels=levels)
     values = rho2[signal[:, group] & np.isfinite(rho2)] if signal.any() else rho2
     values = values[np.isfinite(values)]
     if values.size == 0:
@@ -145,6 +146,19 @@ def frf_noise_levels(X, load_case=None, order: int = NOISE_DIFF_ORDER,
     """
     X = finite_array("X", X, ndim=2) if check_finite else np.asarray(X)
     return _group_levels(*_noise_ratios(X, load_case, order))
+
+
+def noise_only_frfs(X=None, load_case=None, levels=None) -> np.ndarray:
+    """Which FRFs are noise only (row ``i`` of ``X`` in load case ``j``), shape (R, n_load_cases).
+
+    The judgement of :attr:`SpectralBasis.noise_only`: an estimated relative noise
+    (:func:`frf_noise_levels` of ``X`` and ``load_case``, or the ``levels`` given) above
+    :data:`NOISE_ONLY_LEVEL`, an FRF with no smooth trend (the near-zero cross FRF of
+    decoupled coordinates). False where too few lines to judge. Raises as
+    :func:`frf_noise_levels`.
+    """
+    levels = frf_noise_levels(X, load_case) if levels is None else levels
+    return np.asarray(levels) > NOISE_ONLY_LEVEL
 
 
 def _noise_ratios(X, load_case, order):
@@ -619,7 +633,7 @@ def _row_noise(X, load_case, level: float, levels, norms):
     those that are noise only: ``sqrt(level² ||x_sig||² + ||x_noise||²) / ||x||``;
     ``levels`` are the per-FRF estimates (:func:`frf_noise_levels`).
     """
-    only = levels > NOISE_ONLY_LEVEL
+    only = noise_only_frfs(levels=levels)
     if not only.any():
         return None, ()
     group = (np.zeros(X.shape[1], dtype=int) if load_case is None

@@ -11,14 +11,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from ._linalg import times_pow2, unit_exponent
 from ._validate import choice, integer, is_integer
+from .basis import noise_only_frfs
 from .coordinates import resolve_coordinates
 from .data import FRFData
-from .errors import CoordinateNotRetainedError, ShapeError, SpecbasisError
+from .errors import CoordinateNotRetainedError, EmptyDataError, ShapeError, SpecbasisError
 from .system import System
 
 __all__ = ["Validation", "validate"]
@@ -92,6 +94,24 @@ class Validation:
         """Number of FRFs (rows) compared."""
         return len(self.labels)
 
+    @cached_property
+    def noise_only(self) -> np.ndarray:
+        """Whether each measured FRF is noise only, shape (n_frf,), bool.
+
+        The judgement ``specbasis basis`` makes of the FRFs it decomposes
+        (:func:`specbasis.basis.noise_only_frfs`: no smooth trend, e.g. the
+        near-zero cross FRF of decoupled coordinates), here of the measured
+        FRFs as compared. A model fits noise at best by chance: these FRFs'
+        errors say nothing of the model. All False when the band has too few
+        lines to judge (fewer than 14).
+        """
+        try:
+            only = noise_only_frfs(self.measured)[:, 0]
+        except EmptyDataError:
+            only = np.zeros(self.n_frf, dtype=bool)
+        only.setflags(write=False)
+        return only
+
     def worst(self, k: int = 5) -> list[tuple[str, float]]:
         """The ``k`` FRFs with the largest relative error, largest first.
 
@@ -144,7 +164,8 @@ class Validation:
         dict
             ``kind``, ``omega`` (rad/s), ``responses``, ``references``,
             ``coordinates``, ``reference_coordinates``, ``labels``,
-            ``relative_error``, ``frac``, ``db_rms``, ``overall_error``.
+            ``relative_error``, ``frac``, ``db_rms``, ``overall_error``,
+            ``noise_only`` (the labels of the FRFs that are noise only).
             Infinite values (an all-zero measured FRF) become None, as JSON
             has no infinity.
         """
@@ -163,6 +184,8 @@ class Validation:
             "frac": floats(self.frac),
             "db_rms": floats(self.db_rms),
             "overall_error": floats([self.overall_error])[0],
+            "noise_only": [s for s, only in zip(self.labels, self.noise_only, strict=True)
+                           if only],
         }
         if curves:
             for name in ("measured", "model"):

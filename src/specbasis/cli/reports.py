@@ -105,23 +105,52 @@ def _model_overlay(page: HtmlReport, frf, system, caption: str, name: str):
     from ..validate import validate
 
     v = validate(system, frf)
-    page.figure(overlay_figure(v, 12, name), caption=caption)
+    page.figure(overlay_figure(v, 12, name, hint="specbasis validate --all-frfs draws them"),
+                caption=caption)
     rows = v.rows()
     page.table(rows[1:1 + _MAX_TABLE_ROWS], header=rows[0],
                caption=f"per-FRF error; overall relative error {v.overall_error:.3g}")
     return v
 
 
-def overlay_figure(v, max_plots: int, name: str):
-    """Overlay of the worst ``max_plots`` FRFs of a :class:`~specbasis.validate.Validation`."""
+def overlaid(v, all_frfs: bool = False) -> np.ndarray:
+    """Rows of a :class:`~specbasis.validate.Validation` its overlays show, worst first.
+
+    The noise-only FRFs (``v.noise_only``) are left out unless ``all_frfs`` (or all
+    FRFs are noise only): their error is that of noise, and being the worst they
+    would fill the panels.
+    """
+    rows = np.arange(v.n_frf)
+    if not all_frfs and not v.noise_only.all():
+        rows = rows[~v.noise_only]
+    return rows[np.argsort(-np.asarray(v.relative_error)[rows], kind="stable")]
+
+
+def noise_only_notice(v, all_frfs: bool = False,
+                      hint: str = "--all-frfs draws them") -> str | None:
+    """What the overlays leave out, in one sentence; None when nothing."""
+    left_out = v.n_frf - overlaid(v, all_frfs).size
+    if not left_out:
+        return None
+    return (f"{left_out} noise-only FRF{'s' if left_out > 1 else ''} left out of the "
+            f"overlays ({hint})")
+
+
+def overlay_figure(v, max_plots: int, name: str, all_frfs: bool = False,
+                   hint: str = "--all-frfs draws them"):
+    """Overlay of the worst ``max_plots`` FRFs of a :class:`~specbasis.validate.Validation`,
+    its noise-only FRFs left out unless ``all_frfs`` (the title says so, with ``hint``)."""
     from ..plots import plot_frf_overlay
 
-    order = np.argsort(-np.asarray(v.relative_error), kind="stable")[:max_plots]
+    order = overlaid(v, all_frfs)
+    notice = noise_only_notice(v, all_frfs, hint)
     return plot_frf_overlay(
         hz(v.omega), np.asarray(v.measured)[order],
         np.asarray(v.model)[order], [v.labels[k] for k in order], unit="Hz",
         quantity=v.kind, errors=[float(v.relative_error[k]) for k in order],
-        title=f"{name}: measured (dots) and model (lines) FRFs, worst first",
+        max_panels=max_plots,
+        title=f"{name}: measured (dots) and model (lines) FRFs, worst first"
+        + (f"; {notice}" if notice else ""),
     )
 
 
@@ -206,6 +235,9 @@ def validate_report(r: dict, v, fig, args, correlation=None, mac_fig=None) -> Ht
     page.table(rows[1:1 + _MAX_TABLE_ROWS], header=rows[0],
                caption=f"overall relative error {v.overall_error:.3g}")
     page.heading("Overlays")
+    notice = noise_only_notice(v, getattr(args, "all_frfs", False))
+    if notice:
+        page.note(f"{notice}: {', '.join(r['noise_only'])}.", level="info")
     page.figure(fig, caption="measured (dark dots) and model (coloured lines) FRFs, worst "
                 "first")
     if correlation is not None:

@@ -75,6 +75,10 @@ def add_parser(sub):
                    help="measured-vs-model FRF overlays (.png, .pdf, .svg)")
     p.add_argument("--max-plots", type=int, default=12,
                    help="FRFs drawn in the overlay, worst first (default: %(default)s)")
+    p.add_argument("--all-frfs", action="store_true",
+                   help="overlays show the noise-only FRFs too (the near-zero cross FRFs of "
+                   "decoupled coordinates, judged as 'specbasis basis' does); by default they "
+                   "are left out, being the worst fitted by nature, and named")
     g = p.add_argument_group("mode correlation (MAC)")
     g.add_argument("--full-mass", type=Path, default=None, metavar="M_FILE",
                    help="mass matrix of the full model the model was reduced from; its "
@@ -234,13 +238,14 @@ def run(args) -> int:
     result["model_source"] = str(args.model) if args.model is not None else {
         k: str(getattr(args, k)) for k in MATRIX_OPTIONS if getattr(args, k) is not None}
     _print(out, v, args)
+    _print_noise_only(out, v, args, result)
     out.warn(caught)
     corr = _correlation(args, model, v, out, result)
     result["warnings"] = out.warnings
     files = {}
     fig = None
     if args.plot is not None or args.report is not None:
-        fig = overlay_figure(v, args.max_plots, Path(args.frf).name)
+        fig = overlay_figure(v, args.max_plots, Path(args.frf).name, all_frfs=args.all_frfs)
         if args.plot is not None:
             from ..plots import save_figure
 
@@ -265,6 +270,21 @@ def _print(out: Output, v, args) -> None:
         out.say("  " + "  ".join(f"{str(c):>{w}}" for c, w in zip(row, widths, strict=True)))
     if len(rows) > 41:
         out.say(f"  ... {len(rows) - 41} more (see --json or --report)")
+
+
+def _print_noise_only(out: Output, v, args, result: dict) -> None:
+    """Name the noise-only FRFs, which the overlays leave out unless --all-frfs."""
+    for row, only in zip(result["per_frf"], v.noise_only, strict=True):
+        row["noise_only"] = bool(only)
+    result["overlays_include_noise_only"] = bool(args.all_frfs)
+    if result["noise_only"]:
+        shown = ", ".join(result["noise_only"][:12])
+        more = len(result["noise_only"]) - 12
+        where = ("drawn in the overlays (--all-frfs)" if args.all_frfs else
+                 "all of them, drawn in the overlays" if v.noise_only.all() else
+                 "left out of the overlays; --all-frfs draws them")
+        out.say(f"  noise-only FRFs ({where}): {shown}"
+                + (f" and {more} more" if more > 0 else ""))
 
 
 def _check_correlation_options(args) -> None:
