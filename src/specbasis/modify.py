@@ -364,16 +364,24 @@ class Modification:
             )
         return modified(system, **self.localize(system.retained).as_kwargs())
 
-    def describe(self) -> list[str]:
-        """One line of plain text per entry, e.g. ``"point mass 0.4 at coordinate 3"``."""
+    def describe(self, name=None) -> list[str]:
+        """One line of plain text per entry, e.g. ``"point mass 0.4 at coordinate 3"``.
+
+        ``name``: optional ``name(i) -> str | None``, a coordinate's label, written
+        after its index (``"coordinate 3 (12:+Z)"``).
+        """
+        def at(i) -> str:
+            label = name(i) if name is not None else None
+            return f"{i} ({label})" if label else f"{i}"
+
         out = []
-        for name in MATRICES:
-            grounded, connecting = _KIND_NAMES[name]
-            for i, j, v in getattr(self, name):
+        for kind in MATRICES:
+            grounded, connecting = _KIND_NAMES[kind]
+            for i, j, v in getattr(self, kind):
                 if i == j:
-                    out.append(f"{grounded} {v:g} at coordinate {i}")
+                    out.append(f"{grounded} {v:g} at coordinate {at(i)}")
                 else:
-                    out.append(f"{connecting} {v:g} between coordinates {i} and {j}")
+                    out.append(f"{connecting} {v:g} between coordinates {at(i)} and {at(j)}")
         return out
 
 

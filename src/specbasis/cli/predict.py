@@ -57,6 +57,20 @@ def _coordinate_of(model, labels):
     return coordinate
 
 
+def _label_of(model, labels):
+    """``label(c)``: the model file's label of coordinate ``c`` (as typed), else None."""
+    if labels is None:
+        return lambda c: None
+    retained = list(model.retained) if model.retained is not None else None
+
+    def label(c: int) -> str | None:
+        if retained is not None:
+            return labels[retained.index(c)] if c in retained else None
+        return labels[c] if 0 <= c < len(labels) else None
+
+    return label
+
+
 def run(args) -> int:
     import io
 
@@ -65,7 +79,7 @@ def run(args) -> int:
     from .._atomic import atomic_path, write_text
     from ..io.model import read_model, read_model_labels, write_model
     from ..modify import Modification, predict_modification
-    from ..plots import plot_prediction, save_figure
+    from ..plots import literal_text, plot_prediction, save_figure
     from .reports import prediction_html
 
     check_outputs(
@@ -77,6 +91,7 @@ def run(args) -> int:
         model = read_model(args.model)
         labels = read_model_labels(args.model)
     coordinate = _coordinate_of(model, labels)
+    label = _label_of(model, labels)
     mod = Modification.from_cli(
         add_mass=args.add_mass, add_spring=args.add_spring, ground_spring=args.ground_spring,
         add_damper=args.add_damper, ground_damper=args.ground_damper, coordinate=coordinate,
@@ -108,7 +123,8 @@ def run(args) -> int:
     omega = np.linspace(lo, hi, args.lines) * scale
     kind = "condensed" if model.retained is not None else "full"
     out.say(f"model {args.model}: {model!r}")
-    for line in mod.describe():
+    described = mod.describe(label)
+    for line in described:
         out.say(f"  + {line}")
     with catching_warnings() as caught, out.silenced():
         with naming({"omega": "--band"}):
@@ -142,21 +158,20 @@ def run(args) -> int:
     written = []
     if args.plot is not None or args.report is not None:
         shown = list(range(min(len(coords), _PREDICT_ALL_UP_TO)))
-        labels = [f"H[{coords[k]},{coords[k]}]" for k in shown]
+        # Driving points, named by the model file's labels where it has them.
+        names = [label(coords[k]) or f"coordinate {coords[k]}" for k in shown]
         fig = plot_prediction(
-            omega / scale, H0[:, shown, shown].T, H1[:, shown, shown].T, labels,
+            omega / scale, H0[:, shown, shown].T, H1[:, shown, shown].T, names,
             natural_frequencies=(before, after), unit=unit,
-            title=f"Predicted effect of the modification ({kind} model, n = {model.n})",
+            title=f"Predicted effect ({kind} model, n = {model.n}): {'; '.join(described)}",
         )
         if args.plot is not None:
             written.append(save_figure(fig, args.plot))
         if args.report is not None:
-            from ..plots import literal_text
-
             buf = io.BytesIO()
             literal_text(fig).savefig(buf, format="png", dpi=130)
             summary = [f"model: {args.model} ({kind}, n = {model.n})",
-                       *(f"modification: {line}" for line in mod.describe()),
+                       *(f"modification: {line}" for line in described),
                        f"band {lo:g}-{hi:g} {unit}, {args.lines} lines; driving-point "
                        "receptances, original dashed, modified solid"]
             page = prediction_html("specbasis predict", summary, rows, buf.getvalue())
@@ -168,14 +183,15 @@ def run(args) -> int:
                      natural_frequencies_after=after * scale)
         written.append(args.out)
     if args.save_model is not None:
-        info = {"modification": mod.describe(), "source_model": str(args.model)}
+        info = {"modification": described, "source_model": str(args.model)}
         written.append(write_model(args.save_model, new, info=info, labels=labels))
     for path in written:
         out.say(f"wrote {path}")
     out.result({
         "model": str(args.model), "n": model.n, "condensed": model.retained is not None,
-        "modification": mod.describe(), "band": [lo, hi], "band_unit": unit,
-        "coordinates": coords, "natural_frequencies_before": before,
+        "modification": described, "band": [lo, hi], "band_unit": unit,
+        "coordinates": coords, "coordinate_labels": [label(c) for c in coords],
+        "natural_frequencies_before": before,
         "natural_frequencies_after": after, "warnings": out.warnings,
         "files": [str(p) for p in written],
     })
