@@ -466,6 +466,20 @@ def test_noise_only_cross_frfs_are_named_and_do_not_inflate_the_noise():
     assert np.all(b.thresholds >= 3 * b.noise * (1 - 1e-12))
 
 
+def test_noise_only_frfs_is_the_judgement_the_basis_makes():
+    from specbasis import ResponseData
+    from specbasis.basis import noise_only_frfs
+
+    _, noisy, w = _bending_and_axial()
+    d = ResponseData.from_frf(noisy, w)
+    only = noise_only_frfs(d.X, d.load_case)
+    b = spectral_basis(d.X, load_case=d.load_case)
+    assert set(zip(*np.nonzero(only), strict=True)) == set(b.noise_only)
+    # One FRF per row (load_case None): the same FRFs, in (response, reference) order.
+    per_frf = noise_only_frfs(noisy.transpose(1, 2, 0).reshape(16, w.size))[:, 0]
+    np.testing.assert_array_equal(per_frf.reshape(4, 4), only)
+
+
 def test_measured_variance_sets_each_coordinates_threshold():
     from specbasis import ResponseData
 

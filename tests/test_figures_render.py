@@ -30,6 +30,7 @@ from matplotlib.text import Text
 from specbasis.cli import main
 from specbasis.examples import chain
 from specbasis.io import FRFData, write_frf, write_matrix, write_time
+from specbasis.io.model import read_model_labels
 from specbasis.system import System
 from specbasis.timedata import TimeData
 
@@ -235,10 +236,13 @@ def test_condense_report_draws_the_labels_of_the_matrices(files, drawn, capsys, 
 
 
 def test_predict_figures_draw_the_labels_of_the_model(files, drawn, capsys, tmp_path):
-    run(capsys, "predict", "--model", files["model"], "--add-mass", "0:0.1", "--band",
-        "3:80", "--lines", "60", "--plot", tmp_path / "p.png", "--report",
-        tmp_path / "p.html")
+    r = run(capsys, "predict", "--model", files["model"], "--add-mass", "0:0.1", "--band",
+            "3:80", "--lines", "60", "--plot", tmp_path / "p.png", "--report",
+            tmp_path / "p.html", "--save-model", tmp_path / "modified.npz")
     assert len(drawn) == 2  # the overlay, saved and in the report
+    assert r["coordinate_labels"] == [LABELS[0], SQUARE, BROKEN]
+    # The plot's names once replaced the model's labels that --save-model writes.
+    assert read_model_labels(tmp_path / "modified.npz") == [LABELS[0], SQUARE, BROKEN]
     # The model's coordinates 0, 2 and 3 are 1:+Z, $x^2$ and $\frac{a$.
     literal = check(drawn)
     assert_labels_drawn(literal)

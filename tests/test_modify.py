@@ -236,6 +236,9 @@ def test_cli_syntax_parses_into_entries():
     assert mod.dC == ((0, 1, 0.1), (2, 2, 0.2))
     assert mod.coordinates == (0, 1, 2, 3, 4, 5)
     assert mod.describe()[0] == "point mass 0.4 at coordinate 3"
+    names = {3: "40:+Z", 2: "12:+Z"}
+    assert mod.describe(names.get)[:2] == ["point mass 0.4 at coordinate 3 (40:+Z)",
+                                          "spring 3 between coordinates 2 (12:+Z) and 4"]
     assert parse_entry("2-4:-1.5", "--add-spring") == [(2, 4, -1.5)]
 
 

@@ -210,6 +210,34 @@ def test_worst_rows_and_to_dict(truth):
         v.worst(0)
 
 
+def test_noise_only_frfs_are_named_as_basis_names_them():
+    from specbasis.basis import noise_only_frfs
+
+    # Masses 0-1 and 2-3 decoupled: the cross FRFs between the pairs are an absolute
+    # noise floor alone, which basis judges noise only.
+    a, b = examples.chain([1.0, 0.8], [900.0, 700.0], viscous=[0.4, 0.3]), \
+        examples.chain([0.6, 0.5], [500.0, 300.0], viscous=[0.6, 0.2])
+    Z = np.zeros((2, 2))
+    model = System(np.block([[a.M, Z], [Z, b.M]]), np.block([[a.K, Z], [Z, b.K]]),
+                   C=np.block([[a.C, Z], [Z, b.C]]))
+    omega = np.linspace(2.0, 80.0, 200)
+    H = receptance(model, omega)
+    rng = np.random.default_rng(2)
+    H = H + 1e-5 * np.abs(H).max() * (rng.standard_normal(H.shape)
+                                      + 1j * rng.standard_normal(H.shape))
+    labels = [f"{k + 1}:+Z" for k in range(4)]
+    v = validate(model, FRFData(H, omega, "receptance", labels, labels))
+    cross = [(i < 2) != (j < 2) for i in range(4) for j in range(4)]
+    np.testing.assert_array_equal(v.noise_only, cross)
+    X = H.transpose(1, 2, 0).reshape(4, 4 * omega.size)  # load case by load case
+    np.testing.assert_array_equal(
+        noise_only_frfs(X, np.repeat(np.arange(4), omega.size)).ravel(), cross)
+    assert v.to_dict()["noise_only"] == [s for s, c in zip(v.labels, cross, strict=True) if c]
+    # Too few lines to judge: none is called noise only.
+    short = validate(model, FRFData(H[:10], omega[:10], "receptance", labels, labels))
+    assert not short.noise_only.any()
+
+
 def test_zero_measured_frf_gives_infinite_error_and_json_null(truth):
     H = receptance(truth, OMEGA).copy()
     H[:, 0, 1] = H[:, 1, 0] = 0.0
