@@ -86,19 +86,21 @@ def plot_frfs(omega, Y, labels, natural_frequencies=None, title=None, quantity="
     ax_ph.set_ylabel("phase (deg)")
     ax_ph.set_yticks([-180, -90, 0, 90, 180])
     ax_ph.set_xlabel(frequency_label(unit))
-    ax_mag.set_title(fit_text(title or "Frequency response functions", 7.5, 12))
+    ax_mag.set_title(fit_text(title or "Frequency response functions", 6.8, 12))
     return literal_text(fig)
 
 
 def _place_legend(fig, ax, width: float, fontsize: float = 8, max_rows: int = 4):
     """The legend of ``ax``'s lines in the axes, in as many columns (up to 3) as fit
-    ``width`` inches; beyond ``max_rows`` rows, outside on the right of the figure
-    (constrained layout). Returns the legend."""
+    ``width`` inches; beyond ``max_rows`` rows, below the axes (constrained layout),
+    where it leaves the axes their width. Returns the legend."""
     handles, labels = ax.get_legend_handles_labels()
     ncol = min(3, legend_columns(labels, width, fontsize))
     if -(-len(labels) // ncol) <= max_rows:
         return ax.legend(ncol=ncol, fontsize=fontsize)
-    return fig.legend(handles, labels, loc="outside right upper", fontsize=fontsize)
+    return fig.legend(handles, labels, loc="outside lower center", fontsize=fontsize,
+                      ncol=legend_columns(labels, fig.get_figwidth() - 0.4, fontsize),
+                      frameon=False)
 
 
 def plot_matrix(A, labels=None, title=None, quantity=None):
@@ -233,7 +235,7 @@ def plot_frf_overlay(omega, measured, model, labels, unit="rad/s", quantity="rec
     nrows = -(-shown // ncols)
     width = 4.2 * ncols + 0.6
     panel = (width - 1.1) / (ncols + 0.25 * (ncols - 1))  # axes width, inches
-    chars = text_chars(panel, 9)
+    chars = text_chars(panel, 9, "".join(names[:shown]))
     titles = []
     for k in range(shown):
         err = "" if errors is None else f"err {100 * errors[k]:.1f} %"
@@ -367,7 +369,7 @@ def plot_prediction(omega, original, predicted, labels, natural_frequencies=None
     ax_ph.set_ylabel("phase (deg)")
     ax_ph.set_yticks([-180, -90, 0, 90, 180])
     ax_ph.set_xlabel(frequency_label(unit))
-    ax_mag.set_title(fit_text(title or "Predicted effect of the modification", 7.5, 12))
+    ax_mag.set_title(fit_text(title or "Predicted effect of the modification", 6.8, 12))
     return literal_text(fig)
 
 
@@ -430,7 +432,7 @@ def plot_frf_coherence(omega, Y, coherence, labels, quantity="receptance", unit=
     heading = title or "Estimated FRFs and coherence"
     if shown < Y.shape[0]:
         heading += f" (first {shown} of {Y.shape[0]} shown)"
-    axes[0].set_title(fit_text(heading, 7.5, 12))
+    axes[0].set_title(fit_text(heading, 6.8, 12))
     return literal_text(fig)
 
 
@@ -490,8 +492,8 @@ def plot_impacts(time, force, triggers, pretrigger, duration, rejected=(), label
                            Patch(color="tab:red", alpha=0.4, label="rejected")],
                   fontsize=8, loc="upper right")
     ax.set_xlabel("t (s)")
-    ax.set_ylabel(label)
+    ax.set_ylabel(shorten(label, 40))
     ax.grid(True, alpha=0.3)
     ax.set_title(fit_text(title or f"{label}: {np.size(triggers)} impacts, "
-                          f"{len(rejected)} rejected", 8.5, 10), fontsize=10)
+                          f"{len(rejected)} rejected", 7.8, 10), fontsize=10)
     return literal_text(fig)

@@ -156,7 +156,7 @@ def _panel_title(i, label, verdict, where, case, width, fontsize) -> str:
 
     ``where`` is a format string for the (strongest) load case ``case``.
     """
-    chars = text_chars(width, fontsize)
+    chars = text_chars(width, fontsize, f"{label or ''}{verdict}{case}")
     name = f" ({label})" if label is not None else ""
     one = f"basis {i + 1}{name}: {verdict}" + (f"; {where.format(case)}" if where else "")
     if len(one) <= chars:
@@ -242,5 +242,7 @@ def plot_residuals(basis, labels=None, title=None):
     estimated = " (estimated)" if getattr(basis, "noise_estimated", False) else ""
     heading = (title or f"Gram–Schmidt residuals: dynamical rank {basis.rank} of {R}, "
                f"noise {basis.noise:.3g}{estimated}")
-    ax.set_title(fit_text(heading, width - 0.5, 9), fontsize=9)
+    # Centred on the axes, which start after the y labels (about 0.9 in) and the
+    # first rotated name.
+    ax.set_title(fit_text(heading, width - 1.1 - below, 9), fontsize=9)
     return literal_text(fig)

@@ -32,8 +32,8 @@ __all__ = [
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
-# Width of an average character of DejaVu Sans (matplotlib's default font), in em: its
-# lower case is about 0.55 em, digits 0.64, capitals 0.7; 0.62 errs towards wrapping.
+# Width of an average character of a label in DejaVu Sans (matplotlib's default font),
+# in em: its lower case is about 0.55 em, digits 0.64, capitals 0.7.
 _EM_PER_CHAR = 0.62
 
 # The strings this module wrote into each Text, so that a second pass (a figure saved
@@ -75,14 +75,33 @@ def frequency_label(unit: str) -> str:
     return "f (Hz)" if unit == "Hz" else f"ω ({unit})"
 
 
+# Drawn text is a little wider than its outline metrics: Agg hints glyphs to whole
+# pixels (about 3 % at 110-130 dpi, the resolutions written here).
+_HINTING = 1.05
+
+
 def text_width(text: str, fontsize: float) -> float:
-    """Estimated width of one line of ``text`` at ``fontsize`` points, in inches."""
-    return len(text) * _EM_PER_CHAR * fontsize / 72.0
+    """Width of one line of ``text`` at ``fontsize`` points, in inches (the font's metrics)."""
+    if not text:
+        return 0.0
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import text_to_path
+
+    w, _, _ = text_to_path.get_text_width_height_descent(str(text),
+                                                         FontProperties(size=fontsize),
+                                                         ismath=False)
+    return _HINTING * w / 72.0
 
 
-def text_chars(width: float, fontsize: float) -> int:
-    """Estimated number of characters that fit ``width`` inches at ``fontsize`` points."""
-    return max(8, int(width * 72.0 / (_EM_PER_CHAR * fontsize)))
+def text_chars(width: float, fontsize: float, sample: str = "") -> int:
+    """How many characters of a text like ``sample`` fit ``width`` inches at ``fontsize``.
+
+    From the average width of ``sample``'s characters (capitals are wider than
+    digits); without one, of a typical label's (``_EM_PER_CHAR``).
+    """
+    em = (text_width(sample, fontsize) * 72 / fontsize / len(sample) if sample.strip()
+          else _EM_PER_CHAR)
+    return max(8, int(width * 72.0 / (max(em, 0.3) * fontsize)))
 
 
 def shorten(text: str, limit: int) -> str:
@@ -104,12 +123,17 @@ def fit_text(text: str, width: float, fontsize: float, max_lines: int = 2) -> st
     Breaks at spaces (a long word is cut); what does not fit ``max_lines``
     lines ends the last one with ``…``.
     """
-    chars = text_chars(width, fontsize)
-    lines = textwrap.wrap(str(text), chars, break_on_hyphens=False) or [""]
-    if len(lines) > max_lines:
-        lines = lines[:max_lines]
-        lines[-1] = lines[-1][: chars - 1].rstrip() + "…"
-    return "\n".join(lines)
+    text = str(text)
+    chars = text_chars(width, fontsize, text)
+    while True:
+        lines = textwrap.wrap(text, chars, break_on_hyphens=False) or [""]
+        if len(lines) > max_lines:
+            lines = lines[:max_lines]
+            lines[-1] = lines[-1][: chars - 1].rstrip() + "…"
+        # Characters differ in width: a line of wide ones may still overrun.
+        if chars <= 8 or max(text_width(s, fontsize) for s in lines) <= width:
+            return "\n".join(lines)
+        chars = int(chars * 0.9)
 
 
 def legend_columns(labels, width: float, fontsize: float, handle: float = 0.45) -> int:
