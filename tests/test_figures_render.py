@@ -292,3 +292,41 @@ def test_figures_of_many_long_labels_keep_every_text_on_the_canvas(drawn, capsys
     # Names are cut in the middle to fit; the only dollar of theirs is before ":+Z".
     literal = check(drawn, planted=("$:+Z",))
     assert any("upper-flange-accelerometer-0003$:+Z" in s for s in literal)
+
+
+LONG = "an-extremely-long-sensor-name-on-the-upper-flange-of-the-wing-0042$:+Z"
+TITLE = "Validation of the WING-BOX-7 MODEL AGAINST THE GROUND VIBRATION TEST, RUN 12, " * 3
+
+
+@pytest.mark.parametrize("which", ["residuals", "overlay", "frfs", "matrix", "prediction",
+                                   "impacts"])
+def test_plots_of_long_names_and_titles_keep_every_text_on_the_canvas(drawn, tmp_path,
+                                                                      which):
+    from specbasis import spectral_basis
+    from specbasis.plots import (
+        plot_frf_overlay,
+        plot_frfs,
+        plot_impacts,
+        plot_matrix,
+        plot_prediction,
+        plot_residuals,
+        save_figure,
+    )
+
+    w = np.linspace(1.0, 10.0, 60)
+    Y = np.array([1 / (k + 1.5 - w**2 / 4 + 0.05j * w) for k in range(12)])
+    names = [f"{LONG}{k}" for k in range(40)]
+    fig = {
+        "residuals": lambda: plot_residuals(
+            spectral_basis(np.random.default_rng(0).standard_normal((40, 80)) + 0j, noise=0.01),
+            labels=names, title=TITLE),
+        "overlay": lambda: plot_frf_overlay(w, Y[:1], Y[:1], [f"{LONG} / {LONG}"], errors=[0.5],
+                                            title=TITLE),
+        "frfs": lambda: plot_frfs(w, Y, names[:12], title=TITLE),
+        "matrix": lambda: plot_matrix(np.eye(16) + 0.1j, labels=names[:16], title=TITLE),
+        "prediction": lambda: plot_prediction(w, Y[:6], Y[:6], names[:6], title=TITLE),
+        "impacts": lambda: plot_impacts(w, w, [2.0], 0.1, 1.0, label=LONG, title=TITLE),
+    }[which]()
+    save_figure(fig, tmp_path / "f.png", dpi=110)
+    # Long names are cut in the middle; the only dollar of theirs is before ":+Z".
+    check(drawn, planted=("$:+Z",))
