@@ -118,12 +118,20 @@ def test_an_npy_file_above_the_budget_is_refused(tmp_path, budget):
         read_matrix(tmp_path / "K.npy")
 
 
+# The child's own peak: VmHWM of its address space. ru_maxrss is not: Linux carries the
+# parent's peak across fork and exec into it, so a pytest process grown past 400 MB by
+# earlier tests made these checks fail when run after them (425 MB) and pass alone.
 _CHILD = """
-import resource, sys
+import re, resource, sys
 resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
 from specbasis.cli import main
 rc = main(sys.argv[1:])
-print("maxrss_kib", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)
+try:
+    with open("/proc/self/status") as f:
+        kib = int(re.search(r"^VmHWM:\\s+(\\d+) kB", f.read(), re.M).group(1))
+except (OSError, AttributeError):  # not Linux: the peak as the OS counts it
+    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print("maxrss_kib", kib, file=sys.stderr)
 sys.exit(rc)
 """
 
