@@ -536,7 +536,9 @@ CASES = [
     ("cli-condense-kidder-1e155", Cli(*_cond("--retain", "0,1", "--band", "1:10", "--method",
                                              "kidder", "--frequency", "1e155")),
      CliFailed, r"--frequency: 1e\+155 rad/s has a square beyond the float range"),
-    ("cli-condense-band-1e-308", Cli(*_cond("--retain", "0,1", "--band", "1e-308:1e-307")),
+    # The spectral method named: auto leaves it out there (and picks a static method).
+    ("cli-condense-band-1e-308", Cli(*_cond("--retain", "0,1", "--band", "1e-308:1e-307",
+                                            "--method", "spectral")),
      CliFailed, r"--band: the lowest line, 1e-308 rad/s, has a square below the smallest"),
     ("cli-condense-band-1e154", Cli(*_cond("--retain", "0,1", "--band", "1e153:1e154")),
      CliFailed, r"--band: at the top line, 1e\+154 rad/s, omega² M reaches about 1e3\d\d"),

@@ -67,14 +67,24 @@ def test_condense_command_writes_the_reduced_model_and_prints_frequencies(beam_f
                  "--lines", "300", "--out", str(out)])
     assert code == 0
     text = capsys.readouterr().out
-    assert "dynamical rank 3" in text and "modes of the full model at or below" in text
+    assert "modes of the full model at or below" in text
     model, info = read_model(out, with_info=True)
     assert model.retained == (26, 52, 78)
-    # The file holds what the library computes for the same call.
-    expected = condense(beam.M, beam.K, [26, 52, 78], np.linspace(0.7, 86, 300))
-    np.testing.assert_allclose(model.M, expected.M, rtol=1e-12)
-    np.testing.assert_allclose(model.K, expected.K, rtol=1e-12)
-    assert info["modes_below_band_top"] == 3
+    # The default is method="auto": the file holds what the library computes for it, and
+    # the command says which method it picked and every method's band FRF error.
+    expected = condense(beam.M, beam.K, [26, 52, 78], np.linspace(0.7, 86, 300),
+                        method="auto", full_output=True)
+    np.testing.assert_allclose(model.M, expected.model.M, rtol=1e-12)
+    np.testing.assert_allclose(model.K, expected.model.K, rtol=1e-12)
+    assert info["modes_below_band_top"] == 3 and info["method"] == expected.method
+    assert f"picked {expected.method!r}: the least band FRF error" in text
+    assert "band FRF error by method: " + expected.method in text
+    # The spectral method, named, prints its basis diagnostics.
+    assert main(["condense", "--mass", str(folder / "M.mtx"), "--stiffness",
+                 str(folder / "K.npz"), "--retain", "26,52,78", "--band", "0.7:86",
+                 "--lines", "300", "--out", str(out), "--method", "spectral"]) == 0
+    text = capsys.readouterr().out
+    assert "dynamical rank 3" in text and "picked" not in text
 
 
 def test_condense_command_reports_bad_arguments_with_exit_2(beam_files, capsys):

@@ -566,7 +566,8 @@ def test_a_band_beyond_the_data_is_clipped_with_a_note(files, capsys):
     (["condense", "--mass", "{M}", "--stiffness", "{K}", "--retain", "0,1", "--band", "1:9",
       "--out", "{d}/r.mat"], "a model file; use .npz"),
     (["condense", "--mass", "{M}", "--stiffness", "{K}", "--retain", "0,1", "--band", "1:9",
-      "--n-modes", "2", "--out", "{d}/r.npz"], "--n-modes: only used by --method serep"),
+      "--method", "guyan", "--n-modes", "2", "--out", "{d}/r.npz"],
+     "--n-modes: only used by --method serep"),
     (["condense", "--mass", "{M}", "--stiffness", "{K}", "--retain", "0,1", "--band", "1:9",
       "--method", "serep", "--n-modes", "1", "--out", "{d}/r.npz"], "R = 2 (fewer give"),
 ])

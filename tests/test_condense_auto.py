@@ -105,7 +105,9 @@ def test_auto_returns_the_method_of_least_band_error_with_its_model(chain10):
     r, w = [3, 9], np.linspace(0.3 * wn[0], 0.5 * (wn[1] + wn[2]), 300)
     res = quiet(condense, M, K, r, w, method="auto", full_output=True)
     errors = res.band_errors
-    assert set(errors) == set(METHODS)
+    # SEREP keeps the two lowest modes, iterated IRS's limit: it is not run.
+    assert res.serep_modes == (0, 1) and set(res.skipped_methods) == {"iterated-irs"}
+    assert set(errors) == set(METHODS) - {"iterated-irs"}
     assert res.method == min(errors, key=errors.get) and res.band_error == errors[res.method]
     assert errors["spectral"] < errors["guyan"] / 3 and errors["irs"] < errors["guyan"]
     same = quiet(condense, M, K, r, w, method=res.method, full_output=True)
@@ -207,7 +209,7 @@ def test_condense_command_prints_and_carries_the_band_frf_error(frame_files, cap
     assert main(base + ["--method", "auto", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["requested_method"] == "auto" and out["method"] in METHODS
-    assert set(out["band_errors"]) == set(METHODS)
+    assert set(out["band_errors"]) | set(out.get("skipped_methods", {})) == set(METHODS)
     assert out["band_error"] == min(out["band_errors"].values())
     assert len(out["driving_point_errors"]) == 6
     assert out["worst_driving_point_label"] in labels

@@ -27,7 +27,9 @@ from ._validate import (
     real_number,
     system_matrix,
 )
-from .banderror import BAND_LOSS_FACTOR, REFERENCE_RTOL, band_frf_error
+from .autochoice import best_method
+from .banderror import BAND_LOSS_FACTOR, band_frf_error
+from .bandreference import band_reference
 from .errors import (
     NonUniqueWarning,
     NotPositiveDefiniteWarning,
@@ -41,7 +43,7 @@ from .freefree import (
     describe_dofs,
     rotate_clusters,
 )
-from .reductions import LOAD_CASES, REDUCERS, Partition, count_modes_below, full_frf
+from .reductions import LOAD_CASES, REDUCERS, Partition, count_modes_below
 from .system import System
 
 __all__ = ["LOAD_CASES", "METHODS", "METHOD_CHOICES", "Condensation", "Partition", "condense"]
@@ -49,6 +51,8 @@ __all__ = ["LOAD_CASES", "METHODS", "METHOD_CHOICES", "Condensation", "Partition
 METHODS = ("spectral", "guyan", "irs", "iterated-irs", "serep", "kidder")
 #: What ``method=`` accepts: a method, or ``"auto"`` for the one of least band FRF error.
 METHOD_CHOICES = ("auto",) + METHODS
+# The methods built on the static solve of K_SS, and so on its AUTOSPC constraints.
+_STATIC_METHODS = ("spectral", "guyan", "irs", "iterated-irs")
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,7 +111,12 @@ class Condensation:
     worst_driving_point : int or None
         The retained coordinate (index in the full model) of the largest of them.
     band_errors : dict of str to float, or None
-        Band FRF error of every method tried (``method="auto"``), or of the one run.
+        Band FRF error of every method judged (``method="auto"``), or of the one run.
+        With ``"auto"``, the spectral and Kidder methods are judged by stand-ins built
+        from the band reference unless chosen (:mod:`specbasis.autochoice`).
+    skipped_methods : dict of str to str, or None
+        ``method="auto"``: methods not run because another is at least as good by
+        construction (iterated IRS, when SEREP kept the lowest R modes), and why.
     failed_methods : dict of str to str, or None
         ``method="auto"``: methods that could not condense the model, and why.
     loss_factor : float or None
@@ -139,6 +148,7 @@ class Condensation:
     driving_point_errors: np.ndarray | None = None
     worst_driving_point: int | None = None
     band_errors: dict | None = None
+    skipped_methods: dict | None = None
     failed_methods: dict | None = None
     loss_factor: float | None = None
 
@@ -203,9 +213,12 @@ def condense(
         modes; ``"serep"``: system equivalent reduction–expansion
         (O'Callahan et al. 1989) with the lowest ``n_modes`` modes the
         retained coordinates observe; ``"kidder"``: exact dynamic
-        condensation at ``frequency`` (Kidder 1973); ``"auto"``: every
-        method, and the one whose band FRF error is least is returned (see
-        Notes).
+        condensation at ``frequency`` (Kidder 1973); ``"auto"``: the method
+        whose band FRF error is least, for a few times the cost of running
+        that method alone (see Notes). The default is the paper's method, as
+        the design contract names it and as calls reproducing the paper rely
+        on; the command line defaults to ``"auto"``, which on FE models often
+        does better (SEREP on plates: ``specbasis condense``).
     load_cases : {"per-coordinate", "all-ones"}
         Spectral method: one unit-force load case per retained coordinate
         (default), or the paper's single all-ones load case (Eq. 27).
@@ -318,13 +331,23 @@ def condense(
     does; rigid-body modes the retained coordinates see are kept by every
     method.
 
-    Band FRF error: the full model's receptance at R over ``omega`` (modal
-    sweep), with light hysteretic damping ``D = 0.02 K`` added to it and
-    ``0.02 K_R`` to each reduced model so that both are finite at resonance,
-    against the reduced model's (small dense solves):
-    ``||H_red − H_full||_F / ||H_full||_F`` over all lines, and per driving
-    point. ``"auto"`` computes every method, compares them so, and returns
-    the best.
+    Band FRF error: the full model's receptance at R over ``omega``, with
+    light hysteretic damping ``D = 0.02 K`` added to it and ``0.02 K_R`` to
+    each reduced model so that both are finite at resonance, against the
+    reduced model's (small dense solves): ``||H_red − H_full||_F /
+    ||H_full||_F`` over all lines, and per driving point. The full model's
+    receptance is the modal sum over all modes up to 1000 DOFs; above, a
+    Galerkin model on the lowest modes, Guyan's transformation and Krylov
+    blocks of ``K_SS⁻¹ M`` (the factorisation the static methods use), to an
+    estimated 1e-6 per line (:mod:`specbasis.bandreference`).
+
+    ``"auto"`` (:mod:`specbasis.autochoice`) judges every method so against
+    that one reference: SEREP, Guyan and IRS are run; the spectral and Kidder
+    methods are judged by stand-ins made from the reference (Eq. 32 fitted
+    to its receptance, Kidder's projections from its response at the
+    frequency), and run only if they win; iterated IRS, whose limit is
+    SEREP's model of the lowest R modes, is not run when SEREP kept those
+    (``skipped_methods``). The model returned is the chosen method's own.
 
     Examples
     --------
@@ -375,28 +398,30 @@ def condense(
             "omega: method='auto' picks the method by its band FRF error, so it needs the "
             "band's frequency lines (rad/s)"
         )
-    if band_error is None:
-        band_error = w is not None and (full_output or return_info or method == "auto")
+    if band_error is None or method == "auto":  # auto chooses by it: always computed
+        band_error = w is not None and (full_output or return_info or method == "auto"
+                                        or bool(band_error))
     info = {"method": method, "R": part.R, "L": part.L}
     kwargs = dict(omega=w, load_cases=load_cases, weighting=weighting, noise=noise,
                   n_modes=n_modes, modes=modes, frequency=frequency, max_iter=max_iter,
                   tol=tol, frf_method=frf_method)
-    H_ref = w_ref = None
+    ref = None
     if band_error and w is not None:
         # 0 rad/s lines of a free-free model have no receptance: judged without them.
-        w_ref = w[w > 0]
-        H_ref = full_frf(part, w_ref, loss_factor=BAND_LOSS_FACTOR, rtol=REFERENCE_RTOL)[0]
+        ref = band_reference(part, w[w > 0])
     if method == "auto":
-        Mr, Kr, err = _best_method(part, w_ref, H_ref, kwargs, info)
+        assert ref is not None
+        Mr, Kr, err = best_method(part, ref, kwargs, info)
     else:
         Mr, Kr = REDUCERS[method](part, info=info, **kwargs)
-        err = None if H_ref is None else band_frf_error(H_ref, Mr, Kr, w_ref)
+        err = None if ref is None else band_frf_error(ref.H, Mr, Kr, ref.w)
         if err is not None:
             info["band_errors"] = {method: err.overall}
     if err is not None:
         info.update(band_error=err.overall, driving_point_errors=err.driving_points.tolist(),
                     worst_driving_point=int(part.r[err.worst]), loss_factor=BAND_LOSS_FACTOR)
-    _report_constrained(part)
+    if info["method"] in _STATIC_METHODS:
+        _report_constrained(part)
     reduced = System(Mr, Kr, retained=part.r.tolist())
     _diagnose(part, w, Mr, Kr, info["method"], info)
     result = _condensation(reduced, info)
@@ -420,37 +445,6 @@ def check_scales(M, w, frequency, shift) -> None:
             f"shift: {shift:g} times M (max |M| = {peak:.3g}) is beyond the float range: "
             "K + shift M cannot be formed; a shift of the order of the lowest flexible "
             "eigenvalue (rad²/s²) is enough")
-
-
-def _best_method(part: Partition, w, H_ref, kwargs: dict, info: dict):
-    """``method="auto"``: every method, judged by its band FRF error; the best one's
-    matrices and error, its diagnostics and warnings (replayed) in ``info``."""
-    trials, failed = {}, {}
-    for name in METHODS:
-        local: dict[str, object] = {}
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                Mr, Kr = REDUCERS[name](part, info=local, **kwargs)
-            except (SpecbasisError, np.linalg.LinAlgError) as exc:
-                failed[name] = str(exc)
-                continue
-        trials[name] = (Mr, Kr, local, list(caught), band_frf_error(H_ref, Mr, Kr, w))
-    if not trials:
-        raise SpecbasisError(
-            "method: 'auto' found no method that condenses this model: "
-            + "; ".join(f"{k}: {v}" for k, v in failed.items())
-        )
-    best = min(trials, key=lambda k: trials[k][4].overall)
-    Mr, Kr, local, caught, err = trials[best]
-    for c in caught:
-        warnings.warn(c.message, c.category, stacklevel=3)
-    info.update(local)
-    info["method"] = best
-    info["band_errors"] = {k: v[4].overall for k, v in trials.items()}
-    if failed:
-        info["failed_methods"] = failed
-    return Mr, Kr, err
 
 
 def _report_constrained(part: Partition) -> None:
@@ -488,7 +482,7 @@ def _condensation(reduced: System, info: dict) -> Condensation:
     for name in ("serep_modes", "serep_skipped", "constrained_dofs"):
         if name in values:
             values[name] = tuple(int(v) for v in values[name])
-    for name in ("band_errors", "failed_methods"):
+    for name in ("band_errors", "skipped_methods", "failed_methods"):
         if name in values:
             values[name] = dict(values[name])
     return Condensation(model=reduced, **values)
@@ -496,7 +490,7 @@ def _condensation(reduced: System, info: dict) -> Condensation:
 
 def _diagnose(part: Partition, w, Mr, Kr, method, info):
     """Eq. (19) counts, rigid-body modes and definiteness of the reduced matrices, as warnings."""
-    if part.free is not None:
+    if part.free is not None and method in _STATIC_METHODS:
         info["constrained_dofs"] = part.constrained.tolist()
     ev_m = np.linalg.eigvalsh(Mr)
     # Rounding can leave a barely positive eigenvalue that Cholesky still refuses.

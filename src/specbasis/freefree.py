@@ -34,6 +34,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import SingularPartitionError, UnobservedMotionWarning
+from .sweep.runner import one_blas_thread
 
 __all__ = [
     "COUPLING_RTOL", "NULL_RTOL", "OBSERVED_RTOL", "PIVOT_RTOL", "ConstrainedSolve",
@@ -93,7 +94,12 @@ def factorise(A):
     """
     if sp.issparse(A):
         try:
-            lu = spla.splu(sp.csc_array(A))
+            # The blocks are symmetric: the symmetric ordering and diagonal pivots (as the
+            # sweep and the eigensolver factorise) halved the fill and the solve time of
+            # K_SS of a 2e4-DOF grid frame, and took 0.6x the time of COLAMD's ordering.
+            with one_blas_thread():
+                lu = spla.splu(sp.csc_array(A), permc_spec="MMD_AT_PLUS_A",
+                               diag_pivot_thresh=0.1, options={"SymmetricMode": True})
         except RuntimeError:
             return None, 0.0
         piv = np.abs(lu.U.diagonal())
@@ -110,7 +116,11 @@ def factorise(A):
     if ratio <= PIVOT_RTOL:
         return None, ratio
     if sp.issparse(A):
-        return (lambda b: lu.solve(np.asarray(b, dtype=float))), ratio
+        def solve(b):
+            with one_blas_thread():  # SuperLU's BLAS calls are small (see one_blas_thread)
+                return lu.solve(np.asarray(b, dtype=float))
+
+        return solve, ratio
     return (lambda b: sla.lu_solve(lu, b, check_finite=False)), ratio
 
 

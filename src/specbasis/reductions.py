@@ -48,8 +48,9 @@ from .sweep import SweepWarning
 from .system import System
 
 __all__ = [
-    "LOAD_CASES", "REDUCERS", "SPECTRAL_RTOL", "Partition", "count_modes_below",
-    "eigh_lowest", "full_frf", "guyan", "irs", "iterated_irs", "kidder", "serep", "spectral",
+    "FULL_EIG_MAX", "LOAD_CASES", "REDUCERS", "SPECTRAL_RTOL", "Partition", "count_modes_below",
+    "eigh_lowest", "full_frf", "guyan", "irs", "iterated_irs", "kidder", "serep", "serep_pool",
+    "spectral", "spectral_fit",
 ]
 
 #: Load cases of the spectral method: one unit force per retained coordinate,
@@ -69,8 +70,8 @@ _SEREP_RCOND = 1e-8
 # exact sweep (a complex LU per line) took 35-54 s for 400 lines against 0.1 s for SEREP.
 _MODAL_MIN_ORDER = {True: 1000, False: 1000}  # sparse, dense
 _MODAL_MIN_LINES = 30
-# Up to this order the full eigendecomposition (~0.3 s) gives the FRFs as an exact modal sum.
-_FULL_EIG_MAX = 1000
+#: Up to this order the full eigendecomposition (~0.3 s) gives the FRFs as an exact modal sum.
+FULL_EIG_MAX = 1000
 
 
 class Partition:
@@ -115,6 +116,7 @@ class Partition:
         self.constrained = np.zeros(0, dtype=int)
         self._static = None
         self._static_error = None
+        self._guyan: np.ndarray | None = None
         self._modes: tuple[np.ndarray, np.ndarray] | None = None
         self._lam_ref: float | None = None
 
@@ -206,6 +208,14 @@ class Partition:
         T[self.s] = -solve_ss(Zsr.toarray() if sp.issparse(Zsr) else Zsr)
         return T
 
+    def guyan_transformation(self) -> np.ndarray:
+        """Guyan's ``T_G = [I; -K_SS⁻¹ K_SR]`` (L, R) of the static stiffness, computed once
+        (Guyan, IRS, the spectral method's K_R and the band reference share it)."""
+        if self._guyan is None:
+            self._guyan = self.static_transformation(self.static_solve(), self.K_static)
+            self._guyan.setflags(write=False)
+        return self._guyan
+
     def project(self, T) -> tuple[np.ndarray, np.ndarray]:
         """``(Tᵀ M T, Tᵀ K T)``, symmetrised."""
         return symmetric_part(T.T @ (self.M @ T)), symmetric_part(T.T @ (self.K @ T))
@@ -217,6 +227,11 @@ class Partition:
             self._modes = eigh_lowest(self.M, self.K, k, shift=-1e-6 * self.lam_ref)
         lam, psi = self._modes
         return lam[:k], psi[:, :k]
+
+    @property
+    def computed_modes(self) -> int:
+        """How many of the lowest modes have been computed (and are kept) so far."""
+        return 0 if self._modes is None else int(self._modes[0].size)
 
 
 def eigh_lowest(M, K, n_modes: int, shift: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -253,13 +268,13 @@ def count_modes_below(part: Partition, w_max: float, start: int):
 
 def guyan(part: Partition, **_):
     """Static reduction (Guyan 1965): ``T = [I; −K_SS⁻¹ K_SR]``."""
-    return part.project(part.static_transformation(part.static_solve(), part.K_static))
+    return part.project(part.guyan_transformation())
 
 
 def _irs_iterations(part: Partition, max_iter: int, tol: float):
     """O'Callahan's IRS (one step) or its iteration (Friswell et al. 1995)."""
     solve = part.static_solve()
-    T_g = part.static_transformation(solve, part.K_static)
+    T_g = part.guyan_transformation()
     T = T_g
     Mr, Kr = part.project(T)
     history = []
@@ -330,6 +345,11 @@ def _mode_list(idx, wn, limit: int = 10) -> str:
     return shown + (f", ... ({len(idx)} in all)" if len(idx) > limit else "")
 
 
+def serep_pool(m: int, L: int) -> int:
+    """Modes SEREP chooses its ``m`` observed ones from: the lowest ``max(2m, m + 8)``."""
+    return min(L, max(2 * m, m + 8))
+
+
 def serep(part: Partition, n_modes=None, modes=None, info=None, **_):
     """SEREP (O'Callahan, Avitabile & Riemer 1989): ``T = Ψ Ψ_R⁺`` for chosen modes.
 
@@ -357,7 +377,7 @@ def serep(part: Partition, n_modes=None, modes=None, info=None, **_):
         skipped: list[tuple[int, str]] = []
         _rank_check(part, psi[part.r], f"the modes {chosen}")
     else:
-        pool = min(part.L, max(2 * m, m + 8))
+        pool = serep_pool(m, part.L)
         lam, psi = part.lowest_modes(min(part.L, pool + 1))
         lam, psi = rotate_clusters(lam, psi, part.r, part.lam_ref, complete=lam.size == part.L)
         lam, psi = lam[:pool], psi[:, :pool]
@@ -451,7 +471,7 @@ def full_frf(part: Partition, w: np.ndarray, frf_method: str = "auto", loss_fact
         ``rtol`` falls back to exact solves).
     """
     method = frf_method
-    if method == "auto" and part.L <= _FULL_EIG_MAX:
+    if method == "auto" and part.L <= FULL_EIG_MAX:
         try:
             lam, psi = part.lowest_modes(part.L)
         except MatrixPropertyError:  # M not definite: the sweep's solves need no Cholesky
@@ -494,6 +514,16 @@ def spectral(part, omega, load_cases="per-coordinate", weighting="none", noise=0
     _, Kr = guyan(part)  # Eq. (31)
     # Eq. (27) by solving the full model (never forming Z_SS⁻¹).
     H, engine = full_frf(part, w, frf_method)
+    return spectral_fit(part, w, H, Kr, load_cases, weighting, noise, info, engine)
+
+
+def spectral_fit(part, w, H, Kr, load_cases="per-coordinate", weighting="none", noise=0.0,
+                 info=None, engine=None):
+    """Eq. (32) from the undamped receptance ``H`` (n_freq, R, R) at R over ``w`` and K_R.
+
+    What :func:`spectral` does once it has ``X_R``; ``method="auto"`` calls it with the
+    receptance of the shared band reference to judge the method without its own sweep.
+    """
     if load_cases == "per-coordinate":
         data = ResponseData.from_frf(H, w)
     else:
@@ -522,7 +552,7 @@ def spectral(part, omega, load_cases="per-coordinate", weighting="none", noise=0
             f"{[int(labels[i]) for i in basis.redundant]} add nothing above the noise level "
             f"{basis.noise:.2g}; M_R is not unique to the structure (Eq. 19)",
             NonUniqueWarning,
-            stacklevel=4,
+            stacklevel=5,
         )
     with warnings.catch_warnings():
         # Reported above with the global coordinate numbers (and the definiteness of M_R

@@ -41,9 +41,9 @@ def _label(labels, i) -> str:
     return f"{i} ({labels[i]})" if labels is not None else str(i)
 
 
-def _print_band_errors(out, info, labels) -> None:
+def _print_band_errors(out, info, labels, auto: bool) -> None:
     """The band FRF error beside the frequency errors: overall, worst driving point, and
-    with --method auto every method's estimate."""
+    with --method auto every method's, which was picked and why."""
     if "band_error" not in info:
         return
     dp = info["driving_point_errors"]
@@ -51,12 +51,29 @@ def _print_band_errors(out, info, labels) -> None:
             f"{info['loss_factor']:g} added to both models): {info['band_error']:.3g} "
             f"overall; worst driving point {max(dp):.3g} at coordinate "
             f"{_label(labels, info['worst_driving_point'])}")
-    if len(info.get("band_errors", {})) > 1:
-        shown = ", ".join(f"{k} {v:.3g}" for k, v in sorted(info["band_errors"].items(),
-                                                            key=lambda kv: kv[1]))
-        out.say(f"  band FRF error by method: {shown}")
+    if not auto:
+        return
+    ranked = sorted(info.get("band_errors", {}).items(), key=lambda kv: kv[1])
+    out.say("  band FRF error by method: " + ", ".join(f"{k} {v:.3g}" for k, v in ranked))
+    for name, why in info.get("skipped_methods", {}).items():
+        out.say(f"  {name}: {why}")
     for name, why in info.get("failed_methods", {}).items():
         out.say(f"  {name}: not used ({why[:160]}{'...' if len(why) > 160 else ''})")
+    out.say(f"  picked {info['method']!r}: {_why(ranked)}")
+
+
+def _why(ranked) -> str:
+    """Why --method auto picked the first of the methods ranked by band FRF error."""
+    if len(ranked) == 1:
+        return "the only method that condenses this model"
+    (_, e0), (second, e1) = ranked[0], ranked[1]
+    if e1 > 1.01 * e0:
+        how = (f"the next, {second}, has {e1 / e0:.3g} times as much" if e0 > 0
+               else f"the next, {second}, has {e1:.3g}")
+    else:
+        how = f"{second} is within 1 %, as good"
+    return (f"the least band FRF error of the {len(ranked)} methods judged ({how}); "
+            "choose another with --method")
 
 
 def run(args) -> int:
@@ -104,7 +121,9 @@ def run(args) -> int:
     kind = "sparse" if hasattr(K, "tocsr") else "dense"
     out.say(f"full model: L = {K.shape[0]} coordinates ({kind}), "
             f"read in {time.perf_counter() - t0:.1f} s")
-    out.stage(f"condensing to {len(retained)} coordinates by {args.method!r}")
+    out.stage(f"condensing to {len(retained)} coordinates by {args.method!r}"
+              + (" (each method judged by its band FRF error)" if args.method == "auto"
+                 else ""))
     # The library names its arguments ("K: must be symmetric"): here, the options and files.
     names = {**matrix_names({"M": ("--mass", args.mass), "K": ("--stiffness", args.stiffness)}),
              "omega": "--band", "frequency": "--frequency", "shift": "--shift"}
@@ -117,7 +136,7 @@ def run(args) -> int:
         )
     reduced, info = condensation.model, condensation.as_dict()
     unit = "Hz" if args.hz else "rad/s"
-    how = (f"{info['method']!r} (chosen by --method auto)" if args.method == "auto"
+    how = (f"{info['method']!r} (chosen by --method auto, the default)" if args.method == "auto"
            else repr(info["method"]))
     out.say(f"condensed to R = {info['R']} coordinates by {how} over "
             f"{lo:g}-{hi:g} {unit}, {args.lines} lines ({time.perf_counter() - t0:.1f} s)")
@@ -142,7 +161,7 @@ def run(args) -> int:
         both = k < min(full.size, red.size) and full[k]
         e = f"{(red[k] - full[k]) / full[k]:9.2e}" if both else ""
         out.say(f"  {k + 1:>4}  {f}  {r}  {e}")
-    _print_band_errors(out, info, labels)
+    _print_band_errors(out, info, labels, auto=args.method == "auto")
     out.warn(caught)
     retained_labels = [labels[i] for i in retained] if labels is not None else None
     if labels is not None and "worst_driving_point" in info:
@@ -180,10 +199,13 @@ def add_parser(sub):
         "condense",
         help="reduce a large FE model to retained coordinates over a band",
         description="Reduce the mass and stiffness matrices of a large model to the retained "
-        "coordinates so that the reduced model matches the response there over a band "
-        "(paper, Eqs. 25-32), or by a baseline method. Prints the spectral-basis diagnostics, "
-        "the reduced natural frequencies beside the full model's in the band, and the band "
-        "FRF error at the retained coordinates (overall and the worst driving point).",
+        "coordinates so that the reduced model matches the response there over a band: by "
+        "default with the method (the paper's spectral condensation, Eqs. 25-32, or a "
+        "baseline) whose band FRF error at the retained coordinates is least, or by the "
+        "method named. Prints the reduced natural frequencies beside the full model's in the "
+        "band, the band FRF error (overall and the worst driving point), every method's "
+        "with --method auto and which it picked, and the spectral-basis diagnostics of the "
+        "spectral method.",
         epilog="example:\n  specbasis condense --mass M.mtx --stiffness K.mtx --retain 0,6,12 "
         "--band 1:300 --lines 400 --out reduced.npz\n\nMatrices: .npz .npy .mtx .mat .csv; "
         "indices are zero-based.",
@@ -199,14 +221,18 @@ def add_parser(sub):
     cond.add_argument("--band", required=True, help="band W1:WF (rad/s, or Hz with --hz)")
     cond.add_argument("--hz", action="store_true", help="--band is in Hz")
     cond.add_argument("--lines", type=int, default=400, help="frequency lines (default 400)")
-    cond.add_argument("--method", choices=METHOD_CHOICES, default="spectral",
-                      help="reduction method; auto: every method, the one of least band FRF "
-                      "error at the retained coordinates kept (default %(default)s)")
-    cond.add_argument("--load-cases", choices=LOAD_CASES, default="per-coordinate")
-    cond.add_argument("--weighting", choices=WEIGHTINGS, default="none")
+    cond.add_argument("--method", choices=METHOD_CHOICES, default="auto",
+                      help="reduction method (default %(default)s: the one of least band FRF "
+                      "error at the retained coordinates, for a few times the cost of "
+                      "running that one; spectral: the paper's Eqs. 25-32)")
+    cond.add_argument("--load-cases", choices=LOAD_CASES, default="per-coordinate",
+                      help="spectral method (also as auto judges it): one unit force per "
+                      "retained coordinate, or the paper's single all-ones load case")
+    cond.add_argument("--weighting", choices=WEIGHTINGS, default="none",
+                      help="spectral method: column weighting of the Eq. (32) fit")
     cond.add_argument("--n-modes", type=int, default=None,
-                      help="SEREP: number of modes kept; must be R, the default (fewer "
-                      "give singular reduced matrices)")
+                      help="SEREP (also with auto): number of modes kept; must be R, the "
+                      "default (fewer give singular reduced matrices)")
     cond.add_argument("--frequency", type=float, default=None,
                       help="Kidder: frequency of exactness (rad/s, or Hz with --hz; "
                       "default: the median of the band)")
