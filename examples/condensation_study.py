@@ -18,8 +18,9 @@ coordinates over a band.
    0.5–130 rad/s, so four modes lie in it and R = 4 = N1 (Eq. 19: the fewest coordinates
    an accurate model of the band can have).
 3. **The methods.** Guyan (static), IRS, iterated IRS, SEREP (the four lowest modes) and the paper's
-   spectral condensation (Eqs. 25–32), and ``--method auto``, which runs every method and
-   keeps the one of least band FRF error.
+   spectral condensation (Eqs. 25–32), and ``--method auto`` — the default of
+   ``specbasis condense`` — which judges every method by its band FRF error and keeps the
+   least, for a few times the cost of the method it keeps.
 
 What to look at: the band FRF error of each method (relative, over the band, at the
 retained coordinates) and the reduced natural frequencies against the full model's.
@@ -27,8 +28,9 @@ When this was written: Guyan 3.2 % (mode 3 at 62.97 rad/s for 61.70, mode 4 2 % 
 static condensation ignores the inertia of what it removes); IRS 0.067 %, the spectral
 method 0.15 %, SEREP and iterated IRS 0.048 %, all four modes to 4 digits. On a smooth,
 well-observed beam like this one the modal methods edge out the spectral one, and
-``auto`` says so by picking iterated IRS; the spectral method's case is a band the
-retained coordinates observe poorly or a model whose modes are costly
+``auto`` says so by picking SEREP (it does not run iterated IRS, whose limit is SEREP's
+model of these four modes: the two agree to 4 digits); the spectral method's case is a
+band the retained coordinates observe poorly or a model whose modes are costly
 (``benchmarks/results/condense_accuracy.md``).
 
 Equivalent shell commands::
@@ -36,7 +38,7 @@ Equivalent shell commands::
     specbasis condense --mass OUT/M.mtx --stiffness OUT/K.mtx --retain 18,38,58,78 \\
         --band 0.5:130 --method guyan --out OUT/guyan.npz --json --quiet
     specbasis condense ... --method spectral --out OUT/spectral.npz --json --quiet
-    specbasis condense ... --method auto --out OUT/auto.npz --json --quiet
+    specbasis condense ... --out OUT/auto.npz --json --quiet        # --method auto, the default
 
 Writes into ``--out``: ``M.mtx``, ``K.mtx``, one ``METHOD.npz`` per method, and
 ``band_errors.png``.
@@ -88,7 +90,9 @@ def main(argv=None) -> dict:
     results = {}
     for method in METHODS:
         r = run(["condense", "--mass", args.out / "M.mtx", "--stiffness", args.out / "K.mtx",
-                 "--retain", retain, "--band", f"{BAND[0]}:{BAND[1]}", "--method", method,
+                 "--retain", retain, "--band", f"{BAND[0]}:{BAND[1]}",
+                 # auto is the default: the command as a user types it leaves it out.
+                 *(["--method", method] if method != "auto" else []),
                  "--out", args.out / f"{method}.npz", "--json", "--quiet"])
         results[method] = {
             "method": r["method"],

@@ -21,18 +21,22 @@ damped structure, so no 4 × 4 model reproduces them exactly.
 3. **The analysis**, with the ``specbasis`` command line::
 
        specbasis condense --mass OUT/M.npz --stiffness OUT/K.npz --retain R1,R2,R3,R4 \\
-           --band LO:HI --lines 400 --method serep --out OUT/reduced.npz --json --quiet
+           --band LO:HI --lines 400 --out OUT/reduced.npz --json --quiet
        specbasis basis OUT/plate_test.uff --json --quiet
        specbasis identify damping OUT/plate_test.uff --mass OUT/M_R.npy \\
            --stiffness OUT/K_R.npy --out OUT/C_identified.npy --json --quiet
        specbasis validate OUT/plate_test.uff --mass OUT/M_R.npy --stiffness OUT/K_R.npy \\
            --damping OUT/C_identified.npy --json --quiet
 
-   (``M_R``, ``K_R`` are the SEREP model's matrices, written from ``reduced.npz``.)
+   (``M_R``, ``K_R`` are the reduced model's matrices, written from ``reduced.npz``.)
 
 What to look at
 ---------------
-- ``condense``: SEREP keeps the four modes of the band exactly (frequency errors ~1e-12).
+- ``condense``: by default (``--method auto``) it judges every method by its band FRF error
+  at the sensors and picks SEREP, which keeps the four modes of the band exactly (frequency
+  errors ~1e-12), with a band FRF error of 5 % against 37 % for the paper's spectral method
+  (``--method spectral``), whose reduced mass is not even positive definite on this plate:
+  no damping can be identified on that model.
 - ``basis``: rank 4, every sensor dynamical.
 - ``identify damping``: the verdict ``model-error`` — the misfit is far above the noise
   and smooth: a 4-DOF model with the SEREP mass and stiffness cannot hold the full
@@ -124,7 +128,7 @@ def main(argv=None) -> dict:
     o = relative(out)
     cond = run(["condense", "--mass", f"{o}/M.npz", "--stiffness", f"{o}/K.npz",
                 "--retain", ",".join(map(str, r)), "--band", f"{lo}:{hi}", "--lines", str(LINES),
-                "--method", "serep", "--out", f"{o}/reduced.npz", "--json", "--quiet"])
+                "--out", f"{o}/reduced.npz", "--json", "--quiet"])
     reduced = read_model(out / "reduced.npz")
     write_matrix(out / "M_R.npy", np.asarray(reduced.M))
     write_matrix(out / "K_R.npy", np.asarray(reduced.K))
@@ -147,7 +151,8 @@ def main(argv=None) -> dict:
                      / np.linalg.norm(measured))
 
     summary = {
-        "dofs": int(M.shape[0]), "retained": r, "dynamic_rank": basis["dynamic_rank"],
+        "dofs": int(M.shape[0]), "retained": r, "condense_method": cond["method"],
+        "band_errors": cond["band_errors"], "dynamic_rank": basis["dynamic_rank"],
         "verdict": ident["verdict"], "estimator": ident["estimator"],
         "frf_error": ident["frf_error"], "validate_overall_error": valid["overall_error"],
         "identified_misfit": misfit(C_id), "projected_truth_misfit": misfit(projected),
@@ -159,7 +164,10 @@ def main(argv=None) -> dict:
         "commands": {"condense": cond, "basis": basis, "identify": ident, "validate": valid},
     }
     write_json(out / "summary.json", summary)
-    print(f"  condense: SEREP to {len(r)} coordinates; basis rank {basis['dynamic_rank']}")
+    ranked = sorted(cond["band_errors"].items(), key=lambda kv: kv[1])
+    print(f"  condense: {cond['method']} (band FRF errors "
+          f"{', '.join(f'{k} {v:.2g}' for k, v in ranked)}) to {len(r)} coordinates; "
+          f"basis rank {basis['dynamic_rank']}")
     print(f"  identify: verdict {ident['verdict']} ({ident['estimator']})")
     print(f"  FRF misfit of the identified C {summary['identified_misfit']:.4g}, of the true "
           f"damping projected on the sensors {summary['projected_truth_misfit']:.4g}")

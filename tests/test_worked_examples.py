@@ -311,7 +311,12 @@ def test_condensation_study_ranks_the_methods_by_their_band_error(tmp_path):
     assert errors["guyan"] == max(errors.values()) and errors["guyan"] > 0.01
     assert all(errors[m] < 0.01 for m in ("irs", "iterated-irs", "serep", "spectral"))
     auto = r["methods"]["auto"]
-    assert auto["band_error"] == pytest.approx(min(errors[m] for m in errors if m != "auto"))
+    # Iterated IRS is not run (its limit is SEREP's model of these four modes): auto keeps
+    # SEREP, the best of the others, as good as iterated IRS to 1e-4 (measured 5e-6).
+    assert auto["method"] == "serep"
+    others = [errors[m] for m in errors if m not in ("auto", "iterated-irs")]
+    assert auto["band_error"] == pytest.approx(min(others), rel=1e-12)
+    assert auto["band_error"] == pytest.approx(errors["iterated-irs"], rel=1e-4)
     for m in ("guyan", "spectral"):
         reduced = r["methods"][m]["reduced_natural_frequencies"]
         assert np.allclose(reduced, r["full_natural_frequencies"], rtol=0.05)
@@ -344,5 +349,8 @@ def test_plate_identification_under_model_error_fits_as_well_as_the_projected_tr
         return np.linalg.norm(H - frf.H) / np.linalg.norm(frf.H)
 
     assert r["verdict"] == "model-error" and r["dynamic_rank"] == 4
+    # condense's default (auto) picked SEREP: the reduced model is T^T (M, K) T.
+    assert r["condense_method"] == "serep"
+    np.testing.assert_allclose(model[0], T.T @ M @ T, rtol=1e-8, atol=1e-10 * abs(M).max())
     assert misfit(C_id) <= misfit(T.T @ C @ T) * (1 + 1e-3)
     assert np.linalg.norm(C_id - T.T @ C @ T) / np.linalg.norm(T.T @ C @ T) < 0.02
