@@ -168,3 +168,29 @@ def test_the_constrained_dofs_are_reported_only_for_a_method_that_constrained_th
     assert not any("K_SS is singular" in str(c.message) for c in caught)
     guyan = quiet(condense, g.M, g.K, r, w, method="guyan", full_output=True)
     assert guyan.constrained_dofs is not None and len(guyan.constrained_dofs) == 1
+
+
+@pytest.mark.slow
+def test_auto_on_a_20k_dof_plate_chooses_and_reports_as_the_full_evaluation():
+    # benchmarks/bench_condense_auto.py's 2e4-DOF plate (six modes in the band, R = 6);
+    # the reference of the full evaluation is the modal sweep at rtol 1e-8 (its own
+    # factorisation, shift and basis: independent of auto's Galerkin reference).
+    nx, ny = 82, 81
+    g = grid_frame(nx, ny, support="clamped-edge")
+    wn = g.natural_frequencies(7)
+    top = 0.5 * (wn[5] + wn[6])
+    w = np.linspace(0.05 * top, top, 100)
+    r = [grid_frame_dof(nx, ny, i, j, "v", support="clamped-edge")
+         for i in (nx // 2, nx - 1) for j in (0, ny // 2, ny - 1)]
+    auto = quiet(condense, g.M, g.K, r, w, method="auto", full_output=True)
+    H = full_frf(Partition(g.M, g.K, r), w, frf_method="modal", loss_factor=BAND_LOSS_FACTOR,
+                 rtol=1e-8)[0]
+    errors = {m: band_frf_error(H, red.M, red.K, w).overall
+              for m in METHODS for red in [quiet(condense, g.M, g.K, r, w, method=m)]}
+    best = min(errors, key=errors.get)
+    assert auto.method == best or (
+        {auto.method, best} == {"serep", "iterated-irs"}
+        and errors[auto.method] <= errors[best] * (1 + 1e-4))
+    assert auto.band_error == pytest.approx(errors[auto.method], rel=1e-5)
+    for m, e in auto.band_errors.items():
+        assert e == pytest.approx(errors[m], rel=1e-4), m

@@ -79,6 +79,8 @@ def test_condense_command_writes_the_reduced_model_and_prints_frequencies(beam_f
     assert info["modes_below_band_top"] == 3 and info["method"] == expected.method
     assert f"picked {expected.method!r}: the least band FRF error" in text
     assert "band FRF error by method: " + expected.method in text
+    for name in expected.skipped_methods or {}:  # iterated IRS, here: SEREP keeps its limit
+        assert f"{name}: not run" in text
     # The spectral method, named, prints its basis diagnostics.
     assert main(["condense", "--mass", str(folder / "M.mtx"), "--stiffness",
                  str(folder / "K.npz"), "--retain", "26,52,78", "--band", "0.7:86",

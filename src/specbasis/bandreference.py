@@ -31,7 +31,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .banderror import BAND_LOSS_FACTOR, REFERENCE_RTOL
-from .errors import MatrixPropertyError, SingularPartitionError
+from .errors import MatrixPropertyError, SingularPartitionError, SpecbasisError
 from .reductions import FULL_EIG_MAX, Partition, count_modes_below, full_frf, serep_pool
 
 __all__ = ["BandReference", "band_reference"]
@@ -149,7 +149,10 @@ def band_reference(part: Partition, w: np.ndarray, loss_factor: float = BAND_LOS
             return BandReference(w, _modal_sum(P, lam, w, loss_factor), loss_factor, "modes",
                                  basis_size=lam.size, error_estimate=0.0, theta=lam, P=P)
     else:
-        ref = _galerkin(part, w, loss_factor, rtol)
+        try:
+            ref = _galerkin(part, w, loss_factor, rtol)
+        except (SpecbasisError, np.linalg.LinAlgError):  # no modes: the sweep needs none
+            ref = None
         if ref is not None:
             return ref
     H, engine = full_frf(part, w, loss_factor=loss_factor, rtol=rtol)
@@ -250,13 +253,15 @@ def _galerkin(part: Partition, w, eta: float, rtol: float) -> BandReference | No
     for an elastic mode psi, so each block only needs the new vectors of the last — and
     the first needs ``T_G`` whole, whose rigid-body part (lambda = 0) is not covered so.
     """
+    # The modes first: the eigensolver's factorisation is freed before K_SS's is made
+    # (at 1e5 DOFs, holding both had cost 300 MiB more than SEREP alone).
+    w_top = float(w.max())
+    count_modes_below(part, w_top, start=min(part.L, serep_pool(part.R, part.L) + 1))
+    lam, psi = part.lowest_modes(part.computed_modes)
     try:
         solve = part.static_solve()
     except SingularPartitionError:
         return None
-    w_top = float(w.max())
-    count_modes_below(part, w_top, start=min(part.L, serep_pool(part.R, part.L) + 1))
-    lam, psi = part.lowest_modes(part.computed_modes)
     max_basis = int(min(1000, max(60, part.L // 4)))
     basis = _Basis(part.M, part.K, 1e-2 * math.sqrt(rtol))
     basis.add(psi)

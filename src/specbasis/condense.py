@@ -255,8 +255,9 @@ def condense(
         Labels of the model's DOFs (``"12:+Z"``), named in messages.
     band_error : bool or None
         Compute the band FRF error of the result at the retained coordinates
-        (one sweep of the full model). None: with ``full_output``,
-        ``return_info`` or ``method="auto"`` when ``omega`` is given.
+        (the full model's receptance there, see Notes). None: with
+        ``full_output`` or ``return_info`` when ``omega`` is given;
+        ``method="auto"`` always computes it (it chooses by it).
     check : bool
         Validate the matrices (symmetry, shapes, finiteness).
     full_output : bool
@@ -398,9 +399,10 @@ def condense(
             "omega: method='auto' picks the method by its band FRF error, so it needs the "
             "band's frequency lines (rad/s)"
         )
-    if band_error is None or method == "auto":  # auto chooses by it: always computed
-        band_error = w is not None and (full_output or return_info or method == "auto"
-                                        or bool(band_error))
+    if method == "auto":
+        band_error = True  # what it chooses by
+    elif band_error is None:
+        band_error = w is not None and (full_output or return_info)
     info = {"method": method, "R": part.R, "L": part.L}
     kwargs = dict(omega=w, load_cases=load_cases, weighting=weighting, noise=noise,
                   n_modes=n_modes, modes=modes, frequency=frequency, max_iter=max_iter,
