@@ -32,6 +32,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .errors import SingularPartitionError, UnobservedMotionWarning
 from .sweep.runner import one_blas_thread
@@ -92,13 +93,18 @@ def factorise(A):
     Dense blocks by LAPACK's LU, sparse ones by SuperLU; singular when the smallest
     |pivot| is below :data:`PIVOT_RTOL` times the largest.
     """
+    perm = None
     if sp.issparse(A):
+        # The blocks are symmetric: the symmetric ordering and diagonal pivots, as the sweep
+        # and the eigensolver factorise. Its minimum degree is sensitive to the order it
+        # starts from (a grid frame's K_SS, 2e4 DOFs, with one DOF removed: 1.65x the fill
+        # of K); from reverse Cuthill-McKee's it is steady at K's (K_SS of a 5.8e4-DOF
+        # frame: 0.64x the fill and 0.6x the time of the natural start, half COLAMD's fill).
+        A = sp.csr_array(A)
+        perm = reverse_cuthill_mckee(A, symmetric_mode=True)
         try:
-            # The blocks are symmetric: the symmetric ordering and diagonal pivots (as the
-            # sweep and the eigensolver factorise) halved the fill and the solve time of
-            # K_SS of a 2e4-DOF grid frame, and took 0.6x the time of COLAMD's ordering.
             with one_blas_thread():
-                lu = spla.splu(sp.csc_array(A), permc_spec="MMD_AT_PLUS_A",
+                lu = spla.splu(sp.csc_array(A[perm][:, perm]), permc_spec="MMD_AT_PLUS_A",
                                diag_pivot_thresh=0.1, options={"SymmetricMode": True})
         except RuntimeError:
             return None, 0.0
@@ -115,10 +121,13 @@ def factorise(A):
     ratio = float(piv.min() / max(piv.max(), np.finfo(float).tiny)) if piv.size else 1.0
     if ratio <= PIVOT_RTOL:
         return None, ratio
-    if sp.issparse(A):
+    if perm is not None:
         def solve(b):
+            b = np.asarray(b, dtype=float)
+            x = np.empty_like(b)
             with one_blas_thread():  # SuperLU's BLAS calls are small (see one_blas_thread)
-                return lu.solve(np.asarray(b, dtype=float))
+                x[perm] = lu.solve(b[perm])
+            return x
 
         return solve, ratio
     return (lambda b: sla.lu_solve(lu, b, check_finite=False)), ratio
