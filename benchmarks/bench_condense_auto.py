@@ -10,7 +10,8 @@ plate, each in its own child process (fresh memory; peak resident memory from
 - the method it picked, alone: ``condense(M, K, r, w, method=picked)`` (no band error);
 - SEREP alone, the same way;
 - *before*: what ``auto`` did until this change — every method run and judged on its own
-  against the full model's FRFs by a modal sweep (``full_frf``, rtol 1e-6).
+  against the full model's FRFs by a modal sweep (``full_frf``, rtol 1e-6), with today's
+  factorisations.
 
 Models: ``specbasis.examples.grid_frame(nx, nx - 1)`` (a plate-like planar frame, 3 DOFs
 per node), clamped along one edge: nx = 42, 82, 185 give 5 043, 19 683 and 101 568 DOFs;
@@ -21,7 +22,8 @@ elastic natural frequencies (six modes in the band; found with eigsh first, not 
 
 Times are the best of ``--repeat`` calls in the child; each case is measured in
 ``--rounds`` rounds, and the ratios of every round are printed (their spread is the
-noise of the machine). Writes ``benchmarks/results/condense_auto.md``.
+noise of the machine); *before* is measured once per plate (in the first round). Writes
+``benchmarks/results/condense_auto.md``.
 
 Run: ``python benchmarks/bench_condense_auto.py [--sizes 42,82,185] [--free 42]
 [--rounds 2] [--no-before] [--out benchmarks/results/condense_auto.md]``
@@ -162,20 +164,23 @@ def _best(rows, key):
 
 def markdown(cases, args) -> str:
     head = ("| plate | DOFs | auto picks | auto (s) | picked alone (s) | SEREP alone (s) | "
-            "auto / picked | auto / SEREP | auto / picked, each round | peak RSS: auto, "
+            "auto / picked, worst round | auto / SEREP, worst round | auto / picked, each "
+            "round | peak RSS: auto, "
             "picked, SEREP (MiB) | above the model: auto, picked (MiB) | before (s) | before / "
             "SEREP |")
     lines = [head, "|" + "---|" * 13]
     for c in cases:
         rows = c["rounds"]
         a, p, s = (_best(rows, k) for k in ("auto", "picked", "serep"))
-        each = ", ".join(f"{r['auto']['time'] / r['picked']['time']:.2f}" for r in rows)
+        per = [r["auto"]["time"] / r["picked"]["time"] for r in rows]
+        each = ", ".join(f"{x:.2f}" for x in per)
+        vs_serep = max(r["auto"]["time"] / r["serep"]["time"] for r in rows)
         above = f"{a['rss'] - a['rss_model']:.0f}, {p['rss'] - p['rss_model']:.0f}"
         b = rows[0].get("before")
         s0 = rows[0]["serep"]  # before / SEREP: within the round before was measured in
         lines.append(
             f"| {c['support']} | {c['n']} | {a['picked']} | {a['time']:.2f} | {p['time']:.2f} "
-            f"| {s['time']:.2f} | {a['time'] / p['time']:.2f} | {a['time'] / s['time']:.2f} | "
+            f"| {s['time']:.2f} | {max(per):.2f} | {vs_serep:.2f} | "
             f"{each} | {a['rss']:.0f}, {p['rss']:.0f}, {s['rss']:.0f} | {above} | "
             + (f"{b['time']:.1f} | {b['time'] / s0['time']:.1f} |" if b else "- | - |"))
     errs = ["", "Band FRF errors of every method auto judged (D = 0.02 K on both models), "
@@ -195,13 +200,15 @@ def markdown(cases, args) -> str:
         "Written by `benchmarks/bench_condense_auto.py`: plates (`grid_frame(nx, nx - 1)`), "
         f"R = {R} translations, {LINES} lines over a band of six modes; every measurement in "
         "its own child process, best of 2 calls below 1e5 DOFs (1 above), "
-        f"{args.rounds} round(s) per plate. Ratios are taken within a round; the machine "
+        f"{args.rounds} round(s) per plate; times are the best over the rounds, ratios are "
+        "taken within a round (the worst round's shown, and every round's). The machine "
         f"(2 cores) was shared with other jobs (load average {load[0]:.1f} at the end), so "
         "absolute times are noisy and the ratios are what count. Picked / SEREP alone: "
         "`condense(..., method=m)` without the band error. Before: every method run and "
         "judged on its own against a modal sweep of the full model, as `auto` did until "
-        "issue 21. Peak RSS: `ru_maxrss` of the child; above the model: less what it held "
-        "once the model was built. "
+        "issue 21 (with today's factorisations, so a little faster than it was). Peak "
+        "RSS: `ru_maxrss` of the child; above the model: less what it held once the model "
+        "was built. "
         f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}.\n\n"
         + "\n".join(lines) + "\n" + "\n".join(errs) + "\n"
     )
@@ -228,8 +235,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     cases = [(int(nx), "clamped-edge") for nx in args.sizes.split(",") if nx]
     cases += [(int(nx), "free") for nx in args.free.split(",") if nx]
-    results = [run_case(nx, support, args.rounds if nx < 100 else 1, not args.no_before)
-               for nx, support in cases]
+    results = [run_case(nx, support, args.rounds, not args.no_before) for nx, support in cases]
     text = markdown(results, args)
     print("\n" + text)
     args.out.write_text(text)

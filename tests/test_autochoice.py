@@ -100,8 +100,9 @@ def full_evaluation(system, r, w):
 
 CASES = list(held_out())
 # Above 1000 DOFs the band reference is the Galerkin one (tested against exact solves in
-# test_bandreference.py); a full evaluation there takes 10-25 s: scale tests.
-PARAMS = [pytest.param(*c, id=c[0], marks=[pytest.mark.slow] if c[1].n > 1000 else [])
+# test_bandreference.py): the 1083-DOF plate runs by default (~3 s); the larger two, 5-25 s
+# each on a loaded machine, are scale tests.
+PARAMS = [pytest.param(*c, id=c[0], marks=[pytest.mark.slow] if c[1].n > 1100 else [])
           for c in CASES]
 
 

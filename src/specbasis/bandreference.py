@@ -24,7 +24,6 @@ and Kidder methods without their own solves of the full model.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -253,8 +252,8 @@ def _galerkin(part: Partition, w, eta: float, rtol: float) -> BandReference | No
     for an elastic mode psi, so each block only needs the new vectors of the last — and
     the first needs ``T_G`` whole, whose rigid-body part (lambda = 0) is not covered so.
     """
-    # The modes first: the eigensolver's factorisation is freed before K_SS's is made
-    # (at 1e5 DOFs, holding both had cost 300 MiB more than SEREP alone).
+    # The modes first: the eigensolver's factorisation is freed before K_SS's is made, so
+    # that one of them is alive at a time (they are of about the same size).
     w_top = float(w.max())
     count_modes_below(part, w_top, start=min(part.L, serep_pool(part.R, part.L) + 1))
     lam, psi = part.lowest_modes(part.computed_modes)
@@ -280,31 +279,28 @@ def _galerkin(part: Partition, w, eta: float, rtol: float) -> BandReference | No
         return None
     d_old = None
     X = T
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # an empty block's rescaling
-        for _ in range(_MAX_BLOCKS):
-            Y = np.zeros_like(X)
-            Y[part.s] = solve(np.asarray(part.M @ X)[part.s])
-            X = basis.add(Y)
-            if basis.size > max_basis:
-                return None
-            try:
-                theta, P, H_new = level()
-            except np.linalg.LinAlgError:
-                return None
-            d = _relchange(H_new, H)
-            H = H_new
-            if X.shape[1] == 0:
-                # Nothing new: the space is invariant under S M and holds T_G, hence the
-                # response at every line, up to the directions dropped.
-                est = float(np.max(d)) if d_old is None else float(np.max(d * _rate(d, d_old)))
-                est = max(est, basis.drop_tol**2)
+    for _ in range(_MAX_BLOCKS):
+        Y = np.zeros_like(X)
+        Y[part.s] = solve(np.asarray(part.M @ X)[part.s])
+        X = basis.add(Y)
+        if basis.size > max_basis:
+            return None
+        try:
+            theta, P, H_new = level()
+        except np.linalg.LinAlgError:
+            return None
+        d = _relchange(H_new, H)
+        H = H_new
+        if X.shape[1] == 0:
+            # Nothing new: the space is invariant under S M and holds T_G, hence the
+            # response at every line, up to the directions dropped.
+            est = float(np.max(d)) if d_old is None else float(np.max(d * _rate(d, d_old)))
+            return _finish(w, H, eta, basis, max(est, basis.drop_tol**2), theta, P, rtol)
+        if d_old is not None:
+            est = float(np.max(d * _rate(d, d_old)))
+            if est <= rtol:
                 return _finish(w, H, eta, basis, est, theta, P, rtol)
-            if d_old is not None:
-                est = float(np.max(d * _rate(d, d_old)))
-                if est <= rtol:
-                    return _finish(w, H, eta, basis, est, theta, P, rtol)
-            d_old = d
+        d_old = d
     return None
 
 
