@@ -218,3 +218,71 @@ def test_the_version_is_one_string_in_one_place():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert isinstance(__version__, str) and __version__.count(".") >= 1
+
+
+# The modules whose import takes most of a second: none of them is needed to print the
+# version or a help text.
+_HEAVY = ("numpy", "scipy", "matplotlib", "pyuff")
+
+
+def _heavy_modules_after(code: str) -> list[str]:
+    """The heavy top-level modules in ``sys.modules`` after ``code`` ran in a new interpreter."""
+    import subprocess
+    import sys
+
+    probe = (f"{code}\nimport sys\n"
+             f"print(sorted({{m.split('.')[0] for m in sys.modules}} & set({_HEAVY!r})))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          check=True)
+    return ast.literal_eval(done.stdout.strip().splitlines()[-1])
+
+
+def test_building_the_parsers_imports_no_numpy_scipy_or_matplotlib():
+    assert _heavy_modules_after("import specbasis.cli; specbasis.cli.build_parser()") == []
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["--help"]] + [
+    [command, "--help"] for command in
+    ("demo", "frf", "basis", "identify", "validate", "condense", "predict")])
+def test_version_and_help_import_no_numpy_scipy_or_matplotlib(argv):
+    code = ("import contextlib, io\nfrom specbasis.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()) as text:\n"
+            f"    try:\n        main({argv!r})\n    except SystemExit:\n        pass\n"
+            "assert text.getvalue().startswith(('specbasis ', 'usage: specbasis')), "
+            "text.getvalue()[:200]")
+    assert _heavy_modules_after(code) == []
+
+
+def test_the_lazy_public_names_are_the_type_checkers_and_all_of_them():
+    """``__init__``'s table of lazy names, its TYPE_CHECKING imports and ``__all__`` agree."""
+    tree = ast.parse((PACKAGE / "__init__.py").read_text(encoding="utf-8"))
+    block = next(n for n in tree.body if isinstance(n, ast.If)
+                 and isinstance(n.test, ast.Name) and n.test.id == "TYPE_CHECKING")
+    seen = {}
+    for node in block.body:
+        assert isinstance(node, ast.ImportFrom) and node.level == 1
+        for alias in node.names:
+            seen[alias.name] = node.module or alias.name
+    lazy = {name: module for name, module in specbasis._MODULE_OF.items()}
+    lazy.update({name: name for name in specbasis._SUBMODULES})
+    assert seen == lazy
+    eager = {n for n in specbasis.__all__ if n not in lazy}
+    assert all(getattr(specbasis.errors, n) is getattr(specbasis, n) for n in eager)
+    for name in specbasis.__all__:
+        assert name in dir(specbasis)
+    assert specbasis.examples is importlib.import_module("specbasis.examples")
+
+
+def test_a_function_named_as_its_module_stays_the_function_whoever_imports_first():
+    """The import system binds a submodule loaded first to the package's attribute."""
+    import subprocess
+    import sys
+
+    code = ("import specbasis.condense, specbasis.validate, specbasis\n"
+            "print(type(specbasis.condense).__name__, type(specbasis.validate).__name__, "
+            "specbasis.condense is specbasis.condense.__globals__['condense'])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["function", "function", "True"]
+    with pytest.raises(AttributeError, match="no attribute 'no_such_name'"):
+        specbasis.no_such_name  # noqa: B018

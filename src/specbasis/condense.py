@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from ._choices import METHOD_CHOICES, METHODS
 from ._typing import ArrayLike, MatrixLike
 from ._validate import (
     MAX_LOG2_IMPEDANCE,
@@ -45,10 +46,6 @@ from .reductions import LOAD_CASES, REDUCERS, Partition, count_modes_below, full
 from .system import System
 
 __all__ = ["LOAD_CASES", "METHODS", "METHOD_CHOICES", "Condensation", "Partition", "condense"]
-
-METHODS = ("spectral", "guyan", "irs", "iterated-irs", "serep", "kidder")
-#: What ``method=`` accepts: a method, or ``"auto"`` for the one of least band FRF error.
-METHOD_CHOICES = ("auto",) + METHODS
 
 
 @dataclass(frozen=True, eq=False)

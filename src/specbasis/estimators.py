@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._choices import REPEAT_WEIGHTINGS, SINGLE_MEASUREMENT_WEIGHTINGS, WEIGHTINGS
 from ._linalg import column_norms
 from ._validate import real_number
 from .basis import spectral_basis
@@ -37,36 +38,6 @@ __all__ = [
     "resolve_weighting",
     "uniqueness_check",
 ]
-
-#: Estimators accepted by ``weighting=`` of the identify functions; the
-#: equations and why each reduces the noise bias are in the Notes of
-#: :func:`identify_damping`.
-#:
-#: ``"auto"`` (default)
-#:     ``"iv"`` when ``data`` holds two or more repeats, else ``"column-norm"``.
-#: ``"none"``
-#:     The paper's estimator, Eqs. (20)–(24) with ``X⁺`` of Eq. (9), exactly.
-#: ``"column-norm"``
-#:     Each column of ``X`` and ``F`` divided by the norm of the column of ``X``.
-#: ``"iv"``
-#:     Instrumental variables with independent repeated measurements as the
-#:     instruments (``data`` a sequence of at least 2 repeats), column-normalised.
-#: ``"lag-iv"``
-#:     Instrumental variables with the neighbouring frequency lines of the same
-#:     measurement as the instruments, column-normalised (one measurement suffices;
-#:     needs several lines per half-power bandwidth, and noise that is not strongly
-#:     correlated from line to line).
-#:
-#: All are exact on noise-free data. With several repeats, every estimator but
-#: ``"iv"`` works on the mean of the repeats.
-WEIGHTINGS = ("auto", "none", "column-norm", "iv", "lag-iv")
-
-#: The estimators that need at least two independent repeated measurements.
-REPEAT_WEIGHTINGS = ("iv",)
-
-#: The estimators that work with a single measurement (for callers, such as
-#: condensation, that never have repeats).
-SINGLE_MEASUREMENT_WEIGHTINGS = tuple(w for w in WEIGHTINGS if w not in REPEAT_WEIGHTINGS)
 
 #: Default ``weighting`` of the identify functions, chosen from the noise study
 #: ``benchmarks/bench_noise.py`` (``benchmarks/results/noise_study.md``; 50 seeds,

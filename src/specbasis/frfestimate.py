@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._choices import ESTIMATORS
 from ._linalg import unit_exponent
 from ._validate import choice
 from .coordinates import resolve_coordinates
@@ -25,8 +26,6 @@ from .spectra import Spectra, record_spectra
 __all__ = ["ESTIMATORS", "FRF_WINDOWS", "FRFEstimate", "average_frfs", "estimate_frf",
            "frf_from_spectra"]
 
-#: FRF estimators of :func:`estimate_frf`.
-ESTIMATORS = ("H1", "H2", "Hv")
 
 #: Windows of :func:`estimate_frf`.
 FRF_WINDOWS = ("auto", "hann", "none", "rect", "force", "exponential", "force+exponential")

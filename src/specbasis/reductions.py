@@ -16,6 +16,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from ._choices import LOAD_CASES
 from ._linalg import symmetric_part
 from ._validate import frequencies, index_array
 from .basis import spectral_basis
@@ -52,9 +53,6 @@ __all__ = [
     "eigh_lowest", "full_frf", "guyan", "irs", "iterated_irs", "kidder", "serep", "spectral",
 ]
 
-#: Load cases of the spectral method: one unit force per retained coordinate,
-#: or the paper's single load case with a unit force at every one.
-LOAD_CASES = ("per-coordinate", "all-ones")
 
 #: Target relative error of the modal sweep that gives the spectral method its X_R: the
 #: Eq. (32) fit then differs from one on exact solves by about this much.

@@ -4,9 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
-from .._linalg import times_pow2, unit_exponent
 from ..errors import SpecbasisError, ZeroFrequencyError
 from .common import (
     HELP_FORMATTER,
@@ -81,6 +78,8 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    import numpy as np
+
     from ..selection import select_coordinates
 
     check_fraction("--noise", args.noise)
@@ -211,6 +210,7 @@ def _rank_as(frf, kind: str, noise) -> int | None:
     powers of two (exact). That multiplies every value of a kind by one factor, which no
     rank depends on, and keeps ``(i omega)**2 H`` of data at 1e300 rad/s a float.
     """
+    from .._linalg import times_pow2, unit_exponent
     from ..data import FRFData
 
     e_w, e_h = unit_exponent(frf.omega), unit_exponent(frf.H)
@@ -232,6 +232,8 @@ def _count(items, noun: str) -> str:
 
 
 def _print(out: Output, r: dict) -> None:
+    import numpy as np
+
     lo, hi = r["band_hz"]
     out.say(
         f"{r['file']}: {_count(r['responses'], 'response')} x "
@@ -307,6 +309,8 @@ def _write_outputs(args, out: Output, frf, basis, result) -> dict:
 
 
 def _frf_figure(frf, result):
+    import numpy as np
+
     from ..plots import plot_frfs
 
     H = frf.H

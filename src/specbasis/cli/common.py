@@ -5,12 +5,11 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import sys
 import time
 import warnings
 from pathlib import Path
-
-import numpy as np
 
 from ..budget import check_memory
 from ..errors import (
@@ -20,7 +19,9 @@ from ..errors import (
     SpecbasisError,
     SpikeWarning,
 )
-from ..spikes import check_frf_spikes
+
+# Nothing here imports NumPy at module level: the parsers are built from this module, and
+# ``specbasis --help`` should not wait for NumPy and SciPy.
 
 __all__ = [
     "HELP_FORMATTER", "MATRIX_OPTIONS", "Output", "add_frf_options", "add_matrix_options",
@@ -37,6 +38,8 @@ HELP_FORMATTER = argparse.RawDescriptionHelpFormatter
 
 def hz(w):
     """Angular frequency (rad/s) in Hz: a float for a scalar, an array for an array."""
+    import numpy as np
+
     f = np.asarray(w, dtype=float) / (2 * np.pi)
     return float(f) if f.ndim == 0 else f
 
@@ -450,7 +453,7 @@ def parse_band(text: str, option: str = "--band", positive: bool = True) -> tupl
         lo, hi = (float(v) for v in text.split(":"))
     except ValueError:
         raise SpecbasisError(f"{option}: expected W1:WF (two numbers), got {text!r}") from None
-    if np.isinf([lo, hi]).any():
+    if math.isinf(lo) or math.isinf(hi):
         raise SpecbasisError(f"{option}: expected two finite numbers W1:WF, got {text!r}")
     if not (0 < lo < hi if positive else 0 <= lo < hi):
         bound = "0 <" if positive else "0 <="
@@ -463,7 +466,7 @@ def band_rad_s(args) -> tuple[float, float] | None:
     if args.band is None:
         return None
     lo, hi = parse_band(args.band, positive=False)
-    scale = 2 * np.pi if args.hz else 1.0
+    scale = 2 * math.pi if args.hz else 1.0
     return lo * scale, hi * scale
 
 
@@ -475,6 +478,7 @@ def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
     references not among the kept responses are dropped, with a note.
     """
     from ..io import read_frf
+    from ..spikes import check_frf_spikes
 
     path = args.frf if path is None else path
     out.stage(f"reading {path}")
@@ -548,6 +552,8 @@ def frf_matrix(frf, kind: str = "receptance"):
     Columns are grouped by reference (load case): ``X[:, j*n_freq + f] =
     H[f, :, j]``, converted to ``kind``.
     """
+    import numpy as np
+
     data = frf if kind in (None, frf.kind) else frf.as_kind(kind)
     H = data.H
     n_freq, R, n_in = H.shape
@@ -558,6 +564,8 @@ def frf_matrix(frf, kind: str = "receptance"):
 
 def _aligned(path: Path, A, labels, frf_labels, option: str):
     """``A`` reordered to the FRF responses when the file carries labels."""
+    import numpy as np
+
     R = len(frf_labels)
     if labels is not None:
         from ..coordinates import fold_directions

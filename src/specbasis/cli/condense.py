@@ -173,8 +173,8 @@ def run(args) -> int:
 
 
 def add_parser(sub):
-    from ..condense import LOAD_CASES, METHOD_CHOICES
-    from ..identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
+    from .._choices import LOAD_CASES, METHOD_CHOICES
+    from .._choices import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
 
     cond = sub.add_parser(
         "condense",

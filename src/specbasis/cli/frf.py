@@ -5,9 +5,7 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
-import numpy as np
-
-from .._linalg import unit_exponent
+from .._choices import ESTIMATORS
 from ..errors import EmptyDataError, SpecbasisError
 from .common import (
     HELP_FORMATTER,
@@ -91,8 +89,6 @@ _OPTION_OF = {
 
 
 def add_parser(sub):
-    from ..frfestimate import ESTIMATORS
-
     p = sub.add_parser("frf", help=HELP, description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=HELP_FORMATTER)
     p.add_argument("time", type=Path, nargs="+", metavar="TIME_FILE",
@@ -264,6 +260,8 @@ def _read(args, out: Output, path):
 
 def _consistent(recs, names):
     """The recordings as repeats of one test: same channels, one sampling rate."""
+    import numpy as np
+
     first = recs[0]
     same = []
     for td, name in zip(recs, names, strict=True):
@@ -285,6 +283,10 @@ def _consistent(recs, names):
 
 def _crest_factor(recs) -> float:
     """Peak over rms of the first force channel, all files together."""
+    import numpy as np
+
+    from .._linalg import unit_exponent
+
     c = int(recs[0].forces[0])
     x = np.concatenate([td.data[c] - td.data[c].mean() for td in recs])
     # A ratio, taken at unit scale: x * x of samples near 1e±154 overflows or underflows.
@@ -295,6 +297,8 @@ def _crest_factor(recs) -> float:
 
 def _default_segment(recs):
     """Welch segment of the automatic choice (samples), or None for whole records."""
+    import numpy as np
+
     n = min(td.n_samples for td in recs)
     seg = 2 ** int(np.log2(n / _SEGMENTS)) if n >= _SEGMENTS else 0
     return seg if seg >= _MIN_SEGMENT else None
@@ -333,6 +337,8 @@ def _mode(args, recs):
 
 def _impacts(args, out: Output, recs, names):
     """The impacts of every file pooled into one Impacts, and each file's own."""
+    import numpy as np
+
     from ..impacts import Impacts, find_impacts
 
     forces = recs[0].forces
@@ -425,6 +431,8 @@ def _band(args, out: Output, frf):
 
 
 def _result(args, recs, names, mode, reason, crest, segment, overlap, est, frf) -> dict:
+    import numpy as np
+
     first = recs[0]
     pairs = [(i, j) for j in range(len(frf.references)) for i in range(len(frf.responses))]
     keys = [f"{frf.responses[i]} / {frf.references[j]}" for i, j in pairs]

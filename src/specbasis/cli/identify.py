@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
+from .._choices import WEIGHTINGS
 from ..errors import SpecbasisError
 from .common import (
     HELP_FORMATTER,
@@ -72,8 +71,6 @@ QUANTITIES = ("damping", "stiffness", "mass")
 
 
 def add_parser(sub):
-    from ..identify import WEIGHTINGS
-
     p = sub.add_parser("identify", help=HELP, description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=HELP_FORMATTER)
     p.add_argument("quantity", choices=QUANTITIES, help="the matrix to identify")
@@ -140,6 +137,8 @@ def _check_options(args) -> None:
 
 def fit_error(data, M, K, C=None, D=None) -> float:
     """Relative residual ``||(K + iD + iωC − ω²M) X − F||_F / ||F||_F`` over the data."""
+    import numpy as np
+
     X, F, w = data.X, data.forces, data.omega
     Z = (K + 1j * D) @ X if D is not None else K @ X
     Z = Z - (M @ X) * w**2
@@ -149,6 +148,8 @@ def fit_error(data, M, K, C=None, D=None) -> float:
 
 
 def run(args) -> int:
+    import numpy as np
+
     from ..identify import (
         identify_complex_stiffness,
         identify_damping,
@@ -286,6 +287,8 @@ def run(args) -> int:
 
 def _check_definite(out: Output, mats: dict) -> None:
     """Warn about given matrices no structure has: M not positive definite, K indefinite."""
+    import numpy as np
+
     for attr, option, strict in (("mass", "--mass", True), ("stiffness", "--stiffness", False)):
         A = mats.get(attr)
         if A is None:
@@ -310,9 +313,11 @@ def _matrix_lines(A, labels, digits=4) -> list[str]:
     return rows
 
 
-def _element_matrices(spec: str, labels) -> list[np.ndarray]:
+def _element_matrices(spec: str, labels) -> list:
     """``--elements``: ``I-J`` (between two coordinates) or ``I`` (to ground), comma-separated."""
     import re
+
+    import numpy as np
 
     R = len(labels)
     out = []
@@ -338,6 +343,8 @@ def _element_matrices(spec: str, labels) -> list[np.ndarray]:
 
 
 def _print(out: Output, r: dict, A, D) -> None:
+    import numpy as np
+
     lo, hi = r["band_rad_s"]
     verdict = {
         "consistent": "consistent: the model explains the data to their noise",
