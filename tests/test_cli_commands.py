@@ -8,6 +8,7 @@ damping matrix it was made with, a zero validation error for the true model.
 from __future__ import annotations
 
 import json
+import threading
 import warnings
 
 import numpy as np
@@ -376,23 +377,39 @@ def test_demo_json_and_report(tmp_path, capsys):
 
 
 class _Terminal:
-    """A stderr that says it is a terminal and keeps what is written to it."""
+    """A stderr that says it is a terminal (or not) and keeps what is written to it."""
 
-    def __init__(self):
+    def __init__(self, tty: bool = True):
         self.text = ""
+        self.tty = tty
+        self.written = threading.Event()
 
     def isatty(self):
-        return True
+        return self.tty
 
     def write(self, s):
         self.text += s
+        self.written.set()
 
     def flush(self):
         pass
 
 
+@pytest.fixture
+def progress_at_once(monkeypatch):
+    """The progress display draws every report at once (no 2 s wait, no 5 s between lines),
+    so that a short run shows what a long one would, and no test waits on a clock."""
+    from specbasis import progress
+
+    monkeypatch.setattr(progress, "AFTER", 0.0)
+    monkeypatch.setattr(progress, "LINE_EVERY", 0.0)
+    monkeypatch.setattr(progress, "TTY_EVERY", 0.0)
+    monkeypatch.delenv("SPECBASIS_PROGRESS", raising=False)
+
+
 @pytest.mark.parametrize("quiet", [False, True])
-def test_progress_lines_on_a_terminal_unless_quiet(files, monkeypatch, capsys, quiet):
+def test_progress_lines_on_a_terminal_unless_quiet(files, monkeypatch, capsys, quiet,
+                                                   progress_at_once):
     term = _Terminal()
     monkeypatch.setattr("sys.stderr", term)
     argv = ["basis", str(files["vis_noisy"])] + (["--quiet"] if quiet else [])
@@ -401,6 +418,83 @@ def test_progress_lines_on_a_terminal_unless_quiet(files, monkeypatch, capsys, q
         assert term.text == ""
     else:
         assert "reading" in term.text and "spectral basis of X (4 x 4800)" in term.text
+
+
+def _identify(files, *extra):
+    return ["identify", "damping", str(files["vis_noisy"]), "--mass", str(files["M"]),
+            "--stiffness", str(files["K"]), "--out", str(files["dir"] / "C_progress.npy"),
+            *extra]
+
+
+def test_progress_on_a_pipe_only_when_asked_and_stdout_unchanged(files, capsys,
+                                                                 progress_at_once):
+    assert main(_identify(files)) == 0
+    plain = capsys.readouterr()
+    assert plain.err == ""  # stderr is no terminal and nobody asked
+    assert main(_identify(files, "--progress")) == 0
+    shown = capsys.readouterr()
+    assert shown.out == plain.out  # the summary is untouched
+    lines = shown.err.splitlines()
+    # Plain lines (no carriage returns off a terminal), each "[  1.2 s] stage: step".
+    assert lines and all(line.startswith("[") for line in lines) and "\r" not in shown.err
+    assert any("identify damping at 4 coordinates" in line for line in lines)
+    assert any("refinement (maximum likelihood): " in line and "of at most" in line
+               for line in lines)
+    assert any(": done in " in line for line in lines)  # a finished stage says so
+
+
+def test_quiet_with_progress_prints_progress_alone(files, capsys, progress_at_once):
+    """--progress is asked for by name: --quiet silences the rest, not it."""
+    assert main(_identify(files, "--quiet", "--progress")) == 0
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err and all(line.startswith("[") for line in captured.err.splitlines())
+
+
+def test_the_environment_sets_the_default_and_the_options_win(files, capsys, monkeypatch,
+                                                              progress_at_once):
+    argv = ["basis", str(files["vis_noisy"])]
+    monkeypatch.setenv("SPECBASIS_PROGRESS", "1")
+    assert main(argv) == 0
+    assert "spectral basis of X" in capsys.readouterr().err
+    assert main(argv + ["--no-progress"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(argv + ["--quiet"]) == 0  # --quiet beats the environment
+    assert capsys.readouterr().err == ""
+    term = _Terminal()
+    monkeypatch.setattr("sys.stderr", term)
+    monkeypatch.setenv("SPECBASIS_PROGRESS", "0")
+    assert main(argv) == 0 and term.text == ""  # off on a terminal too
+    monkeypatch.setenv("SPECBASIS_PROGRESS", "sometimes")
+    assert main(argv) == 2
+    assert "SPECBASIS_PROGRESS: expected 1 (always), 0 (never) or auto, got 'sometimes'" \
+        in term.text
+
+
+def test_a_slow_step_that_reports_nothing_is_shown_while_it_runs(files, capsys, monkeypatch,
+                                                                 progress_at_once):
+    """The heartbeat: a step with no loop to report from (one QR here) still shows."""
+    import specbasis.basis
+    from specbasis import progress
+
+    monkeypatch.setattr(progress, "HEARTBEAT", 0.05)
+    pipe = _Terminal(tty=False)
+    monkeypatch.setattr("sys.stderr", pipe)
+    real = specbasis.basis.spectral_basis
+    beats = []
+
+    def slow(*args, **kwargs):
+        # Slow until the heartbeat has drawn a line while this step runs (or a minute).
+        pipe.written.clear()
+        beats.append(pipe.written.wait(timeout=60))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(specbasis.basis, "spectral_basis", slow)
+    assert main(["basis", str(files["vis_noisy"]), "--progress"]) == 0
+    assert beats and beats[0]
+    assert pipe.text.count("spectral basis of X (4 x 4800)") >= 2
+    out = capsys.readouterr().out
+    assert "dynamical rank : 4 of 4" in out and "[" not in out
 
 
 def test_json_has_every_warning_and_the_estimator_used(files, capsys):

@@ -278,9 +278,9 @@ def test_a_function_named_as_its_module_stays_the_function_whoever_imports_first
     import subprocess
     import sys
 
-    code = ("import specbasis.condense, specbasis.validate, specbasis\n"
+    code = ("import sys, specbasis.condense, specbasis.validate, specbasis\n"
             "print(type(specbasis.condense).__name__, type(specbasis.validate).__name__, "
-            "specbasis.condense is specbasis.condense.__globals__['condense'])")
+            "specbasis.condense is sys.modules['specbasis.condense'].condense)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out == ["function", "function", "True"]

@@ -288,7 +288,7 @@ def test_progress_is_printed_when_forced(method, capsys):
     system, coords, w, _ = case("clamped-edge", None)
     system.frf_sweep(w[:40], coords, method=method, progress=True)
     err = capsys.readouterr().err
-    assert f"specbasis {method} sweep" in err and "40/40 lines (100 %)" in err
+    assert f"{method} sweep 40/40 lines (100 %)" in err
     assert err.endswith("\n")
 
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from . import progress
 from ._choices import METHOD_CHOICES, METHODS
 from ._typing import ArrayLike, MatrixLike
 from ._validate import (
@@ -382,11 +383,15 @@ def condense(
     if band_error and w is not None:
         # 0 rad/s lines of a free-free model have no receptance: judged without them.
         w_ref = w[w > 0]
+        progress.phase(f"the full model's FRFs at {part.R} coordinates, {w_ref.size} lines "
+                        "(for the band error)")
         H_ref = full_frf(part, w_ref, loss_factor=BAND_LOSS_FACTOR, rtol=REFERENCE_RTOL)[0]
     if method == "auto":
         Mr, Kr, err = _best_method(part, w_ref, H_ref, kwargs, info)
     else:
+        progress.phase(f"condensing by {method!r}")
         Mr, Kr = REDUCERS[method](part, info=info, **kwargs)
+        progress.phase(f"band FRF error of {method!r}")
         err = None if H_ref is None else band_frf_error(H_ref, Mr, Kr, w_ref)
         if err is not None:
             info["band_errors"] = {method: err.overall}
@@ -395,6 +400,7 @@ def condense(
                     worst_driving_point=int(part.r[err.worst]), loss_factor=BAND_LOSS_FACTOR)
     _report_constrained(part)
     reduced = System(Mr, Kr, retained=part.r.tolist())
+    progress.phase("natural frequencies of the full and the reduced model")
     _diagnose(part, w, Mr, Kr, info["method"], info)
     result = _condensation(reduced, info)
     if full_output:
@@ -423,7 +429,9 @@ def _best_method(part: Partition, w, H_ref, kwargs: dict, info: dict):
     """``method="auto"``: every method, judged by its band FRF error; the best one's
     matrices and error, its diagnostics and warnings (replayed) in ``info``."""
     trials, failed = {}, {}
-    for name in METHODS:
+    each = progress.phase("every method (auto)", total=len(METHODS))
+    for k, name in enumerate(METHODS):
+        each.update(k, detail=f"condensing by {name!r}")
         local: dict[str, object] = {}
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -432,6 +440,7 @@ def _best_method(part: Partition, w, H_ref, kwargs: dict, info: dict):
             except (SpecbasisError, np.linalg.LinAlgError) as exc:
                 failed[name] = str(exc)
                 continue
+        each.update(detail=f"band FRF error of {name!r}")
         trials[name] = (Mr, Kr, local, list(caught), band_frf_error(H_ref, Mr, Kr, w))
     if not trials:
         raise SpecbasisError(

@@ -29,6 +29,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
+from . import progress
 from ._atomic import write_text
 from ._validate import coordinate_names, dense_square, integer
 from .errors import SpecbasisError
@@ -326,6 +327,7 @@ class HtmlReport:
         self._parts.append(
             f'<figure><img alt="{_esc(text)}" src="data:image/png;base64,{data}">{cap}</figure>'
         )
+        progress.advance("figures")  # for the progress line of whoever counts them
         return self
 
     # ---------------------------------------------------------------- output

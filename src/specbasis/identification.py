@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import progress
 from ._linalg import column_norms
 from ._validate import choice, finite_array, real_number, system_matrix
 from .basis import SpectralBasis
@@ -411,6 +412,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         if message:
             issued.append(warn_suspect(message, stacklevel=5))
     # Eq. (19) on the data, as the paper judges it; the verdict adds the fit's information.
+    progress.phase("spectral basis of X (uniqueness, Eq. 19)")
     check = uniqueness_check(reps, noise, stacklevel=6)
     Xm, Fm = mean_of(reps)
     if problem.natural_frequencies is not None:
@@ -447,6 +449,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     else:
         names = [resolve_weighting(weighting, p)]
     starts = {}
+    progress.phase(f"linear estimates ({', '.join(names)})")
     for name in names:
         try:
             with warnings.catch_warnings():
@@ -494,6 +497,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     fit = None
     estimator = start
     if refine and model.n_params <= MAX_PARAMETERS:
+        progress.phase("refinement (maximum likelihood)")
         fit, start = _refine(model, starts, scores, problem, nm, psd, floor)
         theta = fit.theta
         estimator = f"refined ({nm.kind} noise)"
@@ -509,6 +513,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         ref = np.abs(lines.X) ** 2 + (floor * lines.peaks()) ** 2
         ok = np.broadcast_to(lines.present[:, None, :], ref.shape) & (ref > 0)
         known_level = math.sqrt(float(np.median(nm.variance[ok] / ref[ok])))
+    progress.phase("standard deviations (Fisher information) and damped modes")
     cov = None
     if fit is not None:
         cov = fit.covariance()
@@ -531,6 +536,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     if refine and outcome == "model-error" and fit is not None:
         # Where no weighting is right, fit in the user's measure; judge that fit (a
         # weighted fit that missed its minimum looks like model error too).
+        progress.phase(f"least-squares fit in {measure} (model error)")
         fit, start = _refit_in_measure(model, problem, starts, (theta, start), spec,
                                        NoiseModel("uniform", floor, power=power), psd)
         estimator = f"refined (least squares in {measure}, model error)"
@@ -562,6 +568,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
             f"this is the linear estimate ({start}): its misfit holds the estimator's own "
             "error too (refine=True separates it from model error)",)
     if refine and outcome == "model-error":
+        progress.phase("other readings of the input (model error)")
         nominal = min(v for n, v in start_errors.items() if n != "modal")
         readings = _readings(problem, reps, noise, check, power, floor)
         message = alternative_readings(nominal, readings, stats.noise_white)

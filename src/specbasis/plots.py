@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import progress
 from ._atomic import atomic_path
 from ._validate import coordinate_names, dense_square
 from .errors import ShapeError, SpecbasisError
@@ -510,6 +511,7 @@ def save_figure(fig, path, dpi: int = 130) -> Path:
     literal_text(fig)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi)
+    progress.advance("figures")  # for the progress line of whoever counts them
     return path
 
 

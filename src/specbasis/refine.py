@@ -43,9 +43,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
+# As progress_line: ``progress`` is an argument of fit_output_error.
+from . import progress as progress_line
 from .errors import SpecbasisError
 from .outputerror import OutputErrorModel
-from .sweep.runner import Progress
 
 __all__ = [
     "HESSIAN_BUDGET", "MAX_PARAMETERS", "NOISE_MODELS", "SCREEN_STEPS", "Fit", "NoiseModel",
@@ -320,8 +321,9 @@ def fit_output_error(
         the lines are all of them or, when they cost more than
         :data:`HESSIAN_BUDGET`, a sample (:func:`hessian_sample`).
     progress : bool or None
-        A progress line on stderr: None shows it on a terminal once the fit has
-        taken 2 s; True always; False never.
+        A progress line on stderr (:mod:`specbasis.progress`): None shows it on
+        the display that is on (the command line's) or else on a terminal once
+        the fit has taken 2 s; True always; False never.
 
     Returns
     -------
@@ -333,6 +335,14 @@ def fit_output_error(
         The start makes the impedance singular at a line, or there are more
         parameters than :data:`MAX_PARAMETERS`.
     """
+    with progress_line.shown(progress), \
+            progress_line.step("fit", total=max_iter, bound=True, unit="steps") as bar:
+        return _fit(model, theta0, noise, psd, max_iter, rtol, hessian, bar)
+
+
+def _fit(model: OutputErrorModel, theta0, noise: NoiseModel, psd: bool, max_iter: int,
+         rtol: float, hessian, bar: progress_line.Step) -> Fit:
+    """:func:`fit_output_error`, reporting its steps to ``bar``."""
     if model.n_params > MAX_PARAMETERS:
         raise SpecbasisError(
             f"refine: {model.n_params} parameters are more than the {MAX_PARAMETERS} whose "
@@ -376,10 +386,9 @@ def fit_output_error(
     N = None
     change = math.inf
     it = 0
-    bar = Progress(progress)
     for it in range(1, max_iter + 1):
-        bar.stage(f"refine: step {it}, relative change {change:.1e}, {model.n_params} "
-                  f"parameters, {lines.L} lines")
+        if it > 1:
+            bar.update(it - 1, detail=f"relative change {change:.1e}")
         E = np.where(present, lines.X - Xh, 0.0)
         phi = float(np.sum(W * (E.real**2 + E.imag**2)))
         lin = model.linearize(H, Xh, W)
@@ -429,7 +438,6 @@ def fit_output_error(
         if change < enough or (drop < enough**2 and it > 1) or lam > 1e12:
             converged = change < enough or drop < enough**2
             break
-    bar.close()
     E = np.where(present, lines.X - Xh, 0.0)
     r2 = W * (E.real**2 + E.imag**2)
     if noise.kind in ("multiplicative", "data"):
@@ -458,6 +466,7 @@ def fit_output_error(
 SCREEN_STEPS = 10
 
 
+@progress_line.scoped
 def screened_fit(model, thetas: dict, noise: NoiseModel, psd: bool, score, max_iter: int = 60):
     """``(fit, name)``: :data:`SCREEN_STEPS` steps from each start, the best run in full.
 
@@ -468,12 +477,16 @@ def screened_fit(model, thetas: dict, noise: NoiseModel, psd: bool, score, max_i
     the Levenberg–Marquardt damping, whose first small steps can pass for convergence.
     """
     best = None
+    screening = progress_line.phase("screening the starts", total=len(thetas))
     for name, theta0 in thetas.items():
+        screening.update(detail="the refined fit" if name is None else f"from {name}")
         try:
             fit = fit_output_error(model, theta0, noise, psd=psd,
                                    max_iter=min(SCREEN_STEPS, max_iter))
         except SpecbasisError:
             continue
+        finally:
+            screening.advance()
         objective = score(fit)
         if best is None or objective < best[0]:
             best = (objective, fit, name)
@@ -481,5 +494,6 @@ def screened_fit(model, thetas: dict, noise: NoiseModel, psd: bool, score, max_i
         raise SpecbasisError("refine: every start makes the impedance singular")
     _, fit, name = best
     if not fit.converged and max_iter > SCREEN_STEPS:
+        progress_line.phase(f"from the best start ({name})")
         fit = fit_output_error(model, thetas[name], noise, psd=psd, max_iter=max_iter)
     return fit, name

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import progress
 from ._validate import choice, finite_array, integer, real_number
 from .budget import check_memory
 from .errors import ShapeError, SpecbasisError
@@ -196,6 +197,7 @@ def cross_spectra(
                           exponential_decay=exponential_decay, response_matrix=response_matrix)
 
 
+@progress.scoped
 def record_spectra(xs, ys, fs, *, window, segment, overlap, detrend, force_window,
                    exponential_decay, response_matrix, per_hz: bool = True) -> Spectra:
     """:func:`cross_spectra` of validated blocks ``(n_records, n_ch, n_samples)`` of any lengths.
@@ -247,6 +249,7 @@ def record_spectra(xs, ys, fs, *, window, segment, overlap, detrend, force_windo
     _check_spectra_memory(xs, ys, n_seg, step, response_matrix)
     sums: list[np.ndarray] | None = None
     n_avg = 0
+    blocks = progress.phase("cross-spectra", total=len(xs))  # per repeat (file)
     for xb, yb in zip(xs, ys, strict=True):
         X = _segment_dfts(xb, n_seg, step, detrend, wx)   # (n_freq, n_in, n_avg)
         Y = _segment_dfts(yb, n_seg, step, detrend, wy)
@@ -258,6 +261,7 @@ def record_spectra(xs, ys, fs, *, window, segment, overlap, detrend, force_windo
         if response_matrix:
             parts.append(Y @ Y.conj().swapaxes(1, 2))
         sums = parts if sums is None else [a + b for a, b in zip(sums, parts, strict=True)]
+        blocks.advance()
     assert sums is not None  # the segments were counted: at least one
     freqs = np.fft.rfftfreq(n_seg, 1.0 / fs)
     scale = np.full(freqs.size, 2.0 / ((fs if per_hz else 1.0) * float(np.sum(wy * wy)) * n_avg))

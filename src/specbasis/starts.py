@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
+from . import progress
 from .errors import SpecbasisError
 from .outputerror import Lines, OutputErrorModel, Unknown
 from .refine import NoiseModel, fit_output_error
@@ -216,5 +217,6 @@ def modal_fit(model: OutputErrorModel, spec, noise: NoiseModel, *, psd: bool = F
     small = OutputErrorModel(model.lines, model.Z0, [
         Unknown(u.name, u.coef, E) for u, (E, _) in zip(model.unknowns, spec, strict=True)])
     theta0 = np.concatenate([np.asarray(c0, dtype=float) for _, c0 in spec])
-    fit = fit_output_error(small, theta0, noise, psd=psd, max_iter=20, progress=False)
+    with progress.step("modal start (a fit of the modes in the band)"):
+        fit = fit_output_error(small, theta0, noise, psd=psd, max_iter=20)
     return small.matrices(fit.theta)

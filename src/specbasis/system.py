@@ -300,8 +300,9 @@ class System:
             GIL, so a ``ThreadPoolExecutor`` runs them in parallel); None:
             serially in this thread.
         progress : bool or None
-            Progress line on stderr; None: only on a terminal and only for
-            sweeps taking more than about 2 s.
+            Progress line on stderr; None: on the display that is on (the
+            command line's), else only on a terminal and only for sweeps
+            taking more than about 2 s.
         chunk_size : int, optional
             Frequency lines per chunk.
         cutoff : float

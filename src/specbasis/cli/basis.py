@@ -104,8 +104,10 @@ def run(args) -> int:
     cond = float(np.linalg.cond(basis.A)) if not basis.singular else float("inf")
     # Which sensors to keep is not the file order's question: the most independent set of
     # rank-many, chosen by pivoted QR of the dominant subspace, in file order.
+    out.stage("the most independent sensors (pivoted QR)")
     chosen = (np.sort(select_coordinates(X, R=basis.rank)) if basis.rank >= 1
               else np.array([], dtype=int))
+    out.stage("the dynamical rank as receptance, mobility and accelerance")
     ranks = {k: _rank_as(frf, k, args.noise) if k != kind else int(basis.rank)
              for k in ("receptance", "mobility", "accelerance")}
     result = {
@@ -288,6 +290,10 @@ def _write_outputs(args, out: Output, frf, basis, result) -> dict:
     need_basis = args.plot is not None or args.report is not None
     need_res = args.residual_plot is not None or args.report is not None
     title = f"{Path(args.frf[0]).name}: {result['kind']}"
+    if need_basis or need_res:
+        out.stage("drawing the figures" + ("" if args.report is None else " and the report"),
+                  total=(args.plot is not None) + (args.residual_plot is not None)
+                  + 3 * (args.report is not None), unit="figures")
     # The basis functions of the first load case carry the frequency axis.
     n_freq = omega.size
     if need_basis:

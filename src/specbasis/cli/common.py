@@ -7,10 +7,10 @@ import contextlib
 import json
 import math
 import sys
-import time
 import warnings
 from pathlib import Path
 
+from .. import progress
 from ..budget import check_memory
 from ..errors import (
     EmptyDataError,
@@ -54,15 +54,14 @@ class Output:
 
     Text mode prints the summary on stdout as the work proceeds; ``--json``
     prints nothing but one JSON object at the end (so stdout can be piped to
-    ``jq``); ``--quiet`` prints nothing on stdout. Stage lines ("reading ...",
-    on a terminal only) and warnings go to stderr unless ``--quiet``; errors
-    always do.
+    ``jq``); ``--quiet`` prints nothing on stdout. Warnings go to stderr unless
+    ``--quiet``; errors always do. The progress line of steps that take long
+    (:mod:`specbasis.progress`; ``--progress``) goes to stderr too.
     """
 
     def __init__(self, args):
         self.json = bool(getattr(args, "json", False))
         self.quiet = bool(getattr(args, "quiet", False))
-        self._t0 = time.perf_counter()
         #: Every warning of the run, as "Category: message" (for --json and reports).
         self.warnings: list[str] = []
         self._spikes: set = set()
@@ -73,15 +72,26 @@ class Output:
 
     def say(self, *lines: str) -> None:
         if self.text:
-            for line in lines:
-                print(line)
+            with progress.paused():  # never on the line of the progress display
+                for line in lines:
+                    print(line)
+                sys.stdout.flush()
 
-    def stage(self, what: str) -> None:
-        """A progress line on stderr, ``[ 1.2 s] what``, when stderr is a terminal."""
-        # Only for a person watching: logs and pipes get the summary and errors alone.
-        if not self.quiet and sys.stderr.isatty():
-            print(f"[{time.perf_counter() - self._t0:5.1f} s] {what}", file=sys.stderr,
-                  flush=True)
+    def stage(self, what: str, total: int | None = None, unit: str = "") -> None:
+        """The command's stage now: the progress line shows it if it takes long (``--progress``).
+
+        ``total`` and ``unit``: the work counted, when known (``unit="figures"`` for a
+        report: the page's builder says how many, each figure drawn advances it).
+        """
+        progress.stage(what, total, unit=unit)
+
+    def advance(self, unit: str) -> None:
+        """One more ``unit`` of the stage's counted work done (a figure drawn)."""
+        progress.advance(unit)
+
+    def report_stage(self, path) -> None:
+        """The stage of writing the ``--report`` page (its figures counted)."""
+        self.stage(f"writing the report {path}", unit="figures")
 
     def warn(self, caught) -> list[str]:
         """Print caught warnings on stderr and keep them in :attr:`warnings`; return them."""
@@ -105,15 +115,17 @@ class Output:
         """A warning of the command itself (``"Category: message"``), kept and printed."""
         self.warnings.append(line)
         if not self.quiet:
-            print(f"  warning ({line})", file=sys.stderr)
+            with progress.paused():
+                print(f"  warning ({line})", file=sys.stderr)
 
     def result(self, obj: dict) -> None:
         """In ``--json`` mode print ``obj`` as one JSON document on stdout."""
         if self.json:
             from ..report import jsonable
 
-            json.dump(jsonable(obj), sys.stdout, indent=2)
-            print()
+            with progress.paused():
+                json.dump(jsonable(obj), sys.stdout, indent=2)
+                print()
 
     def finish(self, result: dict, files: dict) -> int:
         """The end of every command: list the files written, print the JSON; exit code 0."""
@@ -124,7 +136,8 @@ class Output:
         return 0
 
     def silenced(self):
-        """A context in which stderr is swallowed under ``--quiet`` (progress lines of sweeps)."""
+        """A context in which stderr is swallowed under ``--quiet`` (what a library prints
+        there; the progress display writes to the stderr it was started with)."""
         if not self.quiet:
             return contextlib.nullcontext()
         import io
@@ -140,7 +153,13 @@ def add_output_options(parser, report: bool = True) -> None:
     parser.add_argument("--json", action="store_true",
                         help="print the results as one JSON object on stdout (no text)")
     parser.add_argument("--quiet", "-q", action="store_true",
-                        help="print nothing but errors (files are still written)")
+                        help="print nothing but errors (files are still written) and, with "
+                        "--progress, the progress lines")
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="a progress line on stderr (the stage, seconds, what is left) "
+                        "for steps of more than ~2 s; default: on a terminal, unless --quiet "
+                        "or SPECBASIS_PROGRESS=0; --progress: also when stderr is a file or "
+                        "pipe (a plain line every ~5 s)")
     if report:
         parser.add_argument("--report", type=Path, default=None, metavar="OUT.html",
                             help="write one self-contained HTML page of the inputs, "

@@ -147,6 +147,7 @@ def run(args) -> int:
     retained_labels = [labels[i] for i in retained] if labels is not None else None
     if labels is not None and "worst_driving_point" in info:
         info["worst_driving_point_label"] = labels[info["worst_driving_point"]]
+    out.stage(f"writing {args.out}")
     files = {"out": str(write_model(args.out, reduced, info=info, labels=retained_labels))}
     result = {
         "mass": str(args.mass), "stiffness": str(args.stiffness), "L": int(K.shape[0]),
@@ -166,6 +167,7 @@ def run(args) -> int:
             result["full_frf"] = System(M, K).frf(w, coordinates=retained)
             result["reduced_frf"] = reduced.frf(w)
         out.warn(more)
+        out.report_stage(args.report)
         page = condense_report(result, reduced, w / scale, unit)
         del result["full_frf"], result["reduced_frf"]
         files["report"] = str(page.write(args.report))

@@ -24,8 +24,10 @@ def run(args) -> int:
     check_outputs({"--report": (args.report, "html")}, {})
     out = Output(args)
     t0 = time.perf_counter()
-    out.stage("running the paper's example")
+    out.stage("the paper's example: its mobilities, spectral bases and Eq. (22)")
     example = run_paper_example(seed=args.seed, noise=args.noise)
+    out.stage(f"writing Figs. 2 and 3 and the results into {args.out}/", total=2,
+              unit="figures")
     results = write_paper_example(example, args.out)
     r = results
     out.say("Fabunmi (1988) numerical example: 3 masses, hysteretic damping")
@@ -55,6 +57,7 @@ def run(args) -> int:
     if args.report is not None:
         from .reports import demo_report
 
+        out.report_stage(args.report)
         r["files"]["html"] = str(demo_report(example, r).write(args.report))
         out.say(f"  wrote {args.report}")
     out.say(f"  ({time.perf_counter() - t0:.1f} s)")

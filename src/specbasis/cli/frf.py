@@ -552,7 +552,8 @@ def _figures(args, out: Output, r: dict, frf, recs, per_file) -> dict:
     files: dict[str, str] = {}
     if args.plot is None and args.report is None:
         return files
-    out.stage("drawing the figures")
+    out.stage("drawing the figures", total=(args.plot is not None) + (
+        1 + min(len(recs), 6) if args.report is not None else 0), unit="figures")
     pairs = [(i, j) for j in range(len(frf.references)) for i in range(len(frf.responses))]
     fig = plot_frf_coherence(
         hz(frf.omega), [frf.H[:, i, j] for i, j in pairs],

@@ -214,6 +214,7 @@ def run(args) -> int:
             A = M = ident.matrix
             what = "M (Eqs. 23-24)"
         residual = fit_error(data, M, K, C, D)
+    out.stage(f"writing {args.out}")
     # The given matrices' definiteness is reported above, naming their options.
     caught = [w for w in caught if not str(w.message).startswith(("M: is not", "K: is not"))]
     model = args.model if q == "damping" else ("hysteretic" if q == "stiffness" else
@@ -278,6 +279,7 @@ def run(args) -> int:
     out.warn(caught)
     result["warnings"] = out.warnings
     if args.report is not None:
+        out.report_stage(args.report)
         from .reports import identify_report
 
         page = identify_report(result, frf, basis, A, extra.get("D"), M, K, C, D)

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import signal
 import sys
 import warnings
 
+from .. import progress
 from .._atomic import recording_writes
 from ..errors import SpecbasisError
 from . import basis, condense, demo, frf, identify, predict, validate
@@ -53,6 +55,31 @@ def build_parser() -> argparse.ArgumentParser:
     for command in _COMMANDS:
         command.add_parser(sub)
     return parser
+
+
+#: ``SPECBASIS_PROGRESS`` values: what they make of the progress line.
+_PROGRESS_ENV = {"1": "always", "yes": "always", "on": "always", "always": "always",
+                 "0": "never", "no": "never", "off": "never", "never": "never",
+                 "": "auto", "auto": "auto"}
+
+
+def progress_mode(args) -> str:
+    """``"auto"``, ``"always"`` or ``"never"``: the progress line of this run.
+
+    ``--progress`` / ``--no-progress`` decide; else ``--quiet`` silences it; else the
+    environment's ``SPECBASIS_PROGRESS`` (1/0/auto); else it shows on a terminal.
+    """
+    given = getattr(args, "progress", None)
+    if given is not None:
+        return "always" if given else "never"
+    if getattr(args, "quiet", False):
+        return "never"
+    value = os.environ.get("SPECBASIS_PROGRESS", "")
+    mode = _PROGRESS_ENV.get(value.strip().lower())
+    if mode is None:
+        raise SpecbasisError(
+            f"SPECBASIS_PROGRESS: expected 1 (always), 0 (never) or auto, got {value!r}")
+    return mode
 
 
 class _Terminated(BaseException):
@@ -103,7 +130,8 @@ def _warnings_in_one_line(quiet: bool):
         text = f"  warning ({category.__name__}: {message})"
         if not quiet and text not in seen:
             seen.add(text)
-            print(text, file=sys.stderr)
+            with progress.paused():
+                print(text, file=sys.stderr)
 
     with warnings.catch_warnings():
         warnings.showwarning = show
@@ -114,7 +142,9 @@ def _warnings_in_one_line(quiet: bool):
 
 def _run(args, written) -> int:
     try:
-        with _terminated_as_interrupt(), _warnings_in_one_line(getattr(args, "quiet", False)):
+        with _terminated_as_interrupt(), _warnings_in_one_line(getattr(args, "quiet", False)), \
+                progress.showing(progress_mode(args)):
+            progress.stage(f"{args.command}: starting")  # until its first stage
             return args.func(args)
     except _Terminated:
         # As SIGINT: outputs are atomic, the temporary files are removed on the way out.

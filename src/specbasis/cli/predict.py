@@ -111,8 +111,10 @@ def run(args) -> int:
     for line in mod.describe():
         out.say(f"  + {line}")
     with catching_warnings() as caught, out.silenced():
+        out.stage(f"FRFs of the model at {omega.size} lines")
         with naming({"omega": "--band"}):
             H0 = predict_modification(model, Modification(), omega, coordinates=coords)
+        out.stage(f"FRFs of the modified model at {omega.size} lines")
         try:
             H1, new = predict_modification(model, mod, omega, coordinates=coords,
                                            return_model=True)
@@ -127,6 +129,7 @@ def run(args) -> int:
                 f"{', '.join(given)}: the modified model cannot be solved on the band where "
                 f"the model alone can ({reason}); check the values of the modification and "
                 "their units") from exc
+        out.stage("natural frequencies before and after")
         before = model.natural_frequencies() / scale
         after = new.natural_frequencies() / scale
     out.say(f"  {'mode':>4}  {'before (' + unit + ')':>16}  {'after':>14}  {'change':>9}")
@@ -141,6 +144,8 @@ def run(args) -> int:
 
     written = []
     if args.plot is not None or args.report is not None:
+        out.stage("drawing the figure", total=(args.plot is not None) + (args.report is not None),
+                  unit="figures")
         shown = list(range(min(len(coords), _PREDICT_ALL_UP_TO)))
         labels = [f"H[{coords[k]},{coords[k]}]" for k in shown]
         fig = plot_prediction(
@@ -155,6 +160,7 @@ def run(args) -> int:
 
             buf = io.BytesIO()
             literal_text(fig).savefig(buf, format="png", dpi=130)
+            out.advance("figures")
             summary = [f"model: {args.model} ({kind}, n = {model.n})",
                        *(f"modification: {line}" for line in mod.describe()),
                        f"band {lo:g}-{hi:g} {unit}, {args.lines} lines; driving-point "

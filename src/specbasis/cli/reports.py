@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .. import progress
 from .._linalg import times_pow2, unit_exponent
 from ..html_report import HtmlReport
 from .common import hz, hz_text
@@ -48,12 +49,17 @@ def _diagnostics(page: HtmlReport, r: dict, labels) -> None:
 
 def _matrix(page: HtmlReport, A, labels, caption: str) -> None:
     """A matrix as a table and a heat map (the builder shows large ones as a map alone)."""
-    from ..html_report import MATRIX_TABLE_MAX
     from ..plots import plot_matrix
 
     page.matrix(A, labels=labels, caption=caption)
-    if A.shape[0] <= MATRIX_TABLE_MAX:
+    if _has_heat_map(A):
         page.figure(plot_matrix(A, labels, title=caption))
+
+
+def _has_heat_map(A) -> bool:
+    from ..html_report import MATRIX_TABLE_MAX
+
+    return A is not None and A.shape[0] <= MATRIX_TABLE_MAX
 
 
 def _warnings(page: HtmlReport, warned) -> None:
@@ -131,6 +137,8 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
     from ..system import System
 
     labels = r["labels"]
+    # For the progress line: the residuals, the heat maps and the overlay.
+    progress.count("figures", 2 + _has_heat_map(A) + _has_heat_map(D_extra))
     page = HtmlReport(f"Identified {r['quantity']} matrix — {r['file']}",
                       subtitle=f"specbasis identify {r['quantity']}: {r['identified']}")
     page.heading("Inputs")
@@ -191,6 +199,7 @@ def identify_report(r: dict, frf, basis, A, D_extra, M, K, C, D) -> HtmlReport:
 
 def validate_report(r: dict, v, fig, args, correlation=None, mac_fig=None) -> HtmlReport:
     """The page of ``specbasis validate`` (with the mode correlation when it was asked for)."""
+    progress.count("figures", 1 + (mac_fig is not None))
     page = HtmlReport(f"Validation against {r['file']}", subtitle="specbasis validate")
     page.heading("Inputs")
     src = r["model_source"]
@@ -266,6 +275,7 @@ def condense_report(r: dict, reduced, omega_unit, unit: str) -> HtmlReport:
     """The page of ``specbasis condense``: frequencies, reduced matrices, reduced vs full FRFs."""
 
     labels = r["retained_labels"] or [str(i) for i in r["retained"]]
+    progress.count("figures", 2 * _has_heat_map(reduced.M) + ("full_frf" in r))
     page = HtmlReport(f"Condensed model: {r['method']}, R = {r['R']}",
                       subtitle="specbasis condense — Fabunmi (1988), Eqs. (25)–(32)")
     page.heading("Inputs")
@@ -356,6 +366,7 @@ def demo_report(example, r: dict) -> HtmlReport:
     """The page of ``specbasis demo``: the paper's statements beside what was computed."""
     from ..plots import plot_basis, plot_frf_overlay, plot_frfs, plot_matrix, plot_residuals
 
+    progress.count("figures", 5)
     page = HtmlReport("Fabunmi (1988), numerical example — reproduced by specbasis",
                       subtitle="AIAA Journal 26(1): spectral basis theory")
     page.heading("Inputs")

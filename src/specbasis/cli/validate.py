@@ -240,12 +240,14 @@ def run(args) -> int:
     files = {}
     fig = None
     if args.plot is not None or args.report is not None:
+        out.stage("drawing the overlay of measured and model FRFs")
         fig = overlay_figure(v, args.max_plots, Path(args.frf).name)
         if args.plot is not None:
             from ..plots import save_figure
 
             files["plot"] = str(save_figure(fig, args.plot))
     if args.report is not None:
+        out.report_stage(args.report)
         mac_fig = None if corr is None else mac_figure(corr)
         files["report"] = str(validate_report(result, v, fig, args, correlation=corr,
                                               mac_fig=mac_fig).write(args.report))

@@ -131,8 +131,9 @@ def run_sweep(
         Runs the chunks of frequency lines; None runs them in this thread.
         Results are reassembled in line order.
     progress : bool or None
-        Progress line on stderr: None shows it only on a terminal and only
-        once the sweep has taken longer than 2 s; True always; False never.
+        Progress line on stderr (:mod:`specbasis.progress`): None shows it on
+        the display that is on (the command line's), else only on a terminal
+        and once the sweep has taken longer than 2 s; True always; False never.
     chunk_size : int, optional
         Frequency lines per chunk (default: about 64 chunks for exact
         sweeps, 64 lines per chunk for the reduced solves of modal ones).

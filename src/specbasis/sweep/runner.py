@@ -1,4 +1,4 @@
-"""Running a sweep: chunks of lines, serially or on an executor, a progress line, BLAS threads.
+"""Running a sweep: chunks of lines, serially or on an executor, its progress, BLAS threads.
 
 SuperLU and LAPACK release the GIL, so a ``ThreadPoolExecutor`` runs chunks of
 lines in parallel; BLAS is then held to one thread per worker
@@ -11,18 +11,14 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
-import sys
-import time
 from collections.abc import Callable
 
 import numpy as np
 
+from .. import progress
 from ..errors import SpecbasisError
 
 __all__ = ["Progress", "Runner", "executor_kind", "one_blas_thread", "split_lines"]
-
-# A progress line appears (progress=None) once a sweep has run this long on a terminal.
-_PROGRESS_AFTER = 2.0
 
 
 def executor_kind(executor) -> str:
@@ -48,51 +44,40 @@ def executor_kind(executor) -> str:
 
 
 class Progress:
-    """One self-overwriting stderr line, updated per chunk."""
+    """The sweep's step in :mod:`specbasis.progress`: its stage, then its lines.
+
+    ``mode`` is the sweep's ``progress=``: None shows it on the display that is on
+    (the command line's) or else on a terminal once it has taken 2 s, True always,
+    False never. Nothing is entered until the first report; :meth:`close` ends it.
+    """
 
     def __init__(self, mode: bool | None):
         self.mode = mode
-        self.t0 = time.perf_counter()
-        self.shown = False
-        self.width = 0
+        self._exit: contextlib.ExitStack | None = None
+        self._step: progress.Step | None = None
 
-    def _enabled(self) -> bool:
-        if self.mode is False:
-            return False
-        if self.mode is True:
-            return True
-        stream = sys.stderr
-        tty = bool(getattr(stream, "isatty", lambda: False)())
-        return tty and time.perf_counter() - self.t0 >= _PROGRESS_AFTER
+    def _current(self, name: str, total: int | None) -> progress.Step:
+        if self._step is None:
+            self._exit = contextlib.ExitStack()
+            self._exit.enter_context(progress.shown(self.mode))
+            self._step = self._exit.enter_context(
+                progress.step(name, total, unit="lines" if total is not None else ""))
+        return self._step
 
     def update(self, label: str, done: int, total: int) -> None:
-        if not self._enabled():
-            return
-        elapsed = time.perf_counter() - self.t0
-        text = f"specbasis {label}: {done}/{total} lines ({100 * done / max(total, 1):.0f} %)"
-        text += f", {elapsed:.1f} s"
-        if 0 < done < total:
-            text += f", about {elapsed * (total - done) / done:.0f} s left"
-        pad = max(0, self.width - len(text))
-        sys.stderr.write("\r" + text + " " * pad)
-        sys.stderr.flush()
-        self.width = len(text)
-        self.shown = True
+        step = self._current(label, total)
+        step.unit = "lines"
+        step.update(done, total=total, name=label)
 
     def stage(self, text: str) -> None:
-        if not self._enabled():
-            return
-        text = f"specbasis {text}"
-        sys.stderr.write("\r" + text + " " * max(0, self.width - len(text)))
-        sys.stderr.flush()
-        self.width = len(text)
-        self.shown = True
+        step = self._current(text, None)
+        step.total = None
+        step.update(0, name=text)
 
     def close(self) -> None:
-        if self.shown:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
-            self.shown = False
+        if self._exit is not None:
+            self._exit.close()
+        self._exit = self._step = None
 
 
 class Runner:
