@@ -283,6 +283,74 @@ def test_validate_text_table_and_model_file(files, capsys):
     assert "overall relative error" in out and "1:+Z" in out and out.count("\n") > 16
 
 
+def test_validate_says_when_the_model_has_no_damping(files, capsys):
+    """An undamped model's FRFs are infinite at its natural frequencies: the error near them
+    measures that; the summary, the JSON and the warnings say so."""
+    args = ("validate", files["vis_exact"], "--mass", files["M"], "--stiffness", files["K"])
+    r = run_json(capsys, *args)
+    assert r["undamped"] is True
+    assert any(w.startswith("UndampedModel: the model has no damping") and "--damping" in w
+               for w in r["warnings"])
+    rc, out, err = run(capsys, *args)
+    assert rc == 0 and "(undamped model: not meaningful near its resonances)" in out
+    assert "UndampedModel" in err
+    damped = run_json(capsys, *args, "--damping", files["C"])
+    assert damped["undamped"] is False and not any("UndampedModel" in w
+                                                   for w in damped["warnings"])
+
+
+def test_validate_a_model_file_with_an_identified_damping_matrix(files, capsys):
+    """--model M, K (a condensed model: no damping) with --damping C: the true model."""
+    from specbasis import System
+    from specbasis.io.model import write_model
+
+    vis, d = files["viscous"], files["dir"]
+    undamped = write_model(d / "mk.npz", System(vis.M, vis.K))
+    bare = run_json(capsys, "validate", files["vis_exact"], "--model", undamped)
+    assert bare["undamped"] and bare["overall_error"] > 0.1
+    r = run_json(capsys, "validate", files["vis_exact"], "--model", undamped,
+                 "--damping", files["C"])
+    # The exact FRFs of (M, K, C): the error is round-off (1e-9 as for matrix files).
+    assert r["overall_error"] < 1e-9 and not r["undamped"]
+    assert r["model_source"] == {"model": str(undamped), "damping": str(files["C"])}
+    # A model file's own damping is replaced, not added to: twice C there changes nothing.
+    doubled = write_model(d / "mkc2.npz", System(vis.M, vis.K, C=2 * vis.C))
+    r = run_json(capsys, "validate", files["vis_exact"], "--model", doubled,
+                 "--damping", files["C"])
+    assert r["overall_error"] < 1e-9
+    assert any(w.startswith("DampingReplaced: --damping replaces the damping C of the model "
+                            "file") for w in r["warnings"])
+    # Labels: a C whose file lists the coordinates in another order is put in the model's.
+    perm = [2, 0, 3, 1]
+    labelled = write_model(d / "mk_labels.npz", System(vis.M, vis.K), labels=LABELS)
+    C_perm = write_matrix(d / "C_perm.npz", vis.C[np.ix_(perm, perm)],
+                          labels=[LABELS[i] for i in perm])
+    r = run_json(capsys, "validate", files["vis_exact"], "--model", labelled,
+                 "--damping", C_perm)
+    assert r["overall_error"] < 1e-9
+
+
+@pytest.mark.parametrize("which, message", [
+    ("size", "is 3 x 3 but the model (--model "),
+    ("labels", "has coordinates ['1:+Z', '2:+Z', '3:+Z', '9:+Z'] but the model's (labels of "
+               "--model"),
+    ("mass", "--model and --mass exclude each other"),
+])
+def test_validate_refuses_a_damping_matrix_that_is_not_the_models(files, capsys, which,
+                                                                  message):
+    from specbasis import System
+    from specbasis.io.model import write_model
+
+    vis, d = files["viscous"], files["dir"]
+    model = write_model(d / "mk_refuse.npz", System(vis.M, vis.K), labels=LABELS)
+    extra = {"size": ["--damping", write_matrix(d / "C3.npy", vis.C[:3, :3])],
+             "labels": ["--damping", write_matrix(d / "C9.npz", vis.C,
+                                                  labels=[*LABELS[:3], "9:+Z"])],
+             "mass": ["--mass", files["M"], "--damping", files["C"]]}[which]
+    rc, out, err = run(capsys, "validate", files["vis_exact"], "--model", model, *extra)
+    assert rc == 2 and message in err, err
+
+
 # -- output modes and reports ------------------------------------------------------------
 
 

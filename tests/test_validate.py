@@ -210,6 +210,21 @@ def test_worst_rows_and_to_dict(truth):
         v.worst(0)
 
 
+def test_a_model_without_damping_is_flagged(truth):
+    """No C, no D (or zero ones, dense or sparse): FRFs infinite at the natural frequencies."""
+    frf = measured(truth, OMEGA)
+    M, K = truth.M, truth.K
+    zero = np.zeros_like(np.asarray(M))
+    for model, undamped in ((truth, False), (System(M, K), True), (System(M, K, C=zero), True),
+                            (System(sp.csr_matrix(M), sp.csr_matrix(K),
+                                    D=sp.csr_matrix(zero)), True),
+                            (System(M, K, D=0.01 * np.asarray(K)), False)):
+        v = validate(model, frf)
+        assert v.undamped is undamped
+        assert v.to_dict()["undamped"] is undamped
+        assert ("undamped model" in repr(v)) is undamped
+
+
 def test_zero_measured_frf_gives_infinite_error_and_json_null(truth):
     H = receptance(truth, OMEGA).copy()
     H[:, 0, 1] = H[:, 1, 0] = 0.0

@@ -66,6 +66,11 @@ class Validation:
         RMS over the lines of ``20 log10(|H_meas| / |H_model|)``, dB.
     overall_error : float
         ``||H_model - H_meas||_F / ||H_meas||_F`` over every FRF and line.
+    undamped : bool
+        The model has no damping (neither ``C`` nor ``D``, or both zero): its
+        FRFs are infinite at its natural frequencies, so near a resonance the
+        errors measure that rather than the model (give it damping, e.g. an
+        identified ``C``, to compare it there).
     """
 
     omega: np.ndarray
@@ -82,6 +87,7 @@ class Validation:
     frac: np.ndarray
     db_rms: np.ndarray
     overall_error: float
+    undamped: bool = False
 
     def __post_init__(self):
         for name in ("omega", "measured", "model", "relative_error", "frac", "db_rms"):
@@ -144,8 +150,8 @@ class Validation:
         dict
             ``kind``, ``omega`` (rad/s), ``responses``, ``references``,
             ``coordinates``, ``reference_coordinates``, ``labels``,
-            ``relative_error``, ``frac``, ``db_rms``, ``overall_error``.
-            Infinite values (an all-zero measured FRF) become None, as JSON
+            ``relative_error``, ``frac``, ``db_rms``, ``overall_error``,
+            ``undamped``. Infinite values (an all-zero measured FRF) become None, as JSON
             has no infinity.
         """
         def floats(a):
@@ -163,6 +169,7 @@ class Validation:
             "frac": floats(self.frac),
             "db_rms": floats(self.db_rms),
             "overall_error": floats([self.overall_error])[0],
+            "undamped": bool(self.undamped),
         }
         if curves:
             for name in ("measured", "model"):
@@ -174,7 +181,8 @@ class Validation:
     def __repr__(self) -> str:
         return (
             f"Validation({self.kind}, {self.n_frf} FRFs x {self.omega.size} lines, "
-            f"overall error {self.overall_error:.3g}, worst {self.relative_error.max():.3g})"
+            f"overall error {self.overall_error:.3g}, worst {self.relative_error.max():.3g}"
+            + (", undamped model)" if self.undamped else ")")
         )
 
 
@@ -233,7 +241,7 @@ def validate(
     -------
     Validation
         Per FRF: relative error, FRAC and RMS dB error; the overall error;
-        the FRFs themselves.
+        the FRFs themselves; whether the model is undamped.
 
     Raises
     ------
@@ -309,7 +317,15 @@ def validate(
         reference_coordinates=tuple(int(c) for c in ref_coords),
         reference_signs=tuple(float(s) for s in ref_signs), measured=a, model=m,
         labels=labels, relative_error=rel, frac=frac, db_rms=db, overall_error=overall,
+        undamped=not (_nonzero(model.C) or _nonzero(model.D)),
     )
+
+
+def _nonzero(A) -> bool:
+    """A damping matrix that damps: given, with an entry that is not zero."""
+    if A is None:
+        return False
+    return bool(A.count_nonzero()) if hasattr(A, "count_nonzero") else bool(np.any(A))
 
 
 def _metrics(a: np.ndarray, m: np.ndarray):

@@ -35,7 +35,10 @@ response assurance criterion (FRAC: 1 for identical shapes, scale-blind) and the
 error of the magnitude in dB. The model is a model file (from condense, predict
 --save-model or the Python API) or matrix files: at the measured coordinates, or a
 full FE model (sparse files stay sparse) whose coordinates the FRF responses are
-matched to by label or by --model-coordinates.
+matched to by label or by --model-coordinates. --damping or --hysteretic add a
+damping matrix to a model file (an identified C for a condensed model: it replaces
+any damping the file holds); an undamped model is compared too, with a warning that
+its FRFs are infinite at its natural frequencies, so the error there means little.
 
 With --full-mass and --full-stiffness (the model it was reduced from) or --modes
 (measured mode shapes), the model's undamped modes are also paired one to one with
@@ -48,6 +51,8 @@ examples:
   specbasis validate test.uff --mass M.mtx --stiffness K.mtx --damping C.mtx \\
       --plot overlay.png
   specbasis validate test.uff --model reduced.npz --band 10:300 --hz --json
+  specbasis validate test.uff --model reduced.npz --damping C_identified.mtx \\
+      --report validation.html
   specbasis validate test.uff --mass M_fe.mtx --stiffness K_fe.mtx \\
       --model-coordinates 120,244,368,492 --plot overlay.png
   specbasis validate test.uff --mass M.mtx --stiffness K.mtx --hysteretic D.mtx \\
@@ -63,7 +68,7 @@ def add_parser(sub):
     p.add_argument("frf", type=Path, metavar="FRF_FILE", help="measured FRFs (.uff, .unv, .npz)")
     p.add_argument("--model", type=Path, default=None, metavar="MODEL.npz",
                    help="model file (.npz, as written by condense or predict --save-model)")
-    add_matrix_options(p)
+    add_matrix_options(p, damping_note=" (with --model: replaces the model file's damping)")
     p.add_argument("--model-coordinates", default=None, metavar="SPEC",
                    help="model coordinate of each FRF response, in order (indices, ranges "
                    "or the model's labels); default: by label when the matrix files carry "
@@ -106,17 +111,18 @@ def _model(args, frf, out):
     from .common import read_matrix_argument
 
     if args.model is not None:
-        given = [o for o in MATRIX_OPTIONS if getattr(args, o) is not None]
+        given = [o for o in ("mass", "stiffness") if getattr(args, o) is not None]
         if given:
             raise SpecbasisError(
-                f"validate: --model and --{given[0]} exclude each other; give a model file or "
-                "matrix files"
+                f"validate: --model and --{given[0]} exclude each other; give a model file "
+                "(with --damping or --hysteretic to add damping to it) or matrix files"
             )
-        from ..io.model import read_model
+        from ..io.model import read_model, read_model_labels
 
         out.stage(f"reading model {args.model}")
         with reading("--model"):
-            return read_model(args.model), None
+            model, model_labels = read_model(args.model), read_model_labels(args.model)
+        return _with_damping(args, model, model_labels, frf, out), None
     if args.mass is None or args.stiffness is None:
         raise SpecbasisError("validate: give --model, or --mass and --stiffness")
     # The model may be a large sparse FE model with the measured coordinates among
@@ -138,6 +144,76 @@ def _model(args, frf, out):
         model = System(mats["mass"], mats["stiffness"], C=mats.get("damping"),
                        D=mats.get("hysteretic"))
     return model, labels
+
+
+def _with_damping(args, model, model_labels, frf, out):
+    """The model file's model with --damping / --hysteretic in place of its own damping.
+
+    A file with coordinate labels is matched to the model's coordinates by label: the
+    model file's labels or, when the model's coordinates are the FRF responses in order
+    (no labels, no --model-coordinates), the responses'. Without labels it must be in
+    the model's order.
+    """
+    from ..system import System
+    from .common import read_matrix_argument
+
+    given = {a: getattr(args, a) for a in ("damping", "hysteretic") if getattr(args, a)}
+    if not given:
+        return model
+    if model_labels is None and args.model_coordinates is None \
+            and model.n == len(frf.responses):
+        model_labels, whose = list(frf.responses), "the FRF responses"
+    else:
+        whose = f"--model {str(args.model)!r}"
+    mats = {}
+    for attr, path in given.items():
+        option = f"--{attr}"
+        out.stage(f"reading {option} {path}")
+        with reading(option):
+            A, labels = read_matrix_argument(path, with_labels=True)
+        mats[attr] = _at_model_coordinates(option, path, A, labels, model, model_labels, whose,
+                                           str(args.model))
+    had = [name for name in ("C", "D") if getattr(model, name) is not None]
+    if had:
+        verb = "replaces" if len(given) == 1 else "replace"
+        out.note(f"DampingReplaced: {' and '.join(f'--{a}' for a in given)} {verb} the "
+                 f"damping {' and '.join(had)} of the model file {args.model}")
+    names = matrix_names({"C": ("--damping", args.damping),
+                          "D": ("--hysteretic", args.hysteretic)})
+    with naming(names):
+        return System(model.M, model.K, C=mats.get("damping"), D=mats.get("hysteretic"),
+                      retained=model.retained)
+
+
+def _at_model_coordinates(option, path, A, labels, model, model_labels, whose, source):
+    """Damping matrix ``A`` of a file, in the order of the model's coordinates, dense."""
+    import numpy as np
+
+    from ..coordinates import fold_directions
+
+    A = A.toarray() if hasattr(A, "toarray") else np.asarray(A)
+    n = model.n
+    if A.shape != (n, n):
+        raise SpecbasisError(
+            f"{option}: {str(path)!r} is {A.shape[0]} x {A.shape[1]} but the model (--model "
+            f"{source!r}) has {n} coordinates; give the damping matrix at the model's "
+            "coordinates (that of identify on the FRFs the model was condensed to)")
+    if labels is None or model_labels is None:
+        return A  # in the model's order: nothing says otherwise
+    theirs, signs = fold_directions(labels)
+    ours, our_signs = fold_directions(model_labels)
+    if sorted(theirs) != sorted(ours):
+        missing = [s for s in ours if s not in theirs]
+        raise SpecbasisError(
+            f"{option}: {str(path)!r} has coordinates {theirs[:8]}"
+            f"{' ...' if len(theirs) > 8 else ''} but the model's (labels of {whose}) are "
+            f"{ours[:8]}{' ...' if len(ours) > 8 else ''}"
+            + (f"; {missing[:8]} are not in the file" if missing else "")
+            + "; give the damping matrix of the model's coordinates")
+    index = {label: k for k, label in enumerate(theirs)}
+    take = np.array([index[label] for label in ours])
+    s = signs[take] * our_signs
+    return A[np.ix_(take, take)] * s[:, None] * s[None, :]
 
 
 def _given(spec, option, model, labels, names):
@@ -233,8 +309,13 @@ def run(args) -> int:
     ]
     result["model_source"] = str(args.model) if args.model is not None else {
         k: str(getattr(args, k)) for k in MATRIX_OPTIONS if getattr(args, k) is not None}
+    if args.model is not None and (args.damping or args.hysteretic):
+        result["model_source"] = {"model": str(args.model), **{
+            k: str(getattr(args, k)) for k in ("damping", "hysteretic") if getattr(args, k)}}
     _print(out, v, args)
     out.warn(caught)
+    if v.undamped:
+        out.note(UNDAMPED_NOTE)
     corr = _correlation(args, model, v, out, result)
     result["warnings"] = out.warnings
     files = {}
@@ -259,7 +340,8 @@ def _print(out: Output, v, args) -> None:
     out.say(
         f"{args.frf}: {len(v.labels)} FRFs ({v.kind}), {len(v.omega)} lines in "
         f"{lo:.6g}-{hi:.6g} Hz",
-        f"  overall relative error: {v.overall_error:.3g}",
+        f"  overall relative error: {v.overall_error:.3g}"
+        + (" (undamped model: not meaningful near its resonances)" if v.undamped else ""),
     )
     rows = v.rows()
     widths = [max(len(str(row[c])) for row in rows) for c in range(len(rows[0]))]
@@ -267,6 +349,13 @@ def _print(out: Output, v, args) -> None:
         out.say("  " + "  ".join(f"{str(c):>{w}}" for c, w in zip(row, widths, strict=True)))
     if len(rows) > 41:
         out.say(f"  ... {len(rows) - 41} more (see --json or --report)")
+
+
+#: What ``validate`` says of a model without damping (stderr, JSON warnings, report).
+UNDAMPED_NOTE = (
+    "UndampedModel: the model has no damping: its FRFs are infinite at its natural "
+    "frequencies, so the error near resonances is not meaningful; give --damping or "
+    "--hysteretic (e.g. the C of 'specbasis identify damping'), with --model too")
 
 
 def _check_correlation_options(args) -> None:
