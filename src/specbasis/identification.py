@@ -449,7 +449,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     else:
         names = [resolve_weighting(weighting, p)]
     starts = {}
-    progress.phase(f"linear estimates ({', '.join(names)})")
+    progress.phase(f"the starts ({', '.join(names)})")
     for name in names:
         try:
             with warnings.catch_warnings():
