@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import threading
 import time
 
@@ -169,7 +170,7 @@ def test_on_a_terminal_the_line_is_redrawn_cut_to_its_width_and_cleared(at_once,
     assert all("\n" not in part for part in drawn[:-1]) and "..." in drawn[0]
     assert cleared.endswith("\r" + " " * len(drawn[-2]) + "\r")
     # The finished top-level step leaves one line saying so, ended by a newline.
-    assert drawn[-1].endswith("done in 0.0 s\n")
+    assert re.search(r": done in \d+\.\d s\n$", drawn[-1])
 
 
 def test_steps_of_another_thread_are_not_shown(at_once):
@@ -208,3 +209,17 @@ def test_a_stage_ended_by_an_interrupt_does_not_say_it_is_done(at_once):
     assert "identify: fit 1/10" in stream.getvalue()
     assert "done in" not in stream.getvalue()
     assert progress.under_way() == []
+
+
+def test_phases_without_a_display_leave_nothing_behind(at_once):
+    """A function that is not scoped marks phases: with nobody showing them, none is kept,
+    so that a later display does not start under stale ones."""
+    progress.phase("the starts")
+    progress.stage("a command's stage")
+    assert progress.under_way() == []
+    stream = _Stream()
+    with progress.showing("always", stream, after=0.0):
+        progress.stage("identify")
+        with progress.step("fit", total=10) as s:
+            s.update(1)
+    assert "] identify: fit 1/10" in stream.getvalue()

@@ -7,6 +7,9 @@ then ``s.update(done)``; a function that goes through stages marks each with
 when the function returns). Reporting costs little (a clock read, a lock), and
 nothing is printed unless a display is on.
 
+Phases are kept only while a display of the thread's steps is on; it ends those left
+under way when it closes.
+
 A display (:func:`showing`: the command line's ``--progress``; :func:`shown`: a
 function's ``progress=True``) prints the steps under way on stderr once the run has
 taken :data:`AFTER` seconds — on a terminal one self-overwriting line, redrawn every
@@ -191,10 +194,14 @@ def phase(name: str, total: int | None = None, *, bound: bool = False,
           unit: str = "", kind: str = "phase") -> Step:
     """The next stage of the enclosing step, stage or function (see :func:`scoped`).
 
-    Ends the previous phase of the same step, and whatever runs inside it.
+    Ends the previous phase of the same step, and whatever runs inside it. Without a
+    display of this thread's steps a phase is not kept (nothing would end the last
+    one of a function that is not :func:`scoped`).
     """
     with _LOCK:
         stack = _stack()
+        if _DISPLAY is None or _DISPLAY.stack is not stack:
+            return Step(name, total, bound=bound, unit=unit, kind=kind)
         base = 0
         for k in range(len(stack) - 1, -1, -1):
             if stack[k].kind != "phase" and (kind == "phase" or stack[k].kind != "stage"):
