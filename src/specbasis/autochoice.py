@@ -27,11 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import progress
+from ._choices import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
 from .banderror import BandError, band_frf_error
 from .bandreference import BandReference
 from .errors import SpecbasisError
 from .freefree import NULL_RTOL
-from .identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
 from .reductions import LOAD_CASES, REDUCERS, Partition, guyan, spectral_fit
 
 __all__ = ["ORDER", "best_method"]
@@ -78,7 +79,9 @@ def best_method(part: Partition, ref: BandReference, options: dict, info: dict):
         trials[name] = _Trial(Mr, Kr, band_frf_error(ref.H, Mr, Kr, ref.w), local,
                               list(caught))
 
-    for name in ORDER:
+    each = progress.phase("every method (auto)", total=len(ORDER))
+    for k, name in enumerate(ORDER):
+        each.update(k, detail=name)
         if name == "iterated-irs" and (why := _dominated(part, trials)) is not None:
             skipped[name] = why
             continue
@@ -92,6 +95,7 @@ def best_method(part: Partition, ref: BandReference, options: dict, info: dict):
         best = min(trials, key=lambda k: trials[k].error.overall)
         if trials[best].info is not None:
             break
+        progress.phase(f"condensing by {best!r} (its stand-in won)")
         run(best)  # the stand-in won: judge the method's own model
     if not trials:
         raise SpecbasisError(

@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from . import progress
+from ._choices import METHOD_CHOICES, METHODS
 from ._typing import ArrayLike, MatrixLike
 from ._validate import (
     MAX_LOG2_IMPEDANCE,
@@ -48,9 +50,6 @@ from .system import System
 
 __all__ = ["LOAD_CASES", "METHODS", "METHOD_CHOICES", "Condensation", "Partition", "condense"]
 
-METHODS = ("spectral", "guyan", "irs", "iterated-irs", "serep", "kidder")
-#: What ``method=`` accepts: a method, or ``"auto"`` for the one of least band FRF error.
-METHOD_CHOICES = ("auto",) + METHODS
 # The methods built on the static solve of K_SS, and so on its AUTOSPC constraints.
 _STATIC_METHODS = ("spectral", "guyan", "irs", "iterated-irs")
 
@@ -410,12 +409,16 @@ def condense(
     ref = None
     if band_error and w is not None:
         # 0 rad/s lines of a free-free model have no receptance: judged without them.
+        progress.phase(f"the band reference: the full model's FRFs at {part.R} coordinates "
+                       "(for the band error)")
         ref = band_reference(part, w[w > 0])
     if method == "auto":
         assert ref is not None
         Mr, Kr, err = best_method(part, ref, kwargs, info)
     else:
+        progress.phase(f"condensing by {method!r}")
         Mr, Kr = REDUCERS[method](part, info=info, **kwargs)
+        progress.phase(f"band FRF error of {method!r}")
         err = None if ref is None else band_frf_error(ref.H, Mr, Kr, ref.w)
         if err is not None:
             info["band_errors"] = {method: err.overall}
@@ -425,6 +428,7 @@ def condense(
     if info["method"] in _STATIC_METHODS:
         _report_constrained(part)
     reduced = System(Mr, Kr, retained=part.r.tolist())
+    progress.phase("natural frequencies of the full and the reduced model")
     _diagnose(part, w, Mr, Kr, info["method"], info)
     result = _condensation(reduced, info)
     if full_output:

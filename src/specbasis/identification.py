@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import progress
 from ._linalg import array_sum
 from ._validate import choice, finite_array, real_number, system_matrix
 from .basis import SpectralBasis
@@ -410,6 +411,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     for s in suspects:
         issued.append(warn_suspect(s.message, stacklevel=5))
     # Eq. (19) on the data, as the paper judges it; the verdict adds the fit's information.
+    progress.phase("spectral basis of X (uniqueness, Eq. 19)")
     check = uniqueness_check(reps, noise, stacklevel=6)
     Xm, Fm = mean_of(reps)
     mean = reps[0] if len(reps) == 1 else ResponseData(Xm, Fm, reps[0].omega,
@@ -438,6 +440,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     else:
         names = [resolve_weighting(weighting, p)]
     starts = {}
+    progress.phase(f"the starts ({', '.join(names)})")
     for name in names:
         try:
             with warnings.catch_warnings():
@@ -485,6 +488,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     fit = None
     estimator = start
     if refine and model.n_params <= MAX_PARAMETERS:
+        progress.phase("refinement (maximum likelihood)")
         fit, start = _refine(model, starts, scores, problem, nm, psd, floor)
         theta = fit.theta
         estimator = f"refined ({nm.kind} noise)"
@@ -500,6 +504,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         ref = np.abs(lines.X) ** 2 + (floor * lines.peaks()) ** 2
         ok = np.broadcast_to(lines.present[:, None, :], ref.shape) & (ref > 0)
         known_level = math.sqrt(float(np.median(nm.variance[ok] / ref[ok])))
+    progress.phase("standard deviations (Fisher information) and damped modes")
     cov = None
     if fit is not None:
         cov = fit.covariance()
@@ -522,6 +527,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     if refine and outcome == "model-error" and fit is not None:
         # Where no weighting is right, fit in the user's measure; judge that fit (a
         # weighted fit that missed its minimum looks like model error too).
+        progress.phase(f"least-squares fit in {measure} (model error)")
         fit, start = _refit_in_measure(model, problem, starts, (theta, start), spec,
                                        NoiseModel("uniform", floor, power=power), psd)
         estimator = f"refined (least squares in {measure}, model error)"
@@ -553,6 +559,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
             f"this is the linear estimate ({start}): its misfit holds the estimator's own "
             "error too (refine=True separates it from model error)",)
     if outcome == "model-error":
+        progress.phase("other readings of the input (model error)")
         # Other readings of the input, each fitted: one that explains the data far better
         # makes a suspicion decisive (the command line stops on it).
         nominal = min(v for n, v in start_errors.items() if n != "modal")

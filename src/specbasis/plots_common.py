@@ -13,6 +13,7 @@ import textwrap
 import weakref
 from pathlib import Path
 
+from . import progress
 from ._atomic import atomic_path
 
 __all__ = [
@@ -225,4 +226,5 @@ def save_figure(fig, path, dpi: int = 130) -> Path:
     literal_text(fig)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi)
+    progress.advance("figures")  # for the progress line of whoever counts them
     return path

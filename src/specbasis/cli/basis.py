@@ -4,9 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
-from .._linalg import times_pow2, unit_exponent
 from ..errors import SpecbasisError, ZeroFrequencyError
 from .common import (
     HELP_FORMATTER,
@@ -81,6 +78,8 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    import numpy as np
+
     from ..selection import select_coordinates
 
     check_fraction("--noise", args.noise)
@@ -105,8 +104,10 @@ def run(args) -> int:
     cond = float(np.linalg.cond(basis.A)) if not basis.singular else float("inf")
     # Which sensors to keep is not the file order's question: the most independent set of
     # rank-many, chosen by pivoted QR of the dominant subspace, in file order.
+    out.stage("the most independent sensors (pivoted QR)")
     chosen = (np.sort(select_coordinates(X, R=basis.rank)) if basis.rank >= 1
               else np.array([], dtype=int))
+    out.stage("the dynamical rank as receptance, mobility and accelerance")
     ranks = {k: _rank_as(frf, k, args.noise) if k != kind else int(basis.rank)
              for k in ("receptance", "mobility", "accelerance")}
     result = {
@@ -211,6 +212,7 @@ def _rank_as(frf, kind: str, noise) -> int | None:
     powers of two (exact). That multiplies every value of a kind by one factor, which no
     rank depends on, and keeps ``(i omega)**2 H`` of data at 1e300 rad/s a float.
     """
+    from .._linalg import times_pow2, unit_exponent
     from ..data import FRFData
 
     e_w, e_h = unit_exponent(frf.omega), unit_exponent(frf.H)
@@ -232,6 +234,8 @@ def _count(items, noun: str) -> str:
 
 
 def _print(out: Output, r: dict) -> None:
+    import numpy as np
+
     lo, hi = r["band_hz"]
     out.say(
         f"{r['file']}: {_count(r['responses'], 'response')} x "
@@ -286,6 +290,10 @@ def _write_outputs(args, out: Output, frf, basis, result) -> dict:
     need_basis = args.plot is not None or args.report is not None
     need_res = args.residual_plot is not None or args.report is not None
     title = f"{Path(args.frf[0]).name}: {result['kind']}"
+    if need_basis or need_res:
+        out.stage("drawing the figures" + ("" if args.report is None else " and the report"),
+                  total=(args.plot is not None) + (args.residual_plot is not None)
+                  + 3 * (args.report is not None), unit="figures")
     if need_basis:
         # Every load case: a basis function may be seen by one reference alone.
         fig_basis = plot_basis(hz(omega), basis, labels, unit="Hz",
@@ -306,6 +314,8 @@ def _write_outputs(args, out: Output, frf, basis, result) -> dict:
 
 
 def _frf_figure(frf, result):
+    import numpy as np
+
     from ..plots import plot_frfs
 
     H = frf.H

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
+from .._choices import WEIGHTINGS
 from ..errors import SpecbasisError
 from .common import (
     HELP_FORMATTER,
@@ -80,8 +79,6 @@ QUANTITIES = ("damping", "stiffness", "mass")
 
 
 def add_parser(sub):
-    from ..identify import WEIGHTINGS
-
     p = sub.add_parser("identify", help=HELP, description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=HELP_FORMATTER)
     p.add_argument("quantity", choices=QUANTITIES, help="the matrix to identify")
@@ -149,6 +146,8 @@ def _check_options(args) -> None:
 
 def fit_error(data, M, K, C=None, D=None) -> float:
     """Relative residual ``||(K + iD + iωC − ω²M) X − F||_F / ||F||_F`` over the data."""
+    import numpy as np
+
     X, F, w = data.X, data.forces, data.omega
     Z = (K + 1j * D) @ X if D is not None else K @ X
     Z = Z - (M @ X) * w**2
@@ -158,6 +157,8 @@ def fit_error(data, M, K, C=None, D=None) -> float:
 
 
 def run(args) -> int:
+    import numpy as np
+
     from ..identify import (
         identify_complex_stiffness,
         identify_damping,
@@ -222,6 +223,7 @@ def run(args) -> int:
             A = M = ident.matrix
             what = "M (Eqs. 23-24)"
         residual = fit_error(data, M, K, C, D)
+    out.stage(f"writing {args.out}")
     # The given matrices' definiteness is reported above, naming their options.
     caught = [w for w in caught if not str(w.message).startswith(("M: is not", "K: is not"))]
     if any(s.decisive for s in ident.suspects) and not args.force:
@@ -292,6 +294,7 @@ def run(args) -> int:
     out.warn(caught)
     result["warnings"] = out.warnings
     if args.report is not None:
+        out.report_stage(args.report)
         from .reports import identify_report
 
         page = identify_report(result, frf, basis, A, extra.get("D"), M, K, C, D)
@@ -301,6 +304,8 @@ def run(args) -> int:
 
 def _check_definite(out: Output, mats: dict) -> None:
     """Warn about given matrices no structure has: M not positive definite, K indefinite."""
+    import numpy as np
+
     for attr, option, strict in (("mass", "--mass", True), ("stiffness", "--stiffness", False)):
         A = mats.get(attr)
         if A is None:
@@ -325,9 +330,11 @@ def _matrix_lines(A, labels, digits=4) -> list[str]:
     return rows
 
 
-def _element_matrices(spec: str, labels) -> list[np.ndarray]:
+def _element_matrices(spec: str, labels) -> list:
     """``--elements``: ``I-J`` (between two coordinates) or ``I`` (to ground), comma-separated."""
     import re
+
+    import numpy as np
 
     R = len(labels)
     out = []
@@ -353,6 +360,8 @@ def _element_matrices(spec: str, labels) -> list[np.ndarray]:
 
 
 def _print(out: Output, r: dict, A, D) -> None:
+    import numpy as np
+
     lo, hi = r["band_rad_s"]
     verdict = {
         "consistent": "consistent: the model explains the data to their noise",
