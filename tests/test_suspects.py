@@ -53,6 +53,9 @@ def files(tmp_path_factory):
     # An .npz written with the frequencies in Hz where rad/s belong.
     out["hz"] = write_frf(d / "hz.npz", FRFData(H, OMEGA / (2 * np.pi), "accelerance",
                                                 LABELS, refs))
+    # A UFF file whose axis holds rad/s where the format says Hz: read 2π too high.
+    out["radps"] = write_frf(d / "radps.uff", FRFData(H, 2 * np.pi * OMEGA, "accelerance",
+                                                      LABELS, refs), binary=True)
     # Accelerance, and mobility, written as receptance.
     out["accelerance"] = write_frf(d / "acc.npz", FRFData(H, OMEGA, "receptance", LABELS,
                                                           refs))
@@ -92,7 +95,8 @@ def _identify(files, frf, *extra, mass="M", stiffness="K"):
 # What each mistake's message must say to do, in command-line terms (the swapped file's
 # rows hold '6:+Z' third and '3:+Z' sixth: the pair is named in the file's order).
 FIXES = {
-    "hz": ("hz", "K", "M", "multiply them by 2π"),
+    "hz": ("hz", "K", "M", "--file-frequency hz"),
+    "radps": ("radps", "K", "M", "--file-frequency rad/s"),
     "accelerance": ("accelerance", "K", "M", "--file-kind accelerance"),
     "mobility": ("mobility", "K", "M", "--file-kind mobility"),
     "swap-mk": ("ok", "M", "K", "exchange the files of --mass and --stiffness"),
@@ -142,6 +146,29 @@ def test_correct_data_with_noise_and_model_error_pass_without_a_suspect(files, c
     assert (d / "C_ok.npy").exists()
 
 
+@pytest.mark.parametrize(("frf", "fix"), [("hz", ["--file-frequency", "hz"]),
+                                          ("radps", ["--file-frequency", "rad/s"]),
+                                          ("accelerance", ["--file-kind", "accelerance"]),
+                                          ("mobility", ["--file-kind", "mobility"])])
+def test_the_fix_a_stop_names_makes_the_command_pass_with_the_right_answer(files, capsys,
+                                                                          frf, fix):
+    # The options the messages name read the mistaken file as the correct one is read:
+    # the same C as from the correct file, no suspect.
+    d = files["dir"]
+    common = ["--mass", files["M"], "--stiffness", files["K"], "--json", "--no-refine"]
+    rc, out, err = run(capsys, "identify", "damping", files["ok"], *common, "--out",
+                       d / "C_ref.npy")
+    assert rc == 0, err
+    rc, fixed, err = run(capsys, "identify", "damping", files[frf], *fix, *common, "--out",
+                         d / f"C_{frf}.npy")
+    assert rc == 0, err
+    assert json.loads(fixed)["suspects"] == []
+    # The same data, the same linear estimator: equal to round-off (the mobility file's
+    # H / (i omega) and back, the Hz file's omega / 2 pi and back: a few ulps).
+    np.testing.assert_allclose(np.load(d / f"C_{frf}.npy"), np.load(d / "C_ref.npy"),
+                               rtol=1e-9, atol=1e-12 * np.abs(np.load(d / "C_ref.npy")).max())
+
+
 def test_a_check_that_only_suspects_warns_and_goes_on(files, capsys):
     # K - 1.5 ω1² M is indefinite (its lowest mode negative): suspicious, and no other
     # reading fits better.
@@ -156,7 +183,7 @@ def test_a_check_that_only_suspects_warns_and_goes_on(files, capsys):
 
 
 VALIDATE_FIXES = {
-    "hz": ("hz", "multiply them by 2π"),
+    "hz": ("hz", "--file-frequency hz"),
     "accelerance": ("accelerance", "--file-kind accelerance"),
     "swapped-labels": ("swapped", "'6:+Z' and '3:+Z' look swapped"),
 }

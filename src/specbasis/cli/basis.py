@@ -8,17 +8,14 @@ from ..errors import SpecbasisError, ZeroFrequencyError
 from .common import (
     HELP_FORMATTER,
     Output,
-    add_frf_options,
     add_output_options,
     catching_warnings,
     check_fraction,
     check_outputs,
-    frf_matrix,
     hz,
-    load_frf,
-    mean_of_repeats,
     naming,
 )
+from .frfinput import add_frf_options, frf_matrix, load_frf, mean_of_repeats
 
 HELP = "spectral basis of measured FRFs: dynamical rank, residuals, redundant sensors"
 

@@ -1,4 +1,7 @@
-"""What every subcommand shares: argument parsing, output modes, loading FRF and matrix files."""
+"""What every subcommand shares: argument parsing, output modes, loading matrix files.
+
+The FRF files are read in :mod:`.frfinput`.
+"""
 
 from __future__ import annotations
 
@@ -13,21 +16,19 @@ from pathlib import Path
 from .. import progress
 from ..budget import check_memory
 from ..errors import (
-    EmptyDataError,
     MatrixPropertyError,
     ShapeError,
     SpecbasisError,
-    SpikeWarning,
 )
 
 # Nothing here imports NumPy at module level: the parsers are built from this module, and
 # ``specbasis --help`` should not wait for NumPy and SciPy.
 
 __all__ = [
-    "HELP_FORMATTER", "MATRIX_OPTIONS", "Output", "add_frf_options", "add_matrix_options",
+    "HELP_FORMATTER", "MATRIX_OPTIONS", "Output", "add_matrix_options",
     "add_output_options", "band_rad_s", "catching_warnings", "check_fraction",
-    "check_model_orders", "check_outputs", "frf_matrix", "hz", "hz_text", "load_frf",
-    "load_matrices", "matrix_inputs", "matrix_names", "matrix_path", "mean_of_repeats",
+    "check_model_orders", "check_outputs", "hz", "hz_text",
+    "load_matrices", "matrix_inputs", "matrix_names", "matrix_path",
     "naming", "parse_band", "parse_indices", "read_matrix_argument", "reading",
     "refuse_overwriting_inputs", "resolve",
 ]
@@ -164,22 +165,6 @@ def add_output_options(parser, report: bool = True) -> None:
         parser.add_argument("--report", type=Path, default=None, metavar="OUT.html",
                             help="write one self-contained HTML page of the inputs, "
                             "diagnostics, matrices and plots")
-
-
-def add_frf_options(p) -> None:
-    """``--band``, ``--hz``, ``--coordinates``, ``--reciprocity``, ``--file-kind``."""
-    p.add_argument("--band", default=None, metavar="LO:HI",
-                   help="frequency band kept (rad/s, or Hz with --hz); default: all lines")
-    p.add_argument("--hz", action="store_true", help="--band is in Hz")
-    p.add_argument("--coordinates", default=None, metavar="SPEC",
-                   help="responses kept, in this order: indices, ranges or labels, "
-                   "e.g. 0,3-5 or 12:+Z,13:+Z (default: all, in the file's order)")
-    p.add_argument("--reciprocity", action="store_true",
-                   help="fill FRF pairs missing from a UFF file by H_ij = H_ji")
-    p.add_argument("--file-kind", default=None, dest="file_kind",
-                   choices=("receptance", "mobility", "accelerance"),
-                   help="what the FRF file holds, overriding its own codes (for UFF files "
-                   "whose ordinate codes are non-standard but whose units say FRF)")
 
 
 #: The matrix-file options of identify and validate: attribute -> (metavar, what it holds).
@@ -487,98 +472,6 @@ def band_rad_s(args) -> tuple[float, float] | None:
     lo, hi = parse_band(args.band, positive=False)
     scale = 2 * math.pi if args.hz else 1.0
     return lo * scale, hi * scale
-
-
-def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
-    """Read ``path`` (default ``args.frf``); fold directions; keep ``--coordinates``, ``--band``.
-
-    Returns the :class:`~specbasis.FRFData` the command works on. With
-    ``need_inputs`` (identification: the forces must have rows in ``X``) the
-    references not among the kept responses are dropped, with a note.
-    """
-    from ..io import read_frf
-    from ..spikes import check_frf_spikes
-
-    path = args.frf if path is None else path
-    out.stage(f"reading {path}")
-    with catching_warnings() as caught, reading("FRF_FILE"):
-        frf = read_frf(path, reciprocity=getattr(args, "reciprocity", False),
-                       kind=getattr(args, "file_kind", None))
-    # Spikes are judged on the lines and responses kept (below), not on the whole file.
-    out.warn([w for w in caught if not issubclass(w.category, SpikeWarning)])
-    band = band_rad_s(args)
-    clipped = band is not None and (band[0] < frf.omega[0] or band[1] > frf.omega[-1])
-    span = (f"{hz_text(frf.omega[0])}-{hz_text(frf.omega[-1])} Hz, "
-            f"{frf.omega.size} lines")
-    responses = None
-    if getattr(args, "coordinates", None):
-        from ..coordinates import resolve_coordinates
-
-        # The file's own labels first ("2:-Z" as written), or either direction of them.
-        responses, _ = resolve_coordinates(args.coordinates, frf.responses, "--coordinates",
-                                           n=len(frf.responses), signs=True)
-    try:
-        frf = frf.select(responses=responses, band=band)
-    except EmptyDataError:
-        raise SpecbasisError(
-            f"--band {args.band}{' Hz' if args.hz else ' rad/s'}: holds no line of {path} "
-            f"({span})"
-        ) from None
-    if clipped:
-        out.note(
-            f"BandClipped: --band {args.band}{' Hz' if args.hz else ' rad/s'} reaches beyond "
-            f"the file's lines ({span}); the {frf.omega.size} lines inside it are used"
-        )
-    with catching_warnings() as caught, reading("FRF_FILE"):
-        check_frf_spikes(frf.H, frf.omega, frf.responses, frf.references, what=str(path))
-    out.warn(caught)
-    # Labels in one standard form, negative directions folded with their sign, so that
-    # "3:-Z" in the file and "3:+Z" in a matrix file are the same coordinate.
-    negative = sorted({s for s in (*frf.responses, *frf.references) if ":-" in s})
-    frf = frf.fold_directions()
-    if negative:
-        out.note(
-            f"FoldedDirections: {', '.join(negative)} measured in the negative direction: "
-            "their FRF rows (responses) and columns (references) are negated and labelled "
-            "in the positive direction"
-        )
-    if need_inputs:
-        kept = [j for j, r in enumerate(frf.references) if r in frf.responses]
-        if not kept:
-            raise SpecbasisError(
-                f"{path}: none of the references {list(frf.references)} is among the "
-                f"responses {list(frf.responses)}, so no force has a row in X; identification "
-                "needs the driving-point responses (or --reciprocity)"
-            )
-        if len(kept) < len(frf.references):
-            dropped = [r for j, r in enumerate(frf.references) if j not in kept]
-            out.stage(f"references {dropped} are not among the responses: dropped")
-            frf = frf.select(references=kept)
-    return frf
-
-
-def mean_of_repeats(frfs, paths, scatter: bool = False):
-    """The mean of repeated measurements (see :func:`specbasis.frfestimate.average_frfs`)."""
-    from ..frfestimate import average_frfs
-
-    return average_frfs(frfs, names=[str(p) for p in paths],
-                        variance="scatter" if scatter else "given")
-
-
-def frf_matrix(frf, kind: str = "receptance"):
-    """The forced-response matrix ``X`` (R, N) of ``frf`` with its load cases.
-
-    Columns are grouped by reference (load case): ``X[:, j*n_freq + f] =
-    H[f, :, j]``, converted to ``kind``.
-    """
-    import numpy as np
-
-    data = frf if kind in (None, frf.kind) else frf.as_kind(kind)
-    H = data.H
-    n_freq, R, n_in = H.shape
-    X = np.moveaxis(H, 0, -1).reshape(R, n_in * n_freq)
-    load_case = np.repeat(np.arange(n_in), n_freq)
-    return X, load_case
 
 
 def _aligned(path: Path, A, labels, frf_labels, option: str):

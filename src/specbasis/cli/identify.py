@@ -9,21 +9,19 @@ from ..errors import SpecbasisError
 from .common import (
     HELP_FORMATTER,
     Output,
-    add_frf_options,
     add_matrix_options,
     add_output_options,
     catching_warnings,
     check_fraction,
     check_outputs,
     hz_text,
-    load_frf,
     load_matrices,
     matrix_inputs,
     matrix_names,
-    mean_of_repeats,
     naming,
     resolve,
 )
+from .frfinput import add_frf_options, frequency_unit_read, load_frf, mean_of_repeats
 from .mistakes import add_force_option, stop_if_mistaken
 
 HELP = "identify the damping, complex stiffness or mass matrix from FRFs (Eqs. 20-24)"
@@ -229,6 +227,7 @@ def run(args) -> int:
     if any(s.decisive for s in ident.suspects) and not args.force:
         out.warn(caught)
     stop_if_mistaken(args, out, ident.suspects, labels=labels, file_kind=frf.kind,
+                     file_frequency=frequency_unit_read(args, args.frf[0]),
                      payload={"file": ", ".join(str(p) for p in args.frf), "quantity": q,
                               "verdict": ident.verdict, "frf_error": ident.frf_error})
     model = args.model if q == "damping" else ("hysteretic" if q == "stiffness" else

@@ -34,7 +34,8 @@ def _quoted(labels, rows) -> list[str]:
     return [repr(str(labels[r])) if labels is not None else str(r) for r in rows]
 
 
-def fix_in_cli_terms(suspect, labels=None, file_kind: str = "receptance") -> str:
+def fix_in_cli_terms(suspect, labels=None, file_kind: str = "receptance",
+                     file_frequency: str = "rad/s") -> str:
     """What to change on the command line (or in the files) for a suspicion.
 
     Parameters
@@ -44,13 +45,20 @@ def fix_in_cli_terms(suspect, labels=None, file_kind: str = "receptance") -> str
         The FRF responses, to name the sensors of ``"sensors"`` suspicions.
     file_kind : str
         What the FRF file was read as (its kind or ``--file-kind``).
+    file_frequency : {"rad/s", "hz"}
+        The unit its frequency axis was read in (its format's or ``--file-frequency``).
     """
     reading = suspect.reading
     if reading == "hz":
-        return ("the FRF file's frequencies look like Hz: give them in rad/s (multiply "
-                "them by 2π; UFF files store Hz and are converted when read, an .npz's "
-                "'omega' must be rad/s)")
+        if file_frequency == "rad/s":
+            return ("the FRF file's frequencies look like Hz, read as rad/s: give "
+                    "--file-frequency hz (or store rad/s: an .npz's 'omega' is rad/s)")
+        return ("the FRF file's frequencies, read in Hz, look 2π too low: check the file's "
+                "frequency axis and the units of the matrices")
     if reading == "2pi-too-high":
+        if file_frequency == "hz":
+            return ("the FRF file's frequencies look like rad/s, read as Hz: give "
+                    "--file-frequency rad/s")
         return "the FRF file's frequencies look 2π too high: divide them by 2π"
     if reading in ("mobility", "accelerance"):
         power = _POWER.get(file_kind, 0) + _POWER[reading]
@@ -76,7 +84,7 @@ def fix_in_cli_terms(suspect, labels=None, file_kind: str = "receptance") -> str
 
 
 def stop_if_mistaken(args, out, suspects, *, labels=None, file_kind="receptance",
-                     payload=None) -> None:
+                     file_frequency="rad/s", payload=None) -> None:
     """Stop the command (:class:`MistakeStop`) on a decisive suspicion, unless ``--force``.
 
     Parameters
@@ -90,6 +98,8 @@ def stop_if_mistaken(args, out, suspects, *, labels=None, file_kind="receptance"
         The FRF responses.
     file_kind : str
         What the FRF file was read as.
+    file_frequency : {"rad/s", "hz"}
+        The unit its frequency axis was read in.
     payload : dict, optional
         What ``--json`` prints when the command stops (``stopped``, ``exit_code``
         and ``suspects`` are added).
@@ -102,7 +112,8 @@ def stop_if_mistaken(args, out, suspects, *, labels=None, file_kind="receptance"
     decisive = [s for s in suspects if s.decisive]
     if not decisive:
         return
-    fixes = list(dict.fromkeys(fix_in_cli_terms(s, labels, file_kind) for s in decisive))
+    fixes = list(dict.fromkeys(fix_in_cli_terms(s, labels, file_kind, file_frequency)
+                               for s in decisive))
     evidence = "; ".join(
         f"FRF misfit {s.misfit_given:.3g} as given, {s.misfit_corrected:.3g} corrected"
         for s in decisive[:1])

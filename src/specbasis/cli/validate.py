@@ -9,20 +9,19 @@ from .common import (
     HELP_FORMATTER,
     MATRIX_OPTIONS,
     Output,
-    add_frf_options,
     add_matrix_options,
     add_output_options,
     catching_warnings,
     check_model_orders,
     check_outputs,
     hz,
-    load_frf,
     matrix_inputs,
     matrix_names,
     matrix_path,
     naming,
     reading,
 )
+from .frfinput import add_frf_options, frequency_unit_read, load_frf
 from .mistakes import add_force_option, stop_if_mistaken
 
 HELP = ("compare a model's FRFs with measured ones (per-FRF error, FRAC, overlays) and its "
@@ -363,6 +362,7 @@ def _suspects(args, out: Output, model, frf, v, coords, ref_coords):
     for s in suspects:
         out.note(f"SuspectInputWarning: {s.message}")
     stop_if_mistaken(args, out, suspects, labels=list(v.responses), file_kind=frf.kind,
+                     file_frequency=frequency_unit_read(args, args.frf),
                      payload={"file": str(args.frf), "overall_error": v.overall_error})
     del caught  # the model's FRFs at other lines warn as the first sweep did
     return suspects
