@@ -12,6 +12,7 @@ without a suspicion.
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -294,10 +295,43 @@ def test_identify_damping_reports_a_swap_as_a_decisive_suspect():
     # The same data with the rows put right: no suspicion at all.
     H[:, [2, 5]] = H[:, [5, 2]]
     data = ResponseData.from_frf(H, OMEGA, inputs=REFS)
-    import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("error", SuspectInputWarning)
         warnings.simplefilter("ignore", RuntimeWarning)
         clean = identify_damping(data, TRUTH.M, TRUTH.K, full_output=True)
     assert clean.suspects == ()
+
+
+@pytest.mark.parametrize("pair", [(1, 3), (0, 4)])
+def test_a_swap_on_a_symmetric_structure_is_told_from_its_mirror_image(pair):
+    # A clamped-clamped beam seen at 5 symmetric sensors: exchanging sensors 2 and 4
+    # changes the mode shapes exactly as exchanging 1 and 5 does (up to each mode's sign),
+    # so the shapes alone cannot tell the two; the FRF fit, with the references labelled
+    # right, can. The check named the mirror pair, the fit did not confirm it, and the
+    # command went on (exit 0, damping ratio 1 for a mode that is not there).
+    from specbasis import SuspectInputWarning, System, condense
+
+    fe = clamped_beam(12, ends="clamped-clamped")
+    retained = beam_translations(12, ends="clamped-clamped")[[1, 3, 5, 7, 9]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        red = condense(fe.M, fe.K, retained, method="guyan")
+    M, K = np.asarray(red.M), np.asarray(red.K)
+    wn = red.natural_frequencies()
+    beta = 0.02 / (wn[0] + wn[2])
+    truth = System(M, K, C=beta * wn[0] * wn[2] * M + beta * K)
+    omega = np.linspace(0.3 * wn[0], 1.2 * wn[-1], 2000)
+    labels = [f"{i}:+Z" for i in range(1, 6)]
+    H = add_noise(-(omega**2)[:, None, None] * truth.frf(omega), 0.01,
+                  np.random.default_rng(5))
+    # The two sensors' records in each other's rows (what their labels exchanged against
+    # a labelled model comes to); every coordinate was hit, its reference labelled right.
+    i, j = pair
+    H[:, [i, j]] = H[:, [j, i]]
+    frf = FRFData(H, omega, "accelerance", labels, labels)
+    with pytest.warns(SuspectInputWarning, match="look swapped"):
+        r = identify_damping(frf, M, K, full_output=True)
+    (s,) = [s for s in r.suspects if s.check == "sensors"]
+    assert s.reading == "swap-responses" and s.coordinates == pair and s.decisive
+    assert s.alternatives == ()  # the fit chose

@@ -224,9 +224,21 @@ def confirmed_suspects(problem, reps, suspects: list[Suspect], nominal: float,
 
 
 def _confirm_sensors(problem, reps, sensors, noise_level, floor, power):
-    """The sensor suspicions, decisive when the corrected rows fit far better."""
+    """The sensor suspicions, decisive when the corrected rows fit far better.
+
+    A suspicion with alternatives (findings the mode shapes support as well) becomes
+    the one whose correction fits best, each in turn given the ones chosen before it.
+    """
     try:
         given, lines, Xh = _linear_fit(problem, reps, floor, power)
+        chosen: list[Suspect] = []
+        for s in sensors:
+            options = [dataclasses.replace(o, alternatives=()) for o in (s, *s.alternatives)]
+            fits = [_linear_fit(problem, _sensor_corrected(reps, [*chosen, o]), floor, power)
+                    for o in options] if len(options) > 1 else [None]
+            best = min(range(len(options)), key=lambda k: fits[k][0] if fits[k] else 0.0)
+            chosen.append(options[best])
+        sensors = chosen
         corrected, lines_c, Xh_c = _linear_fit(problem, _sensor_corrected(reps, sensors),
                                                floor, power)
     except (ValueError, ArithmeticError, np.linalg.LinAlgError):

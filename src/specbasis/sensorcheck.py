@@ -27,6 +27,8 @@ modes in the band nothing is judged.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .suspects import Suspect
@@ -49,6 +51,11 @@ _OUTLIER = 10.0
 _EXPLAINED = 0.5
 # Findings sought one after another (several swaps).
 _ROUNDS = 4
+# Other passing findings within this fraction of the best one's gain are alternatives
+# (the mirror-image pair of a symmetric structure gains exactly as much, up to noise);
+# at most _ALTERNATIVES of them, the fit that confirms the finding choosing.
+_TIE = 0.2
+_ALTERNATIVES = 3
 
 
 def _groups(wn: np.ndarray) -> list[np.ndarray]:
@@ -167,9 +174,11 @@ def sensor_suspicion(X, omega, natural_frequencies, shapes, *, labels=None) -> l
     list of Suspect
         ``check="sensors"``, ``reading`` ``"swap-responses"`` (``coordinates`` the
         two rows) or ``"flip-response"`` (one row), in the order found (each one
-        after correcting the ones before); not decisive (the identification
-        confirms them with a fit). Empty when nothing stands out, or when fewer
-        than two of the model's modes lie in the band (nothing can be judged).
+        after correcting the ones before), each with the findings the shapes
+        support as well as its ``alternatives``; not decisive (the identification
+        confirms them with a fit, which also picks among the alternatives). Empty
+        when nothing stands out, or when fewer than two of the model's modes lie in
+        the band (nothing can be judged).
 
     Notes
     -----
@@ -209,26 +218,40 @@ def sensor_suspicion(X, omega, natural_frequencies, shapes, *, labels=None) -> l
     comp = _Comparison(U, Psi)
     found = []
     for _ in range(_ROUNDS):
-        finding = _best(comp, len(U))
-        if finding is None:
+        findings = _best(comp, len(U))
+        if not findings:
             break
-        rows, flip = finding
-        after = comp.apply(rows, flip)
-        found.append(_suspect(rows, flip, comp.scores(), after.scores(), modes, names))
-        comp = after
+        named = [_suspect(rows, flip, comp.scores(), comp.apply(rows, flip).scores(), modes,
+                          names) for rows, flip in findings]
+        first = named[0]
+        if len(named) > 1:
+            # Say so from the start: the confirming fit may name one of the others.
+            shown = "; ".join(_what(s, names) for s in named[1:])
+            first = dataclasses.replace(first, message=f"{first.message} (or, as well "
+                                        f"supported by the mode shapes: {shown})")
+        found.append(dataclasses.replace(first, alternatives=tuple(named[1:])))
+        comp = comp.apply(*findings[0])
     return found
 
 
-def _best(comp: _Comparison, n_groups: int):
-    """The exchange or negation that passes the tests (see module notes), or None."""
+def _best(comp: _Comparison, n_groups: int) -> list:
+    """The exchanges or negations that pass the tests (see module notes): the one of most
+    gain first, then those within :data:`_TIE` of it; empty when none passes."""
     swap, flip = comp.gains()
     rho = comp.residuals()
-    i, j = np.unravel_index(int(np.argmax(swap)), swap.shape)
-    k = int(np.argmax(flip))
-    candidates = [((int(min(i, j)), int(max(i, j))), False, float(swap[i, j])),
-                  ((k,), True, float(flip[k]))]
+    R = flip.size
+    upper = np.triu_indices(R, 1)
+    gains = swap[upper]
+    top = np.argsort(gains)[::-1][:4 * (_ALTERNATIVES + 1)]
+    candidates: list[tuple[tuple[int, ...], bool, float]] = [
+        ((int(upper[0][t]), int(upper[1][t])), False, float(gains[t])) for t in top]
+    candidates += [((int(k),), True, float(flip[k]))
+                   for k in np.argsort(flip)[::-1][:_ALTERNATIVES + 1]]
     candidates.sort(key=lambda c: -c[2])
+    passing: list = []
     for rows, is_flip, gain in candidates:
+        if passing and (gain < (1 - _TIE) * passing[0][2] or len(passing) > _ALTERNATIVES):
+            break
         others = np.delete(rho, list(rows))
         typical = float(np.median(others)) if others.size else 0.0
         concerned = float(rho[list(rows)].sum())
@@ -243,8 +266,8 @@ def _best(comp: _Comparison, n_groups: int):
         rho_after = comp.apply(rows, is_flip).residuals()
         if max(rho_after[list(rows)]) > _OUTLIER * max(typical, 1e-9 * n_groups):
             continue
-        return rows, is_flip
-    return None
+        passing.append((rows, is_flip, gain))
+    return [(rows, is_flip) for rows, is_flip, _ in passing]
 
 
 def _suspect(rows, flip, before, after, modes, names) -> Suspect:
@@ -269,6 +292,14 @@ def _suspect(rows, flip, before, after, modes, names) -> Suspect:
         f"responses {names[i]!r} and {names[j]!r} look swapped: {what} they are exchanged",
         f"exchange the labels of responses {names[i]!r} and {names[j]!r} (rows {i} and {j})",
         "swap-responses", (i, j))
+
+
+def _what(s: Suspect, names) -> str:
+    """A finding in a few words: ``"'2:+Z' and '4:+Z' swapped"``, ``"'3:+Z' negated"``."""
+    if s.reading == "swap-responses":
+        i, j = s.coordinates
+        return f"{names[i]!r} and {names[j]!r} swapped"
+    return f"{names[s.coordinates[0]]!r} negated"
 
 
 def _ranges(numbers: list[int]) -> str:

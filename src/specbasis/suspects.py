@@ -102,6 +102,11 @@ class Suspect:
         below a fifth of ``misfit_given`` and at the noise. The input is then
         almost surely wrong: the command line stops (exit code 3) unless
         ``--force``.
+    alternatives : tuple of Suspect
+        Other findings of the same check that the mode shapes support as well (for a
+        symmetric structure, the mirror image of a swapped pair shows the same shapes
+        up to sign); the fit that confirms the finding picks among them, and the
+        confirmed one has none.
     """
 
     check: str
@@ -112,6 +117,7 @@ class Suspect:
     misfit_given: float = math.nan
     misfit_corrected: float = math.nan
     decisive: bool = False
+    alternatives: tuple = ()
 
     def to_dict(self) -> dict:
         """The fields as plain values (NaN misfits as None), for :func:`json.dump`."""
@@ -122,7 +128,8 @@ class Suspect:
                 "reading": self.reading, "coordinates": [int(c) for c in self.coordinates],
                 "misfit_given": num(self.misfit_given),
                 "misfit_corrected": num(self.misfit_corrected),
-                "decisive": bool(self.decisive)}
+                "decisive": bool(self.decisive),
+                "alternatives": [[int(c) for c in a.coordinates] for a in self.alternatives]}
 
 
 def warn_suspect(message: str, stacklevel: int = 4) -> str:

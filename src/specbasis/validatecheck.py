@@ -115,17 +115,28 @@ def _sensors(model: System, v: Validation) -> list[Suspect]:
                              labels=v.responses)
     if not found:
         return []
-    perm, sign = np.arange(n_out), np.ones(n_out)
-    for s in found:
-        if s.reading == "swap-responses":
-            i, j = s.coordinates
-            perm[[i, j]] = perm[[j, i]]
-            sign[[i, j]] = sign[[j, i]]
-        else:
-            sign[s.coordinates[0]] *= -1
     measured = v.measured.reshape(n_out, n_in * L)
     model_h = v.model.reshape(n_out, n_in * L)
-    corrected = measured[perm] * sign[:, None]
+
+    def corrected_by(suspects):
+        perm, sign = np.arange(n_out), np.ones(n_out)
+        for s in suspects:
+            if s.reading == "swap-responses":
+                i, j = s.coordinates
+                perm[[i, j]] = perm[[j, i]]
+                sign[[i, j]] = sign[[j, i]]
+            else:
+                sign[s.coordinates[0]] *= -1
+        return measured[perm] * sign[:, None]
+
+    # Of findings the mode shapes support equally (a symmetric structure's mirror pair),
+    # the one whose correction fits the model best, each given those chosen before it.
+    chosen: list[Suspect] = []
+    for s in found:
+        options = [dataclasses.replace(o, alternatives=()) for o in (s, *s.alternatives)]
+        chosen.append(min(options, key=lambda o: _error(corrected_by([*chosen, o]), model_h)))
+    found = chosen
+    corrected = corrected_by(found)
     rows = sorted({r for s in found for r in s.coordinates})
     before = _error(measured[rows], model_h[rows])
     after = _error(corrected[rows], model_h[rows])
