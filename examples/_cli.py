@@ -79,7 +79,12 @@ def command_folder(out) -> Path:
     of this machine (the documentation's gallery writes outside the current folder).
     """
     out, here = Path(out).resolve(), Path.cwd().resolve()
-    return here if out.is_relative_to(here) else out.parent
+    if out.is_relative_to(here):
+        return here
+    # The commands run there before any of them has written into it (a fresh clone's
+    # first docs build has no docs/_build yet).
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return out.parent
 
 
 def relative(path, start=None) -> str:

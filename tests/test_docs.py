@@ -77,8 +77,11 @@ def site(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("html")
     env = {**os.environ, "SPECBASIS_DOCS_OFFLINE": "1", "MPLBACKEND": "Agg"}
     run = subprocess.run(
+        # Every example runs, even if docs/auto_examples holds its page from an earlier
+        # build: its figures are checked in docs/_build/gallery-output, which this build
+        # writes (a fresh clone runs them all anyway).
         [sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going", "-q",
-         str(DOCS), str(out)],
+         "-D", "sphinx_gallery_conf.run_stale_examples=1", str(DOCS), str(out)],
         capture_output=True, text=True, env=env, timeout=900,
     )
     assert run.returncode == 0, run.stderr[-5000:]
