@@ -50,6 +50,8 @@ def run(args, *, cwd=None, echo: bool = True) -> dict | str:
                 contextlib.chdir(cwd if cwd is not None else "."):
             code = specbasis_main(args)
     for w in caught:
+        if issubclass(w.category, DeprecationWarning) and "specbasis" not in w.filename:
+            continue  # another library's notice to its callers (pyparsing under old matplotlib)
         print(f"  warning ({w.category.__name__}): {w.message}", file=sys.stderr)
     if err.getvalue().strip():
         print("  " + err.getvalue().strip().replace("\n", "\n  "), file=sys.stderr)

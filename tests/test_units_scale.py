@@ -42,7 +42,7 @@ def test_validation_metrics_do_not_depend_on_the_units(scale):
     model = specbasis.System(SYS.M * 1.02, SYS.K, C=SYS.C)
     ref = validate(model, FRFData(H, W))
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # no overflow on the way
+        warnings.simplefilter("error", RuntimeWarning)  # no overflow on the way
         got = validate(specbasis.System(model.M / scale, model.K / scale, C=model.C / scale),
                        FRFData(H * scale, W))
     tol = 1e-9
@@ -87,7 +87,9 @@ def test_command_line_identification_in_units_of_1e300(tmp_path, capsys):
     specbasis.io.write_matrix(tmp_path / "M.npy", SYS.M / s)
     specbasis.io.write_matrix(tmp_path / "K.npy", SYS.K / s)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # no RuntimeWarning of an overflow escapes
+        # No RuntimeWarning of an overflow escapes (other libraries' deprecations, such as
+        # pyparsing's under matplotlib 3.8 drawing the report, are not the point).
+        warnings.simplefilter("error", RuntimeWarning)
         rc = main(["identify", "damping", str(path), "--mass", str(tmp_path / "M.npy"),
                    "--stiffness", str(tmp_path / "K.npy"), "--out", str(tmp_path / "C.npy"),
                    "--report", str(tmp_path / "C.html"), "--json"])

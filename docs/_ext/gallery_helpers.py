@@ -8,6 +8,7 @@ example wrote into its ``--out`` folder, in the order of their names.
 from __future__ import annotations
 
 import shutil
+import warnings
 from pathlib import Path
 
 from sphinx_gallery.scrapers import figure_rst
@@ -20,7 +21,14 @@ def _out(src_file) -> Path:
 
 
 def reset_argv(gallery_conf, script_vars) -> list[str]:
-    """The command-line arguments of an example: an output folder under docs/_build."""
+    """The command-line arguments of an example: an output folder under docs/_build.
+
+    Also, just before it runs, other libraries' deprecation notices to their callers are
+    silenced (pyparsing 3.3 under matplotlib 3.8 drawing mathtext): they are not the
+    example's output, and printed the build machine's site-packages paths into its page.
+    """
+    warnings.filterwarnings("ignore", category=DeprecationWarning,
+                            module=r"(matplotlib|pyparsing)(\.|$)")
     out = _out(script_vars["src_file"])
     shutil.rmtree(out, ignore_errors=True)
     return ["--out", str(out)]
