@@ -14,7 +14,7 @@ CHECKS := src tests benchmarks examples docs .ci
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
-	$(PINNED) $(PY) -m pip install --quiet --upgrade pip
+	$(PINNED) $(PY) -m pip install --quiet --upgrade pip setuptools
 	$(PINNED) $(PY) -m pip install --quiet -e '.[test,docs]'
 	touch $(STAMP)
 
@@ -46,7 +46,7 @@ test: $(STAMP) browser typecheck
 test-latest: browser
 	rm -rf .venv-latest
 	$(PYTHON) -m venv .venv-latest
-	.venv-latest/bin/python -m pip install --quiet --upgrade pip
+	.venv-latest/bin/python -m pip install --quiet --upgrade pip setuptools
 	.venv-latest/bin/python -m pip install --quiet --upgrade --upgrade-strategy eager -e '.[test,docs]'
 	.venv-latest/bin/python .ci/pins.py drift
 	@failed=""; \
@@ -61,7 +61,7 @@ test-latest: browser
 test-oldest:
 	rm -rf .venv-oldest
 	$(PYTHON) -m venv .venv-oldest
-	$(PINNED) .venv-oldest/bin/python -m pip install --quiet --upgrade pip
+	$(PINNED) .venv-oldest/bin/python -m pip install --quiet --upgrade pip setuptools
 	.venv-oldest/bin/python .ci/pins.py oldest > .venv-oldest/constraints.txt
 	PIP_CONSTRAINT=$(CURDIR)/.venv-oldest/constraints.txt .venv-oldest/bin/python -m pip install \
 	  --quiet -e '.[test,docs]'
