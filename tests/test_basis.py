@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from helpers import rel
-from specbasis import add_noise, estimate_noise_level, spectral_basis
+from specbasis import ResponseData, add_noise, estimate_noise_level, spectral_basis
 from specbasis.basis import RANK_THRESHOLD
 from specbasis.errors import (
     EmptyDataError,
@@ -252,10 +252,12 @@ def test_phi_is_still_orthonormal_when_X_is_singular(X):
 
 @pytest.mark.parametrize("noise", [None, 0.05], ids=["noise-estimated", "noise=0.05"])
 def test_paper_example_dynamical_rank_is_two_over_200_noise_seeds(paper_mobilities, noise):
-    """Fig. 3: of six basis functions only the first two are dynamical, for any noise draw."""
+    """Fig. 3: of six basis functions only the first two are dynamical, for any noise draw
+    (the paper's sequential test; the joint one is tested in test_dynrank.py)."""
     ranks, redundant = set(), set()
     for seed in range(200):
-        b = spectral_basis(add_noise(paper_mobilities, 0.05, seed), noise=noise)
+        b = spectral_basis(add_noise(paper_mobilities, 0.05, seed), noise=noise,
+                           method="sequential")
         ranks.add(b.rank)
         redundant.add(b.redundant)
         assert not b.singular  # numerically the rank is 6: noise is not round-off
@@ -266,21 +268,30 @@ def test_paper_example_dynamical_rank_is_two_over_200_noise_seeds(paper_mobiliti
 def test_paper_example_numerical_rank_is_six_while_dynamical_rank_is_two(paper_mobilities):
     noisy = add_noise(paper_mobilities, 0.05, 0)
     assert np.linalg.matrix_rank(noisy) == 6
-    assert spectral_basis(noisy).rank == 2
+    assert spectral_basis(noisy, method="sequential").rank == 2
 
 
 @pytest.mark.parametrize("noise", [0.0, None], ids=["noise=0", "noise-estimated"])
 def test_paper_example_noise_free_dynamical_rank_is_three(paper_mobilities, noise):
     # Without noise the third mode (6.4 rad/s, outside the band) still shows in the data:
     # 3 DOF give at most rank 3, and the last three mobilities are exact combinations.
-    b = spectral_basis(paper_mobilities, noise=noise)
+    b = spectral_basis(paper_mobilities, noise=noise, method="sequential")
     assert b.rank == 3
     assert b.singular == (3, 4, 5)
     assert b.redundant == (3, 4, 5)
+    # The joint test finds the same rank and keeps 3 rows that span the other three:
+    # each dropped row is a combination of the kept ones to round-off.
+    j = spectral_basis(paper_mobilities, noise=noise)
+    assert j.rank == 3 and j.sequential_rank == 3 and j.singular == (3, 4, 5)
+    kept = paper_mobilities[list(j.keep)]
+    Q = np.linalg.qr(kept.T)[0]
+    for i in j.redundant:
+        x = paper_mobilities[i]
+        assert np.linalg.norm(x - Q @ (Q.conj().T @ x)) < 1e-9 * np.linalg.norm(x)
 
 
 def test_dynamical_threshold_is_three_times_the_noise_level(paper_mobilities):
-    b = spectral_basis(add_noise(paper_mobilities, 0.05, 1), noise=0.05)
+    b = spectral_basis(add_noise(paper_mobilities, 0.05, 1), noise=0.05, method="sequential")
     assert b.noise == 0.05 and not b.noise_estimated
     assert b.threshold == pytest.approx(RANK_THRESHOLD * 0.05)
     np.testing.assert_array_equal(b.dynamical, b.residuals > b.threshold)
@@ -292,8 +303,9 @@ def test_dynamical_threshold_is_three_times_the_noise_level(paper_mobilities):
 def test_a_noise_level_whose_threshold_overflows_leaves_no_dynamics_and_no_warning(
         paper_mobilities):
     # 3 x 1e308 overflowed with a RuntimeWarning (printed raw by the command line).
-    b = spectral_basis(paper_mobilities, noise=1e308)
-    assert b.rank == 0 and np.isinf(b.thresholds).all()
+    for method in ("joint", "sequential"):
+        b = spectral_basis(paper_mobilities, noise=1e308, method=method)
+        assert b.rank == 0 and np.isinf(b.thresholds).all() and b.keep == ()
 
 
 def test_noise_estimate_is_recorded_when_noise_is_none(paper_mobilities):
@@ -525,7 +537,11 @@ def test_uff_in_extreme_units_gives_the_basis_of_unit_data_and_plots(tmp_path, s
         reports.append(json.loads(capsys.readouterr().out))
         assert (tmp_path / f"{name}.png").stat().st_size > 0
     unit, scaled = reports
-    assert scaled["dynamic_rank"] == unit["dynamic_rank"] == 2
-    assert scaled["dynamical"] == unit["dynamical"] == [True, True, False]
+    # The same as the API on the data in units near 1 (joint test: 2 resonances and the
+    # quasi-static term of the third mode; the paper's sequential test: 2).
+    ref = spectral_basis(ResponseData.from_frf(H, w).X, load_case=np.repeat(np.arange(3), 100))
+    assert scaled["dynamic_rank"] == unit["dynamic_rank"] == ref.rank
+    assert scaled["dynamical"] == unit["dynamical"] == ref.dynamical.tolist()
+    assert scaled["sequential_rank"] == unit["sequential_rank"] == 2
     np.testing.assert_allclose(scaled["residuals"], unit["residuals"], rtol=1e-9)
     assert scaled["noise_level"] == pytest.approx(unit["noise_level"], rel=1e-9)

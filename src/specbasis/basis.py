@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import warnings
 from functools import cached_property
-from math import comb, log
 
 import numpy as np
 import scipy.linalg as sla
@@ -12,38 +10,38 @@ import scipy.linalg as sla
 from ._linalg import array_sum, row_norms, times_pow2, unit_exponent
 from ._typing import ArrayLike
 from ._validate import finite_array, real_number
+from .dynrank import RANK_METHODS, JointRank, joint_rank, noise_variances
 from .errors import (
-    EmptyDataError,
     NonFiniteError,
     RedundantCoordinateError,
     ShapeError,
     SpecbasisError,
 )
+from .noiselevel import (
+    NOISE_DIFF_ORDER,
+    NOISE_ONLY_LEVEL,
+    estimate_noise_level,
+    frf_noise_levels,
+    noise_estimate,
+    noise_only_frfs,
+    row_noise,
+)
 from .spikes import check_spikes
 
-__all__ = ["SpectralBasis", "spectral_basis", "estimate_noise_level", "frf_noise_levels",
-           "noise_only_frfs"]
+# The noise estimates moved to specbasis.noiselevel; importable from here as before.
+__all__ = ["NOISE_DIFF_ORDER", "NOISE_ONLY_LEVEL", "RANK_METHODS", "SpectralBasis",
+           "estimate_noise_level", "frf_noise_levels", "noise_only_frfs", "spectral_basis"]
 
 #: A basis function counts as dynamical when its Gram–Schmidt residual exceeds
 #: this many times the relative noise level (see :func:`spectral_basis`).
 RANK_THRESHOLD = 3.0
 
-#: Order of the finite differences along frequency used to estimate noise.
-NOISE_DIFF_ORDER = 6
-
-#: An FRF whose estimated relative noise exceeds this is judged noise only: a
-#: smooth FRF gives the level of its noise, white noise alone about 1.2
-#: (ρ² ≈ 1 over ln 2), so the noise of structural FRFs up to 50 % stays below.
-NOISE_ONLY_LEVEL = 0.5
 
 # Elements per column block when streaming products over N (2**18 complex
 # values, 4 MiB): temporaries stay small however large N is, each block is
 # still a large BLAS-3 call, and it stays in cache (measured on R = 200:
 # 1,024 columns as fast as 8,192 with a tenth of the memory).
 _BLOCK_ELEMENTS = 2**18
-
-# Difference windows used by the noise estimate (subsampled beyond this).
-_NOISE_WINDOWS = 2**18
 
 # Above this condition number of the row-normalised A the semi-normal
 # equations give way to the explicit Q, which costs one more LAPACK pass over
@@ -59,167 +57,6 @@ def _singular_tol(R: int, N: int) -> float:
     """Relative residual below which a row is a combination of earlier rows to
     working precision (the LAPACK/NumPy rank convention, times 10)."""
     return 10.0 * max(R, N) * np.finfo(float).eps
-
-
-def estimate_noise_level(
-    X: ArrayLike, load_case: ArrayLike | None = None, order: int = NOISE_DIFF_ORDER,
-    check_finite: bool = True
-) -> float:
-    """Estimate the relative rms measurement noise of forced-response rows.
-
-    Parameters
-    ----------
-    X : array_like, complex, shape (R, N)
-        Responses, columns being frequency lines in ascending order within
-        each load case (the layout of :meth:`ResponseData.from_frf`).
-    load_case : array_like of int, shape (N,), optional
-        Load case of each column; the columns of each load case are taken
-        in their order, and difference windows never straddle two load
-        cases. Default: one load case.
-    order : int
-        Order ``k`` of the finite differences along frequency.
-    check_finite : bool
-        Check ``X`` for NaN/Inf (skip only for data already checked).
-
-    Returns
-    -------
-    float
-        Estimated relative rms error ``|δx| / |x|`` of one value.
-
-    Notes
-    -----
-    Structural FRFs are smooth functions of frequency between lines, noise
-    is not. The ``k``-th difference ``d_f = Σ_j (-1)^j C(k, j) x_{f+j}``
-    cancels a polynomial trend of degree ``k - 1``, so it is left with the
-    noise, whose variance is ``σ² Σ_j C(k, j)² |x_{f+j}|²`` for the
-    multiplicative model of the paper. The ratio
-    ``ρ_f² = |d_f|² / Σ_j C(k, j)² |x_{f+j}|²`` then has mean ``σ²`` and,
-    for circular noise, median ``σ² ln 2``; the median over all rows and
-    windows is used so that the few windows on a sharp resonance, where the
-    trend does not cancel, do not bias it. On the paper's example (uniform
-    noise, 100 lines, 2,000 realisations) the estimate is 3 % to 26 % above
-    the true rms, median 14 % (the uniform law is lighter-tailed than the
-    Gaussian); on noise-free data it returns the small residue of the
-    smooth trend (about 1e-5 there).
-
-    The estimate assumes several lines per half-power bandwidth: where the
-    lines are too coarse for the resonances, the FRF itself looks rough and
-    the estimate is too high (use ``noise=`` then).
-    """
-    X = finite_array("X", X, ndim=2) if check_finite else np.asarray(X)
-    return _noise_estimate(X, load_case, order)[0]
-
-
-def _noise_estimate(X, load_case, order: int = NOISE_DIFF_ORDER):
-    """``(pooled level, per-FRF levels (R, n_load_cases))`` from one pass over ``X``."""
-    rho2, group, n_groups = _noise_ratios(X, load_case, order)
-    if not np.isfinite(rho2).any():
-        raise EmptyDataError("X: all values are zero; nothing to estimate a noise level from")
-    levels = _group_levels(rho2, group, n_groups)
-    # FRFs that are noise only (near-zero cross FRFs of decoupled coordinates) hold
-    # no smooth trend; pooled with the others they would inflate the level.
-    signal = ~noise_only_frfs(levels=levels)
-    values = rho2[signal[:, group] & np.isfinite(rho2)] if signal.any() else rho2
-    values = values[np.isfinite(values)]
-    if values.size == 0:
-        values = rho2[np.isfinite(rho2)]
-    return float(np.sqrt(np.median(values) / log(2.0))), levels
-
-
-def frf_noise_levels(X, load_case=None, order: int = NOISE_DIFF_ORDER,
-                     check_finite: bool = True) -> np.ndarray:
-    """Relative rms noise of each FRF: row ``i`` of ``X`` in load case ``j``.
-
-    Parameters
-    ----------
-    X, load_case, order, check_finite
-        As for :func:`estimate_noise_level`.
-
-    Returns
-    -------
-    numpy.ndarray, shape (R, n_load_cases)
-        The estimate of :func:`estimate_noise_level` from the windows of one
-        FRF alone, load cases in ascending order of their number; NaN where an
-        FRF has fewer than 8 windows or is zero. Above
-        :data:`NOISE_ONLY_LEVEL` (0.5) the FRF is noise only: white noise
-        alone gives about 1.2, a smooth FRF the level of its noise.
-    """
-    X = finite_array("X", X, ndim=2) if check_finite else np.asarray(X)
-    return _group_levels(*_noise_ratios(X, load_case, order))
-
-
-def noise_only_frfs(X=None, load_case=None, levels=None) -> np.ndarray:
-    """Which FRFs are noise only (row ``i`` of ``X`` in load case ``j``), shape (R, n_load_cases).
-
-    The judgement of :attr:`SpectralBasis.noise_only`: an estimated relative noise
-    (:func:`frf_noise_levels` of ``X`` and ``load_case``, or the ``levels`` given) above
-    :data:`NOISE_ONLY_LEVEL`, an FRF with no smooth trend (the near-zero cross FRF of
-    decoupled coordinates). False where too few lines to judge. Raises as
-    :func:`frf_noise_levels`.
-    """
-    levels = frf_noise_levels(X, load_case) if levels is None else levels
-    return np.asarray(levels) > NOISE_ONLY_LEVEL
-
-
-def _noise_ratios(X, load_case, order):
-    """``ρ²`` of every (row, difference window), NaN for zero windows; each window's group.
-
-    The group is the load case's rank among the load cases (0, 1, ...).
-    """
-    R, N = X.shape
-    if order < 1:
-        raise SpecbasisError(f"order: must be a positive integer, got {order}")
-    X = times_pow2(X, -unit_exponent(X))  # ρ² is scale-free; the squares are not
-    c = np.array([(-1) ** j * comb(order, j) for j in range(order + 1)], dtype=float)
-    n_win = N - order
-    # Columns grouped by load case, keeping their order within each, so that
-    # no window straddles two load cases however the columns are interleaved.
-    cols = np.arange(N)
-    starts = np.arange(max(n_win, 0))
-    if load_case is not None:
-        lc = np.asarray(load_case)
-        if lc.shape != (N,):
-            raise ShapeError(f"load_case: expected shape ({N},), got {lc.shape}")
-        cols = np.argsort(lc, kind="stable")
-        lc = lc[cols]
-        starts = starts[lc[:n_win] == lc[order:]]
-    if starts.size < 8:
-        raise EmptyDataError(
-            f"X: only {starts.size} windows of {order + 1} consecutive frequency lines; "
-            "too few to estimate the noise level, pass noise=... explicitly (command line: "
-            "--noise, or a wider --band; a band meant in Hz needs --hz, else it is read in "
-            "rad/s and holds 2π times fewer lines)"
-        )
-    # A few hundred thousand windows fix the median to well under 1 %; taking
-    # evenly spaced ones keeps the cost independent of the size of X.
-    starts = starts[:: max(1, R * starts.size // _NOISE_WINDOWS)]
-    if load_case is not None:
-        names, rank = np.unique(lc, return_inverse=True)
-        group, n_groups = rank[starts], names.size
-    else:
-        group, n_groups = np.zeros(starts.size, dtype=int), 1
-    d = np.zeros((R, starts.size), dtype=complex)
-    s2 = np.zeros((R, starts.size))
-    for j, cj in enumerate(c):
-        seg = X[:, cols[starts + j]]
-        d += cj * seg
-        s2 += cj**2 * (seg.real**2 + seg.imag**2)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rho2 = np.where(s2 > 0, (d.real**2 + d.imag**2) / s2, np.nan)
-    return rho2, group, n_groups
-
-
-def _group_levels(rho2: np.ndarray, group: np.ndarray, n_groups: int) -> np.ndarray:
-    """``sqrt(median ρ² / ln 2)`` per (row, group), NaN with fewer than 8 windows."""
-    out = np.full((rho2.shape[0], n_groups), np.nan)
-    for g in range(n_groups):
-        block = rho2[:, group == g]
-        count = np.isfinite(block).sum(axis=1)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # rows of NaN only
-            med = np.nanmedian(block, axis=1)
-        out[:, g] = np.where(count >= 8, np.sqrt(med / log(2.0)), np.nan)
-    return out
 
 
 class SpectralBasis:
@@ -253,23 +90,44 @@ class SpectralBasis:
         estimated relative noise above :data:`NOISE_ONLY_LEVEL`); load cases
         counted 0, 1, ... in ascending order of their number. Only when the
         noise is estimated.
-    threshold : float
-        Residual above which a basis function is dynamical, at ``noise``.
-    thresholds : ndarray, float, shape (R,)
-        The threshold of each coordinate, at its ``row_noise``.
-    dynamical : ndarray of bool, shape (R,)
-        Whether basis function ``i`` (row ``i`` of ``φ``) carries dynamics.
+    method : {"joint", "sequential"}
+        The rank test that sets ``rank``, ``dynamical``, ``redundant`` and ``keep``.
     rank : int
-        Dynamical rank: the number of dynamical basis functions.
+        Dynamical rank: the number of independent functions of frequency the
+        data support above the noise (``"joint"``), or of dynamical basis
+        functions in coordinate order (``"sequential"``, the paper's).
+    keep : tuple of int
+        The ``rank`` coordinates to keep: in the rank-revealing (pivoted) order
+        of the whitened ``X`` (``"joint"``), or the dynamical ones in
+        coordinate order (``"sequential"``).
     redundant : tuple of int
-        Coordinates whose new information is at or below the noise floor.
+        The other coordinates, ascending: their new information is at or below
+        the noise.
+    dynamical : ndarray of bool, shape (R,)
+        ``"joint"``: whether coordinate ``i`` is kept; ``"sequential"``: whether
+        basis function ``i`` (row ``i`` of ``φ``) carries dynamics.
+    joint : JointRank or None
+        With ``method="joint"``, the joint test's findings: margins of the
+        bi-whitened singular values over the noise edge, the pivoted order
+        (:mod:`specbasis.dynrank`).
+    sequential_rank : int
+        The paper's sequential test, reported beside: residual ``i`` against
+        ``3 ×`` its row's noise.
+    sequential_redundant : tuple of int
+        The coordinates that test finds redundant.
+    threshold : float
+        Residual above which a basis function is dynamical in the sequential
+        test, at ``noise``.
+    thresholds : ndarray, float, shape (R,)
+        The sequential threshold of each coordinate, at its ``row_noise``.
     singular : tuple of int
         Coordinates that are linear combinations of earlier ones to working
         precision (A singular); a subset of ``redundant``.
     """
 
     def __init__(self, X, reflectors, tau, signs, A, row_norms, noise, noise_estimated,
-                 row_noise=None, noise_only=(), residuals=None):
+                 row_noise=None, noise_only=(), residuals=None, joint=None,
+                 method="sequential"):
         self._X = X
         self._reflectors = reflectors
         self._tau = tau
@@ -290,8 +148,20 @@ class SpectralBasis:
         self.noise_only = tuple((int(i), int(j)) for i, j in noise_only)
         with np.errstate(over="ignore"):  # an infinite threshold is right for such noise
             self.thresholds = np.maximum(RANK_THRESHOLD * self.row_noise, tol)
-        self.dynamical = self.residuals > self.thresholds
-        self.rank = int(self.dynamical.sum())
+        sequential = self.residuals > self.thresholds
+        self.sequential_rank = int(sequential.sum())
+        self.sequential_redundant = tuple(int(i) for i in np.flatnonzero(~sequential))
+        self.joint: JointRank | None = joint
+        self.method = method
+        if method == "joint":
+            assert joint is not None  # spectral_basis computes it for this method
+            self.keep = joint.keep
+            self.dynamical = np.zeros(R, dtype=bool)
+            self.dynamical[list(joint.keep)] = True
+        else:
+            self.keep = tuple(int(i) for i in np.flatnonzero(sequential))
+            self.dynamical = sequential
+        self.rank = len(self.keep)
         self.redundant = tuple(int(i) for i in np.flatnonzero(~self.dynamical))
         self.singular = tuple(int(i) for i in np.flatnonzero(self.residuals <= tol))
 
@@ -470,7 +340,7 @@ def _column_slices(R: int, N: int):
 
 def spectral_basis(
     X: ArrayLike, noise: float | None = None, load_case: ArrayLike | None = None,
-    check_finite: bool = True, variance: ArrayLike | None = None
+    check_finite: bool = True, variance: ArrayLike | None = None, method: str = "joint"
 ) -> SpectralBasis:
     """Orthonormal spectral basis of forced responses, ``X = A φ`` (Eq. 7).
 
@@ -499,6 +369,14 @@ def spectral_basis(
         :meth:`FRFData.response_variance`). Then each coordinate's threshold
         comes from it, ``3 sqrt(Σ var_i) / ||x_i||``, and ``noise`` is the
         pooled ``sqrt(Σ var / Σ |x|²)``; ``noise`` must not be given too.
+    method : {"joint", "sequential"}
+        The rank test that sets ``rank``, ``keep`` and ``redundant``; the
+        sequential result is always reported too
+        (:attr:`SpectralBasis.sequential_rank`).
+        ``"joint"`` (default): all coordinates judged together — singular values
+        of ``X`` whitened by its noise against the random-matrix noise edge
+        (:mod:`specbasis.dynrank`). ``"sequential"``: the paper's, each
+        coordinate's Gram–Schmidt residual against its noise.
 
     Returns
     -------
@@ -530,9 +408,28 @@ def spectral_basis(
     the decomposition unique (Eq. 18, ``A = X φ^H``). ``φ`` is formed only
     when asked for.
 
-    **Dynamical rank.** The residual ``r_i = |A_ii| / ||x_i||`` of
-    coordinate ``i`` is the relative size of the part of its response not
-    explained by earlier coordinates; basis function ``i`` is that part,
+    **Dynamical rank, joint** (default). Every value gets its noise variance
+    (``variance=``; else the multiplicative model ``ε² |x|²`` at the level
+    ``noise`` or its estimate — the whole ``|x|²`` for an FRF that is noise
+    only — above a floor of 1e-5 of each FRF's peak); the rows and columns of
+    ``X`` are scaled so that the noise has unit variance on average in every row
+    and column, and the singular values of the scaled ``X`` are counted above
+    1.05 times the Marchenko–Pastur edge ``√N + √R`` of such noise. The
+    coordinates to keep are the first ``rank`` of the pivoted QR order of the
+    scaled ``X``. A direction shared by many coordinates is judged with all of
+    them: 30 sensors of a chain, 2 references, 5 modes of damping 0.02–0.2 % in
+    500 lines, 2 % noise: rank 9 (the 5 modes and the quasi-static terms of the
+    modes above the band, as the noise-free data hold) where the sequential test
+    says 1 (``benchmarks/results/rank_study.md``). On the paper's example it
+    finds 3 where the paper counts 2: the third is the quasi-static term of the
+    mode above the band (6.4 rad/s), at 2.3 times the noise edge — information
+    the paper's visual criterion does not call dynamical because it shows no
+    resonance.
+
+    **Dynamical rank, sequential** (``method="sequential"``). The residual
+    ``r_i = |A_ii| / ||x_i||`` of coordinate ``i`` is the relative size of
+    the part of its response not explained by earlier coordinates; basis
+    function ``i`` is that part,
     normalised. If it is noise only, ``r_i`` is about the relative noise
     level ``ε`` and ``φ_i`` looks like noise against frequency; if it holds
     a structural term of Eq. (17) above the noise, ``r_i`` is larger and
@@ -583,7 +480,12 @@ def spectral_basis(
     exponent = unit_exponent(X)
     X_unit = times_pow2(X, -exponent)
     norms = row_norms(X_unit)
-    row_noise, noise_only = None, ()
+    if method not in RANK_METHODS:
+        raise SpecbasisError(f"method: {method!r} is not one of {RANK_METHODS}")
+    rows_noise, noise_only = None, ()
+    group = (np.zeros(N, dtype=int) if load_case is None
+             else np.unique(np.asarray(load_case), return_inverse=True)[1].reshape(N))
+    power = X_unit.real**2 + X_unit.imag**2
     if variance is not None:
         if noise is not None:
             raise SpecbasisError("noise, variance: give one of them, not both")
@@ -595,16 +497,28 @@ def spectral_basis(
                              f"X's {X.shape}") from None
         if np.iscomplexobj(v) or np.any(v < 0):
             raise SpecbasisError("variance: expected real variances >= 0")
-        total = times_pow2(v, -2 * exponent).sum(axis=1)
+        v_unit = times_pow2(v, -2 * exponent)
+        total = v_unit.sum(axis=1)
         level = float(np.sqrt(total.sum() / max(float(np.sum(norms**2)), np.finfo(float).tiny)))
         with np.errstate(invalid="ignore", divide="ignore"):
-            row_noise = np.where(norms > 0, np.sqrt(total) / norms, 0.0)
+            rows_noise = np.where(norms > 0, np.sqrt(total) / norms, 0.0)
         estimated = False
+        V = noise_variances(power, level, group, variance=v_unit)
+        whitening = "variance"
     elif noise is None:
-        (level, levels), estimated = _noise_estimate(X_unit, load_case), True
-        row_noise, noise_only = _row_noise(X_unit, load_case, level, levels, norms)
+        (level, levels), estimated = noise_estimate(X_unit, load_case), True
+        rows_noise, noise_only = row_noise(X_unit, load_case, level, levels, norms)
+        # An FRF that is noise only is noise whole: its values are their own variance.
+        frf_level = np.where(noise_only_frfs(levels=levels), 1.0, level)
+        V, whitening = noise_variances(power, frf_level, group), "multiplicative"
     else:
         level, estimated = real_number("noise", noise, minimum=0.0), False
+        V, whitening = (noise_variances(power, level, group), "multiplicative") if level > 0 \
+            else (None, "none")
+    del power
+    # The paper's test is free once A is known; the joint one costs a pass over X.
+    joint = joint_rank(X_unit, V, whitening, _singular_tol(R, N)) if method == "joint" else None
+    del V
     # X^H as an F-ordered (N, R) array is the conjugate of X's memory, one copy
     # that LAPACK then overwrites with the Householder reflectors.
     XH = X_unit.conj().T
@@ -623,24 +537,5 @@ def spectral_basis(
             f"{N} columns); rescale X (and the forces) towards 1, e.g. other units"
         )
     return SpectralBasis(X, reflectors, tau, signs, A, norms, level, estimated,
-                         row_noise=row_noise, noise_only=noise_only, residuals=residuals)
-
-
-def _row_noise(X, load_case, level: float, levels, norms):
-    """Each row's relative noise, counting its noise-only FRFs as noise whole.
-
-    A row's noise is ``level`` on its FRFs that carry signal and the whole of
-    those that are noise only: ``sqrt(level² ||x_sig||² + ||x_noise||²) / ||x||``;
-    ``levels`` are the per-FRF estimates (:func:`frf_noise_levels`).
-    """
-    only = noise_only_frfs(levels=levels)
-    if not only.any():
-        return None, ()
-    group = (np.zeros(X.shape[1], dtype=int) if load_case is None
-             else np.unique(np.asarray(load_case), return_inverse=True)[1])
-    power = np.zeros(only.shape)
-    np.add.at(power.T, group, (X.real**2 + X.imag**2).T)
-    noise2 = np.where(only, power, level**2 * power).sum(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rows = np.where(norms > 0, np.sqrt(noise2) / norms, 0.0)
-    return rows, tuple(zip(*np.nonzero(only), strict=True))
+                         row_noise=rows_noise, noise_only=noise_only, residuals=residuals,
+                         joint=joint, method=method)

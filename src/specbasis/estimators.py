@@ -286,7 +286,8 @@ def prepare(reps, weighting: str, noise: float | None, keep_check: bool = False,
             G *= s  # G is always a fresh array here
     cols = Columns(np.ascontiguousarray(X, dtype=complex), F, w, lc)
     # Only the factorisation is needed here (noise=0 skips the noise estimate).
-    basis = spectral_basis(cols.X if G is None else G, noise=0, check_finite=False)
+    basis = spectral_basis(cols.X if G is None else G, noise=0, check_finite=False,
+                           method="sequential")
     basis.require_nonsingular()
     return cols, basis, G is not None, check if keep_check else None
 
@@ -296,18 +297,26 @@ def warn_non_unique(basis, R, stacklevel: int = 4, determined: float | None = No
 
     ``determined``: the fit's largest relative standard deviation, said too.
     """
-    low = np.array2string(basis.residuals[list(basis.redundant)], precision=3)
+    noise = f"noise {basis.noise:.3g}{' estimated' if basis.noise_estimated else ''}"
+    if basis.joint is not None:
+        margins = np.array2string(basis.joint.margins[:basis.rank + 2], precision=3)
+        why = (f"judged on all coordinates together, {basis.rank} singular values of the "
+               f"noise-whitened X stand above the noise edge (in units of the threshold: "
+               f"{margins} ...; {noise}); the data support coordinate(s) "
+               f"{sorted(basis.keep)}, and {list(basis.redundant)} add nothing above the "
+               f"noise (the paper's sequential test: rank {basis.sequential_rank})")
+    else:
+        low = np.array2string(basis.residuals[list(basis.redundant)], precision=3)
+        why = (f"the basis functions of coordinate(s) {list(basis.redundant)} are at the "
+               f"noise level (residuals {low} <= threshold {basis.threshold:.3g}, {noise})")
     fisher = ("" if determined is None else
               f" The fit determines the matrix only to {determined:.2g} (relative standard "
               "deviation).")
     warnings.warn(
         f"the dynamical rank of X is {basis.rank}, below the model order R = {R}: "
-        f"the basis functions of coordinate(s) {list(basis.redundant)} are at the noise "
-        f"level (residuals {low}"
-        f" <= threshold {basis.threshold:.3g}, noise {basis.noise:.3g}"
-        f"{' estimated' if basis.noise_estimated else ''}).{fisher} The identified matrix "
+        f"{why}.{fisher} The identified matrix "
         "fits this data but is not unique to the structure (Eq. 19, N1 <= R < N2): use "
-        "fewer coordinates or a band where more modes respond.",
+        "fewer coordinates (coordinates='auto') or a band where more modes respond.",
         NonUniqueWarning,
         stacklevel=stacklevel,
     )

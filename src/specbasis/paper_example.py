@@ -53,7 +53,14 @@ class PaperExample:
     basis_given_noise : SpectralBasis
         Basis of ``Y`` with the noise level given (``noise_level``).
     basis_exact : SpectralBasis
-        Basis of the noise-free ``Y_exact``.
+        Basis of the noise-free ``Y_exact``. These three use the paper's
+        sequential test (``method="sequential"``), as Fig. 3 judges each basis
+        function alone.
+    basis_joint : SpectralBasis
+        Basis of ``Y`` with the library's default joint rank test: it finds 3,
+        the third being the quasi-static term of the mode above the band
+        (6.4 rad/s), about 2.1–2.6 times the noise edge at 5 % noise — a term
+        without resonance, which the paper's criterion does not count.
     identification : dict
         K + iD of the 3-DOF model identified from noisy 3×3 FRFs, over the
         paper's band and over a band with all three resonances.
@@ -69,6 +76,7 @@ class PaperExample:
     basis: SpectralBasis
     basis_given_noise: SpectralBasis
     basis_exact: SpectralBasis
+    basis_joint: SpectralBasis
     identification: dict
 
     @property
@@ -96,6 +104,8 @@ class PaperExample:
             "dynamic_rank": b.rank,
             "dynamic_rank_given_noise": self.basis_given_noise.rank,
             "dynamic_rank_noise_free": self.basis_exact.rank,
+            "dynamic_rank_joint": self.basis_joint.rank,
+            "joint_margins": [float(m) for m in self.basis_joint.joint.margins],
             "numerical_rank": int(np.linalg.matrix_rank(self.Y)),
             "basis_residuals": [float(r) for r in b.residuals],
             "basis_residuals_noise_free": [float(r) for r in self.basis_exact.residuals],
@@ -120,11 +130,14 @@ def _complex_stiffness_study(system: System, level: float, rng) -> dict:
             warnings.simplefilter("always", NonUniqueWarning)
             # The paper's own estimator, as the example is about the paper.
             Kc = identify_complex_stiffness(data, system.M, weighting="none", refine=False)
-        basis = spectral_basis(data.X, load_case=data.load_case)
+        basis = spectral_basis(data.X, load_case=data.load_case, method="sequential")
+        joint = spectral_basis(data.X, load_case=data.load_case)
         out[name] = {
             "band_rad_s": list(band),
             "model_order_R": data.R,
             "dynamic_rank": basis.rank,
+            "dynamic_rank_joint": joint.rank,
+            "joint_weakest_margin": float(joint.joint.margins[data.R - 1]),
             "non_unique_warning": any(issubclass(c.category, NonUniqueWarning) for c in caught),
             "stiffness_relative_error": float(
                 np.linalg.norm(Kc.real - truth.real) / np.linalg.norm(truth.real)
@@ -167,8 +180,10 @@ def run_paper_example(seed: int = 0, noise: float = FABUNMI_NOISE) -> PaperExamp
         labels=labels,
         Y=Y,
         Y_exact=Y_exact,
-        basis=spectral_basis(Y),
-        basis_given_noise=spectral_basis(Y, noise=noise),
-        basis_exact=spectral_basis(Y_exact),
+        # The paper judges each basis function alone (Fig. 3): its sequential test.
+        basis=spectral_basis(Y, method="sequential"),
+        basis_given_noise=spectral_basis(Y, noise=noise, method="sequential"),
+        basis_exact=spectral_basis(Y_exact, method="sequential"),
+        basis_joint=spectral_basis(Y),
         identification=_complex_stiffness_study(system, noise, rng),
     )

@@ -22,10 +22,15 @@ HELP = "spectral basis of measured FRFs: dynamical rank, residuals, redundant se
 DESCRIPTION = """\
 Decompose the FRFs of a file into the orthonormal spectral basis X = A phi (paper
 Eq. 7), rows in the file's response order, and tell how many degrees of freedom the
-data support over the band (the dynamical rank: basis functions whose Gram-Schmidt
-residual exceeds 3 x the relative noise level, estimated from the data unless
---noise is given), which sensors add nothing above the noise (redundant), the
+data support over the band, which sensors add nothing above the noise (redundant), the
 condition of A and the Moore-Penrose check of the pseudoinverse.
+
+The dynamical rank is judged on all sensors together (--rank-test joint, default): the
+FRFs are scaled by rows and columns so that their noise has unit variance, and the
+singular values standing above the random-matrix noise edge are counted; the sensors to
+keep are the first of the pivoted QR order of the scaled FRFs. The paper's sequential
+test (each basis function's Gram-Schmidt residual against 3 x its noise level) is
+reported beside it (--rank-test sequential makes it the answer).
 
 The noise: from the scatter of repeated measurements when several files are
 given (their mean is decomposed), else the variances the file carries (coherence,
@@ -63,6 +68,9 @@ def add_parser(sub):
                    "band differently); the rank can too, when a basis function sits near "
                    "the threshold: the rank of every kind is computed and a note says when "
                    "they differ")
+    p.add_argument("--rank-test", choices=("joint", "sequential"), default="joint",
+                   help="how the dynamical rank is judged: all sensors together (joint, "
+                   "default) or the paper's basis function by basis function (sequential)")
     p.add_argument("--noise", type=float, default=None, metavar="EPS",
                    help="relative rms noise of one value (0.02 for 2 %%); default: estimated")
     p.add_argument("--plot", type=Path, default=None, metavar="BASIS.png",
@@ -93,19 +101,24 @@ def run(args) -> int:
     R, N = X.shape
     out.stage(f"spectral basis of X ({R} x {N})")
     with catching_warnings() as caught:
-        basis = _basis(frf, kind, args.noise)
+        basis = _basis(frf, kind, args.noise, method=args.rank_test)
         # A sensor that is a combination of others (A singular) is a finding here, not an
         # error: X has no unique pseudoinverse, and the output says which sensor it is.
         mp = basis.moore_penrose_errors() if not basis.singular else None
     labels = list(frf.responses)
     cond = float(np.linalg.cond(basis.A)) if not basis.singular else float("inf")
     # Which sensors to keep is not the file order's question: the most independent set of
-    # rank-many, chosen by pivoted QR of the dominant subspace, in file order.
+    # rank-many (the joint test's pivoted order of the noise-whitened FRFs; for the
+    # sequential test, pivoted QR of the dominant subspace), in file order.
     out.stage("the most independent sensors (pivoted QR)")
-    chosen = (np.sort(select_coordinates(X, R=basis.rank)) if basis.rank >= 1
-              else np.array([], dtype=int))
+    if basis.joint is not None:
+        chosen = np.sort(np.array(basis.keep, dtype=int))
+    else:
+        chosen = (np.sort(select_coordinates(X, R=basis.rank)) if basis.rank >= 1
+                  else np.array([], dtype=int))
     out.stage("the dynamical rank as receptance, mobility and accelerance")
-    ranks = {k: _rank_as(frf, k, args.noise) if k != kind else int(basis.rank)
+    ranks = {k: _rank_as(frf, k, args.noise, args.rank_test) if k != kind
+             else int(basis.rank)
              for k in ("receptance", "mobility", "accelerance")}
     result = {
         "file": ", ".join(str(p) for p in args.frf),
@@ -119,6 +132,10 @@ def run(args) -> int:
         "responses": labels,
         "references": list(frf.references),
         "dynamic_rank": int(basis.rank),
+        "rank_test": basis.method,
+        "sequential_rank": int(basis.sequential_rank),
+        "sequential_redundant": [labels[i] for i in basis.sequential_redundant],
+        "joint_margins": None if basis.joint is None else basis.joint.margins,
         "numerical_rank": int(np.linalg.matrix_rank(basis.A)),
         "residuals": basis.residuals,
         "dynamical": basis.dynamical,
@@ -186,7 +203,7 @@ def _measured(args, out: Output):
     return frf, source
 
 
-def _basis(frf, kind: str, noise, check: bool = True):
+def _basis(frf, kind: str, noise, check: bool = True, method: str = "joint"):
     """The spectral basis of ``frf`` as ``kind``, its noise given, measured or estimated.
 
     ``check``: for spikes too (the other kinds' bases repeat the first one's check).
@@ -199,10 +216,10 @@ def _basis(frf, kind: str, noise, check: bool = True):
     if noise is None and frf.variance is not None:
         variance = x_layout((frf if kind == frf.kind else frf.as_kind(kind)).variance)
     return spectral_basis(X, noise=noise, load_case=load_case, variance=variance,
-                          check_finite=check)
+                          check_finite=check, method=method)
 
 
-def _rank_as(frf, kind: str, noise) -> int | None:
+def _rank_as(frf, kind: str, noise, method: str = "joint") -> int | None:
     """The dynamical rank of ``frf`` as another ``kind``; None if that is beyond the floats.
 
     Data far from unit size (beyond 2**±100) are taken at unit scale: omega and H times
@@ -218,7 +235,7 @@ def _rank_as(frf, kind: str, noise) -> int | None:
         frf = FRFData(times_pow2(frf.H, -e_h), times_pow2(frf.omega, -e_w), frf.kind,
                       frf.responses, frf.references, coherence=frf.coherence, variance=var)
     try:
-        return int(_basis(frf, kind, noise, check=False).rank)
+        return int(_basis(frf, kind, noise, check=False, method=method).rank)
     except SpecbasisError as exc:
         # Only omega spanning more than the float range of (i omega)**2 has no rank here.
         if isinstance(exc, ZeroFrequencyError) or not str(exc).startswith("omega: "):
@@ -239,17 +256,34 @@ def _print(out: Output, r: dict) -> None:
         f"{_count(r['references'], 'reference')}, "
         f"{r['n_lines']} lines in {lo:.6g}-{hi:.6g} Hz ({r['file_kind']}; basis of the "
         f"{r['kind']})",
-        f"  noise level ({_SOURCES[r['noise_source']]}): "
-        f"{r['noise_level']:.3g} -> threshold {r['threshold']:.3g}",
+        f"  noise level ({_SOURCES[r['noise_source']]}): {r['noise_level']:.3g}",
         f"  dynamical rank : {r['dynamic_rank']} of {len(r['responses'])} "
         f"(numerical rank {r['numerical_rank']})",
-        f"  {'basis':>5}  {'starts at':<12}  {'residual':>10}  verdict",
     )
+    joint = r["rank_test"] == "joint"
+    if joint:
+        k, m = r["dynamic_rank"], r["joint_margins"]
+        edge = (f"weakest kept {m[k - 1]:.3g} x" if k else "largest "
+                f"{m[0]:.3g} x") + " the threshold" + (
+            f", next {m[k]:.3g} x" if 0 < k < len(m) else "")
+        out.say(f"    joint test (all sensors together): {k} singular values of the "
+                f"noise-whitened FRFs above 1.05 x the noise edge ({edge})",
+                f"    the paper's sequential test: rank {r['sequential_rank']} (basis "
+                f"functions whose residual exceeds {r['threshold']:.3g})")
+    else:
+        out.say(f"    the paper's sequential test: residuals above {r['threshold']:.3g}")
+    out.say(f"  {'basis':>5}  {'starts at':<12}  {'residual':>10}  "
+            + ("sequential  joint" if joint else "verdict"))
     own = not np.allclose(r["thresholds"], r["threshold"], rtol=1e-9, atol=0)
+    seq_red = set(r["sequential_redundant"])
     for i, (label, res, dyn) in enumerate(
         zip(r["responses"], r["residuals"], r["dynamical"], strict=True)
     ):
-        verdict = "dynamical" if dyn else "noise level: redundant sensor"
+        if joint:
+            verdict = (f"{'noise' if label in seq_red else 'dynamical':<10}  "
+                       + ("kept" if dyn else "redundant"))
+        else:
+            verdict = "dynamical" if dyn else "noise level: redundant sensor"
         if own:
             verdict += f" (threshold {r['thresholds'][i]:.3g})"
         out.say(f"  {i + 1:>5}  {label:<12}  {res:10.3g}  {verdict}")
@@ -259,7 +293,8 @@ def _print(out: Output, r: dict) -> None:
         out.say(f"  noise-only FRFs (left out of the noise level, counted as noise in their "
                 f"coordinate's threshold): {', '.join(shown)}{more}")
     red = ", ".join(r["redundant"]) or "none"
-    out.say(f"  redundant sensors (each given the ones before it): {red}")
+    given = "given the kept ones" if joint else "each given the ones before it"
+    out.say(f"  redundant sensors ({given}): {red}")
     if r["dynamic_rank"] < len(r["responses"]) and r["suggested"]:
         out.say(f"  for a model unique over this band keep {r['dynamic_rank']}: "
                 + ", ".join(r["suggested"]) + " (the most independent set, any order)")

@@ -47,11 +47,22 @@ def run(args) -> int:
         f"  dynamical rank           : {r['dynamic_rank']} (paper: 2), "
         f"numerical rank {r['numerical_rank']}"
     )
+    margins = ", ".join(f"{m:.2g}" for m in r["joint_margins"][:4])
+    out.say(
+        f"  joint rank test          : {r['dynamic_rank_joint']} (whitened singular values / "
+        f"noise edge: {margins}, ...)"
+        + (f"; beyond the {r['resonances_in_band']} resonances: the quasi-static term of "
+           "the mode(s) above the band" if r["dynamic_rank_joint"] > r["resonances_in_band"]
+           else "")
+    )
     out.say(f"  Moore-Penrose max error  : {r['moore_penrose_max_error']:.2g}")
     pb = r["identification"]["paper_band"]
+    unique = "non-unique" if pb["dynamic_rank"] < pb["model_order_R"] else "unique"
     out.say(
-        f"  3-DOF K+iD in the band   : rank {pb['dynamic_rank']} < R {pb['model_order_R']}, "
-        f"non-unique; D error {100 * pb['damping_relative_error']:.0f} %"
+        f"  3-DOF K+iD in the band   : rank {pb['dynamic_rank']} of R {pb['model_order_R']} "
+        f"by the paper's test, {unique}; joint test {pb['dynamic_rank_joint']} (weakest "
+        f"{pb['joint_weakest_margin']:.2g} x the noise edge); paper's estimator: D error "
+        f"{100 * pb['damping_relative_error']:.0f} %"
     )
     out.say(f"  wrote {args.out}/: " + ", ".join(Path(p).name for p in r["files"].values()))
     if args.report is not None:
