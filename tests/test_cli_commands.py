@@ -128,7 +128,7 @@ def test_basis_names_a_sensor_that_is_a_combination_of_others(files, capsys):
     X5 = np.moveaxis(H5, 0, -1).reshape(5, -1)
     assert spectral_basis(X5[keep], noise=1e-6).rank == 4
     rc, out, _ = run(capsys, "basis", path, "--noise", "1e-6")
-    assert rc == 0 and "redundant sensors (each given the ones before it): 5:+Z" in out
+    assert rc == 0 and "redundant sensors (given the kept ones): 5:+Z" in out
     assert "keep 4:" in out
 
 

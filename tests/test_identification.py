@@ -158,20 +158,28 @@ def test_a_band_without_every_resonance_gives_a_non_unique_damping():
     s = fabunmi_1988()
     w = np.linspace(0.1, 3.0, 100)  # the paper's band: 2 of 3 resonances
     data = ResponseData.from_frf(add_noise(s.frf(w), 0.05, rng=1300), w)
-    with pytest.warns(NonUniqueWarning):
+    with pytest.warns(NonUniqueWarning, match="weakest stands only"):
         r = identify_damping(data, s.M, s.K, "hysteretic", full_output=True)
+    # The paper's sequential test says rank 2 < R; judged jointly the data hold a third
+    # term, the quasi-static one of the 6.4 rad/s mode, weakly (under 3 x its threshold):
+    # the damping of that mode is barely in the data, and the fit says so.
+    assert r.basis.sequential_rank == 2 and r.basis.rank == 3
+    assert r.basis.joint.margins[2] < 3
     assert r.verdict == "non-unique"
+    assert "weakest stands only" in " ".join(r.reasons)
     assert np.linalg.norm(r.std) > 0.1 * np.linalg.norm(r.matrix)  # the data say so
 
 
-def test_a_weak_mode_below_the_basis_threshold_still_gives_a_unique_fit():
+def test_a_weak_mode_below_the_sequential_threshold_is_counted_jointly_and_unique():
     s = fabunmi_1988()
     w = np.linspace(0.1, 8.0, 1000)
     data = ResponseData.from_frf(add_noise(s.frf(w), 0.05, rng=3), w)
-    with pytest.warns(NonUniqueWarning):  # the unweighted basis: rank 2 of 3
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", NonUniqueWarning)
         r = identify_damping(data, s.M, s.K, "hysteretic", full_output=True)
-    assert r.basis.rank == 2 and r.verdict == "consistent"
-    assert "unique for these data" in " ".join(r.reasons)
+    # Each coordinate alone (the paper's test): rank 2 of 3; all three together: 3.
+    assert r.basis.sequential_rank == 2 and r.basis.rank == 3
+    assert r.verdict == "consistent"
     assert rel(r.matrix, s.D) < 0.01
 
 

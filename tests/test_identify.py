@@ -297,7 +297,7 @@ def test_noisy_side_by_side_sensors_are_redundant_but_not_singular_so_they_warn(
     data = ResponseData(add_noise(X, 0.01, 1201), F, four_dof_data.omega, four_dof_data.load_case)
     b = spectral_basis(data.X, load_case=data.load_case)
     assert b.redundant == (4,) and b.singular == () and b.rank == 4
-    with pytest.warns(NonUniqueWarning, match=r"coordinate\(s\) \[4\]"):
+    with pytest.warns(NonUniqueWarning, match=r"\[4\] add nothing above the noise"):
         identify_complex_stiffness(data, np.eye(5))
 
 
@@ -319,11 +319,35 @@ PAPER_IDENTIFIERS = {
 @pytest.mark.parametrize("noise", [None, 0.05], ids=["noise-estimated", "noise=0.05"])
 @pytest.mark.parametrize("identify", PAPER_IDENTIFIERS.values(), ids=PAPER_IDENTIFIERS.keys())
 def test_paper_three_dof_model_over_two_resonance_band_is_not_unique(paper, identify, noise):
-    """Only 2 resonances in 0.1-3 rad/s: a 3-DOF model fits noise, it is not unique."""
+    """Only 2 resonances in 0.1-3 rad/s: the paper's 3-DOF linear estimates are not unique.
+
+    The paper's sequential test finds rank 2 < R = 3; judged jointly the third term (the
+    6.4 rad/s mode's quasi-static flexibility) is in the data but weak (under 3 x its
+    threshold), so the linear estimators, which have no fit information, warn."""
     omega = fabunmi_1988_omega()
     data = ResponseData.from_frf(add_noise(paper.frf(omega), 0.05, 1300), omega)
-    with pytest.warns(NonUniqueWarning, match=r"dynamical rank of X is 2, below .* R = 3"):
-        identify(paper, data, noise=noise)
+    with pytest.warns(NonUniqueWarning, match=r"weakest of its terms stands only"):
+        identify(paper, data, noise=noise, refine=False)
+    b = spectral_basis(data.X, load_case=data.load_case, method="sequential")
+    assert b.rank == 2
+
+
+@pytest.mark.parametrize("identify", PAPER_IDENTIFIERS.values(), ids=PAPER_IDENTIFIERS.keys())
+def test_paper_band_refined_verdict_follows_what_the_fit_determines(paper, identify):
+    # Refined, the fit's information decides: the damping (Eq. 21) and complex stiffness
+    # (Eq. 22) of the 6.4 rad/s mode are barely in 0.1-3 rad/s (relative std 0.25-0.3:
+    # non-unique, said); the mass given K and D is determined (std ~3 %), and within
+    # 4 standard deviations of the truth.
+    omega = fabunmi_1988_omega()
+    data = ResponseData.from_frf(add_noise(paper.frf(omega), 0.05, 1300), omega)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = identify(paper, data, full_output=True)
+    if r.quantity == "mass":
+        assert r.verdict == "consistent"
+        assert np.linalg.norm(r.matrix - paper.M) < 4 * np.linalg.norm(r.std)
+    else:
+        assert r.verdict == "non-unique" and "weakest stands only" in r.reasons[0]
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -310,8 +310,14 @@ def test_redundant_sensors_are_never_picked_ahead_of_independent_ones(method):
         # Asked for all seven, the two redundant ones come last.
         full = select_coordinates(Y, 7, method=method)
         assert spectral_basis(Y[full[:5]]).rank == 5
-        b = spectral_basis(Y[full])
+        # The paper's test judges them in this order: the two come last.
+        b = spectral_basis(Y[full], method="sequential")
         assert b.rank == 5 and b.redundant == (5, 6)
+        # Judged together, one of each redundant group is left out, whichever.
+        j = spectral_basis(Y[full])
+        assert j.rank == 5 and len(j.redundant) == 2
+        assert len({full[i] for i in j.redundant} & copy_pair) == 1
+        assert len({full[i] for i in j.redundant} & triple) == 1
 
 
 def test_chain_with_r_modes_in_band_gets_full_dynamical_rank(uniform_chain):
@@ -327,10 +333,13 @@ def test_chain_with_r_modes_in_band_gets_full_dynamical_rank(uniform_chain):
         for s in range(20):
             X = add_noise(X0, level, 300 * R + s)
             sel = select_coordinates(X, R)
-            assert spectral_basis(X[sel]).rank == R
-            assert spectral_basis(X[np.sort(sel)]).rank == R
-            pivoted_fails += spectral_basis(X[select_coordinates(X, R, method="pivoted")]).rank < R
-            first_fails += spectral_basis(X[:R]).rank < R
+            # The paper's sequential test, which depends on the order and the choice.
+            seq = {"method": "sequential"}
+            assert spectral_basis(X[sel], **seq).rank == R
+            assert spectral_basis(X[np.sort(sel)], **seq).rank == R
+            pivoted_fails += spectral_basis(X[select_coordinates(X, R, method="pivoted")],
+                                            **seq).rank < R
+            first_fails += spectral_basis(X[:R], **seq).rank < R
         assert first_fails >= 10
         fails.append(pivoted_fails)
     # The raw-row pivoting, by contrast, falls short in some: [0, 2, 0, 6] of the 20 with

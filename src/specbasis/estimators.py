@@ -23,6 +23,7 @@ from ._linalg import array_sum, column_norms
 from ._validate import real_number
 from .basis import spectral_basis
 from .data import FRFData, ResponseData
+from .dynrank import WEAK_MARGIN
 from .errors import EmptyDataError, NonUniqueWarning, ShapeError, SpecbasisError
 
 __all__ = [
@@ -320,6 +321,30 @@ def warn_non_unique(basis, R, stacklevel: int = 4, determined: float | None = No
         NonUniqueWarning,
         stacklevel=stacklevel,
     )
+
+
+def warn_if_weak(basis, R, stacklevel: int = 4) -> bool:
+    """Warn :class:`NonUniqueWarning` when the ``R``-th term of the joint rank test is weak.
+
+    For the linear estimators, which have no fit information to judge by: the rank
+    is ``R`` but the weakest term stands under :data:`~specbasis.dynrank.WEAK_MARGIN`
+    times its threshold, so the matrix along it is known to about the inverse of
+    that. Returns whether it warned.
+    """
+    if basis.joint is None or basis.rank < R or R < 1:
+        return False
+    margin = float(basis.joint.margins[R - 1])
+    if margin >= WEAK_MARGIN:
+        return False
+    warnings.warn(
+        f"the dynamical rank of X is R = {R}, but the weakest of its terms stands only "
+        f"{margin:.2g} x over the noise edge (judged on all coordinates together): the "
+        f"matrix along it is known to about 1/{margin:.2g} of itself, so the linear "
+        "estimate fits this data but is not unique to the structure (Eq. 19); "
+        "refine=True judges it by the fit's information, or use fewer coordinates "
+        "(coordinates='auto') or a band where more modes respond.",
+        NonUniqueWarning, stacklevel=stacklevel)
+    return True
 
 
 def bracket_pinv(basis, data, force_sign, terms, power, iv=False) -> np.ndarray:

@@ -37,7 +37,7 @@ from ._validate import choice, finite_array, real_number, system_matrix
 from .basis import SpectralBasis
 from .data import ResponseData
 from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
-from .estimators import mean_of, resolve_weighting, uniqueness_check
+from .estimators import mean_of, resolve_weighting, uniqueness_check, warn_if_weak
 from .fisher import Modal, covariance_at, damped_modes_with_std, determined, entry_std
 from .outputerror import Lines, OutputErrorModel, Unknown
 from .readings import confirmed_suspects, data_suspects, matrix_suspects, misfits
@@ -424,6 +424,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     p = len(reps)
     if not refine and not full_output:
         # The linear estimator as it is: its checks, no verdict to make.
+        warn_if_weak(check, R, stacklevel=5)
         matrix = problem.linear(reps, resolve_weighting(weighting, p), noise, check)
         _definiteness(problem, matrix, issued)
         return (matrix, check) if return_basis else matrix
@@ -518,7 +519,9 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
 
     def judge():
         relative_std = None if cov is None else determined(model, theta, cov)
-        return verdict(stats, rank=check.rank, R=R, known_noise=known_level,
+        weakest = (float(check.joint.margins[R - 1])
+                   if check.joint is not None and check.rank >= R else None)
+        return verdict(stats, rank=check.rank, R=R, known_noise=known_level, weakest=weakest,
                        data_noise=check.noise, determined=relative_std,
                        chi2=None if nm.kind != "variance" else chi2_of_variances(
                            model.lines, model.predict(theta)[1], nm.variance, model.n_params))

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .dynrank import WEAK_MARGIN
 from .outputerror import Lines
 
 __all__ = ["VERDICTS", "ResidualStatistics", "chi2_of_variances", "residual_statistics", "verdict"]
@@ -149,7 +150,8 @@ def chi2_of_variances(lines, Xh: np.ndarray, variance, n_params: int) -> float |
 
 def verdict(stats: ResidualStatistics, *, rank: int, R: int,
             known_noise: float | None = None, data_noise: float | None = None,
-            determined: float | None = None, chi2: float | None = None):
+            determined: float | None = None, chi2: float | None = None,
+            weakest: float | None = None):
     """``(verdict, reasons, noise_level)`` of an identification.
 
     Parameters
@@ -172,6 +174,11 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
         ``Σ |x - x̂|² / σ²`` per degree of freedom when the variances of the values
         are known (coherence, repeats): then the misfit is judged by it (1 at the
         noise), not by the relative residual against one noise level.
+    weakest : float, optional
+        The margin over its threshold of the ``R``-th term of the joint rank test
+        (:attr:`SpectralBasis.joint`), when the rank is ``R``: below
+        :data:`WEAK_MARGIN` with a matrix undetermined to more than 10 % the
+        result is non-unique too.
 
     Returns
     -------
@@ -230,6 +237,16 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
         )
         return "model-error", tuple(reasons), noise
     loose = determined is None or determined > _UNDETERMINED
+    weak = (rank >= R and weakest is not None and weakest < WEAK_MARGIN
+            and determined is not None and loose)
+    if weak:
+        reasons.append(
+            f"the data hold R = {R} terms above the noise, but the weakest stands only "
+            f"{weakest:.2g} x over the noise edge and the fit determines the matrix only to "
+            f"{determined:.2g} (relative standard deviation): another data set would give "
+            "another matrix that fits as well (Eq. 19: a band where the modes respond "
+            "more, or fewer coordinates)")
+        return "non-unique", tuple(reasons), noise
     if (rank < R and loose) or (determined is not None and determined > _UNKNOWN):
         reasons.append(
             f"the data support {rank} degrees of freedom over the band but the model has "
