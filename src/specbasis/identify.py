@@ -10,28 +10,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
-from ._linalg import real_symmetric_part, symmetric_part
 from ._typing import ArrayLike, MatrixLike
-from ._validate import system_matrix
-from .data import ResponseData, require_nonzero_omega
+from .data import ResponseData
 from .errors import SpecbasisError
 from .estimators import (
     DEFAULT_WEIGHTING,
     REPEAT_WEIGHTINGS,
     SINGLE_MEASUREMENT_WEIGHTINGS,
     WEIGHTINGS,
-    bracket_pinv,
-    checked_repeats,
-    measured,
-    prepare,
     resolve_weighting,
 )
-from .identification import DEFAULT_NOISE_FLOOR, Identification, Problem
-from .readings import response_labels, undamped_modes
-from .starts import modal_mass, proportional_damping, proportional_stiffness
-from .system import System
+from .identification import DEFAULT_NOISE_FLOOR, Identification
+from .pipeline import inputs, shared_doc
+from .problems import DAMPING_MODELS, damping_problem, mass_problem, stiffness_problem
 from .unitscale import identify_in_unit_scale
 
 __all__ = [
@@ -46,9 +37,8 @@ __all__ = [
     "resolve_weighting",
 ]
 
-DAMPING_MODELS = ("viscous", "hysteretic")
 
-
+@shared_doc
 def identify_damping(
     data: ResponseData | Sequence[ResponseData],
     M: MatrixLike,
@@ -70,66 +60,14 @@ def identify_damping(
 
     Parameters
     ----------
-    data : ResponseData, FRFData or a sequence of either
-        Receptance responses ``X`` (R, N), forces ``F`` (R, N) and ``omega``
-        (N,) rad/s; or independent repeated measurements of the same test
-        (same shape, ``omega`` and ``load_case`` column by column; the forces
-        may differ). Repeats serve as each other's instruments with
-        ``weighting="iv"``; every other estimator uses their mean (``X`` and
-        ``F``), which satisfies Eqs. (5)-(6) exactly because they are linear.
+    <data>
     M, K : array_like, shape (R, R)
         Known real symmetric mass and stiffness matrices (consistent units,
         e.g. kg and N/m).
     model : {"viscous", "hysteretic"}
         ``"viscous"``: ``C`` of Eq. (3), force ``iωC x`` (units N·s/m).
         ``"hysteretic"``: ``D`` of Eq. (4), force ``iD x`` (units N/m).
-    weighting : {"auto", "none", "column-norm", "iv", "lag-iv"}
-        The linear estimator (see Notes of :func:`identify_damping`). With
-        ``refine=False`` it is the answer: ``"auto"`` is ``"iv"`` with two or more
-        repeats and ``"column-norm"`` with one; ``"none"`` is the paper's
-        estimator exactly. With ``refine=True`` it is the start of the refinement:
-        ``"auto"`` (default) tries every one that applies and starts from the one
-        with the lowest weighted FRF misfit.
-    noise : float, optional
-        Relative rms noise of one measurement of ``X``, for the dynamical-rank
-        check (see :func:`spectral_basis`; with ``p`` repeats their mean is
-        checked with ``noise / sqrt(p)``) and, when given, for the verdict;
-        ``None`` estimates it.
-    refine : bool
-        Refine the linear estimate to the maximum-likelihood one (default): the
-        output-error fit of the FRFs, weighted by their noise variances
-        (:mod:`specbasis.refine`). ``False``: the linear estimator as it is.
-    full_output : bool
-        Return an :class:`~specbasis.identification.Identification`: the matrix
-        with its standard deviations, the damped modes, the FRF misfit, the noise
-        level and the verdict (``"consistent"``, ``"model-error"`` or
-        ``"non-unique"``).
-    variance : array_like, optional
-        Noise variance of every value of ``X`` (shape ``(R, N)`` or broadcastable:
-        ``(N,)`` per column, a scalar), e.g. from coherence; the refinement then
-        weights by it instead of the multiplicative model. With repeats it is that
-        of each repeat. Default: the ``variance`` of :class:`FRFData` input, if any.
-    elements : sequence of array_like, optional
-        Element matrices ``B_p`` (R, R), real symmetric: the refinement seeks the
-        unknown as ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of
-        a full symmetric matrix; fewer unknowns, smaller errors (the linear start
-        is projected on them; ``refine=False`` ignores them).
-    psd : bool
-        Constrain the refined matrix to be positive semi-definite (with
-        ``elements``: every coefficient ``>= 0``).
-    noise_floor : float
-        The noise model's floor, as a fraction of each FRF's largest magnitude
-        (1e-5, 100 dB: an analyser's dynamic range); values far below it count
-        as noise-floor limited.
-    measure : {"receptance", "mobility", "accelerance"}
-        The quantity in which the FRF misfit ``frf_error`` is measured (and the
-        fit is made, when the verdict is model error): that of the file, so that
-        it agrees with :func:`specbasis.validate`.
-    return_basis : bool
-        Also return the :class:`SpectralBasis` of the uniqueness check (of
-        the unweighted ``X``, the mean of the repeats), whose ``rank``,
-        ``residuals`` and ``redundant`` say whether the result is unique, so
-        a caller reporting them need not factorise ``X`` again.
+    <options>
 
     Returns
     -------
@@ -137,10 +75,7 @@ def identify_damping(
         The damping matrix: the refined (maximum-likelihood) estimate, or with
         ``refine=False`` the real symmetric part ¼(C + C̄ + Cᵀ + C^H) of the linear
         one.
-    Identification
-        Instead, with ``full_output=True``.
-    SpectralBasis
-        Only with ``return_basis=True``: the uniqueness check's basis.
+    <returns>
 
     Raises
     ------
@@ -289,51 +224,14 @@ def identify_damping(
     """
     if model not in DAMPING_MODELS:
         raise SpecbasisError(f"model: {model!r} is not one of {DAMPING_MODELS}")
-    labels = response_labels(data)
-    data, variance = measured(data, variance)
-    reps = checked_repeats(data)
-    R = reps[0].R
-    M = system_matrix("M", M, n=R)
-    K = system_matrix("K", K, n=R)
-    if model == "viscous":
-        require_nonzero_omega(reps[0], "Eq. (20) (viscous damping)")
-    return identify_in_unit_scale(
-        lambda M, K: _damping_problem(M, K, model), (M, K), reps, weighting=weighting,
-        noise=noise, refine=refine, full_output=full_output, variance=variance,
-        elements=elements, psd=psd, noise_floor=noise_floor, measure=measure,
-        return_basis=return_basis, labels=labels)
+    given = inputs(data, variance, {"M": M, "K": K},
+                   "Eq. (20) (viscous damping)" if model == "viscous" else None)
+    # Called here, not in a helper: the pipeline's warnings count their stack levels from it.
+    return identify_in_unit_scale(lambda M, K: damping_problem(M, K, model), given.known,
+                                  given.reps, **given.options(locals()))
 
 
-def _damping_problem(M, K, model: str) -> Problem:
-    def linear(reps, weighting, noise, check):
-        cols, basis, iv, _ = prepare(reps, weighting, noise, check=check)
-        if model == "viscous":
-            # Eq. (20): -i [F - K X + M X Ω²] Ω⁻¹ X⁺
-            B = bracket_pinv(basis, cols, 1.0, [(-1.0, K, 0), (1.0, M, 2)], power=-1, iv=iv)
-        else:
-            # Eq. (21): -i {[F + M X Ω²] X⁺ - K} = -i [F + M X Ω² - K X] X⁺, as X X⁺ = I.
-            B = bracket_pinv(basis, cols, 1.0, [(1.0, M, 2), (-1.0, K, 0)], power=0, iv=iv)
-        return real_symmetric_part(-1j * B)
-
-    if model == "viscous":
-        unknowns = (("C", lambda w: 1j * w, lambda s: s),)
-        system = (lambda A: System(M, K, C=A))  # noqa: E731
-    else:
-        unknowns = (("D", lambda w: 1j * np.ones_like(w), lambda s: 1j * np.ones_like(s)),)
-        system = (lambda A: System(M, K, D=A))  # noqa: E731
-    modes = undamped_modes(M, K)
-    return Problem(
-        quantity="damping", model=model,
-        known_impedance=lambda w: K[None] - (w**2)[:, None, None] * M[None],
-        unknowns=unknowns, linear=linear, system=system,
-        checks=(("M", M, True), ("K", K, False)),
-        natural_frequencies=None if modes is None else modes[0],
-        modal=lambda lines, _: proportional_damping(M, K, model),
-        swapped=lambda: _damping_problem(K, M, model),
-        modes=modes,
-    )
-
-
+@shared_doc
 def identify_complex_stiffness(
     data: ResponseData | Sequence[ResponseData],
     M: MatrixLike,
@@ -353,72 +251,17 @@ def identify_complex_stiffness(
 
     Parameters
     ----------
-    data : ResponseData, FRFData or a sequence of either
-        Receptance responses ``X`` (R, N), forces ``F`` (R, N) and ``omega``
-        (N,) rad/s; or independent repeated measurements of the same test
-        (same shape, ``omega`` and ``load_case`` column by column; the forces
-        may differ). Repeats serve as each other's instruments with
-        ``weighting="iv"``; every other estimator uses their mean (``X`` and
-        ``F``), which satisfies Eqs. (5)-(6) exactly because they are linear.
+    <data>
     M : array_like, shape (R, R)
         Known real symmetric mass matrix.
-    weighting : {"auto", "none", "column-norm", "iv", "lag-iv"}
-        The linear estimator (see Notes of :func:`identify_damping`). With
-        ``refine=False`` it is the answer: ``"auto"`` is ``"iv"`` with two or more
-        repeats and ``"column-norm"`` with one; ``"none"`` is the paper's
-        estimator exactly. With ``refine=True`` it is the start of the refinement:
-        ``"auto"`` (default) tries every one that applies and starts from the one
-        with the lowest weighted FRF misfit.
-    noise : float, optional
-        Relative rms noise of one measurement of ``X``, for the dynamical-rank
-        check (see :func:`spectral_basis`; with ``p`` repeats their mean is
-        checked with ``noise / sqrt(p)``) and, when given, for the verdict;
-        ``None`` estimates it.
-    refine : bool
-        Refine the linear estimate to the maximum-likelihood one (default): the
-        output-error fit of the FRFs, weighted by their noise variances
-        (:mod:`specbasis.refine`). ``False``: the linear estimator as it is.
-    full_output : bool
-        Return an :class:`~specbasis.identification.Identification`: the matrix
-        with its standard deviations, the damped modes, the FRF misfit, the noise
-        level and the verdict (``"consistent"``, ``"model-error"`` or
-        ``"non-unique"``).
-    variance : array_like, optional
-        Noise variance of every value of ``X`` (shape ``(R, N)`` or broadcastable:
-        ``(N,)`` per column, a scalar), e.g. from coherence; the refinement then
-        weights by it instead of the multiplicative model. With repeats it is that
-        of each repeat. Default: the ``variance`` of :class:`FRFData` input, if any.
-    elements : sequence of array_like, optional
-        Element matrices ``B_p`` (R, R), real symmetric: the refinement seeks the
-        unknown as ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of
-        a full symmetric matrix; fewer unknowns, smaller errors (the linear start
-        is projected on them; ``refine=False`` ignores them).
-    psd : bool
-        Constrain the refined matrix to be positive semi-definite (with
-        ``elements``: every coefficient ``>= 0``).
-    noise_floor : float
-        The noise model's floor, as a fraction of each FRF's largest magnitude
-        (1e-5, 100 dB: an analyser's dynamic range); values far below it count
-        as noise-floor limited.
-    measure : {"receptance", "mobility", "accelerance"}
-        The quantity in which the FRF misfit ``frf_error`` is measured (and the
-        fit is made, when the verdict is model error): that of the file, so that
-        it agrees with :func:`specbasis.validate`.
-    return_basis : bool
-        Also return the :class:`SpectralBasis` of the uniqueness check (of
-        the unweighted ``X``, the mean of the repeats), whose ``rank``,
-        ``residuals`` and ``redundant`` say whether the result is unique, so
-        a caller reporting them need not factorise ``X`` again.
+    <options>
 
     Returns
     -------
     ndarray, complex, shape (R, R)
         The symmetric part ½(K + Kᵀ) of ``[F + M X Ω²] X⁺``; its real part is
         the stiffness ``K``, its imaginary part the hysteretic damping ``D``.
-    Identification
-        Instead, with ``full_output=True``.
-    SpectralBasis
-        Only with ``return_basis=True``: the uniqueness check's basis.
+    <returns>
 
     Raises
     ------
@@ -446,32 +289,12 @@ def identify_complex_stiffness(
     >>> bool(np.allclose(Kc.real, s.K, atol=1e-9) and np.allclose(Kc.imag, s.D, atol=1e-9))
     True
     """
-    data, variance = measured(data, variance)
-    reps = checked_repeats(data)
-    M = system_matrix("M", M, n=reps[0].R)
-    return identify_in_unit_scale(
-        _stiffness_problem, (M,), reps, weighting=weighting, noise=noise, refine=refine,
-        full_output=full_output, variance=variance, elements=elements, psd=psd,
-        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
+    given = inputs(data, variance, {"M": M})
+    return identify_in_unit_scale(stiffness_problem, given.known, given.reps,
+                                  **given.options(locals()))
 
 
-def _stiffness_problem(M) -> Problem:
-    def linear(reps, weighting, noise, check):
-        cols, basis, iv, _ = prepare(reps, weighting, noise, check=check)
-        Kc = bracket_pinv(basis, cols, 1.0, [(1.0, M, 2)], power=0, iv=iv)  # Eq. (22)
-        return symmetric_part(Kc)
-
-    return Problem(
-        quantity="complex_stiffness", model=None,
-        known_impedance=lambda w: -(w**2)[:, None, None] * M[None],
-        unknowns=(("K", np.ones_like, np.ones_like),
-                  ("D", lambda w: 1j * np.ones_like(w), lambda s: 1j * np.ones_like(s))),
-        linear=linear, system=lambda A: System(M, np.real(A), D=np.imag(A)),
-        checks=(("M", M, True),),
-        modal=lambda lines, start: proportional_stiffness(M, start[0], lines),
-    )
-
-
+@shared_doc
 def identify_mass(
     data: ResponseData | Sequence[ResponseData],
     K: MatrixLike,
@@ -493,14 +316,8 @@ def identify_mass(
 
     Parameters
     ----------
-    data : ResponseData, FRFData or a sequence of either
-        Receptance responses ``X`` (R, N), forces ``F`` (R, N) and ``omega``
-        (N,) rad/s; or independent repeated measurements of the same test
-        (same shape, ``omega`` and ``load_case`` column by column; the forces
-        may differ). Repeats serve as each other's instruments with
-        ``weighting="iv"``; every other estimator uses their mean (``X`` and
-        ``F``), which satisfies Eqs. (5)-(6) exactly because they are linear. ``omega`` must be
-        non-zero.
+    <data>
+        ``omega`` must be non-zero.
     K : array_like, shape (R, R)
         Known real symmetric stiffness matrix.
     C : array_like, shape (R, R), optional
@@ -508,63 +325,14 @@ def identify_mass(
     D : array_like, shape (R, R), optional
         Known hysteretic damping (Eq. 24). Give at most one of ``C``, ``D``;
         with neither the model is undamped (Eq. 23 with ``C = 0``).
-    weighting : {"auto", "none", "column-norm", "iv", "lag-iv"}
-        The linear estimator (see Notes of :func:`identify_damping`). With
-        ``refine=False`` it is the answer: ``"auto"`` is ``"iv"`` with two or more
-        repeats and ``"column-norm"`` with one; ``"none"`` is the paper's
-        estimator exactly. With ``refine=True`` it is the start of the refinement:
-        ``"auto"`` (default) tries every one that applies and starts from the one
-        with the lowest weighted FRF misfit.
-    noise : float, optional
-        Relative rms noise of one measurement of ``X``, for the dynamical-rank
-        check (see :func:`spectral_basis`; with ``p`` repeats their mean is
-        checked with ``noise / sqrt(p)``) and, when given, for the verdict;
-        ``None`` estimates it.
-    refine : bool
-        Refine the linear estimate to the maximum-likelihood one (default): the
-        output-error fit of the FRFs, weighted by their noise variances
-        (:mod:`specbasis.refine`). ``False``: the linear estimator as it is.
-    full_output : bool
-        Return an :class:`~specbasis.identification.Identification`: the matrix
-        with its standard deviations, the damped modes, the FRF misfit, the noise
-        level and the verdict (``"consistent"``, ``"model-error"`` or
-        ``"non-unique"``).
-    variance : array_like, optional
-        Noise variance of every value of ``X`` (shape ``(R, N)`` or broadcastable:
-        ``(N,)`` per column, a scalar), e.g. from coherence; the refinement then
-        weights by it instead of the multiplicative model. With repeats it is that
-        of each repeat. Default: the ``variance`` of :class:`FRFData` input, if any.
-    elements : sequence of array_like, optional
-        Element matrices ``B_p`` (R, R), real symmetric: the refinement seeks the
-        unknown as ``Σ θ_p B_p`` (dampers between known coordinates, say) instead of
-        a full symmetric matrix; fewer unknowns, smaller errors (the linear start
-        is projected on them; ``refine=False`` ignores them).
-    psd : bool
-        Constrain the refined matrix to be positive semi-definite (with
-        ``elements``: every coefficient ``>= 0``).
-    noise_floor : float
-        The noise model's floor, as a fraction of each FRF's largest magnitude
-        (1e-5, 100 dB: an analyser's dynamic range); values far below it count
-        as noise-floor limited.
-    measure : {"receptance", "mobility", "accelerance"}
-        The quantity in which the FRF misfit ``frf_error`` is measured (and the
-        fit is made, when the verdict is model error): that of the file, so that
-        it agrees with :func:`specbasis.validate`.
-    return_basis : bool
-        Also return the :class:`SpectralBasis` of the uniqueness check (of
-        the unweighted ``X``, the mean of the repeats), whose ``rank``,
-        ``residuals`` and ``redundant`` say whether the result is unique, so
-        a caller reporting them need not factorise ``X`` again.
+    <options>
 
     Returns
     -------
     ndarray, float, shape (R, R)
         The real symmetric part of ``[iC X Ω + K X - F] Ω⁻² X⁺`` (Eq. 23) or
         of ``[(K + iD) X - F] Ω⁻² X⁺`` (Eq. 24).
-    Identification
-        Instead, with ``full_output=True``.
-    SpectralBasis
-        Only with ``return_basis=True``: the uniqueness check's basis.
+    <returns>
 
     Raises
     ------
@@ -602,44 +370,6 @@ def identify_mass(
             "C, D: give the viscous damping C (Eq. 23) or the hysteretic damping D (Eq. 24), "
             "not both"
         )
-    data, variance = measured(data, variance)
-    reps = checked_repeats(data)
-    R = reps[0].R
-    K = system_matrix("K", K, n=R)
-    C = None if C is None else system_matrix("C", C, n=R)
-    D = None if D is None else system_matrix("D", D, n=R)
-    require_nonzero_omega(reps[0], "Eqs. (23)-(24) (mass)")
-    return identify_in_unit_scale(
-        _mass_problem, (K, C, D), reps, weighting=weighting, noise=noise, refine=refine,
-        full_output=full_output, variance=variance, elements=elements, psd=psd,
-        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
-
-
-def _mass_problem(K, C, D) -> Problem:
-    R = K.shape[0]
-    terms: list[tuple[complex, np.ndarray, int]] = [(1.0, K, 0)]
-    if C is not None:
-        terms.append((1j, C, 1))  # Eq. (23): i C X Ω
-    if D is not None:
-        terms.append((1j, D, 0))  # Eq. (24): i D X
-
-    def linear(reps, weighting, noise, check):
-        cols, basis, iv, _ = prepare(reps, weighting, noise, check=check)
-        # [i C X Ω + (K + iD) X - F] Ω⁻² X⁺
-        return real_symmetric_part(bracket_pinv(basis, cols, -1.0, terms, power=-2, iv=iv))
-
-    def known(w):
-        Z = np.broadcast_to(K.astype(complex), (w.size, R, R)).copy()
-        if C is not None:
-            Z += 1j * w[:, None, None] * C[None]
-        if D is not None:
-            Z += 1j * D[None]
-        return Z
-
-    return Problem(
-        quantity="mass", model=None, known_impedance=known,
-        unknowns=(("M", lambda w: -(w**2) + 0j, lambda s: s**2),),
-        linear=linear, system=lambda A: System(A, K, C=C, D=D),
-        checks=(("K", K, False),), rescalable=C is not None,
-        modal=lambda lines, _: modal_mass(K, lines),
-    )
+    given = inputs(data, variance, {"K": K, "C": C, "D": D}, "Eqs. (23)-(24) (mass)")
+    return identify_in_unit_scale(mass_problem, given.known, given.reps,
+                                  **given.options(locals()))
