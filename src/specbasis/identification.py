@@ -39,6 +39,7 @@ from .data import ResponseData
 from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
 from .estimators import mean_of, resolve_weighting, uniqueness_check
 from .fisher import Modal, covariance_at, damped_modes_with_std, determined, entry_std
+from .nonunique import answer_at_once
 from .outputerror import Lines, OutputErrorModel, Unknown
 from .readings import confirmed_suspects, data_suspects, matrix_suspects, misfits
 from .refine import (
@@ -135,6 +136,16 @@ class Identification:
         :class:`~specbasis.SuspectInputWarning`. A decisive one — the data fit far
         better under the corrected reading — means the result answers the wrong
         question: the command line stops on it (exit code 3).
+    coordinates : tuple of int or None
+        With ``coordinates=`` (:func:`~specbasis.identify_damping`): the indices (in
+        the data's rows) of the coordinates identified at, in the matrix's order;
+        None when all were.
+    condensation : str or None
+        The method that condensed the known matrices to ``coordinates`` (None: none).
+    condensation_error : float or None
+        Band FRF error of that step: the condensed model's receptance at the kept
+        coordinates against the full known model's over the band (both with the same
+        light hysteretic damping, :func:`specbasis.banderror.band_frf_error`).
     """
 
     matrix: np.ndarray
@@ -159,6 +170,9 @@ class Identification:
     basis: SpectralBasis
     warnings: tuple = field(default=())
     suspects: tuple = field(default=())
+    coordinates: tuple | None = None
+    condensation: str | None = None
+    condensation_error: float | None = None
 
     @property
     def damping_ratios(self) -> np.ndarray:
@@ -194,6 +208,10 @@ class Identification:
             "damping_ratio_std": plain(self.modal.damping_ratio_std),
             "dynamic_rank": int(self.basis.rank), "warnings": list(self.warnings),
             "suspects": [s.to_dict() for s in self.suspects],
+            "coordinates": None if self.coordinates is None else list(self.coordinates),
+            "condensation": self.condensation,
+            "condensation_error": (None if self.condensation_error is None
+                                   else float(self.condensation_error)),
         }
 
 
@@ -427,6 +445,21 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         matrix = problem.linear(reps, resolve_weighting(weighting, p), noise, check)
         _definiteness(problem, matrix, issued)
         return (matrix, check) if return_basis else matrix
+    if check.rank < R:
+        # Eq. (19) before the expensive work: no refinement makes these data determine
+        # the matrix (module notes of specbasis.nonunique).
+        early = answer_at_once(
+            problem, reps, lines, check, weighting=weighting, noise=noise, floor=floor,
+            power=power, elements=_elements(elements, R), labels=labels,
+            variance=None if variance is None else _variance(variance, reps, lines))
+        if early is not None:
+            _definiteness(problem, early["matrix"], issued)
+            if full_output:
+                early = Identification(**early, measure=measure, warnings=tuple(issued),
+                                       suspects=tuple(suspects))
+            else:
+                early = early["matrix"]
+            return (early, check) if return_basis else early
 
     E = _elements(elements, R)
     model = OutputErrorModel(

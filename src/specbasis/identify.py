@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from ._typing import ArrayLike, MatrixLike
+from .atcoordinates import at_coordinates, with_coordinates
 from .data import ResponseData
 from .errors import SpecbasisError
 from .estimators import (
@@ -55,6 +56,8 @@ def identify_damping(
     noise_floor: float = DEFAULT_NOISE_FLOOR,
     measure: str = "receptance",
     return_basis: bool = False,
+    coordinates: Any = None,
+    condensation: str = "serep",
 ) -> Any:
     """Damping matrix from forced responses, given mass and stiffness, Eqs. (20)–(21).
 
@@ -68,6 +71,17 @@ def identify_damping(
         ``"viscous"``: ``C`` of Eq. (3), force ``iωC x`` (units N·s/m).
         ``"hysteretic"``: ``D`` of Eq. (4), force ``iD x`` (units N/m).
     <options>
+    coordinates : None, "auto" or sequence of int or str
+        Identify at these coordinates only (see Notes, Eq. 19): ``"auto"`` keeps
+        those the data support (the spectral basis's independent ones, to the
+        dynamical rank) and the driven ones; a sequence names them (indices, or
+        labels of FRFData responses) and must hold every driven coordinate. ``M``
+        and ``K`` are condensed to them by ``condensation`` and the responses and
+        forces restricted to their rows; the matrix returned is at them, ascending.
+        None (default): all ``R``. Not with ``elements``.
+    condensation : {"serep", "guyan", "irs", "iterated-irs", "spectral", "kidder", "auto"}
+        The method of :func:`specbasis.condense` for ``coordinates``; the band FRF
+        error of that step is reported (``Identification.condensation_error``).
 
     Returns
     -------
@@ -211,6 +225,21 @@ def identify_damping(
     (relative standard deviation above 10 %); see :mod:`specbasis.verdict`.
     Standard deviations come from the Fisher information at the estimate.
 
+    **Eq. (19) before the expensive work.** When the spectral basis finds fewer
+    dynamical coordinates than ``R`` (``refine=True`` or ``full_output=True``), the
+    refinement is not run: no fit makes a matrix unique that the data do not
+    determine, and its cost has no bound there. The linear estimate is returned at
+    once with the verdict ``"non-unique"`` (never ``"model-error"``, which is judged
+    on determined problems only), the reasons naming the rank, ``R``, the
+    coordinates the data support and what to do next (:mod:`specbasis.nonunique`).
+    On small problems (R up to about 6) whose Fisher information at the linear
+    estimate determines the matrix to 10 % despite the rank (a weak mode under the
+    basis's noise threshold) the full pipeline runs as above. The way out is a model
+    at the dynamical coordinates, ``coordinates="auto"``: ``M`` and ``K`` condensed
+    to the coordinates the data support (with the driven ones) by ``condensation``,
+    the data restricted to them, and the band FRF error of the condensation in
+    ``condensation_error`` and the reasons (:mod:`specbasis.atcoordinates`).
+
     Examples
     --------
     >>> import numpy as np
@@ -226,9 +255,14 @@ def identify_damping(
         raise SpecbasisError(f"model: {model!r} is not one of {DAMPING_MODELS}")
     given = inputs(data, variance, {"M": M, "K": K},
                    "Eq. (20) (viscous damping)" if model == "viscous" else None)
+    if coordinates is not None and elements is not None:
+        raise SpecbasisError("coordinates, elements: element matrices are of the full "
+                             "model's coordinates; give one of them")
+    given, at = at_coordinates(given, coordinates, condensation, noise)
     # Called here, not in a helper: the pipeline's warnings count their stack levels from it.
-    return identify_in_unit_scale(lambda M, K: damping_problem(M, K, model), given.known,
-                                  given.reps, **given.options(locals()))
+    return with_coordinates(identify_in_unit_scale(
+        lambda M, K: damping_problem(M, K, model), given.known, given.reps,
+        **given.options(locals())), at)
 
 
 @shared_doc

@@ -17,6 +17,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ._choices import LOAD_CASES
+from ._choices import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
 from ._linalg import symmetric_part
 from ._validate import frequencies, index_array
 from .basis import spectral_basis
@@ -43,10 +44,11 @@ from .freefree import (
     rotate_clusters,
     select_observed,
 )
-from .identify import SINGLE_MEASUREMENT_WEIGHTINGS as WEIGHTINGS
-from .identify import identify_mass
+from .pipeline import inputs
+from .problems import mass_problem
 from .sweep import SweepWarning
 from .system import System
+from .unitscale import identify_in_unit_scale
 
 __all__ = [
     "FULL_EIG_MAX", "LOAD_CASES", "REDUCERS", "SPECTRAL_RTOL", "Partition", "count_modes_below",
@@ -559,7 +561,12 @@ def spectral_fit(part, w, H, Kr, load_cases="per-coordinate", weighting="none", 
         warnings.simplefilter("ignore", NotPositiveDefiniteWarning)
         warnings.simplefilter("ignore", SuspectInputWarning)
         # Eq. (32) as the paper has it: the linear fit (the refinement is identification's).
-        Mr = identify_mass(data, Kr, weighting=weighting, noise=noise, refine=False)
+        # identify_mass's pipeline (Eq. 32 is Eq. 23 without damping), from below
+        # specbasis.identify, which condenses for its coordinates= option.
+        given = inputs(data, None, {"K": Kr, "C": None, "D": None}, "Eq. (32) (mass)")
+        Mr = identify_in_unit_scale(mass_problem, given.known, given.reps,
+                                    weighting=weighting, noise=noise, refine=False,
+                                    variance=None)
     if info is not None:
         info.update(
             basis_residuals=basis.residuals.tolist(),

@@ -27,7 +27,8 @@ import numpy as np
 
 from .outputerror import Lines
 
-__all__ = ["VERDICTS", "ResidualStatistics", "chi2_of_variances", "residual_statistics", "verdict"]
+__all__ = ["UNDETERMINED", "VERDICTS", "ResidualStatistics", "chi2_of_variances",
+           "residual_statistics", "verdict"]
 
 #: The verdicts of an identification.
 VERDICTS = ("consistent", "model-error", "non-unique")
@@ -38,9 +39,11 @@ _EXACT = 1e-8
 _SMOOTH = 0.5
 # Misfit above this multiple of the known noise level: model error.
 _LEVEL = 1.5
-# Relative standard deviation of the identified matrix above which a rank below R means
-# non-unique, and above which it does whatever the rank.
-_UNDETERMINED = 0.1
+#: Relative standard deviation of the identified matrix above which a rank below R means
+#: non-unique (:mod:`specbasis.nonunique` judges by it too).
+UNDETERMINED = 0.1
+_UNDETERMINED = UNDETERMINED
+# ... and above which it does whatever the rank.
 _UNKNOWN = 0.5
 
 
