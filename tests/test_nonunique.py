@@ -6,6 +6,7 @@ masses with 5 modes in its band and 2 references has (noise-free) numerical rank
 unique whatever the test: every mode in band, every coordinate driven.
 """
 
+import json
 import warnings
 
 import numpy as np
@@ -120,3 +121,27 @@ def test_given_coordinates_must_hold_the_driven_ones(long_chain):
         identify_damping(data, s.M, s.K, coordinates="auto", condensation="nope")
     with pytest.raises(SpecbasisError, match="elements"):
         identify_damping(data, s.M, s.K, coordinates="auto", elements=[np.eye(30)])
+
+
+def test_cli_identify_damping_at_auto_coordinates_names_them(long_chain, tmp_path, capsys):
+    from specbasis.cli import main
+    from specbasis.io import FRFData, read_matrix, write_frf, write_matrix
+
+    s, data = long_chain
+    labels = [f"{k + 1}:+X" for k in range(N_MASSES)]
+    H = np.stack([data.X[:, data.load_case == j] for j in range(len(REFERENCES))], axis=2)
+    w = data.omega[data.load_case == 0]
+    frf = FRFData(np.moveaxis(H, 1, 0), w, "receptance", labels,
+                  [labels[i] for i in REFERENCES])
+    path = write_frf(tmp_path / "chain.uff", frf, binary=True)
+    Mf, Kf = write_matrix(tmp_path / "M.mtx", s.M), write_matrix(tmp_path / "K.mtx", s.K)
+    out = tmp_path / "C.npz"
+    rc = main([str(a) for a in ("identify", "damping", path, "--mass", Mf, "--stiffness", Kf,
+                                "--out", out, "--no-refine", "--coordinates", "auto",
+                                "--json")])
+    r = json.loads(capsys.readouterr().out)
+    assert rc == 0 and r["condensation"] == "serep" and 0 < r["condensation_error"] < 0.05
+    kept = r["coordinates"]
+    assert {labels[i] for i in REFERENCES} <= set(kept) and r["labels"] == kept
+    C, saved = read_matrix(out, with_labels=True)
+    assert C.shape == (len(kept), len(kept)) and list(saved) == kept

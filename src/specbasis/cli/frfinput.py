@@ -32,7 +32,8 @@ def add_frf_options(p) -> None:
     p.add_argument("--hz", action="store_true", help="--band is in Hz")
     p.add_argument("--coordinates", default=None, metavar="SPEC",
                    help="responses kept, in this order: indices, ranges or labels, "
-                   "e.g. 0,3-5 or 12:+Z,13:+Z (default: all, in the file's order)")
+                   "e.g. 0,3-5 or 12:+Z,13:+Z (default: all, in the file's order); "
+                   "identify damping: auto, those the data support (M, K condensed)")
     p.add_argument("--reciprocity", action="store_true",
                    help="fill FRF pairs missing from a UFF file by H_ij = H_ji")
     p.add_argument("--file-kind", default=None, dest="file_kind",
@@ -88,7 +89,7 @@ def load_frf(args, out: Output, *, path=None, need_inputs: bool = False):
     span = (f"{hz_text(frf.omega[0])}-{hz_text(frf.omega[-1])} Hz, "
             f"{frf.omega.size} lines")
     responses = None
-    if getattr(args, "coordinates", None):
+    if getattr(args, "coordinates", None) not in (None, "", "auto"):  # "auto": identify's
         from ..coordinates import resolve_coordinates
 
         # The file's own labels first ("2:-Z" as written), or either direction of them.

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .._choices import WEIGHTINGS
+from .._choices import METHOD_CHOICES, WEIGHTINGS
 from ..errors import SpecbasisError
 from .common import (
     HELP_FORMATTER,
@@ -109,6 +109,11 @@ def add_parser(sub):
     p.add_argument("--noise", type=float, default=None, metavar="EPS",
                    help="relative rms noise of one measurement, for the rank check and the "
                    "verdict (default: estimated)")
+    p.add_argument("--condensation", choices=METHOD_CHOICES, default="serep",
+                   help="damping with --coordinates auto (identify at the coordinates the "
+                   "data support, with the driven ones: the way out of a non-unique "
+                   "verdict): how M and K are condensed to them (default: %(default)s); "
+                   "its band FRF error is reported")
     add_frf_options(p)
     add_force_option(p)
     add_output_options(p)
@@ -140,6 +145,17 @@ def _check_options(args) -> None:
     if args.quantity == "mass" and args.damping is not None and args.hysteretic is not None:
         raise SpecbasisError("identify mass: give --damping (viscous) or --hysteretic, not both")
     check_fraction("--noise", args.noise)
+    if args.coordinates == "auto":
+        # "auto" condenses the known M and K (damping only); a list keeps the file's rows.
+        if args.quantity != "damping":
+            raise SpecbasisError(f"identify {args.quantity}: --coordinates auto condenses the "
+                                 "known M and K: identify damping only")
+        if args.elements is not None:
+            raise SpecbasisError("identify damping: --coordinates auto and --elements: "
+                                 "give one of them")
+        if args.report is not None:
+            raise SpecbasisError("identify damping: --report does not show a condensed "
+                                 "identification yet; leave out --report (use --json)")
 
 
 def fit_error(data, M, K, C=None, D=None) -> float:
@@ -157,6 +173,8 @@ def fit_error(data, M, K, C=None, D=None) -> float:
 def run(args) -> int:
     import numpy as np
 
+    from ..condense import condense
+    from ..data import ResponseData
     from ..identify import (
         identify_complex_stiffness,
         identify_damping,
@@ -206,8 +224,20 @@ def run(args) -> int:
         extra = {}
         if q == "damping":
             # The basis of the uniqueness check (the mean of the repeats) comes back too.
-            ident, basis = identify_damping(given, M, K, model=args.model, **options)
+            auto = "auto" if args.coordinates == "auto" else None
+            ident, basis = identify_damping(given, M, K, model=args.model, **options,
+                                            coordinates=auto, condensation=args.condensation)
             A = ident.matrix
+            if ident.coordinates is not None and ident.condensation is not None:
+                # The equation of motion at the kept coordinates, with the condensed model.
+                kept = list(ident.coordinates)
+                reduced = condense(M, K, kept, np.unique(data.omega[data.omega > 0]),
+                                   method=ident.condensation)
+                M, K = reduced.M, reduced.K
+                data = ResponseData(data.X[kept], data.forces[kept], data.omega,
+                                    data.load_case)
+                labels = [labels[i] for i in kept]
+                R = len(kept)
             what = "C (viscous, Eq. 20)" if args.model == "viscous" else "D (hysteretic, Eq. 21)"
             C, D = (A, None) if args.model == "viscous" else (None, A)
         elif q == "stiffness":
@@ -283,6 +313,9 @@ def run(args) -> int:
         "damping_ratio_std": ident.modal.damping_ratio_std,
         "start_frf_errors": dict(ident.start_frf_errors),
         "suspects": [s.to_dict() for s in ident.suspects],
+        "coordinates": None if ident.coordinates is None else labels,
+        "condensation": ident.condensation,
+        "condensation_error": ident.condensation_error,
         "repeats": len(frfs),
         "out": written["out"],
     }
