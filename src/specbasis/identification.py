@@ -15,8 +15,9 @@ matrices with their frequency factors:
    in the user's measure (plain relative FRF misfit) from the candidates that
    reproduce the FRFs best, and other readings of the input are tried: one that
    fits far better makes its suspicion decisive (``Identification.suspects``);
-5. the standard deviations from the Fisher information and the damped modes with
-   theirs (first-order perturbation of the poles).
+5. the standard deviations from the Fisher information (a sandwich under model error,
+   :mod:`specbasis.sandwich`), the directions they leave undetermined
+   (:mod:`specbasis.undetermined`) and the damped modes with theirs.
 
 With ``full_output=True`` the result is an :class:`Identification` that carries all
 of it.
@@ -48,8 +49,10 @@ from .refine import (
     fit_output_error,
     screened_fit,
 )
+from .sandwich import covariance_of_fit
 from .starts import modal_fit
 from .suspects import warn_suspect
+from .undetermined import undetermined_directions
 from .verdict import chi2_of_variances, residual_statistics, verdict
 
 __all__ = ["MEASURES", "Identification", "Modal", "Problem", "identify_with_evidence"]
@@ -79,7 +82,8 @@ class Identification:
         symmetric ``K + iD``.
     std : numpy.ndarray, shape (R, R)
         Standard deviation of each entry (for ``K + iD``: ``std(K) + 1j std(D)``),
-        from the Fisher information at the estimate, scaled by the noise level.
+        from the covariance ``std_method`` names (the Fisher information at the
+        estimate, scaled by the noise level, or a sandwich under model error).
         For a linear estimator (``refine=False``) it is the Cramér–Rao bound, below
         that estimator's actual scatter (use :func:`specbasis.bootstrap_identify`).
     estimator : str
@@ -135,6 +139,16 @@ class Identification:
         :class:`~specbasis.SuspectInputWarning`. A decisive one — the data fit far
         better under the corrected reading — means the result answers the wrong
         question: the command line stops on it (exit code 3).
+    std_method : {"fisher", "sandwich", "block-sandwich"}
+        Where ``std`` and ``covariance`` come from (:mod:`specbasis.sandwich`): the
+        Fisher information where the verdict is consistent; otherwise a sandwich
+        that holds under model error (lines one by one, or blocks of adjacent lines).
+    std_fisher : numpy.ndarray, shape (R, R), or None
+        The Fisher standard deviations, for comparison.
+    undetermined : tuple of Undetermined
+        The directions of the matrix the data do not determine
+        (:mod:`specbasis.undetermined`: ``unknown``, ``entries``, ``std``,
+        ``relative_std``, ``message``), each also in ``reasons``.
     """
 
     matrix: np.ndarray
@@ -159,6 +173,9 @@ class Identification:
     basis: SpectralBasis
     warnings: tuple = field(default=())
     suspects: tuple = field(default=())
+    std_method: str = "fisher"
+    std_fisher: np.ndarray | None = None
+    undetermined: tuple = field(default=())
 
     @property
     def damping_ratios(self) -> np.ndarray:
@@ -193,7 +210,9 @@ class Identification:
             "damping_ratios": plain(self.modal.damping_ratios),
             "damping_ratio_std": plain(self.modal.damping_ratio_std),
             "dynamic_rank": int(self.basis.rank), "warnings": list(self.warnings),
-            "suspects": [s.to_dict() for s in self.suspects],
+            "suspects": [s.to_dict() for s in self.suspects], "std_method": self.std_method,
+            "std_fisher": None if self.std_fisher is None else plain(self.std_fisher),
+            "undetermined": [u.to_dict() for u in self.undetermined],
         }
 
 
@@ -586,6 +605,11 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     if cov is None:
         P = model.n_params
         cov = np.full((P, P), np.nan)
+    std_fisher = problem.join(entry_std(model, cov))
+    cov, std_method = covariance_of_fit(model, fit, cov, outcome, nm, noise_level)
+    undetermined = undetermined_directions(model, theta, cov, labels,
+                                           None if fit is None else fit.normal)
+    reasons = reasons + tuple(u.message for u in undetermined)
     std = problem.join(entry_std(model, cov))
     try:
         modal = damped_modes_with_std(problem.unknowns, model, problem.system(matrix), cov)
@@ -599,5 +623,6 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         noise_estimated=known_level is None, whiteness=stats.whiteness, chi2=float(chi2),
         iterations=int(iterations), converged=bool(converged), start_frf_errors=start_errors,
         covariance=cov, basis=check, warnings=tuple(issued), suspects=tuple(suspects),
+        std_method=std_method, std_fisher=std_fisher, undetermined=undetermined,
     )
     return (result, check) if return_basis else result

@@ -277,6 +277,8 @@ def run(args) -> int:
         "whiteness": ident.whiteness,
         "iterations": ident.iterations,
         "std": ident.std.real if q == "stiffness" else ident.std,
+        "std_method": ident.std_method,
+        "undetermined": [u.to_dict() for u in ident.undetermined],
         "natural_frequencies": ident.modal.natural_frequencies,
         "natural_frequency_std": ident.modal.natural_frequency_std,
         "damping_ratios": ident.modal.damping_ratios,
@@ -358,6 +360,15 @@ def _element_matrices(spec: str, labels) -> list:
     return out
 
 
+# The covariance behind the standard deviations (Identification.std_method), in words.
+_STD_FROM = {
+    "fisher": "the Fisher information (the noise alone)",
+    "sandwich": "a sandwich over the lines (holds under model error)",
+    "block-sandwich": "a sandwich over blocks of adjacent lines (holds under model error)",
+    "bootstrap": "a bootstrap",
+}
+
+
 def _print(out: Output, r: dict, A, D) -> None:
     import numpy as np
 
@@ -389,6 +400,7 @@ def _print(out: Output, r: dict, A, D) -> None:
         out.say("  standard deviations:", *_matrix_lines(np.asarray(r["std"]), r["labels"], 2))
         if D is not None:
             out.say("  D = Im(K + iD):", *_matrix_lines(D, r["labels"]))
+    out.say(f"  standard deviations from: {_STD_FROM[r['std_method']]}")
     ev = r["eigenvalues"]
     name = r["identified"].split(" ")[0]
     out.say(
