@@ -201,6 +201,18 @@ def test_identify_damping_from_noisy_data_is_close_and_says_unique(files, capsys
     assert np.linalg.norm(C - C_true) / np.linalg.norm(C_true) < 0.2
 
 
+def test_identify_says_which_covariance_the_standard_deviations_come_from(files, capsys):
+    args = ("identify", "damping", files["vis_noisy"], "--mass", files["M"], "--stiffness",
+            files["K"], "--out", files["dir"] / "C_cov.npy")
+    r = run_json(capsys, *args)
+    # The model is the data's own (noise only): the Fisher information is kept.
+    assert r["verdict"] == "consistent" and r["std_method"] == "fisher"
+    assert r["undetermined"] == []
+    rc, out, err = run(capsys, *args)
+    assert rc == 0, err
+    assert "standard deviations from: the Fisher information" in out
+
+
 def test_identify_stiffness_writes_K_and_D(files, capsys):
     K_out, D_out = files["dir"] / "K_id.npy", files["dir"] / "D_id.npy"
     r = run_json(capsys, "identify", "stiffness", files["hys_exact"], "--mass", files["M"],

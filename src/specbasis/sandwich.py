@@ -222,8 +222,8 @@ def noise_covariance(model: OutputErrorModel, H: np.ndarray, Xh: np.ndarray, W: 
     return (cov + cov.T) / 2
 
 
-def covariance_of_fit(model: OutputErrorModel, fit, fisher: np.ndarray | None, verdict: str,
-                      noise: NoiseModel, noise_level: float) -> tuple[np.ndarray | None, str]:
+def covariance_of_fit(model: OutputErrorModel, fit, fisher: np.ndarray, verdict: str,
+                      noise: NoiseModel, noise_level: float) -> tuple[np.ndarray, str]:
     """``(covariance, method)`` the identification reports (``Identification.std_method``).
 
     Parameters
@@ -231,8 +231,8 @@ def covariance_of_fit(model: OutputErrorModel, fit, fisher: np.ndarray | None, v
     model : OutputErrorModel
     fit : Fit or None
         The refinement's result; None (a linear estimate): ``fisher`` is kept.
-    fisher : numpy.ndarray, shape (P, P), or None
-        The Fisher covariance ``a² N⁻¹`` of the fit.
+    fisher : numpy.ndarray, shape (P, P)
+        The Fisher covariance ``a² N⁻¹`` of the fit (NaN where there is none: kept).
     verdict : str
         The identification's: ``"consistent"`` keeps ``fisher`` (the model describes
         the data and the fit is the noise model's maximum likelihood: the
@@ -245,7 +245,7 @@ def covariance_of_fit(model: OutputErrorModel, fit, fisher: np.ndarray | None, v
 
     Returns
     -------
-    covariance : numpy.ndarray, shape (P, P), or None
+    covariance : numpy.ndarray, shape (P, P)
     method : {"fisher", "sandwich", "block-sandwich"}
 
     Notes
@@ -261,7 +261,7 @@ def covariance_of_fit(model: OutputErrorModel, fit, fisher: np.ndarray | None, v
     model error; ``C_s`` is low where a few lines at the resonances carry a
     parameter alone), so the larger of the two is taken.
     """
-    if fit is None or fisher is None or verdict == "consistent":
+    if fit is None or verdict == "consistent" or not np.all(np.isfinite(fisher)):
         return fisher, "fisher"
     present = np.broadcast_to(model.lines.present[:, None, :], fit.Xh.shape)
     W = np.where(present, 1.0 / fit.sigma2, 0.0)
