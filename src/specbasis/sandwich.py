@@ -205,13 +205,14 @@ def noise_covariance(model: OutputErrorModel, H: np.ndarray, Xh: np.ndarray, W: 
     ``N⁻¹ (2 Re Jᴴ W Σ W J) N⁻¹`` with ``Σ = diag(variance)``: the sandwich whose meat
     is the noise model's (exact to first order when the data's noise has that variance,
     whatever weights the fit used); with ``W = Σ⁻¹`` it is the Fisher covariance
-    ``N⁻¹``. A normal matrix above :data:`~specbasis.refine.HESSIAN_BUDGET` four times
-    is formed on a sample of lines (:func:`~specbasis.refine.hessian_sample`).
+    ``N⁻¹``. A meat above :data:`~specbasis.refine.HESSIAN_BUDGET` is formed on a
+    sample of lines (:func:`~specbasis.refine.hessian_sample`).
     """
     Ninv = inverse_normal(normal)
     WSW = W * W * np.where(W > 0, variance, 0.0)
+    # The meat on the fit's own budget: a sampled meat errs by a fraction of the variance.
     sample, weights = hessian_sample(model, model.line_information(H, Xh, WSW),
-                                     4 * HESSIAN_BUDGET)
+                                     HESSIAN_BUDGET)
     if sample is None:
         meat = model.normal(H, Xh, WSW)
     else:
@@ -259,7 +260,8 @@ def covariance_of_fit(model: OutputErrorModel, fit, fisher: np.ndarray, verdict:
     own (:func:`sandwich_covariance`: the lines' disagreement, which holds the
     model error's). Each is a bound from below of the spread (``C_n`` ignores the
     model error; ``C_s`` is low where a few lines at the resonances carry a
-    parameter alone), so the larger of the two is taken.
+    parameter alone), so the larger of the two is taken; ``C_n`` alone with fewer
+    than ``2P`` lines (too few scores for a ``P × P`` meat).
     """
     if fit is None or verdict == "consistent" or not np.all(np.isfinite(fisher)):
         return fisher, "fisher"
@@ -268,6 +270,9 @@ def covariance_of_fit(model: OutputErrorModel, fit, fisher: np.ndarray, verdict:
     a2 = 1.0 if noise.kind == "variance" else float(noise_level) ** 2
     variance = a2 * noise.shape(model, fit.Xh, model.lines.peaks())
     Cn = noise_covariance(model, fit.H, fit.Xh, W, fit.normal, variance)
+    if model.lines.L < 2 * model.n_params:
+        # Too few lines to estimate a P × P meat from their scores: the noise model's.
+        return Cn, "sandwich"
     s = sandwich_covariance(model, fit.H, fit.Xh, W, fit.normal)
     # C_n + (C_s - C_n)_+ in the Jacobi scaling of C_n (the parameters' units differ).
     d = np.sqrt(np.clip(np.diag(Cn), np.finfo(float).tiny, None))

@@ -76,8 +76,12 @@ class Undetermined:
 def _metric_root(model: OutputErrorModel, k: int) -> tuple[np.ndarray, np.ndarray]:
     """``(G^{1/2}, G^{-1/2})`` of unknown ``k``: parameters to Frobenius coordinates."""
     Lm = model.parameter_map(k)
-    G = np.asarray((Lm.T @ Lm).toarray())
-    lam, V = np.linalg.eigh(G)
+    Gs = Lm.T @ Lm
+    if Gs.nnz <= Gs.shape[0] and Gs.diagonal().min() > 0:
+        # A full symmetric unknown: G is diagonal (1 on the diagonal's parameters, 2 off).
+        d = Gs.diagonal()
+        return np.diag(np.sqrt(d)), np.diag(1 / np.sqrt(d))
+    lam, V = np.linalg.eigh(np.asarray(Gs.toarray()))
     lam = np.clip(lam, np.finfo(float).tiny, None)
     return (V * np.sqrt(lam)) @ V.T, (V / np.sqrt(lam)) @ V.T
 
