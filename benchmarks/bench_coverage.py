@@ -133,6 +133,16 @@ def study(make, truths, seeds: int, forced: bool = False):
     return cov, float(np.median(ratio)), methods, verdicts
 
 
+NOTES = """\
+Reading: without model error the Fisher intervals hold at their nominal rate and the
+default keeps them (the sandwich, forced, is slightly wider: the larger of two estimates).
+Under model error the default fit is least squares in receptance (verdict `model-error`),
+not the noise model's maximum likelihood, and the Fisher information at it is 2-3 times
+too narrow; the sandwich holds the pseudo-true θ* at 0.94-0.98 and the projected truth
+at 0.89-0.98. What it misses of the projected truth is the bias every line shares
+(θ* ≠ Tᵀ C T), which no spread over these data can show."""
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seeds", type=int, default=200)
@@ -176,6 +186,7 @@ def main() -> None:
             f"| {case} | {level:.0%} | {t} | {c['fisher']:.3f} | {c['default']:.3f} | "
             f"{'' if math.isnan(c['sandwich']) else format(c['sandwich'], '.3f')} | "
             f"{ratio:.2f} | {dict(methods)} | {dict(verdicts)} |")
+    lines += ["", NOTES]
     text = "\n".join(lines) + "\n"
     print(text)
     if not args.quick:

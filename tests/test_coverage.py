@@ -90,7 +90,7 @@ def test_default_intervals_cover_the_projected_truth_under_model_error():
     assert all(r.verdict == "model-error" for r in results)
     assert all(r.std_method in ("sandwich", "block-sandwich") for r in results)
     c, c_fisher = coverage(results, truths, "std"), coverage(results, truths, "std_fisher")
-    # Measured with 100 seeds (coverage.md): 0.94 against Fisher's 0.59 (the least-squares
+    # Measured with 100 seeds (coverage.md): 0.950 against Fisher's 0.574 (the least-squares
     # fit in receptance under model error is not the noise model's maximum likelihood).
     assert c >= NOMINAL - tolerance(n), c
     assert c_fisher <= 0.8 < c, (c_fisher, c)
