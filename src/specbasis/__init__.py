@@ -55,7 +55,7 @@ if TYPE_CHECKING:
     from .data import FRFData, ResponseData
     from .eigen import UndampedModes
     from .frfestimate import FRFEstimate, average_frfs, estimate_frf, frf_from_spectra
-    from .identification import Identification
+    from .identified import Identification
     from .identify import identify_complex_stiffness, identify_damping, identify_mass
     from .impacts import Impacts, find_impacts
     from .io import read_frf, read_time, write_frf, write_time
@@ -80,7 +80,7 @@ _HOMES: dict[str, tuple[str, ...]] = {
     "data": ("FRFData", "ResponseData"),
     "eigen": ("UndampedModes",),
     "frfestimate": ("FRFEstimate", "average_frfs", "estimate_frf", "frf_from_spectra"),
-    "identification": ("Identification",),
+    "identified": ("Identification",),
     "identify": ("identify_complex_stiffness", "identify_damping", "identify_mass"),
     "impacts": ("Impacts", "find_impacts"),
     "io": ("read_frf", "read_time", "write_frf", "write_time"),

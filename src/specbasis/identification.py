@@ -15,8 +15,9 @@ matrices with their frequency factors:
    in the user's measure (plain relative FRF misfit) from the candidates that
    reproduce the FRFs best, and other readings of the input are tried: one that
    fits far better makes its suspicion decisive (``Identification.suspects``);
-5. the standard deviations from the Fisher information and the damped modes with
-   theirs (first-order perturbation of the poles).
+5. the standard deviations from the Fisher information (a sandwich under model error,
+   :mod:`specbasis.sandwich`), the directions they leave undetermined
+   (:mod:`specbasis.undetermined`) and the damped modes with theirs.
 
 With ``full_output=True`` the result is an :class:`Identification` that carries all
 of it.
@@ -27,18 +28,18 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import progress
 from ._linalg import array_sum
 from ._validate import choice, finite_array, real_number, system_matrix
-from .basis import SpectralBasis
 from .data import ResponseData
 from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
 from .estimators import mean_of, resolve_weighting, uniqueness_check, warn_if_weak
 from .fisher import Modal, covariance_at, damped_modes_with_std, determined, entry_std
+from .identified import Identification
 from .nonunique import answer_at_once
 from .outputerror import Lines, OutputErrorModel, Unknown
 from .readings import confirmed_suspects, data_suspects, matrix_suspects, misfits
@@ -49,8 +50,10 @@ from .refine import (
     fit_output_error,
     screened_fit,
 )
+from .sandwich import covariance_of_fit
 from .starts import modal_fit
 from .suspects import warn_suspect
+from .undetermined import undetermined_directions
 from .verdict import chi2_of_variances, residual_statistics, verdict
 
 __all__ = ["MEASURES", "Identification", "Modal", "Problem", "identify_with_evidence"]
@@ -67,152 +70,6 @@ DEFAULT_NOISE_FLOOR = 1e-5
 
 # Linear estimators tried for the start of a refinement (those that apply to the data).
 _STARTS = ("column-norm", "none", "lag-iv", "iv")
-
-
-@dataclass(frozen=True, eq=False)
-class Identification:
-    """An identified matrix with the evidence for (or against) it.
-
-    Attributes
-    ----------
-    matrix : numpy.ndarray, shape (R, R)
-        The identified matrix: real symmetric ``C``, ``D`` or ``M``, or complex
-        symmetric ``K + iD``.
-    std : numpy.ndarray, shape (R, R)
-        Standard deviation of each entry (for ``K + iD``: ``std(K) + 1j std(D)``),
-        from the Fisher information at the estimate, scaled by the noise level.
-        For a linear estimator (``refine=False``) it is the Cramér–Rao bound, below
-        that estimator's actual scatter (use :func:`specbasis.bootstrap_identify`).
-    estimator : str
-        What produced ``matrix`` (``"refined (multiplicative noise)"``,
-        ``"refined (least squares in receptance, model error)"``, ``"column-norm"``...).
-    start : str
-        Where the refinement started: a linear estimator or ``"modal"`` (the fit of
-        a modal model: one coefficient per mode, :mod:`specbasis.starts`), whichever
-        led to the lowest misfit; the estimator itself when not refined.
-    modal : Modal
-        Natural frequencies, damping ratios and poles of the identified model.
-    frf_error : float
-        ``‖H_model - H_measured‖_F / ‖H_measured‖_F`` over the band, in ``measure``
-        (what :func:`specbasis.validate` reports on the same FRFs).
-    noise_level : float
-        Relative rms noise of the data fitted (the mean of the repeats): the known
-        one (``noise=``, variances, repeats) or the white part of the residual.
-    verdict : {"consistent", "model-error", "non-unique"}
-        ``"consistent"``: the misfit is at the noise; ``"model-error"``: well above it
-        and smooth across lines — the known matrices do not describe the structure
-        (``reasons`` says by how much); ``"non-unique"``: the dynamical rank of the
-        data is below ``R`` (Eq. 19).
-    reasons : tuple of str
-        The verdict in words.
-    quantity : str
-        ``"damping"``, ``"complex_stiffness"`` or ``"mass"``.
-    model : str or None
-        ``"viscous"`` or ``"hysteretic"`` for the damping.
-    measure : str
-        The FRF quantity of ``frf_error``.
-    noise_estimated : bool
-        ``noise_level`` comes from the residual (not given, nor from repeats).
-    whiteness : float
-        Lag-1 correlation of the normalised residual along the lines.
-    chi2 : float
-        Weighted misfit per degree of freedom (1 for a known, right variance).
-    iterations : int
-        Gauss–Newton steps of the refinement (0 when not refined).
-    converged : bool
-    start_frf_errors : dict
-        ``frf_error`` of each start tried (linear estimators, ``"modal"``).
-    covariance : numpy.ndarray, shape (P, P)
-        Covariance of the parameters (the upper triangle of the matrix row by row,
-        or the coefficients of ``elements``; for ``K + iD`` those of ``K`` then ``D``).
-    basis : SpectralBasis
-        The uniqueness check of the data.
-    warnings : tuple of str
-        The warnings issued on the way (also issued as warnings).
-    suspects : tuple of Suspect
-        The inputs that look like a mistake (:class:`~specbasis.suspects.Suspect`:
-        ``check``, ``message``, ``correction``, ``reading``, ``coordinates``,
-        ``misfit_given``, ``misfit_corrected``, ``decisive``), each also issued as a
-        :class:`~specbasis.SuspectInputWarning`. A decisive one — the data fit far
-        better under the corrected reading — means the result answers the wrong
-        question: the command line stops on it (exit code 3).
-    coordinates : tuple of int or None
-        With ``coordinates=`` (:func:`~specbasis.identify_damping`): the indices (in
-        the data's rows) of the coordinates identified at, in the matrix's order;
-        None when all were.
-    condensation : str or None
-        The method that condensed the known matrices to ``coordinates`` (None: none).
-    condensation_error : float or None
-        Band FRF error of that step: the condensed model's receptance at the kept
-        coordinates against the full known model's over the band (both with the same
-        light hysteretic damping, :func:`specbasis.banderror.band_frf_error`).
-    """
-
-    matrix: np.ndarray
-    std: np.ndarray
-    estimator: str
-    start: str
-    modal: Modal
-    frf_error: float
-    noise_level: float
-    verdict: str
-    reasons: tuple
-    quantity: str
-    model: str | None
-    measure: str
-    noise_estimated: bool
-    whiteness: float
-    chi2: float
-    iterations: int
-    converged: bool
-    start_frf_errors: dict
-    covariance: np.ndarray
-    basis: SpectralBasis
-    warnings: tuple = field(default=())
-    suspects: tuple = field(default=())
-    coordinates: tuple | None = None
-    condensation: str | None = None
-    condensation_error: float | None = None
-
-    @property
-    def damping_ratios(self) -> np.ndarray:
-        """The damping ratios of the identified model's modes (``modal.damping_ratios``)."""
-        return self.modal.damping_ratios
-
-    def to_dict(self) -> dict:
-        """The result as plain lists, floats and str (for :func:`json.dump`).
-
-        Undefined values (the damping ratio of a rigid-body mode, NaN) are ``None``.
-        """
-        def plain(a):
-            a = np.asarray(a)
-            if np.iscomplexobj(a):
-                return {"real": plain(a.real), "imag": plain(a.imag)}
-            out = a.astype(object)
-            out[~np.isfinite(a)] = None
-            return out.tolist()
-
-        return {
-            "quantity": self.quantity, "model": self.model, "estimator": self.estimator,
-            "start": self.start, "verdict": self.verdict, "reasons": list(self.reasons),
-            "frf_error": float(self.frf_error), "measure": self.measure,
-            "noise_level": float(self.noise_level),
-            "noise_estimated": bool(self.noise_estimated), "whiteness": float(self.whiteness),
-            "chi2": float(self.chi2), "iterations": int(self.iterations),
-            "converged": bool(self.converged),
-            "start_frf_errors": {k: float(v) for k, v in self.start_frf_errors.items()},
-            "matrix": plain(self.matrix), "std": plain(self.std),
-            "natural_frequencies": plain(self.modal.natural_frequencies),
-            "natural_frequency_std": plain(self.modal.natural_frequency_std),
-            "damping_ratios": plain(self.modal.damping_ratios),
-            "damping_ratio_std": plain(self.modal.damping_ratio_std),
-            "dynamic_rank": int(self.basis.rank), "warnings": list(self.warnings),
-            "suspects": [s.to_dict() for s in self.suspects],
-            "coordinates": None if self.coordinates is None else list(self.coordinates),
-            "condensation": self.condensation,
-            "condensation_error": (None if self.condensation_error is None
-                                   else float(self.condensation_error)),
-        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -622,6 +479,11 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     if cov is None:
         P = model.n_params
         cov = np.full((P, P), np.nan)
+    std_fisher = problem.join(entry_std(model, cov))
+    cov, std_method = covariance_of_fit(model, fit, cov, outcome, nm, noise_level)
+    undetermined = undetermined_directions(model, theta, cov, labels,
+                                           None if fit is None else fit.normal)
+    reasons = reasons + tuple(u.message for u in undetermined)
     std = problem.join(entry_std(model, cov))
     try:
         modal = damped_modes_with_std(problem.unknowns, model, problem.system(matrix), cov)
@@ -635,5 +497,6 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         noise_estimated=known_level is None, whiteness=stats.whiteness, chi2=float(chi2),
         iterations=int(iterations), converged=bool(converged), start_frf_errors=start_errors,
         covariance=cov, basis=check, warnings=tuple(issued), suspects=tuple(suspects),
+        std_method=std_method, std_fisher=std_fisher, undetermined=undetermined,
     )
     return (result, check) if return_basis else result

@@ -96,7 +96,7 @@ def answer_at_once(problem, reps, lines, check, *, weighting, noise, floor, powe
     Returns
     -------
     dict or None
-        The fields of an :class:`~specbasis.identification.Identification` but
+        The fields of an :class:`~specbasis.identified.Identification` but
         ``measure``, ``warnings`` and ``suspects``; None when the Fisher probe finds
         the matrix determined (then the full pipeline judges it).
     """

@@ -118,7 +118,7 @@ refine : bool
     output-error fit of the FRFs, weighted by their noise variances
     (:mod:`specbasis.refine`). ``False``: the linear estimator as it is.
 full_output : bool
-    Return an :class:`~specbasis.identification.Identification`: the matrix
+    Return an :class:`~specbasis.identified.Identification`: the matrix
     with its standard deviations, the damped modes, the FRF misfit, the noise
     level and the verdict (``"consistent"``, ``"model-error"`` or
     ``"non-unique"``).
