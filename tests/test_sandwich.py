@@ -20,7 +20,7 @@ from specbasis.sandwich import (
     noise_covariance,
     sandwich_covariance,
 )
-from specbasis.undetermined import undetermined_directions
+from specbasis.undetermined import undetermined_directions, unseen_entries
 
 
 @pytest.fixture(scope="module")
@@ -111,3 +111,9 @@ def test_well_determined_fit_reports_nothing_and_a_null_direction_is_reported(fi
     assert len(found) >= 1 and math.isinf(found[0].std)
     assert {ij for ij, _ in found[0].entries} >= {(0, 0), (1, 1)}
     assert "is not determined by these data at all" in found[0].message
+    # Those entries have no finite standard deviation; the others keep theirs.
+    std = np.ones((model.lines.R, model.lines.R))
+    marked = unseen_entries(std, found, 1)
+    assert np.isinf(marked[0, 0]) and np.isinf(marked[1, 1])
+    assert np.isfinite(marked).sum() >= marked.size - 2 * len(found) * 4
+    assert unseen_entries(std, found, 2) is std  # K + iD: not split by part

@@ -53,7 +53,7 @@ from .refine import (
 from .sandwich import covariance_of_fit
 from .starts import modal_fit
 from .suspects import warn_suspect
-from .undetermined import undetermined_directions
+from .undetermined import undetermined_directions, unseen_entries
 from .verdict import chi2_of_variances, residual_statistics, verdict
 
 __all__ = ["MEASURES", "Identification", "Modal", "Problem", "identify_with_evidence"]
@@ -484,7 +484,8 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     undetermined = undetermined_directions(model, theta, cov, labels,
                                            None if fit is None else fit.normal)
     reasons = reasons + tuple(u.message for u in undetermined)
-    std = problem.join(entry_std(model, cov))
+    std = unseen_entries(problem.join(entry_std(model, cov)), undetermined,
+                         len(problem.unknowns))
     try:
         modal = damped_modes_with_std(problem.unknowns, model, problem.system(matrix), cov)
     except (SpecbasisError, np.linalg.LinAlgError):

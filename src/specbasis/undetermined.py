@@ -27,7 +27,12 @@ import numpy as np
 
 from .outputerror import OutputErrorModel
 
-__all__ = ["UNDETERMINED_RELATIVE_STD", "Undetermined", "undetermined_directions"]
+__all__ = ["UNDETERMINED_RELATIVE_STD", "UNSEEN_WEIGHT", "Undetermined", "unseen_entries",
+           "undetermined_directions"]
+
+#: An entry whose weight in a direction the data do not see at all is at least this
+#: has no finite standard deviation (:func:`unseen_entries`).
+UNSEEN_WEIGHT = 0.1
 
 #: Relative standard deviation ``√λ / ‖Θ‖_F`` of a direction above which it is reported:
 #: its 95 % interval (± 1.96 std) is wider than half the matrix.
@@ -172,3 +177,26 @@ def undetermined_directions(model: OutputErrorModel, theta: np.ndarray, cov: np.
             out.append(Undetermined(u.name, entries, s, r,
                                     _describe(u.name, entries, labels, r)))
     return tuple(out)
+
+
+def unseen_entries(std: np.ndarray, found, n_unknowns: int) -> np.ndarray:
+    """``std`` with ``inf`` at the entries of the directions the data do not see at all.
+
+    A pseudo-inverse gives such a direction zero variance, so the entries along it
+    would show standard deviations far too small (an entry 228 of them from the
+    projected truth, measured on a SEREP-condensed plate): any value of the
+    combination fits the data as well. Entries of weight at least
+    :data:`UNSEEN_WEIGHT` in such a direction get ``inf``. Only for one unknown
+    matrix (the standard deviations of ``K + iD`` are not split by part here).
+    """
+    if n_unknowns != 1 or not any(not math.isfinite(u.std) for u in found):
+        return std
+    out = np.array(std, dtype=float, copy=True)
+    for u in found:
+        if math.isfinite(u.std):
+            continue
+        for (i, j), w in u.entries:
+            if abs(w) >= UNSEEN_WEIGHT:
+                out[i, j] = out[j, i] = math.inf
+    return out
+
