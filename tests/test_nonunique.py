@@ -145,3 +145,39 @@ def test_cli_identify_damping_at_auto_coordinates_names_them(long_chain, tmp_pat
     assert {labels[i] for i in REFERENCES} <= set(kept) and r["labels"] == kept
     C, saved = read_matrix(out, with_labels=True)
     assert C.shape == (len(kept), len(kept)) and list(saved) == kept
+
+
+def test_every_mode_in_band_sends_a_rank_deficit_to_the_fit(monkeypatch):
+    # An 8-mass chain driven at its free end, all 8 modes in band, zeta 0.1-30 %: the
+    # most damped mode's term falls under the joint test's edge at 2 % noise (rank 7 of
+    # 8), yet every mode responds in the band, so the fit's information judges, not the
+    # rank: the early answer must not be taken.
+    import scipy.linalg as sla
+
+    from specbasis import System, spectral_basis
+    from specbasis.nonunique import every_mode_in_band
+
+    rng = np.random.default_rng(0)
+    s = chain(rng.uniform(0.5, 1.5, 8), rng.uniform(0.5, 1.5, 8) * 1e4)
+    lam, Phi = sla.eigh(s.K, s.M)
+    wn = np.sqrt(lam)
+    zeta = np.geomspace(1e-3, 0.3, 8)
+    rng.shuffle(zeta)
+    C = s.M @ Phi @ np.diag(2 * zeta * wn) @ Phi.T @ s.M
+    damped = System(s.M, s.K, C=(C + C.T) / 2)
+    w = np.linspace(0.7 * wn[0], 1.1 * wn[-1], 600)
+    H = add_noise(damped.frf(w)[:, :, [7]], 0.02, rng=1)
+    data = ResponseData.from_frf(H, w, inputs=[7])
+    assert spectral_basis(data.X, load_case=data.load_case).rank == 7
+    assert every_mode_in_band((wn, None), w, 8)
+    assert not every_mode_in_band((wn, None), w[w < wn[-1]], 8)
+    assert not every_mode_in_band(None, w, 8)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the early answer was taken")
+
+    monkeypatch.setattr(identification, "answer_at_once", refuse)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = identify_damping(data, s.M, s.K, full_output=True)
+    assert r.verdict in ("consistent", "non-unique") and r.estimator.startswith("refined")

@@ -40,7 +40,7 @@ from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
 from .estimators import mean_of, resolve_weighting, uniqueness_check, warn_if_weak
 from .fisher import Modal, covariance_at, damped_modes_with_std, determined, entry_std
 from .identified import Identification
-from .nonunique import answer_at_once
+from .nonunique import answer_at_once, every_mode_in_band
 from .outputerror import Lines, OutputErrorModel, Unknown
 from .readings import confirmed_suspects, data_suspects, matrix_suspects, misfits
 from .refine import (
@@ -303,9 +303,12 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         matrix = problem.linear(reps, resolve_weighting(weighting, p), noise, check)
         _definiteness(problem, matrix, issued)
         return (matrix, check) if return_basis else matrix
-    if check.rank < R:
+    if check.rank < R and not every_mode_in_band(problem.modes, reps[0].omega, R):
         # Eq. (19) before the expensive work: no refinement makes these data determine
-        # the matrix (module notes of specbasis.nonunique).
+        # the matrix (module notes of specbasis.nonunique). Where the known model puts
+        # all R of its modes in the band, each mode's damping responds there: a term
+        # under the rank test's edge is weak, not absent, and the fit's information
+        # judges it (a 60-mass chain with all 60 modes in band, zeta up to 15 %).
         early = answer_at_once(
             problem, reps, lines, check, weighting=weighting, noise=noise, floor=floor,
             power=power, elements=_elements(elements, R), labels=labels,

@@ -28,7 +28,8 @@ from .outputerror import OutputErrorModel, Unknown
 from .refine import NoiseModel
 from .verdict import UNDETERMINED, residual_statistics
 
-__all__ = ["PREDICT_BUDGET", "PROBE_BUDGET", "answer_at_once", "supported_coordinates"]
+__all__ = ["PREDICT_BUDGET", "PROBE_BUDGET", "answer_at_once", "every_mode_in_band",
+           "supported_coordinates"]
 
 #: Complex multiply-adds the Fisher probe may cost (``L R⁴ (R + n)``: about 0.1 s), so
 #: that it runs on small problems only (R up to about 6 over a thousand lines).
@@ -38,6 +39,20 @@ PROBE_BUDGET = 1e8
 #: computed for the misfit when they cost at most this multiple of the linear estimate
 #: (``R² N``: the QR of X), or at most :data:`PROBE_BUDGET`.
 PREDICT_BUDGET = 8.0
+
+
+def every_mode_in_band(modes, omega, R: int) -> bool:
+    """Whether the known model has all ``R`` of its modes in the band of ``omega``.
+
+    ``modes``: ``(natural frequencies, shapes)`` of the known ``M`` and ``K``
+    (:attr:`Problem.modes`), or None when they are not both known (then False: the
+    rank alone decides).
+    """
+    if modes is None:
+        return False
+    w = np.abs(np.asarray(omega))
+    wn = np.asarray(modes[0])
+    return wn.size == R and bool(np.all((wn >= w.min()) & (wn <= w.max())))
 
 
 def supported_coordinates(check) -> list[int]:
