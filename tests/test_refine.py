@@ -18,6 +18,7 @@ import pytest
 import specbasis.refine as rf
 from helpers import rel
 from specbasis import ResponseData, add_noise
+from specbasis.errors import MemoryBudgetError
 from specbasis.examples import chain, fabunmi_1988, random_system
 from specbasis.outputerror import Lines, OutputErrorModel, Unknown
 from specbasis.refine import NoiseModel, fit_output_error, inverse_normal
@@ -201,3 +202,67 @@ def test_the_sampled_path_runs_conjugate_gradients(monkeypatch):
                         lambda *a, **k: calls.append(1) or original(*a, **k))
     fit = fit_output_error(model, truth, NoiseModel())
     assert calls and fit.converged
+
+
+def _budget_between(monkeypatch, model):
+    """SPECBASIS_MAX_BYTES that holds the fit's arrays but not its P × P matrices."""
+    budget = rf.fit_bytes(model) + rf.dense_bytes(model) // 2
+    monkeypatch.setenv("SPECBASIS_MAX_BYTES", str(budget))
+
+
+def test_a_normal_matrix_beyond_the_budget_takes_the_matrix_free_path(monkeypatch):
+    # Noise-free data from a rough start: the matrix-free path (conjugate gradients on
+    # Jacobian products) must reach the true C, as the dense path does to ~1e-10.
+    system = random_system(6, rng=2, damping="viscous")
+    wn = system.natural_frequencies()
+    w = np.linspace(0.5 * wn[0], 1.2 * wn[-1], 300)
+    model, truth = _problem(system, w, "viscous")
+    _budget_between(monkeypatch, model)
+    start = truth * (1 + 0.3 * np.random.default_rng(1).standard_normal(truth.size))
+    fit = fit_output_error(model, start, NoiseModel(), max_iter=200)
+    assert fit.hessian == "matrix-free" and fit.normal is None
+    # Its stopping rule is a relative step of 1e-5 (an optimisation error far below any
+    # statistical one), so the parameters are right to about that.
+    assert rel(model.matrices(fit.theta)[0], system.C) < 1e-4
+    with pytest.raises(MemoryBudgetError, match="covariance of 21 parameters"):
+        fit.covariance()
+
+
+def test_identify_says_it_ran_matrix_free_and_still_finds_the_damping(monkeypatch):
+    import specbasis as sb
+
+    system = random_system(5, rng=4, damping="viscous")
+    wn = system.natural_frequencies()
+    w = np.linspace(0.5 * wn[0], 1.2 * wn[-1], 200)
+    data = ResponseData.from_frf(system.frf(w), w)
+    model, _ = _problem(system, w, "viscous")
+    _budget_between(monkeypatch, model)
+    with pytest.warns(RuntimeWarning, match="matrix-free"):
+        result = sb.identify_damping(data, system.M, system.K, full_output=True)
+    assert "matrix-free" in result.estimator
+    assert rel(result.matrix, system.C) < 1e-4  # noise-free: the stopping rule's 1e-5
+    assert np.isnan(result.std).all()  # no covariance within the budget, and it says so
+    assert any("std: not formed" in m for m in result.warnings)
+
+
+def test_a_fit_whose_arrays_exceed_the_budget_names_what_it_needs(monkeypatch):
+    system = random_system(4, rng=2, damping="viscous")
+    w = np.linspace(0.3, 5.0, 100)
+    model, truth = _problem(system, w, "viscous")
+    monkeypatch.setenv("SPECBASIS_MAX_BYTES", str(rf.fit_bytes(model) // 2))
+    with pytest.raises(MemoryBudgetError, match="fit's arrays over 100 lines"):
+        fit_output_error(model, truth, NoiseModel())
+
+
+def test_the_fit_reports_its_steps_to_a_callback_in_increasing_counts():
+    system = random_system(4, rng=2, damping="viscous")
+    wn = system.natural_frequencies()
+    w = np.linspace(0.5 * wn[0], 1.2 * wn[-1], 200)
+    model, truth = _problem(system, w, "viscous", add_noise(system.frf(w), 0.02, rng=3))
+    seen = []
+    fit = fit_output_error(model, truth * 1.2, NoiseModel(), max_iter=30,
+                           progress=lambda *a: seen.append(a))
+    steps = [(d, t) for name, d, t in seen if name == "fit"]
+    assert steps[0] == (0, 30) and all(t == 30 for _, t in steps)
+    done = [d for d, _ in steps]
+    assert done == sorted(done) and done[-1] == fit.iterations

@@ -36,7 +36,12 @@ from ._linalg import array_sum
 from ._validate import choice, finite_array, real_number, system_matrix
 from .basis import SpectralBasis
 from .data import ResponseData
-from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
+from .errors import (
+    MemoryBudgetError,
+    NonUniqueWarning,
+    NotPositiveDefiniteWarning,
+    SpecbasisError,
+)
 from .estimators import mean_of, resolve_weighting, uniqueness_check
 from .fisher import Modal, covariance_at, damped_modes_with_std, determined, entry_std
 from .outputerror import Lines, OutputErrorModel, Unknown
@@ -333,6 +338,28 @@ def _refit_in_measure(model: OutputErrorModel, problem: Problem, starts: dict, r
     return fit, name if n is None else n
 
 
+def _covariance(form, issued: list):
+    """``form()``, or None with a warning when its ``P × P`` matrices exceed the budget."""
+    try:
+        return form()
+    except MemoryBudgetError as e:
+        message = f"std: not formed: {e}"
+        warnings.warn(message, RuntimeWarning, stacklevel=5)
+        issued.append(message)
+        return None
+
+
+def _path(fit, issued: list) -> str:
+    """``", matrix-free"`` when the fit took that path (said in a warning), else ``""``."""
+    if fit.hessian != "matrix-free":
+        return ""
+    message = ("refine: the normal matrix does not fit SPECBASIS_MAX_BYTES: the fit ran "
+               "matrix-free (conjugate gradients, diagonal preconditioner); no covariance")
+    warnings.warn(message, RuntimeWarning, stacklevel=5)
+    issued.append(message)
+    return ", matrix-free"
+
+
 def _definiteness(problem: Problem, matrix, issued: list) -> None:
     """Warn when an identified matrix is not positive (semi-)definite."""
     for name, A in zip((u[0] for u in problem.unknowns), problem.split(matrix), strict=True):
@@ -491,7 +518,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         progress.phase("refinement (maximum likelihood)")
         fit, start = _refine(model, starts, scores, problem, nm, psd, floor)
         theta = fit.theta
-        estimator = f"refined ({nm.kind} noise)"
+        estimator = f"refined ({nm.kind} noise{_path(fit, issued)})"
     elif refine:
         message = (f"refine: {model.n_params} parameters exceed the {MAX_PARAMETERS} a "
                    f"refinement forms; the linear estimate ({start}) is returned unrefined")
@@ -507,14 +534,14 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     progress.phase("standard deviations (Fisher information) and damped modes")
     cov = None
     if fit is not None:
-        cov = fit.covariance()
+        cov = _covariance(fit.covariance, issued)
         if fit.hessian == "separable":
             message = (f"std: the standard deviations come from an approximate normal "
                        f"matrix (R = {R}: separable weights), within a factor of a few")
             warnings.warn(message, RuntimeWarning, stacklevel=4)
             issued.append(message)
     elif full_output and model.n_params <= MAX_PARAMETERS:
-        cov = covariance_at(model, theta, nm, stats.noise_fit)
+        cov = _covariance(lambda: covariance_at(model, theta, nm, stats.noise_fit), issued)
 
     def judge():
         relative_std = None if cov is None else determined(model, theta, cov)
@@ -531,7 +558,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         fit, start = _refit_in_measure(model, problem, starts, (theta, start), spec,
                                        NoiseModel("uniform", floor, power=power), psd)
         estimator = f"refined (least squares in {measure}, model error)"
-        theta, cov = fit.theta, fit.covariance()
+        theta, cov = fit.theta, _covariance(fit.covariance, issued)
         _, Xh = model.predict(theta)
         stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
         outcome, reasons, noise_level = judge()
@@ -543,7 +570,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
                 fit = None
             if fit is not None:
                 estimator = f"refined ({nm.kind} noise)"
-                theta, cov = fit.theta, fit.covariance()
+                theta, cov = fit.theta, _covariance(fit.covariance, issued)
                 _, Xh = model.predict(theta)
                 stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
                 outcome, reasons, noise_level = judge()

@@ -65,6 +65,7 @@ def identify_damping(
     noise_floor: float = DEFAULT_NOISE_FLOOR,
     measure: str = "receptance",
     return_basis: bool = False,
+    progress: Any = None,
 ) -> Any:
     """Damping matrix from forced responses, given mass and stiffness, Eqs. (20)–(21).
 
@@ -130,6 +131,13 @@ def identify_damping(
         the unweighted ``X``, the mean of the repeats), whose ``rank``,
         ``residuals`` and ``redundant`` say whether the result is unique, so
         a caller reporting them need not factorise ``X`` again.
+    progress : None, bool or callable
+        Progress of the long steps (:mod:`specbasis.progress`): None shows a line
+        on stderr on a terminal once the call has taken 2 s (or on the command
+        line's display); True always; False never; a callable is called as
+        ``progress(stage, done, total)`` when a stage starts (``done`` 0,
+        ``total`` None if not counted) and after each refinement step (``total``
+        the most steps, ``max_iter``), instead of the line.
 
     Returns
     -------
@@ -301,7 +309,8 @@ def identify_damping(
         lambda M, K: _damping_problem(M, K, model), (M, K), reps, weighting=weighting,
         noise=noise, refine=refine, full_output=full_output, variance=variance,
         elements=elements, psd=psd, noise_floor=noise_floor, measure=measure,
-        return_basis=return_basis, labels=labels)
+        return_basis=return_basis, labels=labels,
+        progress=progress)
 
 
 def _damping_problem(M, K, model: str) -> Problem:
@@ -348,6 +357,7 @@ def identify_complex_stiffness(
     noise_floor: float = DEFAULT_NOISE_FLOOR,
     measure: str = "receptance",
     return_basis: bool = False,
+    progress: Any = None,
 ) -> Any:
     """Complex stiffness ``K + iD`` from forced responses, given mass, Eq. (22).
 
@@ -409,6 +419,13 @@ def identify_complex_stiffness(
         the unweighted ``X``, the mean of the repeats), whose ``rank``,
         ``residuals`` and ``redundant`` say whether the result is unique, so
         a caller reporting them need not factorise ``X`` again.
+    progress : None, bool or callable
+        Progress of the long steps (:mod:`specbasis.progress`): None shows a line
+        on stderr on a terminal once the call has taken 2 s (or on the command
+        line's display); True always; False never; a callable is called as
+        ``progress(stage, done, total)`` when a stage starts (``done`` 0,
+        ``total`` None if not counted) and after each refinement step (``total``
+        the most steps, ``max_iter``), instead of the line.
 
     Returns
     -------
@@ -452,7 +469,8 @@ def identify_complex_stiffness(
     return identify_in_unit_scale(
         _stiffness_problem, (M,), reps, weighting=weighting, noise=noise, refine=refine,
         full_output=full_output, variance=variance, elements=elements, psd=psd,
-        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
+        noise_floor=noise_floor, measure=measure, return_basis=return_basis,
+        progress=progress)
 
 
 def _stiffness_problem(M) -> Problem:
@@ -488,6 +506,7 @@ def identify_mass(
     noise_floor: float = DEFAULT_NOISE_FLOOR,
     measure: str = "receptance",
     return_basis: bool = False,
+    progress: Any = None,
 ) -> Any:
     """Mass matrix from forced responses, given stiffness and damping, Eqs. (23)–(24).
 
@@ -555,6 +574,13 @@ def identify_mass(
         the unweighted ``X``, the mean of the repeats), whose ``rank``,
         ``residuals`` and ``redundant`` say whether the result is unique, so
         a caller reporting them need not factorise ``X`` again.
+    progress : None, bool or callable
+        Progress of the long steps (:mod:`specbasis.progress`): None shows a line
+        on stderr on a terminal once the call has taken 2 s (or on the command
+        line's display); True always; False never; a callable is called as
+        ``progress(stage, done, total)`` when a stage starts (``done`` 0,
+        ``total`` None if not counted) and after each refinement step (``total``
+        the most steps, ``max_iter``), instead of the line.
 
     Returns
     -------
@@ -612,7 +638,8 @@ def identify_mass(
     return identify_in_unit_scale(
         _mass_problem, (K, C, D), reps, weighting=weighting, noise=noise, refine=refine,
         full_output=full_output, variance=variance, elements=elements, psd=psd,
-        noise_floor=noise_floor, measure=measure, return_basis=return_basis)
+        noise_floor=noise_floor, measure=measure, return_basis=return_basis,
+        progress=progress)
 
 
 def _mass_problem(K, C, D) -> Problem:

@@ -40,12 +40,12 @@ gradient and the Gauss–Newton normal matrix for element-wise weights ``w = 1/�
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 
 from ._linalg import array_sum
+from .budget import check_memory
 from .data import ResponseData
 from .errors import SpecbasisError
 
@@ -285,6 +285,19 @@ class OutputErrorModel:
             raise np.linalg.LinAlgError("singular impedance")
         return H, H @ self.lines.F
 
+    def responses(self, theta: np.ndarray) -> np.ndarray:
+        """``X̂ = Z⁻¹ F`` (L, R, n) alone, by LU solves: a third of :meth:`predict`'s work.
+
+        Raises
+        ------
+        numpy.linalg.LinAlgError
+            ``Z`` is singular at some line.
+        """
+        Xh = np.linalg.solve(self.impedance(theta), self.lines.F)
+        if not np.isfinite(Xh).all():
+            raise np.linalg.LinAlgError("singular impedance")
+        return Xh
+
     def jvp(self, H: np.ndarray, Xh: np.ndarray, direction: np.ndarray) -> np.ndarray:
         """``J δ``: the change of ``X̂`` (L, R, n) along the parameter direction ``δ``."""
         return self.linearize(H, Xh, None).jvp(direction)
@@ -305,10 +318,19 @@ class OutputErrorModel:
         ``"separable"`` replaces each line's by ``u_r v_c`` fitted to
         ``log W`` (an approximation for large ``R``). ``lines``: only these
         lines (indices), e.g. a sample whose ``W`` carries the sampling weights.
+
+        The ``R² × R²`` kernel is never held whole (``16 R⁴`` bytes: 1.6 GB at
+        R = 100): it is formed by chunks of its rows and mapped to the parameters
+        chunk by chunk, so that the memory is the ``P × P`` result and one chunk
+        (:data:`_BLOCK_BYTES`), checked against ``SPECBASIS_MAX_BYTES``.
+
+        Raises
+        ------
+        MemoryBudgetError
+            The ``P × P`` matrices do not fit the memory budget.
         """
         if lines is not None:
             H, Xh, W = H[lines], Xh[lines], W[lines]
-        R = self.lines.R
         # Coefficient products conj(c_a) c_b; unknowns whose products are proportional over
         # the lines share one pass (the complex stiffness: 1, i, -i, 1).
         coefs = [u.coef if lines is None else u.coef[lines] for u in self.unknowns]
@@ -321,40 +343,121 @@ class OutputErrorModel:
             ratios.append(complex(ratio[0]))
         weight = np.abs(base) ** 2
         if method == "exact":
-            T = self._kernel_exact(H, Xh, W, weight)
+            chunks = self._chunks_exact(H, Xh, W, weight)
         elif method == "separable":
             present = self.lines.present if lines is None else self.lines.present[lines]
-            T = self._kernel_separable(H, Xh, W, weight, present)
+            chunks = self._chunks_separable(H, Xh, W, weight, present)
         else:
             raise SpecbasisError(f"method: {method!r} is not 'exact' or 'separable'")
-        # T is indexed [(i, k), (j, l)]; the entries of Θ pair as (i, j) and (k, l).
-        T = T.reshape(R, R, R, R).transpose(0, 2, 1, 3).reshape(R * R, R * R)
-        blocks: list[list[Any]] = [[None] * len(self.unknowns) for _ in self.unknowns]
-        for a, (La, ra) in enumerate(zip(self._maps, ratios, strict=True)):
-            for b, (Lb, rb) in enumerate(zip(self._maps, ratios, strict=True)):
-                full = 2.0 * np.real(np.conj(ra) * rb * T)
-                blocks[a][b] = np.asarray(La.T @ (Lb.T @ full.T).T)
-        return np.block(blocks)
+        # The distinct parameter maps (the complex stiffness's K and D share one).
+        maps: list[sp.csr_array] = []
+        which = []
+        for Lm in self._maps:
+            k = next((j for j, Lj in enumerate(maps)
+                      if Lj.shape == Lm.shape and (Lj != Lm).nnz == 0), None)
+            if k is None:
+                maps.append(Lm)
+                k = len(maps) - 1
+            which.append(k)
+        Lcat = sp.hstack(maps, format="csr")
+        cuts = np.r_[0, np.cumsum([Lj.shape[1] for Lj in maps])]
+        products = [np.conj(ra) * rb for ra in ratios for rb in ratios]
+        imaginary = any(abs(c.imag) > 0 for c in products)
+        P_all, P = int(cuts[-1]), self.n_params
+        check_memory(8 * (P * P + P_all * P_all * (2 if imaginary else 1)) + _BLOCK_BYTES,
+                     f"refine: the normal matrix of {P} parameters (R = {self.lines.R})",
+                     "fewer parameters (elements=) or fewer coordinates")
+        AR = np.zeros((P_all, P_all))
+        AI = np.zeros((P_all, P_all)) if imaginary else None
+        for rows, Tc in chunks:
+            # Tc holds the kernel rows ``rows`` of vec(Θ) (pairs (i, j)) against all
+            # columns (k, l): A += L[rows]ᵀ Tc L.
+            Lr = Lcat[rows]
+            AR += np.asarray(Lr.T @ np.asarray(Lcat.T @ Tc.real.T).T)
+            if AI is not None:
+                AI += np.asarray(Lr.T @ np.asarray(Lcat.T @ Tc.imag.T).T)
+        N = np.empty((P, P))
+        for a, (ka, ra) in enumerate(zip(which, ratios, strict=True)):
+            for b, (kb, rb) in enumerate(zip(which, ratios, strict=True)):
+                c = np.conj(ra) * rb
+                block = 2.0 * c.real * AR[cuts[ka]:cuts[ka + 1], cuts[kb]:cuts[kb + 1]]
+                if AI is not None and c.imag:
+                    block = block - 2.0 * c.imag * AI[cuts[ka]:cuts[ka + 1],
+                                                      cuts[kb]:cuts[kb + 1]]
+                N[self.offsets[a]:self.offsets[a + 1],
+                  self.offsets[b]:self.offsets[b + 1]] = block
+        return N
 
-    def _kernel_exact(self, H, Xh, W, weight):
-        """``Σ_f weight_f Σ_{r,c} w_rc (h̄_r ⊗ h_r)(x̄_c ⊗ x_c)ᵀ``, blocks of lines, a GEMM each."""
+    def normal_diagonal(self, H: np.ndarray, Xh: np.ndarray, W: np.ndarray) -> np.ndarray:
+        """The diagonal of :meth:`normal` (exact weights), ``(P,)``, in ``O(L n R³)``.
+
+        For the matrix-free refinement's Jacobi preconditioner: no ``P × P`` matrix.
+        Parameter ``p`` of element ``B_p`` has ``2 Σ_f |c_f|² Σ_rc w_rc |(H B_p x̂)_rc|²``;
+        for a unit pair ``e_i e_jᵀ + e_j e_iᵀ`` that is the two one-sided terms
+        ``Σ |H_ri|² w_rc |x̂_jc|²`` and their cross term, formed for all ``(i, j)`` at once.
+        """
         L, R, n = Xh.shape
-        per_line = 16 * R * R * (2 * R + n)
-        step = max(1, _BLOCK_BYTES // per_line)
-        T = np.zeros((R * R, R * R), dtype=complex)
-        for a in range(0, L, step):
-            b = min(L, a + step)
-            Hb, Xb = H[a:b], Xh[a:b]
-            Wb = (W[a:b] * weight[a:b, None, None]).astype(complex)
-            # U[f, r, (i,k)] = conj(H_ri) H_rk ; V[f, c, (j,l)] = conj(X_jc) X_lc
-            U = (np.conj(Hb)[:, :, :, None] * Hb[:, :, None, :]).reshape((b - a) * R, R * R)
-            Xt = Xb.transpose(0, 2, 1)
-            V = (np.conj(Xt)[:, :, :, None] * Xt[:, :, None, :]).reshape(b - a, n, R * R)
-            WV = (Wb @ V).reshape((b - a) * R, R * R)  # (f, r, (j,l))
-            T += U.T @ WV
-        return T
+        H2, X2 = np.abs(H) ** 2, np.abs(Xh) ** 2
+        out = []
+        for u in self.unknowns:
+            c2 = np.abs(u.coef) ** 2
+            if u.elements is not None:
+                d = np.empty(u.elements.shape[0])
+                for p, B in enumerate(u.elements):
+                    J = H @ (B @ Xh)
+                    d[p] = 2.0 * float(np.sum(c2[:, None, None] * W * np.abs(J) ** 2))
+                out.append(d)
+                continue
+            # A[i, j] = Σ_f |c|² Σ_rc |H_ri|² w_rc |x_jc|²
+            A = np.einsum("fri,frc,fjc->ij", H2 * c2[:, None, None], W, X2, optimize=True)
+            cross = np.zeros((R, R), dtype=complex)
+            for c in range(n):
+                # Σ_r w_rc conj(H_ri) H_rj, then times conj(x_jc) x_ic
+                G = np.conj(np.swapaxes(H, 1, 2)) @ (W[:, :, c, None] * c2[:, None, None] * H)
+                cross += np.einsum("fij,fj,fi->ij", G, np.conj(Xh[:, :, c]), Xh[:, :, c])
+            full = A + A.T + 2.0 * cross.real
+            d = 2.0 * full[self._iu, self._ju]
+            diag = self._iu == self._ju
+            d[diag] = 2.0 * np.diag(A)[self._iu[diag]]
+            out.append(d)
+        return np.concatenate(out)
 
-    def _kernel_separable(self, H, Xh, W, weight, present):
+    def _row_chunk(self) -> int:
+        """Values ``i`` of the kernel's rows ``(i, j)`` formed at once (one chunk's bytes)."""
+        R = self.lines.R
+        return max(1, min(R, _BLOCK_BYTES // (2 * 16 * R**3)))
+
+    @staticmethod
+    def _pairs(Gc: np.ndarray, i0: int, R: int):
+        """``G[(i, k), (j, l)]`` of rows ``i0 ..`` as kernel rows ``(i, j)``, columns ``(k, l)``."""
+        ci = Gc.shape[0] // R
+        T = Gc.reshape(ci, R, R, R).transpose(0, 2, 1, 3).reshape(ci * R, R * R)
+        return np.arange(i0 * R, (i0 + ci) * R), T
+
+    def _chunks_exact(self, H, Xh, W, weight):
+        """The kernel ``Σ_f weight_f Σ_{r,c} w_rc (h̄_r ⊗ h_r)(x̄_c ⊗ x_c)ᵀ`` by chunks of rows."""
+        L, R, n = Xh.shape
+        ci = self._row_chunk()
+        per_line = 16 * R * R * (R + n + ci)
+        step = max(1, _BLOCK_BYTES // per_line)
+        Xt = Xh.transpose(0, 2, 1)
+        for i0 in range(0, R, ci):
+            i1 = min(R, i0 + ci)
+            G = np.zeros(((i1 - i0) * R, R * R), dtype=complex)
+            for a in range(0, L, step):
+                b = min(L, a + step)
+                Hb = H[a:b]
+                Wb = (W[a:b] * weight[a:b, None, None]).astype(complex)
+                # U[f, r, (i,k)] = conj(H_ri) H_rk for i in the chunk;
+                # V[f, c, (j,l)] = conj(X_jc) X_lc
+                U = (np.conj(Hb[:, :, i0:i1])[:, :, :, None] * Hb[:, :, None, :]).reshape(
+                    (b - a) * R, (i1 - i0) * R)
+                V = (np.conj(Xt[a:b])[:, :, :, None] * Xt[a:b, :, None, :]).reshape(
+                    b - a, n, R * R)
+                G += U.T @ (Wb @ V).reshape((b - a) * R, R * R)
+            yield self._pairs(G, i0, R)
+
+    def _chunks_separable(self, H, Xh, W, weight, present):
         """The same with each line's ``w_rc`` replaced by ``u_r v_c`` (least squares in log)."""
         L, R, n = Xh.shape
         logW = np.log(np.maximum(W, np.finfo(float).tiny))
@@ -367,16 +470,25 @@ class OutputErrorModel:
         resid = np.where(present, logW - beta[:, None, :], 0.0)
         cnt_r = np.maximum(present.sum(axis=2), 1)
         alpha = resid.sum(axis=2) / cnt_r  # (L, R)
+        del logW, resid
         u = np.exp(alpha) * weight[:, None]
         v = np.exp(beta) * slots
-        Hh = np.conj(np.swapaxes(H, 1, 2))
-        P = Hh @ (u[:, :, None] * H)  # (L, R, R): Σ_r u_r conj(H_ri) H_rk
-        Q = (np.conj(Xh) * v[:, None, :]) @ np.swapaxes(Xh, 1, 2)  # Σ_c v_c conj(X_jc) X_lc
-        P2 = P.reshape(L, R * R)
-        Q2 = Q.reshape(L, R * R)
-        T = P2.real.T @ Q2.real - P2.imag.T @ Q2.imag
-        Ti = P2.real.T @ Q2.imag + P2.imag.T @ Q2.real
-        return T + 1j * Ti
+        uH = u[:, :, None] * H
+        ci = self._row_chunk()
+        step = max(1, _BLOCK_BYTES // (16 * R * R * (ci + 1)))
+        for i0 in range(0, R, ci):
+            i1 = min(R, i0 + ci)
+            G = np.zeros(((i1 - i0) * R, R * R), dtype=complex)
+            for a in range(0, L, step):
+                b = min(L, a + step)
+                # Σ_r u_r conj(H_ri) H_rk for i in the chunk, Σ_c v_c conj(X_jc) X_lc
+                Pc = (np.conj(np.swapaxes(H[a:b, :, i0:i1], 1, 2)) @ uH[a:b]).reshape(
+                    b - a, (i1 - i0) * R)
+                Qb = ((np.conj(Xh[a:b]) * v[a:b, None, :]) @ np.swapaxes(Xh[a:b], 1, 2)
+                      ).reshape(b - a, R * R)
+                G.real += Pc.real.T @ Qb.real - Pc.imag.T @ Qb.imag
+                G.imag += Pc.real.T @ Qb.imag + Pc.imag.T @ Qb.real
+            yield self._pairs(G, i0, R)
 
 
 class Linearization:

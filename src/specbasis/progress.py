@@ -21,6 +21,12 @@ refinement steps, figures) the line says how much is left. A top-level stage tha
 stdout while the terminal line is up goes through :func:`paused`, which clears it first,
 so that the two never share a line.
 
+A function's ``progress=`` may also be a callable, ``progress(name, done, total)``:
+it is called when a step or phase starts (``done`` 0) and whenever its count changes
+(``total`` None when the work is not counted; for the refinement's steps it is the
+most iterations, which the fit may stop before), in the calling thread; an exception
+it raises (KeyboardInterrupt, a user's own to cancel) stops the work and propagates.
+
 Steps belong to the thread that enters them; a display shows those of the thread that
 switched it on (worker threads' steps are not shown; their caller reports their count).
 """
@@ -35,8 +41,8 @@ import threading
 import time
 from collections.abc import Iterator
 
-__all__ = ["AFTER", "LINE_EVERY", "Step", "advance", "count", "paused", "phase", "scoped",
-           "shown", "showing", "stage", "step", "under_way"]
+__all__ = ["AFTER", "LINE_EVERY", "Step", "advance", "calling", "check", "count", "paused",
+           "phase", "scoped", "shown", "showing", "stage", "step", "under_way"]
 
 #: A run is shown once it has taken this long (s): a command that ends sooner prints nothing.
 AFTER = 2.0
@@ -98,6 +104,7 @@ class Step:
             self.detail = detail
         if name is not None:
             self.name = name
+        _notify(self)
         display = _DISPLAY
         if display is not None and display.enabled:
             display.refresh()
@@ -168,7 +175,20 @@ def _remove(stack: list[Step], entry: Step, finished: bool = True) -> None:
         del stack[at:]
 
 
+def _notify(entry: Step) -> None:
+    """Call this thread's callbacks (:func:`calling`) with the step's count."""
+    callbacks = getattr(_LOCAL, "callbacks", None)
+    if callbacks and entry.kind not in ("frame", "mute") and not _muted():
+        for callback in callbacks:
+            callback(entry.name, entry.done, entry.total)
+
+
+def _muted() -> bool:
+    return any(s.kind == "mute" for s in _stack())
+
+
 def _push(entry: Step) -> Step:
+    _notify(entry)
     with _LOCK:
         _stack().append(entry)
     display = _DISPLAY
@@ -201,7 +221,9 @@ def phase(name: str, total: int | None = None, *, bound: bool = False,
     with _LOCK:
         stack = _stack()
         if _DISPLAY is None or _DISPLAY.stack is not stack:
-            return Step(name, total, bound=bound, unit=unit, kind=kind)
+            entry = Step(name, total, bound=bound, unit=unit, kind=kind)
+            _notify(entry)
+            return entry
         base = 0
         for k in range(len(stack) - 1, -1, -1):
             if stack[k].kind != "phase" and (kind == "phase" or stack[k].kind != "stage"):
@@ -261,13 +283,42 @@ def scoped(fn):
 
 
 @contextlib.contextmanager
-def shown(progress: bool | None) -> Iterator[None]:
+def calling(callback) -> Iterator[None]:
+    """Call ``callback(name, done, total)`` on this thread's steps in the ``with`` block."""
+    callbacks = getattr(_LOCAL, "callbacks", None)
+    if callbacks is None:
+        callbacks = _LOCAL.callbacks = []
+    callbacks.append(callback)
+    try:
+        yield
+    finally:
+        callbacks.remove(callback)
+
+
+def check(progress, name: str = "progress"):
+    """``progress`` if it is None, True, False or a callable; else a SpecbasisError."""
+    if progress is None or isinstance(progress, bool) or callable(progress):
+        return progress
+    from .errors import SpecbasisError
+
+    raise SpecbasisError(
+        f"{name}: expected None (automatic), True, False or a callable "
+        f"progress(name, done, total), got {progress!r}")
+
+
+@contextlib.contextmanager
+def shown(progress) -> Iterator[None]:
     """Around a library function with a ``progress=`` argument: its steps are shown or not.
 
     ``None``: on the display that is on (the command line's), else on a terminal once
     the call has taken :data:`AFTER` seconds; ``True``: always, from the start; ``False``:
-    never (the enclosing steps still are).
+    never (the enclosing steps still are); a callable: called as ``progress(name, done,
+    total)`` on each step (module notes), and no line is shown.
     """
+    if callable(progress) and not isinstance(progress, bool):
+        with calling(progress):
+            yield
+        return
     if progress is False:
         frame = _push(Step("", kind="mute"))
         try:

@@ -38,7 +38,7 @@ __all__ = ["confirmed_suspects", "data_suspects", "matrix_suspects", "misfits",
 def misfits(model: OutputErrorModel, theta, lines: Lines, floor: float, power: int):
     """(weighted misfit with the data's multiplicative weights, FRF error) of ``theta``."""
     try:
-        _, Xh = model.predict(theta)
+        Xh = model.responses(theta)
     except np.linalg.LinAlgError:
         return math.inf, math.inf
     present = np.broadcast_to(lines.present[:, None, :], Xh.shape)
@@ -130,7 +130,7 @@ def _linear_fit(prob, new_reps, floor: float, power: int):
         theta = model.parameters(prob.split(A))
         err = misfits(model, theta, lines, floor, power)[1]
         if err < best[0]:
-            best = (err, lines, model.predict(theta)[1])
+            best = (err, lines, model.responses(theta))
     return best
 
 

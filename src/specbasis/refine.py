@@ -45,12 +45,14 @@ import scipy.linalg as sla
 
 # As progress_line: ``progress`` is an argument of fit_output_error.
 from . import progress as progress_line
+from .budget import check_memory, memory_budget
 from .errors import SpecbasisError
 from .outputerror import OutputErrorModel
 
 __all__ = [
-    "HESSIAN_BUDGET", "MAX_PARAMETERS", "NOISE_MODELS", "SCREEN_STEPS", "Fit", "NoiseModel",
-    "conjugate_gradients", "fit_output_error", "hessian_sample", "inverse_normal",
+    "DENSE_COPIES", "HESSIAN_BUDGET", "MATRIX_FREE_CG", "MAX_PARAMETERS", "NOISE_MODELS",
+    "SCREEN_STEPS", "Fit", "NoiseModel", "conjugate_gradients", "dense_bytes", "fit_bytes",
+    "fit_output_error", "hessian_sample", "inverse_normal",
     "screened_fit",
 ]
 
@@ -61,6 +63,11 @@ NOISE_MODELS = ("multiplicative", "data", "variance", "uniform")
 HESSIAN_BUDGET = 4e10
 # Largest number of parameters whose dense normal matrix is formed (8 P² bytes: 290 MB).
 MAX_PARAMETERS = 6000
+#: ``P × P`` arrays a dense step holds at once (the normal matrix, its scaled copy and
+#: factor, the kernel's two accumulators); beyond the budget, the matrix-free path.
+DENSE_COPIES = 5
+#: Conjugate-gradient iterations per step of the matrix-free path.
+MATRIX_FREE_CG = 60
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,17 +142,22 @@ class Fit:
         ``Σ |x - x̂|² / σ²`` over the degrees of freedom ``n_obs - P/2`` (1 when the
         residual is the modelled noise, for a known variance); for a multiplicative
         model over the values above the noise floor.
-    normal : numpy.ndarray, shape (P, P)
+    normal : numpy.ndarray, shape (P, P), or None
         The Gauss–Newton normal matrix ``2 Re Jᴴ Σ⁻¹ J`` at the optimum, with ``σ²``
-        up to ``scale``: the covariance of ``theta`` is ``scale · normal⁻¹``.
+        up to ``scale``: the covariance of ``theta`` is ``scale · normal⁻¹``. None
+        on the matrix-free path (it does not fit the memory budget).
     hessian : str
-        ``"exact"`` (every line or a sample of them) or ``"separable"`` (the weights'
+        ``"exact"`` (every line or a sample of them), ``"separable"`` (the weights'
         separable approximation: for large ``R``, and then ``normal`` — hence the
-        covariance — is approximate).
+        covariance — is approximate) or ``"matrix-free"`` (no ``P × P`` matrix fits
+        ``SPECBASIS_MAX_BYTES``: conjugate gradients on Jacobian products with the
+        normal matrix's diagonal as preconditioner; the optimum is the same).
     iterations : int
     converged : bool
     history : tuple of float
         The weighted misfit after each accepted step.
+    needed : int
+        Matrix-free: the bytes the dense path would have needed.
     """
 
     theta: np.ndarray
@@ -159,9 +171,22 @@ class Fit:
     iterations: int
     converged: bool
     history: tuple = field(default=())
+    needed: int = 0
 
     def covariance(self) -> np.ndarray:
-        """Covariance of the parameters, ``scale · normal⁻¹`` (pseudo-inverse if singular)."""
+        """Covariance of the parameters, ``scale · normal⁻¹`` (pseudo-inverse if singular).
+
+        Raises
+        ------
+        MemoryBudgetError
+            On the matrix-free path: the ``P × P`` matrices do not fit the budget.
+        """
+        if self.normal is None:
+            P = self.theta.size
+            check_memory(self.needed, f"std: the covariance of {P} parameters beside the "
+                         "fit's arrays", "fewer parameters (elements=) or fewer coordinates")
+            raise SpecbasisError("std: the fit ran matrix-free under a smaller memory "
+                                 "budget; fit again to form the covariance")
         return self.scale * inverse_normal(self.normal)
 
 
@@ -271,6 +296,19 @@ def hessian_sample(model: OutputErrorModel, information: np.ndarray,
     return picked, 1.0 / pi[picked]
 
 
+def fit_bytes(model: OutputErrorModel) -> int:
+    """Bytes of the arrays a fit holds that grow with the lines: about ten ``(L, R, R)``
+    (``Z``, ``H`` and its trial, the Jacobian's stacked copies and products) and twenty
+    ``(L, R, n)`` complex (responses, residuals, weights, their trials)."""
+    L, R, n = model.lines.L, model.lines.R, model.lines.n
+    return 16 * L * R * (10 * R + 20 * n)
+
+
+def dense_bytes(model: OutputErrorModel) -> int:
+    """Bytes of the ``P × P`` arrays of a dense step (:data:`DENSE_COPIES` of them)."""
+    return DENSE_COPIES * 8 * model.n_params**2
+
+
 def _line_weights(weights, L, sample):
     out = np.zeros(L)
     out[sample] = weights
@@ -349,7 +387,14 @@ def _fit(model: OutputErrorModel, theta0, noise: NoiseModel, psd: bool, max_iter
             "normal matrix is formed"
         )
     lines = model.lines
+    check_memory(fit_bytes(model), f"refine: the fit's arrays over {lines.L} lines "
+                 f"(R = {lines.R}, {lines.n} load cases per line)",
+                 "fewer lines (a coarser band) or fewer coordinates")
     method = hessian or "exact"
+    # The P × P matrices do not fit beside the fit's arrays: the matrix-free path.
+    free = fit_bytes(model) + dense_bytes(model) > memory_budget()
+    if free:
+        method = "matrix-free"
     peaks = lines.peaks()
     theta = np.array(theta0, dtype=float)
     if psd:
@@ -363,14 +408,15 @@ def _fit(model: OutputErrorModel, theta0, noise: NoiseModel, psd: bool, max_iter
     present = np.broadcast_to(lines.present[:, None, :], Xh.shape)
     S = noise.shape(model, Xh, peaks)
     W = np.where(present, 1.0 / S, 0.0)
-    sample, sample_weights = hessian_sample(model, model.line_information(H, Xh, W))
+    sample, sample_weights = (None, None) if free else hessian_sample(
+        model, model.line_information(H, Xh, W))
     # A normal matrix that costs little is formed at every step (Gauss–Newton); a costly
     # one while the steps are large, then kept (the gradient stays exact, so the limit is
     # the same; the convergence becomes linear).
     cheap = sample is None and lines.L * model.normal_cost() <= HESSIAN_BUDGET / 4
     # Too few lines to sample for a good matrix (large R): the separable approximation
     # over every line, O(L R⁴), as the preconditioner instead.
-    separable = sample is not None and sample.size < max(8, 2 * lines.R)
+    separable = not free and sample is not None and sample.size < max(8, 2 * lines.R)
     if separable:
         method = "separable"
 
@@ -393,10 +439,19 @@ def _fit(model: OutputErrorModel, theta0, noise: NoiseModel, psd: bool, max_iter
         phi = float(np.sum(W * (E.real**2 + E.imag**2)))
         lin = model.linearize(H, Xh, W)
         b = lin.rhs(E)
-        if N is None or cheap or (sample is None and change > 1e-2):
+        if free:
+            diag = np.clip(model.normal_diagonal(H, Xh, W), np.finfo(float).tiny, None)
+        elif N is None or cheap or (sample is None and change > 1e-2):
             N = normal_matrix(H, Xh, W)
         while True:
-            if sample is None:
+            if free:
+                def apply_free(v, lin=lin, damp=lam * diag):
+                    return lin.normal_apply(v) + damp * v
+
+                step = conjugate_gradients(apply_free, b, lambda v, d=diag * (1 + lam): v / d,
+                                           tol=min(0.1, max(1e-6, 0.5 * change)),
+                                           max_iter=MATRIX_FREE_CG)
+            elif sample is None:
                 step = _solve(N, b, lam)
             else:
                 # The sampled matrix preconditions conjugate gradients on the exact one.
@@ -434,10 +489,12 @@ def _fit(model: OutputErrorModel, theta0, noise: NoiseModel, psd: bool, max_iter
             W = np.where(present, 1.0 / S, 0.0)
         # With a sampled matrix each step costs conjugate gradients: stop at an optimisation
         # error far below any statistical one (relative errors of 1e-3 and more at this size).
-        enough = rtol if sample is None else max(rtol, 1e-5 if not separable else 1e-4)
+        enough = rtol if sample is None and not free else max(
+            rtol, 1e-5 if not separable else 1e-4)
         if change < enough or (drop < enough**2 and it > 1) or lam > 1e12:
             converged = change < enough or drop < enough**2
             break
+    bar.update(it, detail="converged" if converged else "stopped")
     E = np.where(present, lines.X - Xh, 0.0)
     r2 = W * (E.real**2 + E.imag**2)
     if noise.kind in ("multiplicative", "data"):
@@ -456,9 +513,10 @@ def _fit(model: OutputErrorModel, theta0, noise: NoiseModel, psd: bool, max_iter
     scale = 1.0 if noise.kind == "variance" else chi2
     if sample is not None and lines.L * model.normal_cost() <= 4 * HESSIAN_BUDGET:
         sample = None  # the covariance deserves the exact matrix when it is within reach
-    normal = normal_matrix(H, Xh, W)
+    normal = None if free else normal_matrix(H, Xh, W)
     return Fit(theta=theta, H=H, Xh=Xh, sigma2=S, scale=scale, chi2=chi2, normal=normal,
-               hessian=method, iterations=it, converged=converged, history=tuple(history))
+               hessian=method, iterations=it, converged=converged, history=tuple(history),
+               needed=fit_bytes(model) + dense_bytes(model) if free else 0)
 
 
 #: Steps each start gets before the best of them is iterated to convergence: the

@@ -21,6 +21,7 @@ from .data import ResponseData
 from .errors import SpecbasisError, SpikeWarning
 from .estimators import uniqueness_check
 from .identification import identify_with_evidence
+from .progress import check, shown
 
 __all__ = ["MAX_LINEAR_OMEGA_EXPONENT", "MAX_OMEGA_EXPONENT", "SAFE_EXPONENT", "UNITS_GAP",
            "check_omega_range", "identify_in_unit_scale", "in_user_units", "unit_scaled"]
@@ -167,16 +168,19 @@ def check_omega_range(reps, refine: bool = True) -> None:
             "(and the matrices) in other units")
 
 
-def identify_in_unit_scale(build, matrices, reps, *, variance, noise, **options):
+def identify_in_unit_scale(build, matrices, reps, *, variance, noise, progress=None,
+                           **options):
     """:func:`~specbasis.identification.identify_with_evidence` of ``build(*matrices)``
     on ``reps``, computed at unit scale and answered in the data's units.
 
     ``build`` makes the :class:`~specbasis.identification.Problem` of the known
     matrices given to it (scaled with the data); ``options`` are passed on. Lines
     beyond what the fit can form are refused (:func:`check_omega_range`).
+    ``progress`` is the identify function's (:func:`specbasis.progress.shown`).
     """
     check_omega_range(reps, refine=bool(options.get("refine", True)))
     e, scaled, variance, known = unit_scaled(reps, variance, matrices)
-    result = identify_with_evidence(build(*known), scaled, variance=variance, noise=noise,
-                                    **options)
+    with shown(check(progress)):
+        result = identify_with_evidence(build(*known), scaled, variance=variance,
+                                        noise=noise, **options)
     return in_user_units(result, e, lambda: uniqueness_check(reps, noise, warn=False))
