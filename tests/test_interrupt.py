@@ -333,3 +333,55 @@ def test_every_writer_on_a_full_disk_names_the_file_and_keeps_the_old_one(tmp_pa
     assert run.returncode == 0, run.stderr
     for name, outcome in json.loads(run.stdout).items():
         assert outcome == [str(tmp_path / name), "OLD\n", []], (name, outcome)
+
+
+def test_interrupted_identify_command_leaves_no_output_or_a_complete_one(tmp_path):
+    # An identification long enough to be interrupted in its refinement (R = 12 over 1,500
+    # lines, 2 % noise: a few seconds), SIGINT at a random moment: the command stops
+    # (exit 130) and leaves no file, or a complete matrix, never a part or a temporary.
+    from specbasis import add_noise
+    from specbasis.examples import random_system
+    from specbasis.io import FRFData, read_matrix, write_frf, write_matrix
+
+    system = random_system(12, rng=3, damping="viscous")
+    wn = system.natural_frequencies()
+    w = np.linspace(0.5 * wn[0], 1.2 * wn[-1], 1500)
+    labels = [f"{k + 1}:+Z" for k in range(12)]
+    H = add_noise(system.frf(w)[:, :, :3], 0.02, rng=1)
+    write_frf(tmp_path / "frf.uff", FRFData(H, w, "receptance", labels, labels[:3]))
+    write_matrix(tmp_path / "M.mtx", system.M)
+    write_matrix(tmp_path / "K.mtx", system.K)
+    rng = random.Random(f"identify-{os.getpid()}")
+    for trial in range(2):
+        folder = tmp_path / f"trial{trial}"
+        folder.mkdir()
+        out = folder / "C.mtx"
+        child = subprocess.Popen(
+            [sys.executable, "-m", "specbasis.cli", "identify", "damping",
+             str(tmp_path / "frf.uff"), "--mass", str(tmp_path / "M.mtx"),
+             "--stiffness", str(tmp_path / "K.mtx"), "--out", str(out), "--progress"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )
+        try:
+            # The progress line says what is under way (one line every few seconds off a
+            # terminal): interrupt in the refinement, or in the second trial at its first
+            # line, whatever stage that is (reading, the spectral basis, the starts).
+            while True:
+                line = child.stderr.readline()
+                if not line or trial == 1 or "refinement" in line or "fit" in line:
+                    break
+            time.sleep(rng.uniform(0.0, 1.0))
+            child.send_signal(signal.SIGINT)
+            _, err = child.communicate(timeout=PATIENCE)
+        finally:
+            if child.poll() is None:
+                child.kill()
+                child.wait()
+        left = sorted(p.name for p in folder.iterdir())
+        if child.returncode == 0:  # it had finished: the output is whole
+            assert left == ["C.mtx"] and read_matrix(out).shape == (12, 12)
+        else:
+            assert child.returncode in (130, -signal.SIGINT), err
+            assert left in ([], ["C.mtx"]), f"files left after SIGINT: {left}"
+            if left:
+                assert read_matrix(out).shape == (12, 12)

@@ -223,3 +223,67 @@ def test_phases_without_a_display_leave_nothing_behind(at_once):
         with progress.step("fit", total=10) as s:
             s.update(1)
     assert "] identify: fit 1/10" in stream.getvalue()
+
+
+def test_a_callable_progress_is_called_with_each_stage_and_the_refinement_counts():
+    import numpy as np
+
+    from specbasis import ResponseData, add_noise, identify_damping
+    from specbasis.examples import random_system
+
+    system = random_system(4, rng=2, damping="viscous")
+    wn = system.natural_frequencies()
+    w = np.linspace(0.5 * wn[0], 1.2 * wn[-1], 200)
+    data = ResponseData.from_frf(add_noise(system.frf(w), 0.02, rng=3), w)
+    seen = []
+    identify_damping(data, system.M, system.K, progress=lambda *a: seen.append(a))
+    names = [name for name, _, _ in seen]
+    assert names[0].startswith("spectral basis of X")  # the stages, in order, from the first
+    assert any(n.startswith("refinement") for n in names)
+    fits = [(d, t) for name, d, t in seen if name == "fit"]
+    assert fits
+    # Each fit (a new one starts at 0: screening the starts, then the best in full)
+    # reports its most steps (max_iter) as total and a count of steps that only grows.
+    runs: list = []
+    for d, t in fits:
+        if d == 0:
+            runs.append([])
+        runs[-1].append((d, t))
+    for run in runs:
+        done, totals = [d for d, _ in run], {t for _, t in run}
+        assert len(totals) == 1 and done == sorted(done) and 1 <= done[-1] <= totals.pop()
+    assert {run[0][1] for run in runs} >= {60}  # the full fit's max_iter
+    # Nothing is shown on stderr and the phases are not left under way.
+    assert progress.under_way() == []
+
+
+def test_a_progress_callback_that_raises_stops_the_identification():
+    import numpy as np
+
+    from specbasis import ResponseData, identify_damping
+    from specbasis.examples import random_system
+
+    system = random_system(3, rng=2, damping="viscous")
+    w = np.linspace(0.3, 5.0, 100)
+    data = ResponseData.from_frf(system.frf(w), w)
+
+    def stop(name, done, total):
+        if name == "fit" and done >= 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        identify_damping(data, system.M, system.K, progress=stop)
+    assert progress.under_way() == []
+
+
+def test_a_progress_that_is_neither_a_flag_nor_a_callable_is_refused():
+    import numpy as np
+
+    from specbasis import ResponseData, SpecbasisError, identify_damping
+    from specbasis.examples import random_system
+
+    system = random_system(3, rng=2, damping="viscous")
+    w = np.linspace(0.3, 5.0, 50)
+    with pytest.raises(SpecbasisError, match="progress: expected None"):
+        identify_damping(ResponseData.from_frf(system.frf(w), w), system.M, system.K,
+                         progress="yes")

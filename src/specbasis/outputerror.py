@@ -29,8 +29,8 @@ line (``(L, R, n)`` arrays, ``n`` the load cases of a line), so that ``Z`` is bu
 and inverted once per line; :class:`OutputErrorModel` predicts, and forms the
 gradient and the Gauss–Newton normal matrix for element-wise weights ``w = 1/σ²``:
 
-- exactly, as ``Σ_f Σ_{r,c} w_rc (h̄_r h_rᵀ) ⊗ (x̄_c x_cᵀ)`` by blocks of lines with
-  one real GEMM each, ``O(L n R⁴)`` operations (``L`` lines, ``n`` load cases);
+- exactly, as ``Σ_f Σ_c (Hᴴ diag(w_c) H) ⊗ (x̄_c x_cᵀ)`` by blocks of lines with
+  one GEMM each, ``O(L n R⁴)`` operations (``L`` lines, ``n`` load cases);
 - or with each line's weights replaced by their best separable (row × column)
   approximation in the logarithm, which makes every line's term one Kronecker
   product, ``O(L R⁴)`` in all, for large ``R`` (a preconditioner: the gradient is
@@ -219,9 +219,9 @@ class OutputErrorModel:
         return int(self.offsets[-1])
 
     def normal_cost(self) -> float:
-        """Complex multiply-adds of the exact normal matrix per line, ``R⁴ (R + n)``."""
+        """Complex multiply-adds of the exact normal matrix per line, ``n R³ (R + 1)``."""
         R, n = self.lines.R, self.lines.n
-        return float(R) ** 4 * (R + n)
+        return float(R) ** 3 * (R + 1) * n
 
     def line_information(self, H: np.ndarray, Xh: np.ndarray, W: np.ndarray) -> np.ndarray:
         """Trace of each line's share of the normal matrix (full symmetric basis), ``(L,)``.
@@ -331,6 +331,11 @@ class OutputErrorModel:
         """
         if lines is not None:
             H, Xh, W = H[lines], Xh[lines], W[lines]
+        P, R = self.n_params, self.lines.R
+        if all(u.elements is not None for u in self.unknowns) and P * (P + R) < R**3:
+            # A few element coefficients (the modal start's): from the Jacobian's columns,
+            # O(L n R² P), not the kernel's O(L n R⁴).
+            return self._normal_by_columns(H, Xh, W, lines)
         # Coefficient products conj(c_a) c_b; unknowns whose products are proportional over
         # the lines share one pass (the complex stiffness: 1, i, -i, 1).
         coefs = [u.coef if lines is None else u.coef[lines] for u in self.unknowns]
@@ -388,6 +393,28 @@ class OutputErrorModel:
                   self.offsets[b]:self.offsets[b + 1]] = block
         return N
 
+    def _normal_by_columns(self, H, Xh, W, lines) -> np.ndarray:
+        """``2 Re Jᴴ W J`` with ``J``'s columns ``-c H B_p X̂`` formed by blocks of lines."""
+        L, R, n = Xh.shape
+        P = self.n_params
+        check_memory(8 * P * P + _BLOCK_BYTES, f"refine: the normal matrix of {P} parameters",
+                     "fewer element matrices")
+        step = max(1, _BLOCK_BYTES // (16 * R * n * 2 * P))
+        N = np.zeros((P, P))
+        for a in range(0, L, step):
+            b = min(L, a + step)
+            cols = []
+            for u in self.unknowns:
+                coef = u.coef[a:b] if lines is None else u.coef[lines][a:b]
+                BX = np.einsum("pij,fjc->fpic", u.elements, Xh[a:b], optimize=True)
+                J = H[a:b, None] @ BX  # (f, p, R, n)
+                cols.append(J * coef[:, None, None, None])
+            J = np.concatenate(cols, axis=1).reshape(b - a, P, R * n)
+            WJ = J * np.sqrt(W[a:b]).reshape(b - a, 1, R * n)
+            WJ = WJ.transpose(1, 0, 2).reshape(P, -1)
+            N += 2.0 * (WJ.real @ WJ.real.T + WJ.imag @ WJ.imag.T)
+        return N
+
     def normal_diagonal(self, H: np.ndarray, Xh: np.ndarray, W: np.ndarray) -> np.ndarray:
         """The diagonal of :meth:`normal` (exact weights), ``(P,)``, in ``O(L n R³)``.
 
@@ -435,11 +462,14 @@ class OutputErrorModel:
         return np.arange(i0 * R, (i0 + ci) * R), T
 
     def _chunks_exact(self, H, Xh, W, weight):
-        """The kernel ``Σ_f weight_f Σ_{r,c} w_rc (h̄_r ⊗ h_r)(x̄_c ⊗ x_c)ᵀ`` by chunks of rows."""
+        """The kernel ``Σ_f weight_f Σ_c vec(Hᴴ diag(w_c) H) vec(x̄_c x_cᵀ)ᵀ`` by chunks of rows.
+
+        Summing over the rows ``r`` first (``Hᴴ diag(w_c) H``, ``O(n R³)`` a line) leaves
+        one GEMM of ``O(n R⁴)`` a line, not ``O(R⁵)``.
+        """
         L, R, n = Xh.shape
         ci = self._row_chunk()
-        per_line = 16 * R * R * (R + n + ci)
-        step = max(1, _BLOCK_BYTES // per_line)
+        step = max(1, _BLOCK_BYTES // (16 * n * R * R * (ci + 2)))
         Xt = Xh.transpose(0, 2, 1)
         for i0 in range(0, R, ci):
             i1 = min(R, i0 + ci)
@@ -447,14 +477,14 @@ class OutputErrorModel:
             for a in range(0, L, step):
                 b = min(L, a + step)
                 Hb = H[a:b]
-                Wb = (W[a:b] * weight[a:b, None, None]).astype(complex)
-                # U[f, r, (i,k)] = conj(H_ri) H_rk for i in the chunk;
-                # V[f, c, (j,l)] = conj(X_jc) X_lc
-                U = (np.conj(Hb[:, :, i0:i1])[:, :, :, None] * Hb[:, :, None, :]).reshape(
-                    (b - a) * R, (i1 - i0) * R)
+                Wb = W[a:b] * weight[a:b, None, None]
+                Hc = np.conj(np.swapaxes(Hb[:, :, i0:i1], 1, 2))[:, None]  # (f, 1, ci, R)
+                # U[f, c, (i,k)] = Σ_r w_rc conj(H_ri) H_rk; V[f, c, (j,l)] = conj(X_jc) X_lc
+                U = (Hc @ (np.swapaxes(Wb, 1, 2)[:, :, :, None] * Hb[:, None])).reshape(
+                    (b - a) * n, (i1 - i0) * R)
                 V = (np.conj(Xt[a:b])[:, :, :, None] * Xt[a:b, :, None, :]).reshape(
-                    b - a, n, R * R)
-                G += U.T @ (Wb @ V).reshape((b - a) * R, R * R)
+                    (b - a) * n, R * R)
+                G += U.T @ V
             yield self._pairs(G, i0, R)
 
     def _chunks_separable(self, H, Xh, W, weight, present):
