@@ -457,7 +457,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
 
     E = _elements(elements, R)
     model = OutputErrorModel(
-        lines, problem.known_impedance(lines.omega).astype(complex),
+        lines, problem.known_impedance,  # formed by blocks of lines where it can be
         [Unknown(name, coef(lines.omega).astype(complex), E)
          for name, coef, _ in problem.unknowns])
 
@@ -610,12 +610,18 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         chi2, iterations, converged = fit.chi2, fit.iterations, fit.converged
     else:
         chi2, iterations, converged = stats.noise_fit**2, 0, True
-    if cov is None:
-        P = model.n_params
-        cov = np.full((P, P), np.nan)
-    std = problem.join(entry_std(model, cov))
+    P = model.n_params
     try:
-        modal = damped_modes_with_std(problem.unknowns, model, problem.system(matrix), cov)
+        if cov is None:  # no covariance: NaN, without P × P arrays (3.2 GB at R = 200)
+            cov = np.broadcast_to(np.nan, (P, P))
+            std = problem.join([np.full((R, R), np.nan)] * len(problem.unknowns))
+            m = problem.system(matrix).damped_modes()
+            modal = Modal(m.natural_frequencies, m.damping_ratios, m.eigenvalues,
+                          np.full(R, np.nan), np.full(R, np.nan))
+        else:
+            std = problem.join(entry_std(model, cov))
+            modal = damped_modes_with_std(problem.unknowns, model, problem.system(matrix),
+                                          cov)
     except (SpecbasisError, np.linalg.LinAlgError):
         nan = np.full(R, np.nan)
         modal = Modal(nan, nan, nan + 0j, nan, nan)

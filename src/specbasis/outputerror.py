@@ -184,15 +184,18 @@ class OutputErrorModel:
     ----------
     lines : Lines
         The data, by frequency line.
-    Z0 : numpy.ndarray, complex, shape (L, R, R)
-        The known part of the dynamic stiffness at each line.
+    Z0 : numpy.ndarray, complex, shape (L, R, R), or callable
+        The known part of the dynamic stiffness at each line; or ``omega (b,) ->
+        (b, R, R)`` that forms it for a block of lines, so that predictions by
+        blocks (:meth:`responses`) never hold an ``(L, R, R)`` array (3.2 GB at
+        R = 200 over 5,000 lines).
     unknowns : sequence of Unknown
         The unknown matrices; the parameter vector ``θ`` is theirs concatenated.
     """
 
-    def __init__(self, lines: Lines, Z0: np.ndarray, unknowns):
+    def __init__(self, lines: Lines, Z0, unknowns):
         self.lines = lines
-        self.Z0 = Z0
+        self.known_part = Z0
         self.unknowns = tuple(unknowns)
         R = lines.R
         self._iu, self._ju = full_symmetric_elements(R)
@@ -265,10 +268,23 @@ class OutputErrorModel:
 
     # ------------------------------------------------------------------ model
 
-    def impedance(self, theta: np.ndarray) -> np.ndarray:
-        Z = self.Z0.copy()
+    @property
+    def Z0(self) -> np.ndarray:
+        """The known part of ``Z`` at every line, ``(L, R, R)`` complex."""
+        return self._known(0, self.lines.L)
+
+    def _known(self, a: int, b: int) -> np.ndarray:
+        Z0 = self.known_part
+        if callable(Z0):
+            return np.asarray(Z0(self.lines.omega[a:b]), dtype=complex)
+        return np.array(Z0[a:b], dtype=complex)
+
+    def impedance(self, theta: np.ndarray, a: int = 0, b: int | None = None) -> np.ndarray:
+        """``Z(ω)`` at lines ``a:b`` (all by default), ``(b - a, R, R)``."""
+        b = self.lines.L if b is None else b
+        Z = self._known(a, b)
         for u, Th in zip(self.unknowns, self.matrices(theta), strict=True):
-            Z += u.coef[:, None, None] * Th[None, :, :]
+            Z += u.coef[a:b, None, None] * Th[None, :, :]
         return Z
 
     def predict(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -286,14 +302,20 @@ class OutputErrorModel:
         return H, H @ self.lines.F
 
     def responses(self, theta: np.ndarray) -> np.ndarray:
-        """``X̂ = Z⁻¹ F`` (L, R, n) alone, by LU solves: a third of :meth:`predict`'s work.
+        """``X̂ = Z⁻¹ F`` (L, R, n) alone, by LU solves over blocks of lines: a third of
+        :meth:`predict`'s work, and no ``(L, R, R)`` array.
 
         Raises
         ------
         numpy.linalg.LinAlgError
             ``Z`` is singular at some line.
         """
-        Xh = np.linalg.solve(self.impedance(theta), self.lines.F)
+        L, R, n = self.lines.X.shape
+        Xh = np.empty((L, R, n), dtype=complex)
+        step = max(1, _BLOCK_BYTES // (16 * R * (2 * R + n)))
+        for a in range(0, L, step):
+            b = min(L, a + step)
+            Xh[a:b] = np.linalg.solve(self.impedance(theta, a, b), self.lines.F[a:b])
         if not np.isfinite(Xh).all():
             raise np.linalg.LinAlgError("singular impedance")
         return Xh
@@ -524,9 +546,9 @@ class OutputErrorModel:
 class Linearization:
     """Products with the Jacobian ``J`` of :class:`OutputErrorModel` at one point.
 
-    What every product needs (the stacked conjugates of ``H`` and ``X̂``) is formed
-    once, so that conjugate gradients on ``2 Re Jᴴ W J`` cost two batched and two
-    plain matrix products per step.
+    What every product needs (the stacked ``X̂`` and its conjugate) is formed once, so
+    that conjugate gradients on ``2 Re Jᴴ W J`` cost two batched and two plain matrix
+    products per step, ``O(L n R²)``.
     """
 
     def __init__(self, model: OutputErrorModel, H: np.ndarray, Xh: np.ndarray, W):
@@ -535,7 +557,6 @@ class Linearization:
         L, R, n = Xh.shape
         self._flat = np.ascontiguousarray(Xh.transpose(1, 0, 2)).reshape(R, L * n)
         self._XhH = np.ascontiguousarray(np.conj(np.swapaxes(Xh, 1, 2)))
-        self._Hs = np.conj(H).reshape(L * R, R)
 
     def jvp(self, direction: np.ndarray) -> np.ndarray:
         """``J δ``, shape (L, R, n)."""
@@ -551,13 +572,14 @@ class Linearization:
     def rhs(self, E: np.ndarray) -> np.ndarray:
         """``2 Re Jᴴ W e`` for a residual ``e`` (L, R, n)."""
         L, R, n = self.Xh.shape
-        B = (self.W * E) @ self._XhH  # (L, R, R)
+        # Σ_f conj(c_f) H_fᴴ (W e)_f X̂_fᴴ: H_fᴴ (W e)_f first (R² n a line), then one GEMM
+        # of the stacked products against the stacked X̂ᴴ (L n R²), never an (L, R, R) array.
+        Y = np.conj(np.swapaxes(self.H, 1, 2) @ np.conj(self.W * E))  # (L, R, n)
         out = []
         for k, u in enumerate(self.model.unknowns):
             Lm = self.model.parameter_map(k)
-            # Σ_f conj(c_f) H_fᴴ B_f is one GEMM of the stacked H_f against the stacked B_f.
-            Bs = (np.conj(u.coef)[:, None, None] * B).reshape(L * R, R)
-            G = -2.0 * np.real(self._Hs.T @ Bs)
+            Ys = (np.conj(u.coef)[:, None, None] * Y).transpose(1, 0, 2).reshape(R, L * n)
+            G = -2.0 * np.real(Ys @ self._XhH.reshape(L * n, R))
             out.append(Lm.T @ G.ravel())
         return np.concatenate(out)
 

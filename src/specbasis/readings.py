@@ -117,7 +117,7 @@ def _linear_fit(prob, new_reps, floor: float, power: int):
     mean = ResponseData(Xm, Fm, new_reps[0].omega, new_reps[0].load_case)
     lines = Lines.from_data(mean)
     model = OutputErrorModel(
-        lines, prob.known_impedance(lines.omega).astype(complex),
+        lines, prob.known_impedance,
         [Unknown(name, coef(lines.omega).astype(complex)) for name, coef, _ in
          prob.unknowns])
     best: tuple[float, Lines, np.ndarray | None] = (math.inf, lines, None)

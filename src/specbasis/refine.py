@@ -59,8 +59,9 @@ __all__ = [
 #: Noise models of the refinement.
 NOISE_MODELS = ("multiplicative", "data", "variance", "uniform")
 
-#: Complex multiply-adds a normal matrix may cost (~4 s here); above, a sample of lines.
-HESSIAN_BUDGET = 4e10
+#: Complex multiply-adds a normal matrix may cost (~5 s on one core, the kernel summed over
+#: rows first); above, a sample of lines (the Fisher covariance of a linear estimate: 4x).
+HESSIAN_BUDGET = 1e10
 # Largest number of parameters whose dense normal matrix is formed (8 P² bytes: 290 MB).
 MAX_PARAMETERS = 6000
 #: ``P × P`` arrays a dense step holds at once (the normal matrix, its scaled copy and
@@ -297,11 +298,11 @@ def hessian_sample(model: OutputErrorModel, information: np.ndarray,
 
 
 def fit_bytes(model: OutputErrorModel) -> int:
-    """Bytes of the arrays a fit holds that grow with the lines: about ten ``(L, R, R)``
-    (``Z``, ``H`` and its trial, the Jacobian's stacked copies and products) and twenty
+    """Bytes of the arrays a fit holds that grow with the lines: about six ``(L, R, R)``
+    (``Z`` and ``H`` with their workspace, the weights' fits, the kernel's products) and twenty
     ``(L, R, n)`` complex (responses, residuals, weights, their trials)."""
     L, R, n = model.lines.L, model.lines.R, model.lines.n
-    return 16 * L * R * (10 * R + 20 * n)
+    return 16 * L * R * (6 * R + 20 * n)
 
 
 def dense_bytes(model: OutputErrorModel) -> int:
@@ -467,7 +468,9 @@ def _fit(model: OutputErrorModel, theta0, noise: NoiseModel, psd: bool, max_iter
             if psd:
                 trial = _project_psd(model, trial)
             try:
-                H_t, Xh_t = model.predict(trial)
+                # The trial's responses alone (LU solves by blocks of lines, no second
+                # (L, R, R) array); its receptance only once it is accepted.
+                H_t, Xh_t = None, model.responses(trial)
                 E_t = np.where(present, lines.X - Xh_t, 0.0)
                 phi_t = float(np.sum(W * (E_t.real**2 + E_t.imag**2)))
             except np.linalg.LinAlgError:
@@ -482,6 +485,11 @@ def _fit(model: OutputErrorModel, theta0, noise: NoiseModel, psd: bool, max_iter
         change = float(np.linalg.norm(trial - theta)) / max(float(np.linalg.norm(trial)),
                                                              float(np.finfo(float).tiny))
         drop = (phi - phi_t) / max(phi, np.finfo(float).tiny)
+        if H_t is None:
+            try:
+                H_t, Xh_t = model.predict(trial)
+            except np.linalg.LinAlgError:  # solvable by LU yet not inverted: keep theta
+                trial, H_t, Xh_t, phi_t = theta, H, Xh, phi
         theta, H, Xh = trial, H_t, Xh_t
         history.append(phi_t)
         if noise.iterative:

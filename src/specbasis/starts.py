@@ -214,7 +214,7 @@ def modal_fit(model: OutputErrorModel, spec, noise: NoiseModel, *, psd: bool = F
     SpecbasisError
         The start makes the impedance singular at a line.
     """
-    small = OutputErrorModel(model.lines, model.Z0, [
+    small = OutputErrorModel(model.lines, model.known_part, [
         Unknown(u.name, u.coef, E) for u, (E, _) in zip(model.unknowns, spec, strict=True)])
     theta0 = np.concatenate([np.asarray(c0, dtype=float) for _, c0 in spec])
     with progress.step("modal start (a fit of the modes in the band)"):
