@@ -611,15 +611,18 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     else:
         chi2, iterations, converged = stats.noise_fit**2, 0, True
     P = model.n_params
+    formed = cov is not None
+    if cov is None:  # no covariance: NaN, without P × P arrays (3.2 GB at R = 200)
+        cov = np.broadcast_to(np.nan, (P, P))
+        std = problem.join([np.full((R, R), np.nan)] * len(problem.unknowns))
+    else:
+        std = problem.join(entry_std(model, cov))
     try:
-        if cov is None:  # no covariance: NaN, without P × P arrays (3.2 GB at R = 200)
-            cov = np.broadcast_to(np.nan, (P, P))
-            std = problem.join([np.full((R, R), np.nan)] * len(problem.unknowns))
+        if not formed:
             m = problem.system(matrix).damped_modes()
             modal = Modal(m.natural_frequencies, m.damping_ratios, m.eigenvalues,
                           np.full(R, np.nan), np.full(R, np.nan))
         else:
-            std = problem.join(entry_std(model, cov))
             modal = damped_modes_with_std(problem.unknowns, model, problem.system(matrix),
                                           cov)
     except (SpecbasisError, np.linalg.LinAlgError):

@@ -167,7 +167,7 @@ class Fit:
     sigma2: np.ndarray
     scale: float
     chi2: float
-    normal: np.ndarray
+    normal: np.ndarray | None
     hessian: str
     iterations: int
     converged: bool
@@ -453,8 +453,10 @@ def _fit(model: OutputErrorModel, theta0, noise: NoiseModel, psd: bool, max_iter
                                            tol=min(0.1, max(1e-6, 0.5 * change)),
                                            max_iter=MATRIX_FREE_CG)
             elif sample is None:
+                assert N is not None  # formed above on this path
                 step = _solve(N, b, lam)
             else:
+                assert N is not None
                 # The sampled matrix preconditions conjugate gradients on the exact one.
                 damp = lam * np.clip(np.diag(N), np.finfo(float).tiny, None)
 
