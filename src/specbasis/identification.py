@@ -524,7 +524,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
                    f"refinement forms; the linear estimate ({start}) is returned unrefined")
         warnings.warn(message, RuntimeWarning, stacklevel=4)
         issued.append(message)
-    _, Xh = model.predict(theta)
+    Xh = model.responses(theta)  # by blocks: no (L, R, R) receptance
     stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
     if nm.kind == "variance":
         assert nm.variance is not None  # the kind says it is given
@@ -548,7 +548,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         return verdict(stats, rank=check.rank, R=R, known_noise=known_level,
                        data_noise=check.noise, determined=relative_std,
                        chi2=None if nm.kind != "variance" else chi2_of_variances(
-                           model.lines, model.predict(theta)[1], nm.variance, model.n_params))
+                           model.lines, model.responses(theta), nm.variance, model.n_params))
 
     outcome, reasons, noise_level = judge()
     if refine and outcome == "model-error" and fit is not None:
@@ -559,7 +559,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
                                        NoiseModel("uniform", floor, power=power), psd)
         estimator = f"refined (least squares in {measure}, model error)"
         theta, cov = fit.theta, _covariance(fit.covariance, issued)
-        _, Xh = model.predict(theta)
+        Xh = model.responses(theta)  # by blocks: no (L, R, R) receptance
         stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
         outcome, reasons, noise_level = judge()
         if outcome != "model-error":
@@ -571,7 +571,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
             if fit is not None:
                 estimator = f"refined ({nm.kind} noise)"
                 theta, cov = fit.theta, _covariance(fit.covariance, issued)
-                _, Xh = model.predict(theta)
+                Xh = model.responses(theta)  # by blocks: no (L, R, R) receptance
                 stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
                 outcome, reasons, noise_level = judge()
             if fit is None or outcome == "model-error":  # the weights lead away: keep it
