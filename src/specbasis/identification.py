@@ -36,7 +36,12 @@ from . import progress
 from ._linalg import array_sum
 from ._validate import choice, finite_array, real_number, system_matrix
 from .data import ResponseData
-from .errors import NonUniqueWarning, NotPositiveDefiniteWarning, SpecbasisError
+from .errors import (
+    MemoryBudgetError,
+    NonUniqueWarning,
+    NotPositiveDefiniteWarning,
+    SpecbasisError,
+)
 from .estimators import mean_of, resolve_weighting, uniqueness_check, warn_if_weak
 from .fisher import Modal, covariance_at, damped_modes_with_std, determined, entry_std
 from .identified import Identification
@@ -208,6 +213,28 @@ def _refit_in_measure(model: OutputErrorModel, problem: Problem, starts: dict, r
     return fit, name if n is None else n
 
 
+def _covariance(form, issued: list):
+    """``form()``, or None with a warning when its ``P × P`` matrices exceed the budget."""
+    try:
+        return form()
+    except MemoryBudgetError as e:
+        message = f"std: not formed: {e}"
+        warnings.warn(message, RuntimeWarning, stacklevel=5)
+        issued.append(message)
+        return None
+
+
+def _path(fit, issued: list) -> str:
+    """``", matrix-free"`` when the fit took that path (said in a warning), else ``""``."""
+    if fit.hessian != "matrix-free":
+        return ""
+    message = ("refine: the normal matrix does not fit SPECBASIS_MAX_BYTES: the fit ran "
+               "matrix-free (conjugate gradients, diagonal preconditioner); no covariance")
+    warnings.warn(message, RuntimeWarning, stacklevel=5)
+    issued.append(message)
+    return ", matrix-free"
+
+
 def _definiteness(problem: Problem, matrix, issued: list) -> None:
     """Warn when an identified matrix is not positive (semi-)definite."""
     for name, A in zip((u[0] for u in problem.unknowns), problem.split(matrix), strict=True):
@@ -324,7 +351,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
 
     E = _elements(elements, R)
     model = OutputErrorModel(
-        lines, problem.known_impedance(lines.omega).astype(complex),
+        lines, problem.known_impedance,  # formed by blocks of lines where it can be
         [Unknown(name, coef(lines.omega).astype(complex), E)
          for name, coef, _ in problem.unknowns])
 
@@ -385,13 +412,13 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         progress.phase("refinement (maximum likelihood)")
         fit, start = _refine(model, starts, scores, problem, nm, psd, floor)
         theta = fit.theta
-        estimator = f"refined ({nm.kind} noise)"
+        estimator = f"refined ({nm.kind} noise{_path(fit, issued)})"
     elif refine:
         message = (f"refine: {model.n_params} parameters exceed the {MAX_PARAMETERS} a "
                    f"refinement forms; the linear estimate ({start}) is returned unrefined")
         warnings.warn(message, RuntimeWarning, stacklevel=4)
         issued.append(message)
-    _, Xh = model.predict(theta)
+    Xh = model.responses(theta)  # by blocks: no (L, R, R) receptance
     stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
     if nm.kind == "variance":
         assert nm.variance is not None  # the kind says it is given
@@ -401,14 +428,14 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     progress.phase("standard deviations (Fisher information) and damped modes")
     cov = None
     if fit is not None:
-        cov = fit.covariance()
+        cov = _covariance(fit.covariance, issued)
         if fit.hessian == "separable":
             message = (f"std: the standard deviations come from an approximate normal "
                        f"matrix (R = {R}: separable weights), within a factor of a few")
             warnings.warn(message, RuntimeWarning, stacklevel=4)
             issued.append(message)
     elif full_output and model.n_params <= MAX_PARAMETERS:
-        cov = covariance_at(model, theta, nm, stats.noise_fit)
+        cov = _covariance(lambda: covariance_at(model, theta, nm, stats.noise_fit), issued)
 
     def judge():
         relative_std = None if cov is None else determined(model, theta, cov)
@@ -417,7 +444,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         return verdict(stats, rank=check.rank, R=R, known_noise=known_level, weakest=weakest,
                        data_noise=check.noise, determined=relative_std,
                        chi2=None if nm.kind != "variance" else chi2_of_variances(
-                           model.lines, model.predict(theta)[1], nm.variance, model.n_params))
+                           model.lines, model.responses(theta), nm.variance, model.n_params))
 
     outcome, reasons, noise_level = judge()
     if refine and outcome == "model-error" and fit is not None:
@@ -427,8 +454,8 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         fit, start = _refit_in_measure(model, problem, starts, (theta, start), spec,
                                        NoiseModel("uniform", floor, power=power), psd)
         estimator = f"refined (least squares in {measure}, model error)"
-        theta, cov = fit.theta, fit.covariance()
-        _, Xh = model.predict(theta)
+        theta, cov = fit.theta, _covariance(fit.covariance, issued)
+        Xh = model.responses(theta)  # by blocks: no (L, R, R) receptance
         stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
         outcome, reasons, noise_level = judge()
         if outcome != "model-error":
@@ -439,8 +466,8 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
                 fit = None
             if fit is not None:
                 estimator = f"refined ({nm.kind} noise)"
-                theta, cov = fit.theta, fit.covariance()
-                _, Xh = model.predict(theta)
+                theta, cov = fit.theta, _covariance(fit.covariance, issued)
+                Xh = model.responses(theta)  # by blocks: no (L, R, R) receptance
                 stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
                 outcome, reasons, noise_level = judge()
             if fit is None or outcome == "model-error":  # the weights lead away: keep it
@@ -479,18 +506,28 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         chi2, iterations, converged = fit.chi2, fit.iterations, fit.converged
     else:
         chi2, iterations, converged = stats.noise_fit**2, 0, True
-    if cov is None:
-        P = model.n_params
-        cov = np.full((P, P), np.nan)
-    std_fisher = problem.join(entry_std(model, cov))
-    cov, std_method = covariance_of_fit(model, fit, cov, outcome, nm, noise_level)
-    undetermined = undetermined_directions(model, theta, cov, labels,
-                                           None if fit is None else fit.normal)
-    reasons = reasons + tuple(u.message for u in undetermined)
-    std = unseen_entries(problem.join(entry_std(model, cov)), undetermined,
-                         len(problem.unknowns))
+    P = model.n_params
+    formed = cov is not None
+    if cov is None:  # no covariance: NaN, without P × P arrays (3.2 GB at R = 200)
+        cov = np.broadcast_to(np.nan, (P, P))
+        std_fisher = std = problem.join([np.full((R, R), np.nan)] * len(problem.unknowns))
+        std_method, undetermined = "fisher", ()
+    else:
+        std_fisher = problem.join(entry_std(model, cov))
+        cov, std_method = covariance_of_fit(model, fit, cov, outcome, nm, noise_level)
+        undetermined = undetermined_directions(model, theta, cov, labels,
+                                               None if fit is None else fit.normal)
+        reasons = reasons + tuple(u.message for u in undetermined)
+        std = unseen_entries(problem.join(entry_std(model, cov)), undetermined,
+                             len(problem.unknowns))
     try:
-        modal = damped_modes_with_std(problem.unknowns, model, problem.system(matrix), cov)
+        if not formed:
+            m = problem.system(matrix).damped_modes()
+            modal = Modal(m.natural_frequencies, m.damping_ratios, m.eigenvalues,
+                          np.full(R, np.nan), np.full(R, np.nan))
+        else:
+            modal = damped_modes_with_std(problem.unknowns, model, problem.system(matrix),
+                                          cov)
     except (SpecbasisError, np.linalg.LinAlgError):
         nan = np.full(R, np.nan)
         modal = Modal(nan, nan, nan + 0j, nan, nan)

@@ -56,6 +56,7 @@ def identify_damping(
     noise_floor: float = DEFAULT_NOISE_FLOOR,
     measure: str = "receptance",
     return_basis: bool = False,
+    progress: Any = None,
     coordinates: Any = None,
     condensation: str = "serep",
 ) -> Any:
@@ -280,6 +281,7 @@ def identify_complex_stiffness(
     noise_floor: float = DEFAULT_NOISE_FLOOR,
     measure: str = "receptance",
     return_basis: bool = False,
+    progress: Any = None,
 ) -> Any:
     """Complex stiffness ``K + iD`` from forced responses, given mass, Eq. (22).
 
@@ -345,6 +347,7 @@ def identify_mass(
     noise_floor: float = DEFAULT_NOISE_FLOOR,
     measure: str = "receptance",
     return_basis: bool = False,
+    progress: Any = None,
 ) -> Any:
     """Mass matrix from forced responses, given stiffness and damping, Eqs. (23)–(24).
 

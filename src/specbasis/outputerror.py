@@ -29,8 +29,8 @@ line (``(L, R, n)`` arrays, ``n`` the load cases of a line), so that ``Z`` is bu
 and inverted once per line; :class:`OutputErrorModel` predicts, and forms the
 gradient and the Gauss–Newton normal matrix for element-wise weights ``w = 1/σ²``:
 
-- exactly, as ``Σ_f Σ_{r,c} w_rc (h̄_r h_rᵀ) ⊗ (x̄_c x_cᵀ)`` by blocks of lines with
-  one real GEMM each, ``O(L n R⁴)`` operations (``L`` lines, ``n`` load cases);
+- exactly, as ``Σ_f Σ_c (Hᴴ diag(w_c) H) ⊗ (x̄_c x_cᵀ)`` by blocks of lines with
+  one GEMM each, ``O(L n R⁴)`` operations (``L`` lines, ``n`` load cases);
 - or with each line's weights replaced by their best separable (row × column)
   approximation in the logarithm, which makes every line's term one Kronecker
   product, ``O(L R⁴)`` in all, for large ``R`` (a preconditioner: the gradient is
@@ -40,12 +40,12 @@ gradient and the Gauss–Newton normal matrix for element-wise weights ``w = 1/�
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 
 from ._linalg import array_sum
+from .budget import check_memory
 from .data import ResponseData
 from .errors import SpecbasisError
 
@@ -184,15 +184,18 @@ class OutputErrorModel:
     ----------
     lines : Lines
         The data, by frequency line.
-    Z0 : numpy.ndarray, complex, shape (L, R, R)
-        The known part of the dynamic stiffness at each line.
+    Z0 : numpy.ndarray, complex, shape (L, R, R), or callable
+        The known part of the dynamic stiffness at each line; or ``omega (b,) ->
+        (b, R, R)`` that forms it for a block of lines, so that predictions by
+        blocks (:meth:`responses`) never hold an ``(L, R, R)`` array (3.2 GB at
+        R = 200 over 5,000 lines).
     unknowns : sequence of Unknown
         The unknown matrices; the parameter vector ``θ`` is theirs concatenated.
     """
 
-    def __init__(self, lines: Lines, Z0: np.ndarray, unknowns):
+    def __init__(self, lines: Lines, Z0, unknowns):
         self.lines = lines
-        self.Z0 = Z0
+        self.known_part = Z0
         self.unknowns = tuple(unknowns)
         R = lines.R
         self._iu, self._ju = full_symmetric_elements(R)
@@ -219,9 +222,9 @@ class OutputErrorModel:
         return int(self.offsets[-1])
 
     def normal_cost(self) -> float:
-        """Complex multiply-adds of the exact normal matrix per line, ``R⁴ (R + n)``."""
+        """Complex multiply-adds of the exact normal matrix per line, ``n R³ (R + 1)``."""
         R, n = self.lines.R, self.lines.n
-        return float(R) ** 4 * (R + n)
+        return float(R) ** 3 * (R + 1) * n
 
     def line_information(self, H: np.ndarray, Xh: np.ndarray, W: np.ndarray) -> np.ndarray:
         """Trace of each line's share of the normal matrix (full symmetric basis), ``(L,)``.
@@ -265,10 +268,23 @@ class OutputErrorModel:
 
     # ------------------------------------------------------------------ model
 
-    def impedance(self, theta: np.ndarray) -> np.ndarray:
-        Z = self.Z0.copy()
+    @property
+    def Z0(self) -> np.ndarray:
+        """The known part of ``Z`` at every line, ``(L, R, R)`` complex."""
+        return self._known(0, self.lines.L)
+
+    def _known(self, a: int, b: int) -> np.ndarray:
+        Z0 = self.known_part
+        if callable(Z0):
+            return np.asarray(Z0(self.lines.omega[a:b]), dtype=complex)
+        return np.array(Z0[a:b], dtype=complex)
+
+    def impedance(self, theta: np.ndarray, a: int = 0, b: int | None = None) -> np.ndarray:
+        """``Z(ω)`` at lines ``a:b`` (all by default), ``(b - a, R, R)``."""
+        b = self.lines.L if b is None else b
+        Z = self._known(a, b)
         for u, Th in zip(self.unknowns, self.matrices(theta), strict=True):
-            Z += u.coef[:, None, None] * Th[None, :, :]
+            Z += u.coef[a:b, None, None] * Th[None, :, :]
         return Z
 
     def predict(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -284,6 +300,25 @@ class OutputErrorModel:
         if not np.isfinite(H).all():
             raise np.linalg.LinAlgError("singular impedance")
         return H, H @ self.lines.F
+
+    def responses(self, theta: np.ndarray) -> np.ndarray:
+        """``X̂ = Z⁻¹ F`` (L, R, n) alone, by LU solves over blocks of lines: a third of
+        :meth:`predict`'s work, and no ``(L, R, R)`` array.
+
+        Raises
+        ------
+        numpy.linalg.LinAlgError
+            ``Z`` is singular at some line.
+        """
+        L, R, n = self.lines.X.shape
+        Xh = np.empty((L, R, n), dtype=complex)
+        step = max(1, _BLOCK_BYTES // (16 * R * (2 * R + n)))
+        for a in range(0, L, step):
+            b = min(L, a + step)
+            Xh[a:b] = np.linalg.solve(self.impedance(theta, a, b), self.lines.F[a:b])
+        if not np.isfinite(Xh).all():
+            raise np.linalg.LinAlgError("singular impedance")
+        return Xh
 
     def jvp(self, H: np.ndarray, Xh: np.ndarray, direction: np.ndarray) -> np.ndarray:
         """``J δ``: the change of ``X̂`` (L, R, n) along the parameter direction ``δ``."""
@@ -305,10 +340,24 @@ class OutputErrorModel:
         ``"separable"`` replaces each line's by ``u_r v_c`` fitted to
         ``log W`` (an approximation for large ``R``). ``lines``: only these
         lines (indices), e.g. a sample whose ``W`` carries the sampling weights.
+
+        The ``R² × R²`` kernel is never held whole (``16 R⁴`` bytes: 1.6 GB at
+        R = 100): it is formed by chunks of its rows and mapped to the parameters
+        chunk by chunk, so that the memory is the ``P × P`` result and one chunk
+        (:data:`_BLOCK_BYTES`), checked against ``SPECBASIS_MAX_BYTES``.
+
+        Raises
+        ------
+        MemoryBudgetError
+            The ``P × P`` matrices do not fit the memory budget.
         """
         if lines is not None:
             H, Xh, W = H[lines], Xh[lines], W[lines]
-        R = self.lines.R
+        P, R = self.n_params, self.lines.R
+        if all(u.elements is not None for u in self.unknowns) and P * (P + R) < R**3:
+            # A few element coefficients (the modal start's): from the Jacobian's columns,
+            # O(L n R² P), not the kernel's O(L n R⁴).
+            return self._normal_by_columns(H, Xh, W, lines)
         # Coefficient products conj(c_a) c_b; unknowns whose products are proportional over
         # the lines share one pass (the complex stiffness: 1, i, -i, 1).
         coefs = [u.coef if lines is None else u.coef[lines] for u in self.unknowns]
@@ -321,40 +370,146 @@ class OutputErrorModel:
             ratios.append(complex(ratio[0]))
         weight = np.abs(base) ** 2
         if method == "exact":
-            T = self._kernel_exact(H, Xh, W, weight)
+            chunks = self._chunks_exact(H, Xh, W, weight)
         elif method == "separable":
             present = self.lines.present if lines is None else self.lines.present[lines]
-            T = self._kernel_separable(H, Xh, W, weight, present)
+            chunks = self._chunks_separable(H, Xh, W, weight, present)
         else:
             raise SpecbasisError(f"method: {method!r} is not 'exact' or 'separable'")
-        # T is indexed [(i, k), (j, l)]; the entries of Θ pair as (i, j) and (k, l).
-        T = T.reshape(R, R, R, R).transpose(0, 2, 1, 3).reshape(R * R, R * R)
-        blocks: list[list[Any]] = [[None] * len(self.unknowns) for _ in self.unknowns]
-        for a, (La, ra) in enumerate(zip(self._maps, ratios, strict=True)):
-            for b, (Lb, rb) in enumerate(zip(self._maps, ratios, strict=True)):
-                full = 2.0 * np.real(np.conj(ra) * rb * T)
-                blocks[a][b] = np.asarray(La.T @ (Lb.T @ full.T).T)
-        return np.block(blocks)
+        # The distinct parameter maps (the complex stiffness's K and D share one).
+        maps: list[sp.csr_array] = []
+        which = []
+        for Lm in self._maps:
+            k = next((j for j, Lj in enumerate(maps)
+                      if Lj.shape == Lm.shape and (Lj != Lm).nnz == 0), None)
+            if k is None:
+                maps.append(Lm)
+                k = len(maps) - 1
+            which.append(k)
+        Lcat = sp.hstack(maps, format="csr")
+        cuts = np.r_[0, np.cumsum([Lj.shape[1] for Lj in maps])]
+        products = [np.conj(ra) * rb for ra in ratios for rb in ratios]
+        imaginary = any(abs(c.imag) > 0 for c in products)
+        P_all, P = int(cuts[-1]), self.n_params
+        check_memory(8 * (P * P + P_all * P_all * (2 if imaginary else 1)) + _BLOCK_BYTES,
+                     f"refine: the normal matrix of {P} parameters (R = {self.lines.R})",
+                     "fewer parameters (elements=) or fewer coordinates")
+        AR = np.zeros((P_all, P_all))
+        AI = np.zeros((P_all, P_all)) if imaginary else None
+        for rows, Tc in chunks:
+            # Tc holds the kernel rows ``rows`` of vec(Θ) (pairs (i, j)) against all
+            # columns (k, l): A += L[rows]ᵀ Tc L.
+            Lr = Lcat[rows]
+            AR += np.asarray(Lr.T @ np.asarray(Lcat.T @ Tc.real.T).T)
+            if AI is not None:
+                AI += np.asarray(Lr.T @ np.asarray(Lcat.T @ Tc.imag.T).T)
+        N = np.empty((P, P))
+        for a, (ka, ra) in enumerate(zip(which, ratios, strict=True)):
+            for b, (kb, rb) in enumerate(zip(which, ratios, strict=True)):
+                c = np.conj(ra) * rb
+                block = 2.0 * c.real * AR[cuts[ka]:cuts[ka + 1], cuts[kb]:cuts[kb + 1]]
+                if AI is not None and c.imag:
+                    block = block - 2.0 * c.imag * AI[cuts[ka]:cuts[ka + 1],
+                                                      cuts[kb]:cuts[kb + 1]]
+                N[self.offsets[a]:self.offsets[a + 1],
+                  self.offsets[b]:self.offsets[b + 1]] = block
+        return N
 
-    def _kernel_exact(self, H, Xh, W, weight):
-        """``Σ_f weight_f Σ_{r,c} w_rc (h̄_r ⊗ h_r)(x̄_c ⊗ x_c)ᵀ``, blocks of lines, a GEMM each."""
+    def _normal_by_columns(self, H, Xh, W, lines) -> np.ndarray:
+        """``2 Re Jᴴ W J`` with ``J``'s columns ``-c H B_p X̂`` formed by blocks of lines."""
         L, R, n = Xh.shape
-        per_line = 16 * R * R * (2 * R + n)
-        step = max(1, _BLOCK_BYTES // per_line)
-        T = np.zeros((R * R, R * R), dtype=complex)
+        P = self.n_params
+        check_memory(8 * P * P + _BLOCK_BYTES, f"refine: the normal matrix of {P} parameters",
+                     "fewer element matrices")
+        step = max(1, _BLOCK_BYTES // (16 * R * n * 2 * P))
+        N = np.zeros((P, P))
         for a in range(0, L, step):
             b = min(L, a + step)
-            Hb, Xb = H[a:b], Xh[a:b]
-            Wb = (W[a:b] * weight[a:b, None, None]).astype(complex)
-            # U[f, r, (i,k)] = conj(H_ri) H_rk ; V[f, c, (j,l)] = conj(X_jc) X_lc
-            U = (np.conj(Hb)[:, :, :, None] * Hb[:, :, None, :]).reshape((b - a) * R, R * R)
-            Xt = Xb.transpose(0, 2, 1)
-            V = (np.conj(Xt)[:, :, :, None] * Xt[:, :, None, :]).reshape(b - a, n, R * R)
-            WV = (Wb @ V).reshape((b - a) * R, R * R)  # (f, r, (j,l))
-            T += U.T @ WV
-        return T
+            cols = []
+            for u in self.unknowns:
+                coef = u.coef[a:b] if lines is None else u.coef[lines][a:b]
+                BX = np.einsum("pij,fjc->fpic", u.elements, Xh[a:b], optimize=True)
+                J = H[a:b, None] @ BX  # (f, p, R, n)
+                cols.append(J * coef[:, None, None, None])
+            J = np.concatenate(cols, axis=1).reshape(b - a, P, R * n)
+            WJ = J * np.sqrt(W[a:b]).reshape(b - a, 1, R * n)
+            WJ = WJ.transpose(1, 0, 2).reshape(P, -1)
+            N += 2.0 * (WJ.real @ WJ.real.T + WJ.imag @ WJ.imag.T)
+        return N
 
-    def _kernel_separable(self, H, Xh, W, weight, present):
+    def normal_diagonal(self, H: np.ndarray, Xh: np.ndarray, W: np.ndarray) -> np.ndarray:
+        """The diagonal of :meth:`normal` (exact weights), ``(P,)``, in ``O(L n R³)``.
+
+        For the matrix-free refinement's Jacobi preconditioner: no ``P × P`` matrix.
+        Parameter ``p`` of element ``B_p`` has ``2 Σ_f |c_f|² Σ_rc w_rc |(H B_p x̂)_rc|²``;
+        for a unit pair ``e_i e_jᵀ + e_j e_iᵀ`` that is the two one-sided terms
+        ``Σ |H_ri|² w_rc |x̂_jc|²`` and their cross term, formed for all ``(i, j)`` at once.
+        """
+        L, R, n = Xh.shape
+        H2, X2 = np.abs(H) ** 2, np.abs(Xh) ** 2
+        out = []
+        for u in self.unknowns:
+            c2 = np.abs(u.coef) ** 2
+            if u.elements is not None:
+                d = np.empty(u.elements.shape[0])
+                for p, B in enumerate(u.elements):
+                    J = H @ (B @ Xh)
+                    d[p] = 2.0 * float(np.sum(c2[:, None, None] * W * np.abs(J) ** 2))
+                out.append(d)
+                continue
+            # A[i, j] = Σ_f |c|² Σ_rc |H_ri|² w_rc |x_jc|²
+            A = np.einsum("fri,frc,fjc->ij", H2 * c2[:, None, None], W, X2, optimize=True)
+            cross = np.zeros((R, R), dtype=complex)
+            for c in range(n):
+                # Σ_r w_rc conj(H_ri) H_rj, then times conj(x_jc) x_ic
+                G = np.conj(np.swapaxes(H, 1, 2)) @ (W[:, :, c, None] * c2[:, None, None] * H)
+                cross += np.einsum("fij,fj,fi->ij", G, np.conj(Xh[:, :, c]), Xh[:, :, c])
+            full = A + A.T + 2.0 * cross.real
+            d = 2.0 * full[self._iu, self._ju]
+            diag = self._iu == self._ju
+            d[diag] = 2.0 * np.diag(A)[self._iu[diag]]
+            out.append(d)
+        return np.concatenate(out)
+
+    def _row_chunk(self) -> int:
+        """Values ``i`` of the kernel's rows ``(i, j)`` formed at once (one chunk's bytes)."""
+        R = self.lines.R
+        return max(1, min(R, _BLOCK_BYTES // (2 * 16 * R**3)))
+
+    @staticmethod
+    def _pairs(Gc: np.ndarray, i0: int, R: int):
+        """``G[(i, k), (j, l)]`` of rows ``i0 ..`` as kernel rows ``(i, j)``, columns ``(k, l)``."""
+        ci = Gc.shape[0] // R
+        T = Gc.reshape(ci, R, R, R).transpose(0, 2, 1, 3).reshape(ci * R, R * R)
+        return np.arange(i0 * R, (i0 + ci) * R), T
+
+    def _chunks_exact(self, H, Xh, W, weight):
+        """The kernel ``Σ_f weight_f Σ_c vec(Hᴴ diag(w_c) H) vec(x̄_c x_cᵀ)ᵀ`` by chunks of rows.
+
+        Summing over the rows ``r`` first (``Hᴴ diag(w_c) H``, ``O(n R³)`` a line) leaves
+        one GEMM of ``O(n R⁴)`` a line, not ``O(R⁵)``.
+        """
+        L, R, n = Xh.shape
+        ci = self._row_chunk()
+        step = max(1, _BLOCK_BYTES // (16 * n * R * R * (ci + 2)))
+        Xt = Xh.transpose(0, 2, 1)
+        for i0 in range(0, R, ci):
+            i1 = min(R, i0 + ci)
+            G = np.zeros(((i1 - i0) * R, R * R), dtype=complex)
+            for a in range(0, L, step):
+                b = min(L, a + step)
+                Hb = H[a:b]
+                Wb = W[a:b] * weight[a:b, None, None]
+                Hc = np.conj(np.swapaxes(Hb[:, :, i0:i1], 1, 2))[:, None]  # (f, 1, ci, R)
+                # U[f, c, (i,k)] = Σ_r w_rc conj(H_ri) H_rk; V[f, c, (j,l)] = conj(X_jc) X_lc
+                U = (Hc @ (np.swapaxes(Wb, 1, 2)[:, :, :, None] * Hb[:, None])).reshape(
+                    (b - a) * n, (i1 - i0) * R)
+                V = (np.conj(Xt[a:b])[:, :, :, None] * Xt[a:b, :, None, :]).reshape(
+                    (b - a) * n, R * R)
+                G += U.T @ V
+            yield self._pairs(G, i0, R)
+
+    def _chunks_separable(self, H, Xh, W, weight, present):
         """The same with each line's ``w_rc`` replaced by ``u_r v_c`` (least squares in log)."""
         L, R, n = Xh.shape
         logW = np.log(np.maximum(W, np.finfo(float).tiny))
@@ -367,24 +522,33 @@ class OutputErrorModel:
         resid = np.where(present, logW - beta[:, None, :], 0.0)
         cnt_r = np.maximum(present.sum(axis=2), 1)
         alpha = resid.sum(axis=2) / cnt_r  # (L, R)
+        del logW, resid
         u = np.exp(alpha) * weight[:, None]
         v = np.exp(beta) * slots
-        Hh = np.conj(np.swapaxes(H, 1, 2))
-        P = Hh @ (u[:, :, None] * H)  # (L, R, R): Σ_r u_r conj(H_ri) H_rk
-        Q = (np.conj(Xh) * v[:, None, :]) @ np.swapaxes(Xh, 1, 2)  # Σ_c v_c conj(X_jc) X_lc
-        P2 = P.reshape(L, R * R)
-        Q2 = Q.reshape(L, R * R)
-        T = P2.real.T @ Q2.real - P2.imag.T @ Q2.imag
-        Ti = P2.real.T @ Q2.imag + P2.imag.T @ Q2.real
-        return T + 1j * Ti
+        uH = u[:, :, None] * H
+        ci = self._row_chunk()
+        step = max(1, _BLOCK_BYTES // (16 * R * R * (ci + 1)))
+        for i0 in range(0, R, ci):
+            i1 = min(R, i0 + ci)
+            G = np.zeros(((i1 - i0) * R, R * R), dtype=complex)
+            for a in range(0, L, step):
+                b = min(L, a + step)
+                # Σ_r u_r conj(H_ri) H_rk for i in the chunk, Σ_c v_c conj(X_jc) X_lc
+                Pc = (np.conj(np.swapaxes(H[a:b, :, i0:i1], 1, 2)) @ uH[a:b]).reshape(
+                    b - a, (i1 - i0) * R)
+                Qb = ((np.conj(Xh[a:b]) * v[a:b, None, :]) @ np.swapaxes(Xh[a:b], 1, 2)
+                      ).reshape(b - a, R * R)
+                G.real += Pc.real.T @ Qb.real - Pc.imag.T @ Qb.imag
+                G.imag += Pc.real.T @ Qb.imag + Pc.imag.T @ Qb.real
+            yield self._pairs(G, i0, R)
 
 
 class Linearization:
     """Products with the Jacobian ``J`` of :class:`OutputErrorModel` at one point.
 
-    What every product needs (the stacked conjugates of ``H`` and ``X̂``) is formed
-    once, so that conjugate gradients on ``2 Re Jᴴ W J`` cost two batched and two
-    plain matrix products per step.
+    What every product needs (the stacked ``X̂`` and its conjugate) is formed once, so
+    that conjugate gradients on ``2 Re Jᴴ W J`` cost two batched and two plain matrix
+    products per step, ``O(L n R²)``.
     """
 
     def __init__(self, model: OutputErrorModel, H: np.ndarray, Xh: np.ndarray, W):
@@ -393,7 +557,6 @@ class Linearization:
         L, R, n = Xh.shape
         self._flat = np.ascontiguousarray(Xh.transpose(1, 0, 2)).reshape(R, L * n)
         self._XhH = np.ascontiguousarray(np.conj(np.swapaxes(Xh, 1, 2)))
-        self._Hs = np.conj(H).reshape(L * R, R)
 
     def jvp(self, direction: np.ndarray) -> np.ndarray:
         """``J δ``, shape (L, R, n)."""
@@ -409,13 +572,14 @@ class Linearization:
     def rhs(self, E: np.ndarray) -> np.ndarray:
         """``2 Re Jᴴ W e`` for a residual ``e`` (L, R, n)."""
         L, R, n = self.Xh.shape
-        B = (self.W * E) @ self._XhH  # (L, R, R)
+        # Σ_f conj(c_f) H_fᴴ (W e)_f X̂_fᴴ: H_fᴴ (W e)_f first (R² n a line), then one GEMM
+        # of the stacked products against the stacked X̂ᴴ (L n R²), never an (L, R, R) array.
+        Y = np.conj(np.swapaxes(self.H, 1, 2) @ np.conj(self.W * E))  # (L, R, n)
         out = []
         for k, u in enumerate(self.model.unknowns):
             Lm = self.model.parameter_map(k)
-            # Σ_f conj(c_f) H_fᴴ B_f is one GEMM of the stacked H_f against the stacked B_f.
-            Bs = (np.conj(u.coef)[:, None, None] * B).reshape(L * R, R)
-            G = -2.0 * np.real(self._Hs.T @ Bs)
+            Ys = (np.conj(u.coef)[:, None, None] * Y).transpose(1, 0, 2).reshape(R, L * n)
+            G = -2.0 * np.real(Ys @ self._XhH.reshape(L * n, R))
             out.append(Lm.T @ G.ravel())
         return np.concatenate(out)
 

@@ -25,7 +25,7 @@ __all__ = ["PIPELINE_OPTIONS", "Inputs", "inputs", "shared_doc"]
 
 #: The options every identify function passes unchanged to the pipeline.
 PIPELINE_OPTIONS = ("weighting", "noise", "refine", "full_output", "elements", "psd",
-                    "noise_floor", "measure", "return_basis")
+                    "noise_floor", "measure", "return_basis", "progress")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,7 +147,14 @@ return_basis : bool
     Also return the :class:`SpectralBasis` of the uniqueness check (of
     the unweighted ``X``, the mean of the repeats), whose ``rank``,
     ``residuals`` and ``redundant`` say whether the result is unique, so
-    a caller reporting them need not factorise ``X`` again."""
+    a caller reporting them need not factorise ``X`` again.
+progress : None, bool or callable
+    Progress of the long steps (:mod:`specbasis.progress`): None shows a line
+    on stderr on a terminal once the call has taken 2 s (or on the command
+    line's display); True always; False never; a callable is called as
+    ``progress(stage, done, total)`` when a stage starts (``done`` 0,
+    ``total`` None if not counted) and after each refinement step (``total``
+    the most steps, ``max_iter``), instead of the line."""
 
 _RETURNS = """\
 Identification
