@@ -486,6 +486,7 @@ def spectral_basis(
     group = (np.zeros(N, dtype=int) if load_case is None
              else np.unique(np.asarray(load_case), return_inverse=True)[1].reshape(N))
     power = X_unit.real**2 + X_unit.imag**2
+    V: np.ndarray | None
     if variance is not None:
         if noise is not None:
             raise SpecbasisError("noise, variance: give one of them, not both")

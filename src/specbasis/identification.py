@@ -58,7 +58,7 @@ from .refine import (
 from .sandwich import covariance_of_fit
 from .starts import modal_fit
 from .suspects import warn_suspect
-from .undetermined import undetermined_directions, unseen_entries
+from .undetermined import Undetermined, undetermined_directions, unseen_entries
 from .verdict import chi2_of_variances, residual_statistics, verdict
 
 __all__ = ["MEASURES", "Identification", "Modal", "Problem", "identify_with_evidence"]
@@ -511,7 +511,8 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
     if cov is None:  # no covariance: NaN, without P × P arrays (3.2 GB at R = 200)
         cov = np.broadcast_to(np.nan, (P, P))
         std_fisher = std = problem.join([np.full((R, R), np.nan)] * len(problem.unknowns))
-        std_method, undetermined = "fisher", ()
+        std_method = "fisher"
+        undetermined: tuple[Undetermined, ...] = ()
     else:
         std_fisher = problem.join(entry_std(model, cov))
         cov, std_method = covariance_of_fit(model, fit, cov, outcome, nm, noise_level)

@@ -14,6 +14,7 @@ import numpy as np
 
 from .basis import SpectralBasis, spectral_basis
 from .data import ResponseData
+from .dynrank import JointRank
 from .errors import NonUniqueWarning
 from .examples import (
     FABUNMI_BAND,
@@ -105,7 +106,7 @@ class PaperExample:
             "dynamic_rank_given_noise": self.basis_given_noise.rank,
             "dynamic_rank_noise_free": self.basis_exact.rank,
             "dynamic_rank_joint": self.basis_joint.rank,
-            "joint_margins": [float(m) for m in self.basis_joint.joint.margins],
+            "joint_margins": [float(m) for m in _joint(self.basis_joint).margins],
             "numerical_rank": int(np.linalg.matrix_rank(self.Y)),
             "basis_residuals": [float(r) for r in b.residuals],
             "basis_residuals_noise_free": [float(r) for r in self.basis_exact.residuals],
@@ -117,6 +118,12 @@ class PaperExample:
             "moore_penrose_max_error": float(b.moore_penrose_errors().max()),
             "identification": self.identification,
         }
+
+
+def _joint(basis: SpectralBasis) -> JointRank:
+    """The joint test's findings of a basis formed with it (the default)."""
+    assert basis.joint is not None
+    return basis.joint
 
 
 def _complex_stiffness_study(system: System, level: float, rng) -> dict:
@@ -137,7 +144,7 @@ def _complex_stiffness_study(system: System, level: float, rng) -> dict:
             "model_order_R": data.R,
             "dynamic_rank": basis.rank,
             "dynamic_rank_joint": joint.rank,
-            "joint_weakest_margin": float(joint.joint.margins[data.R - 1]),
+            "joint_weakest_margin": float(_joint(joint).margins[data.R - 1]),
             "non_unique_warning": any(issubclass(c.category, NonUniqueWarning) for c in caught),
             "stiffness_relative_error": float(
                 np.linalg.norm(Kc.real - truth.real) / np.linalg.norm(truth.real)
