@@ -18,7 +18,8 @@ log-uniform in the light (0.02-0.2 %) or moderate (1-5 %) range, 500 lines per r
   (``specbasis.condense(M, K, sensors, omega, method="serep")``, R modes), data from the
   condensed model (R = 10, 30, 2 references);
 
-for 1, 2 and 4 references (driven sensors), 3, 5, 8 resonances in the band (and all R of
+for 1, 2 and 4 references (driven sensors; for the FE models at R = 30, 2 references at the
+other sizes, to keep the run short), 3, 5, 8 resonances in the band (and all R of
 them for the chains), noise 0.1, 1, 2 and 5 % (``add_noise``: each value times
 (1 + e_r) + i e_i, e_r, e_i uniform in +-level, rms level sqrt(2/3)).
 
@@ -31,7 +32,7 @@ rank (``spectral_basis(X0, noise=0).rank``) and the resonances in the band.
 
 Writes ``benchmarks/results/rank_study.md`` and ``rank_study.png``.
 
-Run: ``python benchmarks/bench_rank.py [--seeds 50] [--jobs 2] [--quick]``
+Run: ``python benchmarks/bench_rank.py [--seeds 40] [--jobs 2] [--quick]``
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ MARGINS = (1.0, 1.02, 1.05, 1.1, 1.2)
 VARIANTS = (("joint_m", "default (ε̂, floor)"), ("known_m", "true ε, floor"),
             ("nofloor_m", "ε̂, no floor"), ("true_m", "true ε, no floor"))
 #: Draws per case on which the variants are counted (they cost 3 more whitenings a draw).
-DIAGNOSED = 20
+DIAGNOSED = 10
 
 BEAM_ELEMENTS = 60
 PLATE_NODES = (13, 7)
@@ -229,7 +230,8 @@ def all_cases(seeds, quick):
     cases = []
     for family in FAMILIES:
         for R in (SEREP_SIZES if family == "plate-serep" and not quick else sizes):
-            for refs in ((2,) if family == "plate-serep" else refs_all):
+            for refs in (refs_all if family == "chain" or (R == 30 and family != "plate-serep")
+                         else (2,)):
                 for modes in MODES:
                     if modes == "all" and family != "chain":
                         continue  # the FE models' highest modes are mesh artefacts
@@ -478,7 +480,7 @@ def plot(results, path):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--seeds", type=int, default=50)
+    p.add_argument("--seeds", type=int, default=40)
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--quick", action="store_true",
                    help="only R = 30, 2 references, 10 seeds (a smoke test)")
