@@ -124,13 +124,12 @@ def noise_variances(power: np.ndarray, level: float | np.ndarray, group: np.ndar
     -------
     ndarray, float, shape (R, N)
     """
-    peak = _group_peaks(power, group)
+    V = (floor**2) * _group_peaks(power, group)[:, group]
     if variance is not None:
-        V = variance + np.take((floor**2) * peak, group, axis=1)
+        V += variance
     else:
         eps2 = np.square(np.asarray(level, dtype=float))
-        V = (eps2[:, group] if eps2.ndim == 2 else eps2) * power
-        V += np.take((floor**2) * peak, group, axis=1)
+        V += (eps2[:, group] if eps2.ndim == 2 else eps2) * power
     return V
 
 
