@@ -342,6 +342,15 @@ def plot(results, path):
         fig.savefig(tmp, dpi=110)
 
 
+def _rank_section(path):
+    """The section bench_rank.py writes into noise_study.md, kept as it is."""
+    text = path.read_text() if path.exists() else ""
+    begin, end = "<!-- bench_rank.py: begin -->", "<!-- bench_rank.py: end -->"
+    if begin not in text or end not in text:
+        return ""
+    return "\n" + begin + text.split(begin, 1)[1].split(end, 1)[0] + end + "\n"
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=50)
@@ -375,7 +384,7 @@ def main(argv=None):
     order = {c[:4]: i for i, c in enumerate(sorted(cases, key=lambda c: c[5]))}
     results.sort(key=lambda r: order[r["key"], r["band"], r["level"], r["lines"]])
     md = markdown(results, args.seeds, seconds, args.jobs)
-    write_text(args.out / "noise_study.md", md + "\n")
+    write_text(args.out / "noise_study.md", md + "\n" + _rank_section(args.out / "noise_study.md"))
     plot(results, args.out / "noise_study.png")
     print(f"done in {seconds:.0f} s; wrote {args.out / 'noise_study.md'} and noise_study.png")
 

@@ -30,7 +30,9 @@ which no test can tell a term from the noise. Reported beside it: the terms with
 of the transition (ambiguous: a good test may count them or not), the noise-free numerical
 rank (``spectral_basis(X0, noise=0).rank``) and the resonances in the band.
 
-Writes ``benchmarks/results/rank_study.md`` and ``rank_study.png``.
+Writes ``benchmarks/results/rank_study.md``, ``rank_study.png`` and the section "Dynamical
+rank: joint vs sequential" of ``noise_study.md`` (between its markers, which
+``bench_noise.py`` keeps when it rewrites the rest).
 
 Run: ``python benchmarks/bench_rank.py [--seeds 40] [--jobs 2] [--quick]``
 """
@@ -44,6 +46,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
+import json  # noqa: E402
 import multiprocessing as mp  # noqa: E402
 import time  # noqa: E402
 import warnings  # noqa: E402
@@ -54,7 +57,12 @@ import scipy.linalg as sla  # noqa: E402
 
 from specbasis import add_noise, condense, spectral_basis  # noqa: E402
 from specbasis._atomic import atomic_path, write_text  # noqa: E402
-from specbasis.dynrank import EDGE_MARGIN, NOISE_FLOOR, biwhiten, noise_variances  # noqa: E402
+from specbasis.dynrank import (  # noqa: E402
+    EDGE_MARGIN,
+    NOISE_FLOOR,
+    biwhiten,
+    noise_variances,
+)
 from specbasis.examples import beam_translations, chain, clamped_beam, grid_frame  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -440,6 +448,92 @@ def markdown(results, seeds, seconds, jobs):
     return "\n".join(out)
 
 
+# The rank study's section of noise_study.md lies between these lines (bench_noise.py, which
+# writes the rest of that file, keeps it).
+SECTION_BEGIN = "<!-- bench_rank.py: begin -->"
+SECTION_END = "<!-- bench_rank.py: end -->"
+
+
+def noise_study_section(results, seeds):
+    """The guide's summary: the key table and what it means for a user."""
+    i0 = MARGINS.index(EDGE_MARGIN)
+    (j0, j1), (s0, s1) = summary(results)
+    light = [r for r in results if r["damping"] == "light" and r["R"] >= 30]
+    (lj0, lj1), (ls0, ls1) = summary(light)
+    under_seq = np.mean([r["right"] - r["seq"].mean() for r in light])
+    under_joint = np.mean([r["right"] - r["joint"].mean() for r in results])
+    over_joint = np.mean([np.mean(r["joint"] > r["right"]) for r in results])
+    true_p = _p(results, "true_m", i0, "=")
+    default_p = _p(results, "joint_m", i0, "=")
+    true_p1 = _p(results, "true_m", i0, "±")
+    out = [SECTION_BEGIN, "## Dynamical rank: joint vs sequential", "",
+           f"From `benchmarks/bench_rank.py` ({seeds} noise realisations per case; every case "
+           "and the method in `rank_study.md`). How many independent functions of frequency "
+           "do the data hold above their noise? `spectral_basis` judges all coordinates "
+           "together by default (**joint**: singular values of X whitened by its noise, "
+           f"counted above {EDGE_MARGIN} × the random-matrix noise edge √N + √R) and reports "
+           "the paper's test beside it (**sequential**: each coordinate's Gram–Schmidt "
+           "residual against 3 × its noise, `method=\"sequential\"`). The right rank is "
+           "fixed without either test: the terms of the noise-free X that stand above the "
+           "detection limit of random-matrix theory at that noise, (R N)^¼ after whitening. "
+           "Modally damped chains, a cantilever and a grid frame (the FE models observed at "
+           f"R of their DOFs, and SEREP-condensed), R = 10–60 sensors, 1–4 references, "
+           f"{LINES} lines per reference, 3–8 resonances in the band (all R for the chains), "
+           "damping 0.02–0.2 % and 1–5 %, noise 0.1–5 % (`add_noise`).", "",
+           "P(=) = probability of the right rank, P(±1) = within one term, in per cent "
+           "(mean over the family's cases):", ""]
+    out += headline(results)
+    out += ["| noise | joint P(=) | joint P(±1) | sequential P(=) | sequential P(±1) "
+            "| mean right | mean joint | mean sequential |", "|---|---|---|---|---|---|---|---|"]
+    for level in NOISE_LEVELS:
+        rows = [r for r in results if r["level"] == level]
+        (a0, a1), (b0, b1) = summary(rows)
+        out.append(f"| {100 * level:g} % | {pc(a0)} | {pc(a1)} | {pc(b0)} | {pc(b1)} | "
+                   f"{np.mean([r['right'] for r in rows]):.1f} | "
+                   f"{np.mean([r['joint'].mean() for r in rows]):.1f} | "
+                   f"{np.mean([r['seq'].mean() for r in rows]):.1f} |")
+    out += [
+        "",
+        "What it means for a user:",
+        "",
+        f"- **The sequential test under-counts where real tests live.** With 30 or 60 "
+        f"sensors and light damping it finds {under_seq:.1f} terms fewer than the data hold "
+        f"on average (P(=) {pc(ls0)} %, joint {pc(lj0)} %): a direction shared by many "
+        "sensors stands far above the noise when they are judged together, while each "
+        "sensor's own new part is near it. Read `rank` (joint), not `sequential_rank`, "
+        "for how many coordinates the data determine.",
+        f"- **The joint test is within one term of the right rank in {pc(j1)} % of the "
+        f"draws, and errs low** (on average {under_joint:.2f} terms under; over the right "
+        f"rank in {pc(over_joint)} % of the draws). The boundary is soft: a term just above "
+        "the detection limit is as likely missed as counted. `joint.margins` lists the "
+        "singular values over the threshold; those between about 1 and 1.5 are marginal "
+        "and worth a look before the count is trusted to one term.",
+        f"- **Most of its misses are the noise floor.** The noise model puts a floor of "
+        f"{NOISE_FLOOR:g} of each FRF's peak under the multiplicative noise (an analyser's "
+        "dynamic range); on these simulated data, whose noise has no floor, it hides weak "
+        "terms of lightly damped FRFs whose values are mostly far below their peaks. Given "
+        f"the true variances (no floor) the same count gets P(=) {pc(true_p)} % "
+        f"(P(±1) {pc(true_p1)} %) against {pc(default_p)} % for the default on the same "
+        "draws. With measured noise (coherence, repeats) pass `variance=`: the count then "
+        "uses it and only the floor is added.",
+        "",
+        SECTION_END,
+    ]
+    return out
+
+
+def update_noise_study(results, seeds, path):
+    """Put the section into noise_study.md, in place of an earlier one or at the end."""
+    text = path.read_text() if path.exists() else ""
+    section = "\n".join(noise_study_section(results, seeds))
+    if SECTION_BEGIN in text and SECTION_END in text:
+        head, rest = text.split(SECTION_BEGIN, 1)
+        text = head + section + rest.split(SECTION_END, 1)[1]
+    else:
+        text = text.rstrip("\n") + "\n\n" + section + "\n"
+    write_text(path, text)
+
+
 def plot(results, path):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -485,7 +579,15 @@ def main(argv=None):
     p.add_argument("--quick", action="store_true",
                    help="only R = 30, 2 references, 10 seeds (a smoke test)")
     p.add_argument("--out", type=Path, default=RESULTS)
+    p.add_argument("--raw", type=Path, help="also save every draw's counts to this JSON file")
+    p.add_argument("--report", type=Path, metavar="RAW",
+                   help="only rewrite the results from a --raw file of an earlier run")
     args = p.parse_args(argv)
+    if args.report:
+        raw = json.loads(args.report.read_text())
+        results = [{k: np.array(v) if isinstance(v, list) else v for k, v in r.items()}
+                   for r in raw["results"]]
+        return write(results, raw["seeds"], raw["seconds"], raw["jobs"], args.out)
     seeds = 10 if args.quick else args.seeds
     cases = all_cases(seeds, args.quick)
     # Largest first, for the load balance of the pool.
@@ -504,9 +606,20 @@ def main(argv=None):
     key = {c[:5]: c[6] for c in cases}
     results.sort(key=lambda r: (key[r["family"], r["R"], r["refs"], r["modes"], r["damping"]],
                                 r["level"]))
-    write_text(args.out / "rank_study.md", markdown(results, seeds, seconds, args.jobs) + "\n")
-    plot(results, args.out / "rank_study.png")
-    print(f"done in {seconds:.0f} s; wrote {args.out / 'rank_study.md'} and rank_study.png")
+    if args.raw:
+        rows = [{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in r.items()}
+                for r in results]
+        write_text(args.raw, json.dumps(dict(seeds=seeds, seconds=seconds, jobs=args.jobs,
+                                             results=rows)))
+    write(results, seeds, seconds, args.jobs, args.out)
+
+
+def write(results, seeds, seconds, jobs, out):
+    write_text(out / "rank_study.md", markdown(results, seeds, seconds, jobs) + "\n")
+    plot(results, out / "rank_study.png")
+    update_noise_study(results, seeds, out / "noise_study.md")
+    print(f"{seconds:.0f} s; wrote {out / 'rank_study.md'}, rank_study.png and the rank "
+          "section of noise_study.md")
 
 
 if __name__ == "__main__":
