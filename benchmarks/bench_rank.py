@@ -423,11 +423,19 @@ def markdown(results, seeds, seconds, jobs):
         "",
     ]
     out += headline(results)
+    detect = [r["detect"] for r in results]
+    ratio = max(results, key=lambda r: r["noise_ratio"])
     out += [
         "The joint test's threshold sits above the transition: a term whose strength is "
-        "between 1 and the `detect` strength (about 1.2–1.3 here, the strength whose "
-        "expected top singular value reaches 1.05 × the edge) is right but usually missed, "
-        "which is where most of the joint test's misses are (table at the end).",
+        f"between 1 and the `detect` strength ({min(detect):.2f}–{max(detect):.2f} here, the "
+        f"strength whose expected top singular value reaches {EDGE_MARGIN} × the edge) is "
+        "right but usually missed. The other causes of its misses, measured below: the "
+        "noise floor of its model (most), the estimated level (ε̂/ε up to "
+        f"{ratio['noise_ratio']:.1f}, {ratio['family']} R = {ratio['R']}, "
+        f"{ratio['refs']} reference(s), {ratio['modes']} modes, {ratio['damping']} damping, "
+        f"{100 * ratio['level']:g} % noise: peaks narrower than the line spacing are not "
+        "smooth along frequency, and the difference estimate takes them for noise), and the "
+        "margin.",
         "",
     ]
     for family in FAMILIES:
@@ -516,6 +524,13 @@ def noise_study_section(results, seeds):
         f"(P(±1) {pc(true_p1)} %) against {pc(default_p)} % for the default on the same "
         "draws. With measured noise (coherence, repeats) pass `variance=`: the count then "
         "uses it and only the floor is added.",
+        f"- **The estimated level can be far too high when the peaks are not resolved.** "
+        f"With every mode of a lightly damped chain in {LINES} lines the level is estimated "
+        f"up to {max(r['noise_ratio'] for r in results):.0f} × too high (the difference "
+        "estimate takes the narrow peaks for noise) and the joint count falls up to "
+        f"{max(r['right'] - r['joint'].mean() for r in results):.0f} terms short. Give "
+        "`noise=` (or `variance=`) when it is known, or more lines across each half-power "
+        "bandwidth.",
         "",
         SECTION_END,
     ]
@@ -538,7 +553,7 @@ def plot(results, path):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(12, 6.5), layout="constrained")
+    fig = Figure(figsize=(12, 7), layout="constrained")
     FigureCanvasAgg(fig)
     factors = (("level", NOISE_LEVELS, "noise level"), ("damping", tuple(DAMPING), "damping"),
                ("R", SIZES, "R (sensors)"), ("refs", REFERENCES, "references"),
@@ -565,7 +580,8 @@ def plot(results, path):
             ax.set_xlabel(label)
             ax.set_ylabel("P(rank = right) %" if which == 1 else "P(|rank - right| <= 1) %")
             ax.grid(True, alpha=0.3)
-    axes[0, 0].legend(fontsize=6)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(FAMILIES) * 2, fontsize=7)
     fig.suptitle("Right-rank probability, mean over the other factors: joint (solid) and "
                  "sequential (dotted)", fontsize=10)
     with atomic_path(path) as tmp:
