@@ -162,7 +162,11 @@ def stages(X, load_case):
     XH = timed("conjugate transpose copy", lambda: np.asfortranarray(Xu.conj().T))
     timed("zgeqrf (sequential, A)", lambda: sla.qr(XH, overwrite_a=True, mode="raw",
                                                    check_finite=False))
-    return times, time.perf_counter() - t_all
+    total = time.perf_counter() - t_all
+    # The baseline again in this child, just after: the load of a shared machine moves
+    # between children, so the stages are also given against this one.
+    timed("bare QR (this child)", lambda: sla.qr(X.conj().T, mode="r", check_finite=False))
+    return times, total
 
 
 # ---------------------------------------------------------------- parent side
@@ -236,13 +240,17 @@ def main(argv=None):
                     f"{r.get('sequential_rank', '')} |")
                 print(lines[-1], flush=True)
             profiles.append((name, R, n_lines * refs, base, prof["stages"]))
-    lines += ["", "## Where the joint test's time goes (each stage timed once, seconds and × "
-              "bare QR)", ""]
-    for name, R, N, base, st in profiles:
+    lines += ["", "## Where the joint test's time goes", "",
+              "Each stage timed once in one child, in the order `spectral_basis` runs them, "
+              "then the bare QR again in the same child: the ratios are against that one.", ""]
+    for name, R, N, _, st in profiles:
+        base = st.pop("bare QR (this child)")
+        total = sum(st.values())
         lines += [f"### {name}: {R:,} × {N:,}", "", "| stage | seconds | × bare QR |",
                   "|---|---|---|"]
         lines += [f"| {k} | {v:.3g} | {v / base:.2f} |" for k, v in st.items()]
-        lines += [f"| total | {sum(st.values()):.3g} | {sum(st.values()) / base:.2f} |", ""]
+        lines += [f"| total | {total:.3g} | {total / base:.2f} |",
+                  f"| bare QR (this child) | {base:.3g} | 1.00 |", ""]
     from specbasis._atomic import write_text
 
     write_text(args.out, "\n".join(lines) + "\n")
