@@ -474,6 +474,11 @@ def noise_study_section(results, seeds):
     true_p = _p(results, "true_m", i0, "=")
     default_p = _p(results, "joint_m", i0, "=")
     true_p1 = _p(results, "true_m", i0, "±")
+    gains = (_p(results, "nofloor_m", i0, "=") - default_p,
+             _p(results, "known_m", i0, "=") - default_p)
+    first, second = ("the noise floor", "the estimated level")[::1 if gains[0] >= gains[1]
+                                                               else -1]
+    floor_text = f"{NOISE_FLOOR:.0e}".replace("e-0", "e-")
     out = [SECTION_BEGIN, "## Dynamical rank: joint vs sequential", "",
            f"From `benchmarks/bench_rank.py` ({seeds} noise realisations per case; every case "
            "and the method in `rank_study.md`). How many independent functions of frequency "
@@ -516,14 +521,15 @@ def noise_study_section(results, seeds):
         "the detection limit is as likely missed as counted. `joint.margins` lists the "
         "singular values over the threshold; those between about 1 and 1.5 are marginal "
         "and worth a look before the count is trusted to one term.",
-        f"- **Most of its misses are the noise floor.** The noise model puts a floor of "
-        f"{NOISE_FLOOR:g} of each FRF's peak under the multiplicative noise (an analyser's "
-        "dynamic range); on these simulated data, whose noise has no floor, it hides weak "
-        "terms of lightly damped FRFs whose values are mostly far below their peaks. Given "
-        f"the true variances (no floor) the same count gets P(=) {pc(true_p)} % "
-        f"(P(±1) {pc(true_p1)} %) against {pc(default_p)} % for the default on the same "
-        "draws. With measured noise (coherence, repeats) pass `variance=`: the count then "
-        "uses it and only the floor is added.",
+        f"- **{first.capitalize()} costs it more than {second}** (+{pc(max(gains))} and "
+        f"+{pc(min(gains))} points of P(=) when the one or the other is put right alone). "
+        f"The noise model puts a floor of {floor_text} of each FRF's peak under the "
+        "multiplicative noise (an analyser's dynamic range); on these simulated data, whose "
+        "noise has no floor, it hides weak terms of lightly damped FRFs whose values are "
+        "mostly far below their peaks. Given the true variances (no floor) the same count "
+        f"gets P(=) {pc(true_p)} % (P(±1) {pc(true_p1)} %) against {pc(default_p)} % for the "
+        "default on the same draws. With measured noise (coherence, repeats) pass "
+        "`variance=`: the count then uses it and only the floor is added.",
         f"- **The estimated level can be far too high when the peaks are not resolved.** "
         f"With every mode of a lightly damped chain in {LINES} lines the level is estimated "
         f"up to {max(r['noise_ratio'] for r in results):.0f} × too high (the difference "
