@@ -128,8 +128,9 @@ def noise_variances(power: np.ndarray, level: float | np.ndarray, group: np.ndar
     if variance is not None:
         V += variance
     else:
-        eps2 = np.square(np.asarray(level, dtype=float))
-        V += (eps2[:, group] if eps2.ndim == 2 else eps2) * power
+        with np.errstate(over="ignore", invalid="ignore"):  # noise=1e308: inf, read as such
+            eps2 = np.square(np.asarray(level, dtype=float))
+            V += (eps2[:, group] if eps2.ndim == 2 else eps2) * power
     return V
 
 
