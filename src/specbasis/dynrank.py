@@ -39,8 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["EDGE_MARGIN", "NOISE_FLOOR", "RANK_METHODS", "WEAK_MARGIN", "JointRank", "biwhiten",
-           "joint_rank", "noise_variances"]
+__all__ = ["EDGE_MARGIN", "NOISE_FLOOR", "RANK_METHODS", "JointRank", "biwhiten", "joint_rank",
+           "noise_variances"]
 
 #: Rank tests of :func:`specbasis.spectral_basis`.
 RANK_METHODS = ("joint", "sequential")
@@ -52,12 +52,6 @@ RANK_METHODS = ("joint", "sequential")
 #: few per cent by which the difference estimate of the level can err low.
 #: ``benchmarks/bench_rank.py`` measures the right-rank probability.
 EDGE_MARGIN = 1.05
-
-#: A term counted by the joint test under this many times its threshold is weak: the
-#: component of an identified matrix along it is known to about the inverse of its
-#: margin, so a model that needs it is not unique to the structure unless a fit's
-#: information says otherwise (:func:`specbasis.verdict.verdict`).
-WEAK_MARGIN = 3.0
 
 #: The noise model's floor, as a fraction of each FRF's largest magnitude over the
 #: band (1e-5, 100 dB: an analyser's dynamic range), as in the refinement.
@@ -130,18 +124,36 @@ def noise_variances(power: np.ndarray, level: float | np.ndarray, group: np.ndar
     -------
     ndarray, float, shape (R, N)
     """
-    n_groups = int(group.max()) + 1 if group.size else 1
-    peak = np.zeros((power.shape[0], n_groups))
-    np.maximum.at(peak.T, group, power.T)
-    V = (floor**2) * peak[:, group]
-    # A level beyond the float range (noise=1e308) gives infinite variances: no rank.
-    with np.errstate(over="ignore", invalid="ignore"):
-        if variance is not None:
-            V += variance
-        else:
+    V = (floor**2) * _group_peaks(power, group)[:, group]
+    if variance is not None:
+        V += variance
+    else:
+        with np.errstate(over="ignore", invalid="ignore"):  # noise=1e308: inf, read as such
             eps2 = np.square(np.asarray(level, dtype=float))
             V += (eps2[:, group] if eps2.ndim == 2 else eps2) * power
     return V
+
+
+def _group_peaks(power: np.ndarray, group: np.ndarray) -> np.ndarray:
+    """Largest value of each row within each group of columns, shape (R, n_groups).
+
+    A segmented maximum (``np.maximum.reduceat``) over the columns in group order: one
+    pass, where ``np.maximum.at`` took 5x longer than the pass (R = 200 x 8,000). Columns
+    already in group order (the layout of :meth:`ResponseData.from_frf`) are not copied.
+    """
+    n_groups = int(group.max()) + 1 if group.size else 1
+    peak = np.zeros((power.shape[0], n_groups))
+    if group.size == 0:
+        return peak
+    if np.all(group[1:] >= group[:-1]):
+        ordered, sorted_group = power, group
+    else:
+        order = np.argsort(group, kind="stable")
+        ordered, sorted_group = power[:, order], group[order]
+    present = np.flatnonzero(np.bincount(sorted_group, minlength=n_groups))
+    starts = np.searchsorted(sorted_group, present)
+    peak[:, present] = np.maximum.reduceat(ordered, starts, axis=1)
+    return peak
 
 
 def biwhiten(V: np.ndarray, tol: float = _SINKHORN_TOL,
