@@ -181,3 +181,20 @@ def test_every_mode_in_band_sends_a_rank_deficit_to_the_fit(monkeypatch):
         warnings.simplefilter("ignore")
         r = identify_damping(data, s.M, s.K, full_output=True)
     assert r.verdict in ("consistent", "non-unique") and r.estimator.startswith("refined")
+
+
+def test_responses_that_show_no_mode_are_answered_at_once_even_with_every_mode_in_band(
+        monkeypatch):
+    # Random responses for a model whose 6 modes all lie in the band: the rank test finds
+    # nothing above the noise (rank 0 < R / 2), so no fit is tried.
+    system = random_system(6, rng=0)
+    rng = np.random.default_rng(0)
+    shape = (6, 400)
+    X = rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+    F = rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+    data = ResponseData(X, F, np.linspace(0.4, 6.0, 400))
+    _no_refinement(monkeypatch)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = identify_damping(data, system.M, system.K, full_output=True)
+    assert r.verdict == "non-unique" and r.basis.rank < 3

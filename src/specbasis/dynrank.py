@@ -39,8 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["EDGE_MARGIN", "NOISE_FLOOR", "RANK_METHODS", "JointRank", "biwhiten", "joint_rank",
-           "noise_variances"]
+__all__ = ["EDGE_MARGIN", "NOISE_FLOOR", "RANK_METHODS", "WEAK_MARGIN", "JointRank", "biwhiten",
+           "joint_rank", "noise_variances"]
 
 #: Rank tests of :func:`specbasis.spectral_basis`.
 RANK_METHODS = ("joint", "sequential")
@@ -52,6 +52,12 @@ RANK_METHODS = ("joint", "sequential")
 #: few per cent by which the difference estimate of the level can err low.
 #: ``benchmarks/bench_rank.py`` measures the right-rank probability.
 EDGE_MARGIN = 1.05
+
+#: A term counted by the joint test under this many times its threshold is weak: the
+#: component of an identified matrix along it is known to about the inverse of its
+#: margin, so a model that needs it is not unique to the structure unless a fit's
+#: information says otherwise (:func:`specbasis.verdict.verdict`).
+WEAK_MARGIN = 3.0
 
 #: The noise model's floor, as a fraction of each FRF's largest magnitude over the
 #: band (1e-5, 100 dB: an analyser's dynamic range), as in the refinement.

@@ -330,12 +330,14 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         matrix = problem.linear(reps, resolve_weighting(weighting, p), noise, check)
         _definiteness(problem, matrix, issued)
         return (matrix, check) if return_basis else matrix
-    if check.rank < R and not every_mode_in_band(problem.modes, reps[0].omega, R):
+    weak_only = 2 * check.rank >= R and every_mode_in_band(problem.modes, reps[0].omega, R)
+    if check.rank < R and not weak_only:
         # Eq. (19) before the expensive work: no refinement makes these data determine
         # the matrix (module notes of specbasis.nonunique). Where the known model puts
-        # all R of its modes in the band, each mode's damping responds there: a term
-        # under the rank test's edge is weak, not absent, and the fit's information
-        # judges it (a 60-mass chain with all 60 modes in band, zeta up to 15 %).
+        # all R of its modes in the band, each mode's damping responds there: a few
+        # terms under the rank test's edge are weak, not absent, and the fit's
+        # information judges them (a 60-mass chain with all 60 modes in band, zeta up
+        # to 15 %: rank 55). Fewer than half of them above the noise is no test of them.
         early = answer_at_once(
             problem, reps, lines, check, weighting=weighting, noise=noise, floor=floor,
             power=power, elements=_elements(elements, R), labels=labels,
