@@ -152,3 +152,13 @@ def test_the_method_is_checked_and_sequential_reports_no_joint_findings(light_ch
     with pytest.raises(ValueError, match="method: 'svd' is not one of"):
         spectral_basis(d.X, method="svd")
     assert EDGE_MARGIN > 1
+
+
+def test_a_dead_channel_is_redundant_not_a_crash():
+    # A row of zeros (a dead channel, or a sensor on a node of every mode) has no noise
+    # variance either: it is scaled out of the balancing, and the rank is the others'.
+    w = np.linspace(0.5, 2.0, 300)
+    X = np.vstack([1 / (1 - w**2 + 0.1j), 1 / (2 - w**2 + 0.1j), 0 * w])
+    for noise in (None, 0.01):
+        b = spectral_basis(add_noise(X, 0.01, rng=0), noise=noise)
+        assert b.rank == 2 and b.redundant == (2,)

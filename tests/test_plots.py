@@ -46,7 +46,7 @@ def noisy(receptances):
 @pytest.fixture(scope="module")
 def basis(noisy):
     # The paper's Fig. 3: 2 of the 6 basis functions are dynamical.
-    b = spectral_basis(noisy, noise=0.05)
+    b = spectral_basis(noisy, noise=0.05, method="sequential")
     assert b.rank == 2
     return b
 

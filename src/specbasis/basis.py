@@ -115,6 +115,9 @@ class SpectralBasis:
         ``3 ×`` its row's noise.
     sequential_redundant : tuple of int
         The coordinates that test finds redundant.
+    sequential_dynamical : ndarray of bool, shape (R,)
+        Whether basis function ``i`` is dynamical in that test (what the basis
+        and residual plots show).
     threshold : float
         Residual above which a basis function is dynamical in the sequential
         test, at ``noise``.
@@ -149,6 +152,7 @@ class SpectralBasis:
         with np.errstate(over="ignore"):  # an infinite threshold is right for such noise
             self.thresholds = np.maximum(RANK_THRESHOLD * self.row_noise, tol)
         sequential = self.residuals > self.thresholds
+        self.sequential_dynamical = sequential
         self.sequential_rank = int(sequential.sum())
         self.sequential_redundant = tuple(int(i) for i in np.flatnonzero(~sequential))
         self.joint: JointRank | None = joint

@@ -184,6 +184,14 @@ def biwhiten(V: np.ndarray, tol: float = _SINKHORN_TOL,
     matrix–vector products with ``V``.
     """
     R, N = V.shape
+    # A row or column of zero variance (a dead channel: all its values zero) carries
+    # nothing; it is scaled by 0 and the others are balanced among themselves.
+    rows, cols = V.sum(axis=1) > 0, V.sum(axis=0) > 0
+    if not (rows.all() and cols.all()):
+        r, c = np.zeros(R), np.zeros(N)
+        if rows.any() and cols.any():
+            r[rows], c[cols] = biwhiten(V[np.ix_(rows, cols)], tol, max_iter)
+        return r, c
     r = np.ones(R)
     for _ in range(max_iter):
         c = R / (V.T @ r)

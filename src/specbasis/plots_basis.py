@@ -105,7 +105,7 @@ def plot_basis(omega, basis, labels=None, natural_frequencies=None, title=None, 
         if i >= R:
             ax.set_visible(False)
             continue
-        dyn = bool(basis.dynamical[i])
+        dyn = bool(_sequential(basis)[i])
         j0 = int(strongest[i])
         if per_case:
             for j in range(n_lc):
@@ -144,8 +144,10 @@ def plot_basis(omega, basis, labels=None, natural_frequencies=None, title=None, 
         fig.legend(handles, entries, loc="outside lower center", fontsize=8, frameon=False,
                    ncol=legend_columns(entries, width - 0.4, 8))
     heading = title or (
-        f"Orthonormal spectral basis: dynamical rank {basis.rank} of {R} "
-        f"(threshold {basis.threshold:.3g} = 3 × noise {basis.noise:.3g})"
+        f"Orthonormal spectral basis: dynamical rank {basis.rank} of {R}"
+        + (f" (joint test); the paper's test: {int(np.count_nonzero(_sequential(basis)))}"
+           if getattr(basis, "joint", None) is not None else "")
+        + f" (threshold {basis.threshold:.3g} = 3 × noise {basis.noise:.3g})"
     )
     fig.suptitle(fit_text(heading, width - 0.3, 10), fontsize=10)
     return literal_text(fig)
@@ -196,7 +198,7 @@ def plot_residuals(basis, labels=None, title=None):
         positive value, since a log axis cannot show 0.
     """
     residuals = np.asarray(basis.residuals, dtype=float)
-    dynamical = np.asarray(basis.dynamical, dtype=bool)
+    dynamical = np.asarray(_sequential(basis), dtype=bool)
     R = residuals.size
     names = [shorten(s, _TICK_CHARS) for s in coordinate_names("labels", labels, R)]
     threshold = float(basis.threshold)
@@ -240,9 +242,24 @@ def plot_residuals(basis, labels=None, title=None):
     fig.legend(handles=handles, fontsize=8, loc="outside lower center", frameon=False,
                ncol=legend_columns(entries, width - 0.4, 8))
     estimated = " (estimated)" if getattr(basis, "noise_estimated", False) else ""
-    heading = (title or f"Gram–Schmidt residuals: dynamical rank {basis.rank} of {R}, "
+    heading = (title or f"Gram–Schmidt residuals: sequential rank "
+               f"{int(np.count_nonzero(dynamical))} of {R}{_joint_note(basis)}, "
                f"noise {basis.noise:.3g}{estimated}")
     # Centred on the axes, which start after the y labels (about 0.9 in) and the
     # first rotated name.
     ax.set_title(fit_text(heading, width - 1.1 - below, 9), fontsize=9)
     return literal_text(fig)
+
+
+def _sequential(basis):
+    """Which basis functions the paper's test calls dynamical: what the residuals show
+    (``basis.dynamical`` of a basis formed with ``method="joint"`` marks kept coordinates)."""
+    return getattr(basis, "sequential_dynamical", basis.dynamical)
+
+
+def _joint_note(basis) -> str:
+    """The joint test's rank beside, when it set ``basis.rank``."""
+    if getattr(basis, "joint", None) is None:
+        return ""
+    return f" (joint test: {basis.rank})"
+
