@@ -214,15 +214,20 @@ def main(argv=None) -> dict:
     rows = []
     for name, lo, hi in BANDS:
         band = ["--hz", "--band", f"{lo}:{hi}"]
-        cmd = ["basis", u, *band]
+        # The table is of the paper's test (residuals and their margins); the joint test,
+        # the default, is run beside it.
+        cmd = ["basis", u, *band, "--rank-test", "sequential"]
         if name in PLOTTED:
             s = _slug(name)
             cmd += ["--plot", f"{o}/basis_{s}.png", "--residual-plot", f"{o}/residuals_{s}.png"]
             if name == PLOTTED[0]:
                 cmd += ["--report", f"{o}/basis_{s}.html"]
         res = run(cmd + ["--json", "--quiet"], cwd=here)
-        fixed = run(["basis", u, *band, "--noise", f"{eps_all:.6g}", "--json", "--quiet"], cwd=here)
-        accel = run(["basis", u, *band, "--kind", "file", "--json", "--quiet"], cwd=here)
+        seq = ["--rank-test", "sequential"]
+        fixed = run(["basis", u, *band, *seq, "--noise", f"{eps_all:.6g}", "--json", "--quiet"],
+                    cwd=here)
+        accel = run(["basis", u, *band, *seq, "--kind", "file", "--json", "--quiet"], cwd=here)
+        joint = run(["basis", u, *band, "--json", "--quiet"], cwd=here)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the warnings were shown by the command above
             svd = svd_rank(frf, lo, hi)
@@ -232,6 +237,7 @@ def main(argv=None) -> dict:
             "N1": sum(lo <= p <= hi for p in PEAKS_HZ),
             "n_lines": res["n_lines"],
             "rank": res["dynamic_rank"],
+            "rank_joint": joint["dynamic_rank"],
             "numerical_rank": res["numerical_rank"],
             "residuals": res["residuals"],
             "noise": res["noise_level"],
@@ -250,7 +256,8 @@ def main(argv=None) -> dict:
         rows[-1]["rank_range"] = [min(ranks), max(ranks)]
         print(f"  -> rank {res['dynamic_rank']} (N1 = {rows[-1]['N1']}), noise "
               f"{res['noise_level']:.3g}; at ε = {eps_all:.3g}: rank {fixed['dynamic_rank']}; "
-              f"of the accelerance: {accel['dynamic_rank']}; SVD: {svd.rank}\n")
+              f"of the accelerance: {accel['dynamic_rank']}; SVD: {svd.rank}; joint test: "
+              f"{joint['dynamic_rank']}\n")
 
     # ---- 3. the table
     table = markdown_table(rows, eps_all)

@@ -278,7 +278,8 @@ def test_uniqueness_is_judged_on_the_data_whatever_the_estimator(weighting):
     H = paper.frf(omega)
     reps = [ResponseData.from_frf(add_noise(H, 0.05, 2500 + k), omega) for k in range(2)]
     data = reps if weighting in REPEAT_WEIGHTINGS else reps[0]
-    with pytest.warns(NonUniqueWarning, match=r"dynamical rank of X is 2, below .* R = 3"):
+    # Judged jointly the rank is 3, the quasi-static term of the third mode weak.
+    with pytest.warns(NonUniqueWarning, match=r"rank of X is R = 3, but the weakest"):
         identify_complex_stiffness(data, paper.M, weighting=weighting)
 
 

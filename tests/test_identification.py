@@ -161,7 +161,7 @@ def test_a_band_without_every_resonance_gives_a_non_unique_damping():
     with pytest.warns(NonUniqueWarning, match="weakest stands only"):
         r = identify_damping(data, s.M, s.K, "hysteretic", full_output=True)
     # The paper's sequential test says rank 2 < R; judged jointly the data hold a third
-    # term, the quasi-static one of the 6.4 rad/s mode, weakly (under 3 x its threshold):
+    # term, the quasi-static one of the 6.4 rad/s mode, weakly (under 10 x its threshold):
     # the damping of that mode is barely in the data, and the fit says so.
     assert r.basis.sequential_rank == 2 and r.basis.rank == 3
     assert r.basis.joint.margins[2] < 3

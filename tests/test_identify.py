@@ -322,7 +322,7 @@ def test_paper_three_dof_model_over_two_resonance_band_is_not_unique(paper, iden
     """Only 2 resonances in 0.1-3 rad/s: the paper's 3-DOF linear estimates are not unique.
 
     The paper's sequential test finds rank 2 < R = 3; judged jointly the third term (the
-    6.4 rad/s mode's quasi-static flexibility) is in the data but weak (under 3 x its
+    6.4 rad/s mode's quasi-static flexibility) is in the data but weak (under 10 x its
     threshold), so the linear estimators, which have no fit information, warn."""
     omega = fabunmi_1988_omega()
     data = ResponseData.from_frf(add_noise(paper.frf(omega), 0.05, 1300), omega)

@@ -163,9 +163,10 @@ def test_measured_beam_command_line_agrees_with_the_raw_files(measured):
     for row in result["bands"]:
         X = _raw_receptance(*row["band_hz"])
         assert row["n_lines"] == X.shape[1], row["band"]
-        basis = sb.spectral_basis(X)
+        basis = sb.spectral_basis(X, method="sequential")
         np.testing.assert_allclose(row["residuals"], basis.residuals, rtol=1e-6, atol=1e-9)
         assert row["rank"] == basis.rank, row["band"]
+        assert row["rank_joint"] == sb.spectral_basis(X).rank, row["band"]
 
 
 def test_measured_beam_rank_never_exceeds_the_coordinates(measured):

@@ -55,9 +55,11 @@ EDGE_MARGIN = 1.05
 
 #: A term counted by the joint test under this many times its threshold is weak: the
 #: component of an identified matrix along it is known to about the inverse of its
-#: margin, so a model that needs it is not unique to the structure unless a fit's
-#: information says otherwise (:func:`specbasis.verdict.verdict`).
-WEAK_MARGIN = 3.0
+#: margin — worse than 10 %, the verdict's limit of a determined matrix, below 10 — so
+#: a model that needs it is not unique to the structure unless a fit's information
+#: says otherwise (:func:`specbasis.verdict.verdict`). The paper's 3-DOF model over its
+#: band: margins 2.4–5 over excitations, spread of K + iD between them 0.89.
+WEAK_MARGIN = 10.0
 
 #: The noise model's floor, as a fraction of each FRF's largest magnitude over the
 #: band (1e-5, 100 dB: an analyser's dynamic range), as in the refinement.
