@@ -333,7 +333,10 @@ def _write_outputs(args, out: Output, frf, basis, result) -> dict:
         if args.plot is not None:
             files["plot"] = str(save_figure(fig_basis, args.plot))
     if need_res:
-        fig_res = plot_residuals(basis, labels, title=f"Gram-Schmidt residuals — {title}")
+        ranks = (f"the paper's sequential test: rank {basis.sequential_rank}"
+                 + (f"; joint test: {basis.rank}" if basis.joint is not None else ""))
+        fig_res = plot_residuals(basis, labels,
+                                 title=f"Gram-Schmidt residuals — {title} ({ranks})")
         if args.residual_plot is not None:
             files["residual_plot"] = str(save_figure(fig_res, args.residual_plot))
     if args.report is not None:
