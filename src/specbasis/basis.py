@@ -487,10 +487,10 @@ def spectral_basis(
     if method not in RANK_METHODS:
         raise SpecbasisError(f"method: {method!r} is not one of {RANK_METHODS}")
     rows_noise, noise_only = None, ()
-    group = (np.zeros(N, dtype=int) if load_case is None
-             else np.unique(np.asarray(load_case), return_inverse=True)[1].reshape(N))
-    power = X_unit.real**2 + X_unit.imag**2
-    V: np.ndarray | None
+    # What the joint test whitens by: the level of each value (one, or one per FRF) and
+    # the measured variances, if any.
+    v_unit: np.ndarray | None = None
+    eps: float | np.ndarray
     if variance is not None:
         if noise is not None:
             raise SpecbasisError("noise, variance: give one of them, not both")
@@ -507,23 +507,26 @@ def spectral_basis(
         level = float(np.sqrt(total.sum() / max(float(np.sum(norms**2)), np.finfo(float).tiny)))
         with np.errstate(invalid="ignore", divide="ignore"):
             rows_noise = np.where(norms > 0, np.sqrt(total) / norms, 0.0)
-        estimated = False
-        V = noise_variances(power, level, group, variance=v_unit)
-        whitening = "variance"
+        estimated, eps, whitening = False, level, "variance"
     elif noise is None:
         (level, levels), estimated = noise_estimate(X_unit, load_case), True
         rows_noise, noise_only = row_noise(X_unit, load_case, level, levels, norms)
         # An FRF that is noise only is noise whole: its values are their own variance.
-        frf_level = np.where(noise_only_frfs(levels=levels), 1.0, level)
-        V, whitening = noise_variances(power, frf_level, group), "multiplicative"
+        eps, whitening = np.where(noise_only_frfs(levels=levels), 1.0, level), "multiplicative"
     else:
         level, estimated = real_number("noise", noise, minimum=0.0), False
-        V, whitening = (noise_variances(power, level, group), "multiplicative") if level > 0 \
-            else (None, "none")
-    del power
-    # The paper's test is free once A is known; the joint one costs a pass over X.
-    joint = joint_rank(X_unit, V, whitening, _singular_tol(R, N)) if method == "joint" else None
-    del V
+        eps, whitening = level, ("multiplicative" if level > 0 else "none")
+    # The paper's test is free once A is known; the joint one costs passes over X and
+    # its noise variances (R x N), formed only for it.
+    joint = None
+    if method == "joint":
+        V = None
+        if whitening != "none":
+            group = (np.zeros(N, dtype=int) if load_case is None
+                     else np.unique(np.asarray(load_case), return_inverse=True)[1].reshape(N))
+            V = noise_variances(X_unit.real**2 + X_unit.imag**2, eps, group, variance=v_unit)
+        joint = joint_rank(X_unit, V, whitening, _singular_tol(R, N))
+        del V
     # X^H as an F-ordered (N, R) array is the conjugate of X's memory, one copy
     # that LAPACK then overwrites with the Householder reflectors.
     XH = X_unit.conj().T
