@@ -17,9 +17,9 @@ as a multiple of the records' size.
   file's records as a :class:`~specbasis.TimeData`, :func:`~specbasis.find_impacts`
   (each file one triggered record, a view of its samples), then
   :func:`~specbasis.estimate_frf` of the files' impacts (H1, coherence, variance; each
-  file's records averaged where they lie, never concatenated). Writeable arrays are
-  copied into the TimeData (so that later changes cannot reach it); read-only ones are
-  shared, as the readers hand over theirs (the "shared" row).
+  file's records averaged where they lie, never concatenated). TimeData shares a
+  C-contiguous float64 array as a read-only view, writeable or not (the two rows: the
+  user's own arrays, and read-only ones as the readers hand theirs over).
 * **sdypy-FRF**: ``FRF(fs, exc, resp, window="none")``, then ``get_FRF("H1")`` and
   ``get_coherence()``: the peer's whole job on the same arrays.
 * From the files (one ``.npy`` per record, rows time, force, accelerations): ``specbasis
@@ -30,7 +30,8 @@ Time and peak are given as ratios to sdypy-FRF's in the same run.
 
 Writes ``benchmarks/results/impact_frf.md``.
 
-Run: ``python benchmarks/bench_impact_frf.py [--files 40] [--responses 4] [--repeat 3]``
+Run: ``python benchmarks/bench_impact_frf.py [--files 40] [--responses 4] [--repeat 3]
+[--rounds 3]``
 """
 
 from __future__ import annotations
@@ -140,7 +141,7 @@ def child(kind, path, repeat):
 
     records = np.load(path)
     if kind == "specbasis-shared":
-        # Read-only records are shared by TimeData, not copied (as the readers hand theirs).
+        # Read-only records, as the readers hand theirs over (TimeData shares both kinds).
         records.setflags(write=False)
     job = JOBS[kind]
     # A warm-up on two short records: every module the job imports on first use is loaded
@@ -187,7 +188,8 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--files", type=int, default=40, help="triggered records (hits)")
     p.add_argument("--responses", type=int, default=4, help="accelerations per record")
-    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--repeat", type=int, default=3, help="runs per child (best taken)")
+    p.add_argument("--rounds", type=int, default=3, help="children of every job, in turn")
     p.add_argument("--out", type=Path, default=RESULTS / "impact_frf.md")
     p.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
@@ -201,7 +203,12 @@ def main(argv=None):
         (path.parent / "files").mkdir()
         write_files(path.parent / "files", records)
         del records
-        rows = {kind: run_child(kind, path, args.repeat) for kind in JOBS}
+        # Rounds of every child in turn: a machine's slow spell falls on every job alike,
+        # and the spread of the per-round ratios says how far the ratio can be trusted.
+        rounds = [{kind: run_child(kind, path, args.repeat) for kind in JOBS}
+                  for _ in range(args.rounds)]
+        rows = {kind: min((r[kind] for r in rounds), key=lambda row: row["seconds"])
+                for kind in JOBS}
         ours, theirs = (np.load(f"{path}.{k}.npy") for k in ("specbasis", "sdypy"))
         cli = np.load(f"{path}.specbasis-cli.npy")
     # Compared on the lines both give (an estimator may leave out lines it cannot judge).
@@ -218,29 +225,35 @@ def main(argv=None):
         "# The impact path against sdypy-FRF (H1 and coherence from triggered hammer records)",
         "",
         f"`python benchmarks/bench_impact_frf.py --files {args.files} --responses "
-        f"{args.responses} --repeat {args.repeat}` (issue 23, item 6): {args.files} records "
-        f"of 1 force + {args.responses} accelerations, 25,600 samples each (1 s at 25.6 kHz), "
+        f"{args.responses} --repeat {args.repeat} --rounds {args.rounds}` (issue 23, item 6): "
+        f"{args.files} records of 1 force + {args.responses} accelerations, 25,600 samples "
+        "each (1 s at 25.6 kHz), "
         f"records {size / 2**20:.1f} MB. Each row one child process, one BLAS thread, best "
         "of the repeats; peak = the child's VmHWM above its RSS once the records are loaded "
         "(the job's working memory), as a multiple of the records' size. Ratios against "
         "sdypy-FRF in the same run.",
         "",
-        "| job | time (s) | time / sdypy-FRF | peak (MB) | peak / records | "
+        f"Time: the best of {args.rounds} rounds (each round runs every child in turn); "
+        "the ratio's range is that of the rounds' own ratios.",
+        "",
+        "| job | time (s) | time / sdypy-FRF | ratio's range | peak (MB) | peak / records | "
         "peak / sdypy-FRF's |",
-        "|---|---:|---:|---:|---:|---:|",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     names = {"sdypy": f"sdypy-FRF {_version('sdypy-FRF')}, arrays in memory",
-             "specbasis": f"specbasis {_version('specbasis')}, arrays in memory (copied)",
-             "specbasis-shared": "specbasis, read-only arrays in memory (shared)",
+             "specbasis": f"specbasis {_version('specbasis')}, arrays in memory (writeable)",
+             "specbasis-shared": "specbasis, read-only arrays in memory",
              "sdypy-files": "sdypy-FRF, reading the files (np.load)",
              "specbasis-cli": "`specbasis frf FILES` (read, FRFs, written)"}
     for kind in JOBS:
         r = rows[kind]
-        ref = rows["sdypy-files" if kind.endswith(("files", "cli")) else "sdypy"]
+        peer = "sdypy-files" if kind.endswith(("files", "cli")) else "sdypy"
+        ref = rows[peer]
+        each = [one[kind]["seconds"] / one[peer]["seconds"] for one in rounds]
         lines.append(
             f"| {names[kind]} | {r['seconds']:.3f} | {r['seconds'] / ref['seconds']:.2f} | "
-            f"{r['peak'] / 2**20:.1f} | {r['peak'] / size:.2f} | "
-            f"{r['peak'] / ref['peak']:.2f} |")
+            f"{min(each):.2f}-{max(each):.2f} | {r['peak'] / 2**20:.1f} | "
+            f"{r['peak'] / size:.2f} | {r['peak'] / ref['peak']:.2f} |")
     lines += [
         "",
         f"Same answers: H1 to {h_err:.1e} (largest relative difference over the "

@@ -148,19 +148,24 @@ def test_a_driving_point_has_a_force_and_a_response_at_one_label():
                  quantities=["acceleration", "acceleration"])
 
 
-def test_a_writeable_array_is_copied_and_a_read_only_one_shared():
-    # A writeable array may still change: TimeData keeps its own copy. A read-only float64
-    # C-contiguous one (what the readers hand over) is shared, saving a copy of the samples.
+def test_a_float64_array_is_shared_read_only_and_others_are_copied():
+    # A C-contiguous float64 array is shared (a recording is not held twice): TimeData's
+    # view is read-only, the caller's array keeps its flags and is the recording.
     x = np.random.default_rng(0).standard_normal((2, 64))
     td = TimeData(x, 100.0)
-    x[0, 0] = 99.0
-    assert td.data[0, 0] != 99.0 and not np.shares_memory(td.data, x)
-    x.setflags(write=False)
-    shared = TimeData(x, 100.0)
-    assert np.shares_memory(shared.data, x) and not shared.data.flags.writeable
-    # Not float64, or not contiguous: copied as before.
-    assert not np.shares_memory(TimeData(x[:, ::2], 100.0).data, x)
-    assert TimeData(x.astype(np.float32), 100.0).data.dtype == np.float64
+    assert np.shares_memory(td.data, x) and not td.data.flags.writeable
+    assert x.flags.writeable                                  # the caller's flags untouched
+    with pytest.raises(ValueError, match="read-only"):
+        td.data[0, 0] = 99.0
+    x[0, 0] = 99.0                                            # as for any NumPy view
+    assert td.data[0, 0] == 99.0
+    assert np.shares_memory(TimeData(td.data, 100.0).data, x)
+    # Not float64, or not contiguous: copied (converted), and read-only too.
+    strided = TimeData(x[:, ::2], 100.0).data
+    assert not np.shares_memory(strided, x) and not strided.flags.writeable
+    single = TimeData(x.astype(np.float32), 100.0).data
+    assert single.dtype == np.float64 and not np.shares_memory(single, x)
+    np.testing.assert_array_equal(single, x.astype(np.float32).astype(np.float64))
 
 
 def test_the_readers_hand_their_arrays_over_without_a_second_copy(tmp_path):

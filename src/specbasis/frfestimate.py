@@ -36,7 +36,7 @@ from .excitedband import (
     refuse_no_line,
 )
 from .repeats import average_frfs, refuse_identical
-from .saturation import Clipping, find_saturation, saturation_message
+from .saturation import Clipping, channel_extremes, find_saturation, saturation_message
 from .spectra import Spectra, record_spectra
 from .windows import applied_window
 
@@ -290,7 +290,8 @@ def estimate_frf(
             f"estimator: H2 = G_yy G_xy⁻¹ with {len(refs)} references needs as many "
             f"responses, got {len(outs)}; use H1 or Hv"
         )
-    e = _unit_exponents(blocks, fs, estimator)
+    extremes = [channel_extremes(b) for b in blocks]     # one pass each, shared by both
+    e = _unit_exponents(extremes, fs, estimator)
     # The records are not copied: segments are scaled by 2**-e as they are taken.
     spectra = record_spectra(
         blocks, refs, outs, fs, window=window,
@@ -298,7 +299,7 @@ def estimate_frf(
         exponential_decay=exponential_decay,
         response_matrix=estimator == "H2" and len(refs) > 1, per_hz=e is None, exponents=e,
     ).positive_lines()
-    _warn_saturation(blocks, labels, refs, impacts, segment, overlap)   # options now valid
+    _warn_saturation(blocks, extremes, labels, refs, impacts, segment, overlap)  # options valid
     ref_labels = [labels[i] for i in refs]
     spectra = _excited(spectra, band, ref_labels)
     H, coh, mcoh, var = frf_from_spectra(spectra, estimator, references=ref_labels)
@@ -315,12 +316,12 @@ def estimate_frf(
                        spectra.window, spectra.decay_rate, spectra)
 
 
-def _warn_saturation(blocks, labels, refs, impacts, segment, overlap) -> None:
+def _warn_saturation(blocks, extremes, labels, refs, impacts, segment, overlap) -> None:
     """One SaturationWarning per clipped channel (impact records, or repeats, named)."""
     runs: dict[int, list] = {}
     levels: dict[int, set] = {}
     for k, block in enumerate(blocks):
-        for clip in find_saturation(block):
+        for clip in find_saturation(block, extremes=extremes[k]):
             runs.setdefault(clip.channel, []).extend(
                 (r if impacts else k, a, b) for r, a, b in clip.runs)
             levels.setdefault(clip.channel, set()).update(clip.levels)
@@ -363,7 +364,7 @@ def _excited(spectra: Spectra, band, names) -> Spectra:
     return spectra.lines(keep)
 
 
-def _unit_exponents(blocks, fs: float, estimator: str):
+def _unit_exponents(extremes, fs: float, estimator: str):
     """Binary exponents taking each channel to unit scale, or None to run as they are.
 
     Spectra square the signals: near 1e±154 they overflow or underflow, and far from
@@ -372,7 +373,9 @@ def _unit_exponents(blocks, fs: float, estimator: str):
     channel is scaled by a power of two (exact) and the spectra are taken without
     ``1 / fs``. Hv weighs the channels' noise alike, so it gets one exponent for all.
     """
-    e = np.array([max(unit_exponent(b[:, c]) for b in blocks) for c in range(blocks[0].shape[1])])
+    # The largest |x| of each channel over every block, from its extremes (no |x| copy).
+    peak = np.max([np.maximum(-lo, hi) for lo, hi in extremes], axis=0)
+    e = np.array([unit_exponent(p) for p in peak])
     if np.abs(e).max() <= _SAFE_EXPONENT and abs(math.frexp(fs)[1]) <= _SAFE_EXPONENT:
         return None
     return np.full_like(e, e.max()) if estimator == "Hv" else e

@@ -36,7 +36,8 @@ class Impacts:
     ----------
     records : array_like, shape (n_impacts, n_channels, n_record_samples)
         ``records[i, c, k]``: channel ``c`` at sample ``k`` of impact ``i``'s
-        record; the trigger crossing is sample ``pretrigger``.
+        record; the trigger crossing is sample ``pretrigger``. Shared as a
+        read-only view when C-contiguous float64, as ``TimeData.data`` is.
     starts : array_like of int, shape (n_impacts,)
         Index in the recording of each record's first sample.
     times : array_like, shape (n_impacts,)
@@ -258,7 +259,10 @@ def find_impacts(
     double_hit = choice("double_hit", double_hit, DOUBLE_HIT, "double-hit policy")
     c = _force_channel(td, channel)
     force = td.data[c]
-    peak_at = int(np.argmax(np.abs(force)))
+    # The largest |f| from the two extremes: no |f| array (a copy of the channel).
+    top, bottom = int(np.argmax(force)), int(np.argmin(force))
+    up, down = force[top], -force[bottom]
+    peak_at = top if up > down else bottom if down > up else min(top, bottom)  # the first
     peak = float(force[peak_at])
     if peak == 0:
         raise SpecbasisError(f"channel: the force channel {td.labels[c]!r} is zero throughout")
@@ -275,7 +279,7 @@ def find_impacts(
     fs, n = td.fs, td.n_samples
     pre = _samples("pretrigger", pretrigger, fs, n)
 
-    above = np.sign(peak) * force >= level
+    above = force >= level if peak > 0 else force <= -level
     onsets = np.flatnonzero(above & ~np.concatenate(([False], above[:-1])))
     if onsets.size == 0:
         raise SpecbasisError(
@@ -286,13 +290,16 @@ def find_impacts(
         min_spacing = real_number("min_spacing", min_spacing, 0.0, strict=True)
     if length is not None:
         n_rec = _samples("length", length, fs, n, strict=True)
-    if 0 < onsets[0] < pre and _one_impact(onsets, n, None if length is None else n_rec,
-                                          min_spacing, fs):
+    # Without a length, the pulses that start impacts (the others their bounces) decide
+    # both whether the file is one triggered record and how long the records are.
+    starting = _grouped(onsets, n, fs, min_spacing) if length is None else []
+    if 0 < onsets[0] < pre and _one_impact(onsets, None if length is None else n_rec,
+                                          starting):
         # A triggered record: the recorder kept less pretrigger than asked, and the file is
         # the record, from its first sample (as an analyser takes it), not an impact to drop.
         pre = int(onsets[0])
     if length is None:
-        n_rec = _default_length(onsets, pre, n, fs, td.t0, min_spacing)
+        n_rec = _default_length(starting, pre, n, fs, td.t0)
         if n_rec <= pre:
             raise SpecbasisError(
                 f"pretrigger: {pretrigger:g} s ({pre} samples) is no shorter than the records "
@@ -350,20 +357,19 @@ def _grouped(onsets, n, fs, min_spacing) -> list[int]:
     return impacts
 
 
-def _one_impact(onsets, n, n_rec, min_spacing, fs) -> bool:
+def _one_impact(onsets, n_rec, starting) -> bool:
     """Whether the recording holds one impact (and its bounces): a triggered record.
 
     With a record length ``n_rec``, every pulse within it from the recording's start is
-    that impact's; without, the bounce rule of :func:`_default_length` decides.
+    that impact's; without, the bounce rule decides (``starting``, :func:`_grouped`'s).
     """
     if n_rec is not None:
         return bool(onsets[-1] < n_rec)
-    return len(_grouped(onsets, n, fs, min_spacing)) == 1
+    return len(starting) == 1
 
 
-def _default_length(onsets, pre, n, fs, t0, min_spacing) -> int:
-    """Record length (samples): the shortest spacing between impacts, after bounces."""
-    impacts = _grouped(onsets, n, fs, min_spacing)
+def _default_length(impacts, pre, n, fs, t0) -> int:
+    """Record length (samples): the shortest spacing between ``impacts`` (after bounces)."""
     # The last record may run to the recording's end, but no further (tail > pre always).
     tail = n - (impacts[-1] - pre)
     if len(impacts) == 1:

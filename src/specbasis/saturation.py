@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MIN_RUN", "Clipping", "find_saturation", "saturation_message"]
+__all__ = ["MIN_RUN", "Clipping", "channel_extremes", "find_saturation", "saturation_message"]
 
 #: A flat top is at least this many equal consecutive samples at the extreme.
 MIN_RUN = 3
@@ -49,7 +49,19 @@ class Clipping:
     runs: tuple
 
 
-def find_saturation(records, min_run: int = MIN_RUN) -> list[Clipping]:
+def channel_extremes(records) -> tuple[np.ndarray, np.ndarray]:
+    """Each channel's minimum and maximum over records ``(n_records, n_channels, n_samples)``.
+
+    Returns
+    -------
+    lo, hi : numpy.ndarray, shape (n_channels,)
+        One pass each over the samples (no copy): what :func:`find_saturation` and the
+        FRF estimator's unit scaling both start from.
+    """
+    return records.min(axis=(0, 2)), records.max(axis=(0, 2))
+
+
+def find_saturation(records, min_run: int = MIN_RUN, *, extremes=None) -> list[Clipping]:
     """The clipped channels of records ``(n_records, n_channels, n_samples)`` of one recording.
 
     Parameters
@@ -59,6 +71,8 @@ def find_saturation(records, min_run: int = MIN_RUN) -> list[Clipping]:
         extremes are each channel's over all of them.
     min_run : int
         Shortest flat top, samples.
+    extremes : (numpy.ndarray, numpy.ndarray), optional
+        :func:`channel_extremes` of ``records``, when already found.
 
     Returns
     -------
@@ -70,12 +84,14 @@ def find_saturation(records, min_run: int = MIN_RUN) -> list[Clipping]:
         A constant channel has none.
     """
     found = []
+    lows, highs = channel_extremes(records) if extremes is None else extremes
+    at = _extreme_counts(records, lows, highs)
     for c in range(records.shape[1]):
         x = records[:, c]
-        hi, lo = float(x.max()), float(x.min())
+        hi, lo = float(highs[c]), float(lows[c])
         # A clean channel reaches each extreme once or twice: the median (a copy and a
         # partition of the channel) is only needed where an extreme is held.
-        held = [v for v in (lo, hi) if hi != lo and np.count_nonzero(x == v) >= min_run]
+        held = [v for v, k in ((lo, at[0, c]), (hi, at[1, c])) if hi != lo and k >= min_run]
         if not held:
             continue
         mid = float(np.median(x))
@@ -90,6 +106,22 @@ def find_saturation(records, min_run: int = MIN_RUN) -> list[Clipping]:
         if runs:
             found.append(Clipping(c, tuple(levels), tuple(sorted(runs))))
     return found
+
+
+def _extreme_counts(records, lows, highs) -> np.ndarray:
+    """How many samples of each channel sit at its minimum and at its maximum, (2, n_ch).
+
+    Channels are compared a group at a time (a mask of about 1 MiB): few calls for many
+    short records, no mask of a long recording's size.
+    """
+    n_rec, n_ch, n = records.shape
+    per = max(1, 2**20 // (n_rec * n))
+    out = np.empty((2, n_ch), np.intp)
+    for a in range(0, n_ch, per):
+        part = records[:, a:a + per]
+        for row, level in enumerate((lows, highs)):
+            out[row, a:a + per] = (part == level[a:a + per, None]).sum(axis=(0, 2))
+    return out
 
 
 def _flat_runs(x, level, min_run):

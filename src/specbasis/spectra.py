@@ -9,6 +9,7 @@ segments of each record (Welch's method, for random excitation).
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -172,7 +173,7 @@ def cross_spectra(
     Segments start every ``segment - round(overlap * segment)`` samples and
     the last incomplete one is dropped, as in ``scipy.signal.csd``; every
     segment of every record counts as one average. See :class:`Spectra` for
-    the scaling. The segments are transformed ``CHUNK_BYTES`` (32 MiB) at a time
+    the scaling. The segments are transformed ``CHUNK_BYTES`` (8 MiB) at a time
     (fewer under a small memory budget) and their products summed, so the
     memory needed is that of the spectral matrices and one chunk, whatever the
     records' length; a refusal names the segment, whose lines set it.
@@ -206,10 +207,14 @@ def cross_spectra(
 
 
 #: Segment DFTs are formed this many bytes at a time (a chunk of segments of every
-#: channel), and the spectral matrices accumulated chunk by chunk: the peak follows the
-#: spectral matrices, not the recording. 32 MiB keeps the batched products efficient
-#: (hundreds of segments of a few channels, or a few segments of hundreds).
-CHUNK_BYTES = 32 * 2**20
+#: channel, with the work space of their products), and the spectral matrices accumulated
+#: chunk by chunk: the peak follows the spectral matrices, not the recording. The chunk's
+#: buffers are made once and refilled; 8 MiB holds a few hammer records of a few channels
+#: (or hundreds of short Welch segments) per pass.
+CHUNK_BYTES = 8 * 2**20
+
+# NumPy >= 2.0 writes a transform into a given array (a chunk's buffer, refilled).
+_RFFT_OUT = "out" in inspect.signature(np.fft.rfft).parameters
 
 
 @progress.scoped
@@ -266,64 +271,79 @@ def record_spectra(blocks, refs, outs, fs, *, window, segment, overlap, detrend,
     wx, wy, described, rate = _windows(window, n_seg, fs, force_window, exponential_decay)
 
     step = n_seg - n_overlap
-    chunk = _check_spectra_memory(blocks, refs.size + outs.size, n_seg, step, response_matrix,
-                                  outs.size)
-    channels = np.concatenate([refs, outs])
-    w = None if (wx == 1).all() and (wy == 1).all() else np.concatenate(
-        [np.broadcast_to(wx, (refs.size, n_seg)), np.broadcast_to(wy, (outs.size, n_seg))])
-    scale2 = None if exponents is None else -np.asarray(exponents)[channels][:, None, None]
-    n_freq, n_in = n_seg // 2 + 1, refs.size
-    sums = [np.zeros((n_freq, n_in, n_in), complex), np.zeros((n_freq, outs.size, n_in), complex),
-            np.zeros((n_freq, outs.size))]
+    # Every channel from the lowest used to the highest is transformed, in the blocks' order
+    # (the callers use them all), so that segments are read where they lie, not gathered.
+    lo, hi = int(min(refs.min(), outs.min())), int(max(refs.max(), outs.max())) + 1
+    rect = bool((wx == 1).all() and (wy == 1).all())
+    staged = not rect or exponents is not None
+    chunk = _check_spectra_memory(blocks, hi - lo, refs.size, outs.size, n_seg, step,
+                                  response_matrix, staged)
+    n_freq, n_in, n_out = n_seg // 2 + 1, refs.size, outs.size
+    ri, oi = _rows(refs - lo), _rows(outs - lo)
+    w = None if rect else _window_rows(wx, wy, refs - lo, hi - lo)
+    scale2 = None if exponents is None else -np.asarray(exponents)[lo:hi][:, None, None]
+    # The chunk's buffers, made once and refilled: fresh arrays of a chunk's size per chunk
+    # would cost their page faults every time (more than the products on some machines).
+    F = np.empty((hi - lo, chunk, n_freq), complex)
+    T = np.empty((hi - lo, chunk, n_seg)) if staged else None
+    P = np.empty((max(n_in, n_out), chunk, n_freq), complex)
+    C = np.empty((max(n_in, n_out if response_matrix else 0), chunk, n_freq), complex)
+    R = np.empty((max(n_in, n_out), n_freq), complex)
+    # Sums with the lines last, as the DFTs have them (every product is elementwise over
+    # contiguous lines); Gyy as squares of the real and imaginary parts, side by side.
+    sums = [np.zeros((n_in, n_in, n_freq), complex), np.zeros((n_out, n_in, n_freq), complex),
+            np.zeros((n_out, 2 * n_freq))]
     if response_matrix:
-        sums.append(np.zeros((n_freq, outs.size, outs.size), complex))
+        sums.append(np.zeros((n_out, n_out, n_freq), complex))
     n_avg = 0
-    spans = [(b[r], a, min(a + chunk, (b.shape[2] - n_seg) // step + 1))
+    spans = [(b[r, lo:hi], a, min(a + chunk, (b.shape[2] - n_seg) // step + 1))
              for b in blocks for r in range(b.shape[0])
              for a in range(0, (b.shape[2] - n_seg) // step + 1, chunk)]
     groups = _grouped(spans, chunk)
+    tail = _force_tail(wx) if detrend else None
     phase = progress.phase("cross-spectra", total=len(groups))  # per chunk of segments
     for group in groups:
-        D = _segment_dfts(group, channels, n_in, n_seg, step, detrend, w, scale2)
-        X, Y = D[:, :n_in], D[:, n_in:]                    # (n_freq, n_ch, n_segments)
-        n_avg += D.shape[2]
-        # Batched matmul over lines: G_uv += U V^H, no loop over lines.
-        Xh = X.conj().swapaxes(1, 2)
-        sums[0] += X @ Xh
-        sums[1] += Y @ Xh
-        sums[2] += np.einsum("fis,fis->fi", Y.real, Y.real) + np.einsum("fis,fis->fi",
-                                                                         Y.imag, Y.imag)
-        if response_matrix:
-            sums[3] += Y @ Y.conj().swapaxes(1, 2)
+        D = _segment_dfts(group, F, T, n_seg, step, detrend, w, scale2, ri, tail)
+        n_avg += D.shape[1]
+        _add_products(D[ri], D[oi], P, C, R, sums)
         phase.advance()
     freqs = np.fft.rfftfreq(n_seg, 1.0 / fs)
     scale = np.full(freqs.size, 2.0 / ((fs if per_hz else 1.0) * float(np.sum(wy * wy)) * n_avg))
     scale[0] /= 2
     if n_seg % 2 == 0:
         scale[-1] /= 2
-    Gxx, Gyx, Gyy = (s * scale.reshape((-1,) + (1,) * (s.ndim - 1)) for s in sums[:3])
-    full = sums[3] * scale[:, None, None] if response_matrix else None
-    return Spectra(freqs, Gxx, Gyx, Gyy, n_avg, described, rate, full)
+    def lines_first(s):
+        return np.multiply(s.transpose(2, 0, 1), scale[:, None, None], order="C")
+
+    full = lines_first(sums[3]) if response_matrix else None
+    Gyy = (sums[2][:, 0::2] + sums[2][:, 1::2]).T * scale[:, None]
+    return Spectra(freqs, lines_first(sums[0]), lines_first(sums[1]), np.ascontiguousarray(Gyy),
+                   n_avg, described, rate, full)
 
 
-def _check_spectra_memory(blocks, channels, n_seg, step, response_matrix, n_out) -> int:
+def _check_spectra_memory(blocks, n_ch, n_in, n_out, n_seg, step, response_matrix,
+                          staged) -> int:
     """Segments per chunk, after refusing spectral matrices that exceed the memory budget.
 
-    A chunk's segments are copied (detrended, windowed: two real copies) and transformed
-    (the complex DFTs and their transpose) for every channel at once; the sums of the
-    spectral matrices are held beside them. The records themselves are not copied.
+    Per segment of a chunk: the DFTs of its ``n_ch`` channels, their products with one
+    channel's conjugate (the larger of the reference and response groups), the conjugates
+    (the references', and the responses' for their full matrix), and when ``staged`` the
+    samples scaled and windowed before the transform. The sums of the spectral matrices
+    are held beside them. The records themselves are not copied.
     """
     n_freq = n_seg // 2 + 1
-    per_segment = channels * (2 * 8 * n_seg + 2 * 16 * n_freq)
+    wide = max(n_in, n_out)
+    per_segment = 16 * n_freq * (n_ch + wide + n_in + (n_out if response_matrix else 0)) \
+        + (8 * n_seg * n_ch if staged else 0)
     # Chunks gather segments across records (a hammer test's records are one segment
-    # each: one batched product per chunk, not per record).
+    # each: one batch of products per chunk, not per record).
     per_block = sum(b.shape[0] * ((b.shape[2] - n_seg) // step + 1) for b in blocks)
-    n_in = channels - n_out
-    sums = 16 * n_freq * (n_in * channels + (n_out ** 2 if response_matrix else 0)) \
-        + 8 * n_freq * n_out
-    # The products of a chunk are formed before they are added: twice the sums. The chunk
-    # shrinks to half of what the budget leaves (the FFT's own work space and the
-    # estimators' arrays need the rest), down to one segment: then the need is refused.
+    sums = 16 * n_freq * (n_in * (n_in + n_out) + (n_out ** 2 if response_matrix else 0)
+                          + n_out + wide)
+    # The sums are turned (lines first) and scaled into new arrays at the end: twice the
+    # sums. The chunk shrinks to half of what the budget leaves (the FFT's own work space
+    # and the estimators' arrays need the rest), down to one segment: then the need is
+    # refused.
     room = (memory_budget() // 2 - 2 * sums) // per_segment
     chunk = max(1, min(per_block, CHUNK_BYTES // per_segment, room))
     needed = chunk * per_segment + 2 * sums
@@ -331,9 +351,11 @@ def _check_spectra_memory(blocks, channels, n_seg, step, response_matrix, n_out)
               "DFT shrink with it)")
     if response_matrix:
         remedy += " or use H1 (H2 needs the responses' full spectral matrix)"
-    check_memory(needed, f"segment: {n_seg:,} samples ({n_freq:,} lines) of {channels} "
+    check_memory(needed, f"segment: {n_seg:,} samples ({n_freq:,} lines) of {n_ch} "
                  f"channels, {chunk:,} segment(s) at a time", remedy)
     return chunk
+
+
 def _records(name: str, value) -> np.ndarray:
     arr = finite_array(name, value)
     if np.iscomplexobj(arr):
@@ -367,37 +389,100 @@ def _grouped(spans, chunk: int) -> list[list]:
     return groups
 
 
-def _segment_dfts(group, channels, n_in, n_seg, step, detrend, w, scale2) -> np.ndarray:
-    """DFTs of the windowed segments ``a:b`` of each ``(record, a, b)`` of ``group``, for
-    ``channels``: (n_freq, n_ch, n_segments), the group's segments in order.
+def _rows(index) -> slice | np.ndarray:
+    """``index`` as a slice when it is a run of consecutive rows (a view, not a copy)."""
+    if index.size and (np.diff(index) == 1).all():
+        return slice(int(index[0]), int(index[-1]) + 1)
+    return index
 
-    The first ``n_in`` channels are excitations (their window may be a force window).
-    ``w`` holds each channel's window row (n_ch, n_seg), or None for rectangular
-    windows; ``scale2`` binary exponents (n_ch, 1, 1) applied first, or None.
+
+def _window_rows(wx, wy, refs, n_ch) -> np.ndarray:
+    """Each transformed channel's window ``(n_ch, 1, n_seg)``: ``wx`` for the references."""
+    w = np.repeat(wy[None], n_ch, axis=0)
+    w[refs] = wx
+    return w
+
+
+def _force_tail(wx) -> int | None:
+    """Where a force window's zero tail starts (its baseline), or None without one."""
+    zero = wx.ravel() == 0
+    n_zero = zero.size - int(np.flatnonzero(~zero)[-1]) - 1 if (~zero).any() else zero.size
+    return zero.size - n_zero if n_zero > 1 else None      # Hann's one zero is no tail
+
+
+def _rfft_into(x, out) -> None:
+    if _RFFT_OUT:
+        np.fft.rfft(x, axis=-1, out=out)
+    else:                                                      # NumPy < 2.0
+        out[...] = np.fft.rfft(x, axis=-1)
+
+
+def _segment_dfts(group, F, T, n_seg, step, detrend, w, scale2, refs, tail) -> np.ndarray:
+    """DFTs of the windowed segments ``a:b`` of each ``(record, a, b)`` of ``group``:
+    ``F[:, :m]`` filled, (n_ch, m, n_freq), the group's m segments in order.
+
+    Segments are transformed where they lie unless they must first be scaled by the
+    binary exponents ``scale2`` (n_ch, 1, 1) or windowed by ``w`` (n_ch, 1, n_seg): then
+    they are staged in ``T``. ``refs`` are the excitation rows; ``tail`` where their force
+    window's zero tail starts (its level is their offset), or None.
     """
-    seg = np.empty((channels.size, sum(b - a for _, a, b in group), n_seg))
+    m = sum(b - a for _, a, b in group)
     k = 0
-    for record, a, b in group:                                   # the chunk's one copy
+    for record, a, b in group:
         view = np.lib.stride_tricks.sliding_window_view(record, n_seg, axis=-1)
-        seg[:, k:k + b - a] = view[channels, a * step:(b - 1) * step + 1:step]
+        view = view[:, a * step:(b - 1) * step + 1:step]
+        if T is None:
+            _rfft_into(view, F[:, k:k + b - a])
+        elif scale2 is not None:
+            np.ldexp(view, scale2, out=T[:, k:k + b - a])
+        else:
+            T[:, k:k + b - a] = view
         k += b - a
-    if scale2 is not None:
-        seg = np.ldexp(seg, scale2)
-    if detrend == "constant":
-        for rows in (slice(0, n_in), slice(n_in, None)):   # excitations, responses
-            zero = np.zeros(0, bool) if w is None else w[rows][:1].ravel() == 0
-            part = seg[rows]
-            if zero.size and zero[-1] and zero.sum() > 1:  # a force window's tail
-                # A force window says there is no force where it is zero: the offset is
-                # the level there (the baseline), not the record's mean, which holds the
-                # pulse. (Hann's zero is one sample.)
-                part -= part[..., zero].mean(axis=-1, keepdims=True)
-            else:
-                part -= part.mean(axis=-1, keepdims=True)
-    if w is not None:                                            # None: a rectangular window
-        seg *= w[:, None, :]
-    F = np.fft.rfft(seg, axis=-1)                                # (n_ch, n_per, n_freq)
-    return np.ascontiguousarray(F.transpose(2, 0, 1))
+    if T is not None:
+        seg = T[:, :m]
+        if detrend == "constant" and w is not None:
+            offset = seg.mean(axis=-1, keepdims=True)
+            if tail is not None:
+                # A force window says there is no force where it is zero: the offset is the
+                # level there (the baseline), not the record's mean, which holds the pulse.
+                offset[refs] = seg[refs, :, tail:].mean(axis=-1, keepdims=True)
+            seg -= offset
+        if w is not None:
+            seg *= w
+        _rfft_into(seg, F[:, :m])
+    D = F[:, :m]
+    if detrend == "constant" and w is None:
+        # Unwindowed, a segment's mean is its DFT's 0 Hz line alone: removing it zeroes that
+        # line (exactly; subtracting it first would leave its round-off there).
+        D[..., 0] = 0
+    return D
+
+
+def _add_products(X, Y, P, C, R, sums) -> None:
+    """Add the segments' products to ``sums`` (lines last): ``X`` (n_in, m, n_freq) the
+    references' DFTs, ``Y`` (n_out, m, n_freq) the responses'; ``P``, ``C``, ``R`` work
+    space (products, conjugates, their sums over the segments)."""
+    m, n_in, n_out = X.shape[1], X.shape[0], Y.shape[0]
+    Xc = np.conjugate(X, out=C[:n_in, :m])
+    _products(sums[0], X, Xc, P, R)
+    _products(sums[1], Y, Xc, P, R)
+    if len(sums) > 3:
+        _products(sums[3], Y, np.conjugate(Y, out=C[:n_out, :m]), P, R)
+    # |Y|^2 as the squares of the real and imaginary parts (interleaved, last axis).
+    sq = np.square(Y.view(np.float64), out=P[:n_out, :m].view(np.float64))
+    sums[2] += np.add.reduce(sq, axis=1, out=R[:n_out].view(np.float64))
+
+
+def _products(acc, A, Bc, P, R) -> None:
+    """``acc[:, j] += sum over segments of A * Bc[j]``, one column ``j`` at a time.
+
+    Elementwise over contiguous lines and summed over the segments: no transposition of
+    the DFTs and no batch of tiny matrix products (a product per line).
+    """
+    n, m = A.shape[0], A.shape[1]
+    for j in range(Bc.shape[0]):
+        prod = np.multiply(A, Bc[j], out=P[:n, :m])
+        acc[:, j] += np.add.reduce(prod, axis=1, out=R[:n])
 
 
 def _windows(window, n, fs, force_window, decay):

@@ -103,8 +103,8 @@ def _sequence(what: str, values, n: int) -> tuple:
 
 
 def signal_array(what: str, value, ndim: int, labels=None) -> np.ndarray:
-    """``value`` as a read-only float64 array of rank ``ndim``, finite, non-empty: a copy,
-    or ``value`` itself when it is already a read-only, C-contiguous float64 array.
+    """``value`` as a read-only float64 array of rank ``ndim``, finite, non-empty: a
+    read-only view of ``value`` when it is a C-contiguous float64 array, else a copy.
 
     A NaN or Inf is reported with its channel (by label when given) and sample.
     """
@@ -121,10 +121,13 @@ def signal_array(what: str, value, ndim: int, labels=None) -> np.ndarray:
         raise ShapeError(f"{what}: expected a {ndim}-D array {shape}, got shape {arr.shape}")
     if arr.size == 0:
         raise EmptyDataError(f"{what}: is empty (shape {arr.shape}); it must hold samples")
-    if not (arr.dtype == np.float64 and arr.flags.c_contiguous and not arr.flags.writeable):
-        # A writeable array is copied, so that later changes to it cannot reach the
-        # recording; a read-only float64 one is shared (its owner has said it will not
-        # change it: the readers hand theirs over so), which saves a copy of the samples.
+    if arr.dtype == np.float64 and arr.flags.c_contiguous:
+        # Shared, not copied: a recording of gigabytes is not held twice, and a hammer
+        # test's files cost no copy (nor its page faults) each. The view is read-only, so
+        # nothing reached through the result changes the samples; the caller's own array
+        # keeps its flags, and changing it later changes the recording, as for any view.
+        arr = arr.view()
+    else:
         arr = np.array(arr, dtype=np.float64)
     # A sum is finite only if every term is (NaN and inf propagate): one pass, no mask of
     # the samples' size; an overflowing sum of finite samples is then checked in full.
@@ -151,9 +154,11 @@ class TimeData:
     ----------
     data : array_like, shape (n_channels, n_samples)
         Real, finite samples, one row per channel, in the units of its
-        quantity. Stored as a read-only float64 copy, or shared without a copy
-        when it is a read-only C-contiguous float64 array already (``arr.setflags(
-        write=False)``: the caller promises not to change its samples).
+        quantity. A C-contiguous float64 array is shared, not copied: ``data``
+        is a read-only view of it (the caller's array keeps its own flags;
+        changing its samples later changes the recording's, so pass
+        ``arr.copy()`` to keep the recording apart). Other arrays are copied
+        into float64.
     fs : float
         Sampling rate, Hz (> 0).
     labels : sequence of str, optional
