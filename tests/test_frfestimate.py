@@ -723,3 +723,22 @@ def test_a_clipped_hammer_force_names_the_impact_records_and_a_real_one_warns_no
     common, a, b = np.intersect1d(est.frf.omega, clean.frf.omega, return_indices=True)
     assert common.size > 800
     assert np.max(np.abs(est.frf.H[a] / clean.frf.H[b] - 1)) > 0.05
+
+
+@pytest.mark.parametrize("n", [600, 2 ** 19 + 7])
+def test_clipped_channels_are_found_whether_channels_are_counted_together_or_one_by_one(n):
+    # Short records are compared several channels at a time, a long one channel by channel:
+    # both find the rails of a clipped sine on channel 4 (and only there), where the
+    # samples held at its extremes are counted here, one channel at a time.
+    from specbasis.saturation import find_saturation
+
+    rng = np.random.default_rng(19)
+    records = rng.standard_normal((2, 6, n))
+    records[0, 4] *= 0.3                                     # inside the rails (< 2.5)
+    sine = 3.0 * np.sin(2 * np.pi * np.arange(n) / 50.0)
+    records[1, 4] = np.clip(sine, -2.5, 2.5)
+    (clip,) = find_saturation(records)
+    assert clip.channel == 4 and clip.levels == (-2.5, 2.5)
+    held = int(np.count_nonzero(np.abs(records[1, 4]) == 2.5))
+    assert sum(b - a + 1 for _, a, b in clip.runs) == held
+    assert {r for r, _, _ in clip.runs} == {1}

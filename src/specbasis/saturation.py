@@ -111,8 +111,9 @@ def find_saturation(records, min_run: int = MIN_RUN, *, extremes=None) -> list[C
 def _extreme_counts(records, lows, highs) -> np.ndarray:
     """How many samples of each channel sit at its minimum and at its maximum, (2, n_ch).
 
-    Channels are compared a group at a time (a mask of about 1 MiB): few calls for many
-    short records, no mask of a long recording's size.
+    Channels are compared a group at a time (a mask of about 1 MiB: few calls for many
+    short records, no mask of a long recording's size), and each one's mask counted by
+    ``count_nonzero`` (a reduction of booleans along axes is many times slower).
     """
     n_rec, n_ch, n = records.shape
     per = max(1, 2**20 // (n_rec * n))
@@ -120,7 +121,9 @@ def _extreme_counts(records, lows, highs) -> np.ndarray:
     for a in range(0, n_ch, per):
         part = records[:, a:a + per]
         for row, level in enumerate((lows, highs)):
-            out[row, a:a + per] = (part == level[a:a + per, None]).sum(axis=(0, 2))
+            mask = part == level[a:a + per, None]
+            out[row, a:a + mask.shape[1]] = [np.count_nonzero(mask[:, j])
+                                             for j in range(mask.shape[1])]
     return out
 
 
