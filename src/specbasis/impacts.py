@@ -8,6 +8,7 @@ the crossing) from every channel, and rejects double hits; the result,
 
 from __future__ import annotations
 
+import statistics
 import warnings
 from dataclasses import dataclass, field
 
@@ -346,8 +347,10 @@ def _force_channel(td: TimeData, channel) -> int:
 def _grouped(onsets, n, fs, min_spacing) -> list[int]:
     """The pulses that start impacts (the others are their bounces), without a length."""
     if min_spacing is None:
-        spacings = np.diff(np.concatenate((onsets, [n])))
-        gap = _BOUNCE_FRACTION * float(np.median(spacings))
+        spacings = np.diff(np.concatenate((onsets, [n]))).tolist()
+        # statistics.median: the same median, without numpy's partition set-up (most
+        # recordings hold a few pulses, a triggered record's file one or two).
+        gap = _BOUNCE_FRACTION * float(statistics.median(spacings))
     else:
         gap = min_spacing * fs
     impacts = [int(onsets[0])]

@@ -429,8 +429,11 @@ def _segment_dfts(group, F, T, n_seg, step, detrend, w, scale2, refs, tail) -> n
     m = sum(b - a for _, a, b in group)
     k = 0
     for record, a, b in group:
-        view = np.lib.stride_tricks.sliding_window_view(record, n_seg, axis=-1)
-        view = view[:, a * step:(b - 1) * step + 1:step]
+        if b - a == 1:                     # one segment (a hammer record): a plain slice
+            view = record[:, None, a * step:a * step + n_seg]
+        else:
+            view = np.lib.stride_tricks.sliding_window_view(record, n_seg, axis=-1)
+            view = view[:, a * step:(b - 1) * step + 1:step]
         if T is None:
             _rfft_into(view, F[:, k:k + b - a])
         elif scale2 is not None:
