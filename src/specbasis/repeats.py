@@ -37,14 +37,51 @@ def refuse_identical(values, names, what: str = "values") -> None:
         Two repeats whose arrays are equal (same shape, every element equal), naming
         the later one first.
     """
-    for k in range(1, len(values)):
-        for m in range(k):
-            if np.shape(values[k]) == np.shape(values[m]) and np.array_equal(values[k],
-                                                                             values[m]):
+    # Equal arrays agree in every sample: only arrays whose fingerprints agree are
+    # compared in full, so distinct recordings cost O(n), not n^2 / 2 whole compares.
+    seen: dict[tuple, list[int]] = {}
+    for k, value in enumerate(values):
+        arr = np.asarray(value)
+        earlier = seen.setdefault(fingerprint(arr), [])
+        for m in earlier:
+            if np.array_equal(arr, values[m]):
                 raise SpecbasisError(
                     f"{names[k]}: holds the same {what} as {names[m]}; repeated measurements "
                     "must be independent runs of the test (averaging a copy would halve the "
                     "variance without new data): give each run once")
+        earlier.append(k)
+
+
+#: Evenly spaced elements an array's fingerprint holds.
+FINGERPRINT_SAMPLES = 64
+
+
+def fingerprint(arr: np.ndarray) -> tuple:
+    """A key that two arrays equal under :func:`numpy.array_equal` share.
+
+    Parameters
+    ----------
+    arr : numpy.ndarray
+        Any shape and dtype.
+
+    Returns
+    -------
+    tuple
+        The shape and :data:`FINGERPRINT_SAMPLES` evenly spaced elements (all of a
+        smaller array), as complex128 bytes with ``-0.0`` made ``+0.0``: equal values of
+        any numeric dtypes give equal bytes (numpy compares them after promotion, which
+        complex128 preserves or merges, never splits). Unequal keys mean unequal arrays;
+        equal keys need a full compare. Non-numeric arrays all share one key per shape.
+    """
+    if arr.dtype.kind not in "biufc":   # e.g. strings, objects, timedeltas
+        return arr.shape, None
+    if arr.size <= FINGERPRINT_SAMPLES:
+        picked = arr.ravel()
+    else:
+        flat = np.linspace(0, arr.size - 1, FINGERPRINT_SAMPLES).astype(np.intp)
+        picked = arr[np.unravel_index(flat, arr.shape)]   # no copy of a strided array
+    # Adding +0.0 turns -0.0 into +0.0 (which compare equal), leaving every other value.
+    return arr.shape, (picked.astype(np.complex128) + 0.0).tobytes()
 
 
 def average_frfs(frfs, *, names=None, variance: str = "scatter") -> FRFData:
