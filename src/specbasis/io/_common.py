@@ -91,18 +91,28 @@ def labels_from_strings(arr: np.ndarray, path, strip: bool = False) -> list[str]
     return [s.rstrip() for s in labels] if strip else labels
 
 
-def _npy_header(fh) -> tuple[tuple, np.dtype] | None:
-    """``(shape, dtype)`` of the .npy header at the file position (None if it is not one)."""
+def npy_header(fh) -> tuple[tuple[int, int], tuple, bool, np.dtype] | None:
+    """``(version, shape, fortran_order, dtype)`` of the .npy header at the file position.
+
+    None if it is not one numpy reads as an array without pickles (a damaged header or
+    an object dtype: np.load reports it). The file is left at the first data byte.
+    """
     fmt = np.lib.format
     try:
-        major, _ = fmt.read_magic(fh)
-        read = fmt.read_array_header_1_0 if major == 1 else fmt.read_array_header_2_0
-        shape, _, dtype = read(fh)
+        version = fmt.read_magic(fh)
+        read = fmt.read_array_header_1_0 if version[0] == 1 else fmt.read_array_header_2_0
+        shape, fortran_order, dtype = read(fh)
     except Exception:  # a damaged header: np.load reports it
         return None
     if dtype.hasobject:
         return None  # refused by allow_pickle=False
-    return shape, dtype
+    return version, shape, fortran_order, dtype
+
+
+def _npy_header(fh) -> tuple[tuple, np.dtype] | None:
+    """``(shape, dtype)`` of the .npy header at the file position (None if it is not one)."""
+    header = npy_header(fh)
+    return None if header is None else (header[1], header[3])
 
 
 def _member_header(zf, info) -> tuple[tuple, np.dtype] | None:
@@ -129,14 +139,14 @@ def check_npy_claims(path) -> None:
     import zipfile
 
     path = Path(path)
-    size = path.stat().st_size
     with open(path, "rb") as fh:
         magic = fh.read(6)
-    if magic == b"\x93NUMPY":
-        with open(path, "rb") as fh:
+        if magic == b"\x93NUMPY":
+            fh.seek(0)
             header = _npy_header(fh)
-        members = [(path.name, header, size, size)]
-    elif magic[:4] == b"PK\x03\x04":
+            size = path.stat().st_size
+            members = [(path.name, header, size, size)]
+    if magic[:4] == b"PK\x03\x04":
         try:
             with zipfile.ZipFile(path) as zf:
                 # np.load reads any member that starts with the magic as an array, whatever
@@ -145,21 +155,39 @@ def check_npy_claims(path) -> None:
                             info.compress_size) for info in zf.infolist()]
         except Exception:  # a damaged archive: np.load reports it
             return
-    else:
+    elif magic != b"\x93NUMPY":
         return
     for name, header, stored, compressed in members:
-        what = f"path: {quoted(path)}: array {name!r}"
-        check_ratio(stored, compressed, what)
-        if header is None:
-            continue
-        shape, dtype = header
-        claimed = int(np.prod(shape, dtype=object)) * dtype.itemsize
-        if claimed > stored:
-            raise SpecbasisError(
-                f"path: {quoted(path)}: array {name!r} claims {claimed:,} bytes of data but "
-                f"the file holds only {stored:,}; the file is damaged"
-            )
-        check_memory(claimed, f"{what} of shape {tuple(shape)} and dtype {dtype}")
+        if stored != compressed:  # stored whole (an .npy, a member not deflated): ratio 1
+            check_ratio(stored, compressed, f"path: {quoted(path)}: array {name!r}")
+        if header is not None:
+            check_npy_claim(path, name, *header, stored)
+
+
+def check_npy_claim(path, name: str, shape: tuple, dtype: np.dtype, stored: int) -> None:
+    """Refuse an array header claiming more bytes than ``stored`` or than the budget.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file, for the message.
+    name : str
+        The array's name in it (the file's name for an .npy).
+    shape, dtype
+        What its header says.
+    stored : int
+        Bytes the file (or .npz member, inflated) holds.
+    """
+    import math
+
+    claimed = math.prod(shape) * dtype.itemsize
+    if claimed > stored:
+        raise SpecbasisError(
+            f"path: {quoted(path)}: array {name!r} claims {claimed:,} bytes of data but "
+            f"the file holds only {stored:,}; the file is damaged"
+        )
+    check_memory(claimed, f"path: {quoted(path)}: array {name!r} of shape {tuple(shape)} "
+                 f"and dtype {dtype}")
 
 
 #: Bytes of memory per byte of file that the text parsers use at their peak (Python

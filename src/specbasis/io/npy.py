@@ -19,6 +19,9 @@ functions here assume validated input and write to the path given, not atomicall
 from __future__ import annotations
 
 import contextlib
+import math
+import os
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -28,8 +31,10 @@ from ._common import (
     LABELS_KEY,
     WRITE_NAME,
     MatrixFormat,
+    check_npy_claim,
     check_npy_claims,
     labels_from_strings,
+    npy_header,
     quoted,
     select_name,
 )
@@ -70,9 +75,36 @@ def load_plain(path):
 
     The members of an ``.npz`` are read lazily: read them inside :func:`refusing_pickles`.
     """
+    with open(path, "rb") as fh:
+        if fh.read(len(_NPY_MAGIC)) == _NPY_MAGIC:
+            fh.seek(0)
+            header = npy_header(fh)
+            if header is not None and header[0] in _PLAIN_VERSIONS:
+                # One array: its header read once, its claim checked, then its data read
+                # from where the header ends, as np.load would.
+                _, shape, fortran_order, dtype = header
+                check_npy_claim(path, Path(path).name, shape, dtype, os.fstat(fh.fileno()).st_size)
+                return _npy_data(fh, shape, fortran_order, dtype)
     check_npy_claims(path)
     with refusing_pickles(path):
         return np.load(path, allow_pickle=False)
+
+
+# Versions whose header numpy reads as the 1.0 / 2.0 layouts (3.0's is UTF-8: np.load).
+_PLAIN_VERSIONS = ((1, 0), (2, 0))
+
+
+def _npy_data(fh, shape, fortran_order, dtype) -> np.ndarray:
+    """The samples after an .npy header, in its shape and order (:func:`numpy.load`'s)."""
+    count = math.prod(shape)
+    array = np.fromfile(fh, dtype=dtype, count=count)
+    if array.size != count:
+        raise ValueError(f"Failed to read all data for array. Expected {shape} = {count} "
+                         f"elements, could only read {array.size} elements. (file seems not "
+                         "fully written?)")   # numpy's words
+    if fortran_order:
+        return array.reshape(shape[::-1]).transpose()
+    return array.reshape(shape)
 
 
 def read_npy(path, name=None):

@@ -164,19 +164,45 @@ def time_axis(t) -> tuple[float, float] | None:
     span = float(t[-1] - t[0])
     # A few samples first: a signal is rarely increasing there, and then no pass is made.
     probe = t[::max(1, n // 64)]
+    # t[k+1] > t[k] is t[k+1] - t[k] > 0 for floats (a difference of two floats is zero only
+    # when they are equal), without an array of differences.
     if not (np.isfinite(span) and span > 0) or not np.all(probe[1:] > probe[:-1]) \
-            or not np.all(np.diff(t) > 0):
+            or not np.all(t[1:] > t[:-1]):
         return None
     dt = span / (n - 1)
     if dt == 0 or not np.isfinite((n - 1) / span):
         return None
-    if np.max(np.abs(t - (t[0] + dt * np.arange(n)))) > 0.25 * dt:
+    grid = _Grid(t)
+    if grid.max_off(dt, np.multiply) > 0.25 * dt:
         return None
     rate = (n - 1) / span
     whole = round(rate)
-    if whole >= 1 and np.max(np.abs(t - (t[0] + np.arange(n) / whole))) <= 1e-6 * dt:
+    if whole >= 1 and grid.max_off(whole, np.divide) <= 1e-6 * dt:
         rate = float(whole)
     return rate, float(t[0])
+
+
+class _Grid:
+    """``max |t - (t[0] + k * step)|`` (or ``k / step``) over the samples ``k`` of ``t``.
+
+    For float64 ``t`` in two buffers reused by both checks of :func:`time_axis`, with the
+    very operations of the expression written out (so the same values); other dtypes by
+    the expression itself, which promotes as numpy does.
+    """
+
+    def __init__(self, t):
+        self.t = t
+        self.k = np.arange(t.size, dtype=np.float64) if t.dtype == np.float64 else None
+        self.work = None if self.k is None else np.empty_like(self.k)
+
+    def max_off(self, step, op):
+        t, k = self.t, self.k
+        if k is None:
+            return np.max(np.abs(t - (t[0] + op(np.arange(t.size), step))))
+        w = op(k, step, out=self.work)
+        w += t[0]
+        w -= t          # -(t - grid): the same magnitude
+        return np.abs(w, out=w).max()
 
 
 def _take_time(path, out, time_channel, fs, stored_fs, first_only=False):
@@ -192,7 +218,8 @@ def _take_time(path, out, time_channel, fs, stored_fs, first_only=False):
         # enough that a signal cannot look like it by chance (3 random samples can).
         scan = named or ([0] if first_only else
                          [i for i in range(data.shape[0]) if data.shape[1] >= _MIN_AUTO])
-        found = [i for i in scan if time_axis(data[i]) is not None]
+        axes = {i: time_axis(data[i]) for i in scan}
+        found = [i for i in scan if axes[i] is not None]
         if named and not found and fs is not None:
             found = named[:1]  # named the time, and fs= given: its spacing is not checked
         if len(found) > 1:
@@ -214,9 +241,10 @@ def _take_time(path, out, time_channel, fs, stored_fs, first_only=False):
                     "(--time-channel)")
             return out
         k = found[0]
+        axis = axes[k]        # judged once: the scan holds every channel it may take
     else:
         k = _channel(path, time_channel, labels, data.shape[0])
-    axis = time_axis(data[k])
+        axis = time_axis(data[k])
     if axis is None and (fs is None or not _named(labels, k, time_channel)):
         raise SpecbasisError(
             f"time_channel: channel {_names([k], labels)} of {quoted(path)} is no time axis: "
