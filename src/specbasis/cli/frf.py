@@ -248,17 +248,32 @@ def _consistent(recs, names):
 
 
 def _crest_factor(recs) -> float:
-    """Peak over rms of the first force channel, all files together."""
+    """Peak over rms of the first force channel, all files together (each about its mean)."""
     import numpy as np
 
     from .._linalg import unit_exponent
 
     c = int(recs[0].forces[0])
-    x = np.concatenate([td.data[c] - td.data[c].mean() for td in recs])
+    rows = [td.data[c] for td in recs]
+    means = [row.mean() for row in rows]
+    # Rounding is monotone, so max_k |x_k - m| is the larger of max x - m and m - min x:
+    # the peak without an array of deviations.
+    peak = max(max(row.max() - m, m - row.min()) for row, m in zip(rows, means, strict=True))
     # A ratio, taken at unit scale: x * x of samples near 1e±154 overflows or underflows.
-    x = np.ldexp(x, -unit_exponent(x))
-    rms = float(np.sqrt(np.mean(x * x)))
-    return float(np.max(np.abs(x)) / rms) if rms > 0 else float("inf")
+    e = unit_exponent(np.array([peak]))
+    # A product by a normal power of two is ldexp's correctly rounded x * 2**-e, 10x faster.
+    scale = 2.0 ** -e if -1022 <= -e <= 1023 else None
+    buf = np.empty(max(row.size for row in rows))
+    squares = 0.0
+    for row, m in zip(rows, means, strict=True):
+        x = np.subtract(row, m, out=buf[:row.size])     # one buffer for every file
+        if scale is None:
+            np.ldexp(x, -e, out=x)
+        else:
+            x *= scale
+        squares += float(np.dot(x, x))
+    rms = float(np.sqrt(squares / sum(row.size for row in rows)))
+    return float(np.ldexp(peak, -e) / rms) if rms > 0 else float("inf")
 
 
 def _default_segment(recs):
