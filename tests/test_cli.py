@@ -45,6 +45,35 @@ def test_help_shows_examples(capsys):
     assert "examples:" in capsys.readouterr().out
 
 
+def test_a_run_parses_its_command_as_the_whole_parser_does(capsys):
+    # main builds only the parser of the command it runs; the whole one is the truth.
+    from specbasis.cli import build_parser
+
+    runs = {"frf": ["frf", "a.npy", "b.npy", "--excitation", "1", "--out", "f.npz", "-q"],
+            "basis": ["--debug", "basis", "test.uff", "--band", "20:400", "--hz"],
+            "identify": ["identify", "damping", "t.uff", "--mass", "M.mtx", "--stiffness",
+                         "K.mtx", "--out", "C.mtx"]}
+    for command, argv in runs.items():
+        whole = build_parser().parse_args(argv)
+        alone = build_parser(command).parse_args(argv)
+        assert {k: v for k, v in vars(alone).items() if k != "func"} == \
+            {k: v for k, v in vars(whole).items() if k != "func"}
+        assert alone.func is whole.func
+    helps = []
+    for parser in (build_parser(), build_parser("frf")):
+        with pytest.raises(SystemExit):
+            parser.parse_args(["frf", "--help"])
+        helps.append(capsys.readouterr().out)
+    assert helps[0] == helps[1] and "--time-channel" in helps[0]
+    # Help before the command, or an unknown one, is the whole parser's: every command.
+    with pytest.raises(SystemExit):
+        main(["--help", "frf"])
+    assert "condense" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["frff"])
+    assert "choose from" in capsys.readouterr().err
+
+
 @pytest.fixture()
 def beam_files(tmp_path):
     from specbasis.examples import clamped_beam

@@ -45,8 +45,12 @@ exit codes: 0 success, 1 unexpected failure, 2 bad usage or input, 3 an input th
 _COMMANDS = (demo, frf, basis, identify, validate, condense, predict)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of every subcommand (``specbasis --help`` lists them)."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of every subcommand (``specbasis --help`` lists them).
+
+    ``command`` (a subcommand's name): that one alone, for a run of it (it parses its
+    arguments as the whole parser does, without building the others' options).
+    """
     from .._version import __version__
 
     parser = argparse.ArgumentParser(
@@ -60,9 +64,30 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true",
                         help="show the full traceback of an error instead of one line")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for command in _COMMANDS:
-        command.add_parser(sub)
+    for module in _COMMANDS:
+        if command is None or _name(module) == command:
+            module.add_parser(sub)
     return parser
+
+
+def _name(module) -> str:
+    return module.__name__.rpartition(".")[2]
+
+
+def _named_command(argv) -> str | None:
+    """The subcommand ``argv`` runs, if only ``--debug`` comes before it, else None.
+
+    Anything else before it (``--help``, ``--version``, a typo) needs the whole parser:
+    its help lists every command, its errors name them.
+    """
+    for token in argv:
+        if not isinstance(token, str):
+            return None
+        if token in {_name(m) for m in _COMMANDS}:
+            return token
+        if not (len(token) >= 3 and "--debug".startswith(token)):
+            return None
+    return None
 
 
 #: ``SPECBASIS_PROGRESS`` values: what they make of the progress line.
@@ -120,7 +145,7 @@ def main(argv=None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
     with _terminated_as_interrupt():
         try:
-            parser = build_parser()
+            parser = build_parser(_named_command(sys.argv[1:] if argv is None else argv))
             args = parser.parse_args(argv)
         except _Terminated:
             print("specbasis: terminated", file=sys.stderr)
