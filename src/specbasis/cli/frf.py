@@ -154,7 +154,10 @@ def run(args) -> int:
     _check_options(args)
     out = Output(args)
     names = [str(p) for p in args.time]
-    recs = _consistent([read_recording(args, out, path) for path in args.time], names)
+    from ..io.npy_block import one_block
+
+    with one_block(args.time):   # many .npy files' samples in one allocation: huge pages
+        recs = _consistent([read_recording(args, out, path) for path in args.time], names)
     from ..repeats import refuse_identical
 
     # The same file twice is one run, not two repeats (as identify refuses for FRF files).

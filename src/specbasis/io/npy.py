@@ -27,6 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ShapeError, SpecbasisError
+from . import npy_block
 from ._common import (
     LABELS_KEY,
     WRITE_NAME,
@@ -97,7 +98,9 @@ _PLAIN_VERSIONS = ((1, 0), (2, 0))
 def _npy_data(fh, shape, fortran_order, dtype) -> np.ndarray:
     """The samples after an .npy header, in its shape and order (:func:`numpy.load`'s)."""
     count = math.prod(shape)
-    array = np.fromfile(fh, dtype=dtype, count=count)
+    array = _into_block(fh, dtype, count)
+    if array is None:
+        array = np.fromfile(fh, dtype=dtype, count=count)
     if array.size != count:
         raise ValueError(f"Failed to read all data for array. Expected {shape} = {count} "
                          f"elements, could only read {array.size} elements. (file seems not "
@@ -105,6 +108,22 @@ def _npy_data(fh, shape, fortran_order, dtype) -> np.ndarray:
     if fortran_order:
         return array.reshape(shape[::-1]).transpose()
     return array.reshape(shape)
+
+
+def _into_block(fh, dtype, count) -> np.ndarray | None:
+    """The ``count`` samples read into the open :func:`~.npy_block.one_block`, or None."""
+    if dtype.kind not in "biufc" or dtype.itemsize == 0:
+        return None
+    raw = npy_block.take(count * dtype.itemsize)
+    if raw is None:
+        return None
+    got, view = 0, raw.data    # a memoryview of the bytes
+    while got < raw.size:
+        n = fh.readinto(view[got:])
+        if not n:
+            break
+        got += n
+    return raw[:got - got % dtype.itemsize].view(dtype)
 
 
 def read_npy(path, name=None):
