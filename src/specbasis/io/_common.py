@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,13 +101,49 @@ def npy_header(fh) -> tuple[tuple[int, int], tuple, bool, np.dtype] | None:
     fmt = np.lib.format
     try:
         version = fmt.read_magic(fh)
-        read = fmt.read_array_header_1_0 if version[0] == 1 else fmt.read_array_header_2_0
-        shape, fortran_order, dtype = read(fh)
+        start = fh.tell()
+        parsed = _canonical_header(fh, version)
+        if parsed is None:
+            fh.seek(start)
+            read = fmt.read_array_header_1_0 if version[0] == 1 else fmt.read_array_header_2_0
+            parsed = read(fh)
+        shape, fortran_order, dtype = parsed
     except Exception:  # a damaged header: np.load reports it
         return None
     if dtype.hasobject:
         return None  # refused by allow_pickle=False
     return version, shape, fortran_order, dtype
+
+
+# The header as numpy writes it: its dict in this order and spelling, padded with blanks
+# to a newline. A shape is "()", "(5,)" or "(6, 25600)" (no leading zeros: Python
+# refuses "06"), a descr one simple type string.
+_CANONICAL = re.compile(
+    r"\{'descr': '([<>|=]?[A-Za-z]\d*)', 'fortran_order': (True|False), "
+    r"'shape': \((|(?:0|[1-9]\d*),|(?:0|[1-9]\d*)(?:, (?:0|[1-9]\d*))+)\), \} *\n")
+# numpy's own limit on a header's length (np.load's max_header_size).
+_MAX_HEADER = 10_000
+
+
+def _canonical_header(fh, version) -> tuple[tuple, bool, np.dtype] | None:
+    """``(shape, fortran_order, dtype)`` of a header as numpy writes it, else None.
+
+    What numpy's parser (a Python literal's evaluation, ~60 us) gives for the headers
+    it writes, in a regular expression; any other header (None, the file position then
+    undefined) is for numpy's parser to judge.
+    """
+    if version not in ((1, 0), (2, 0)):
+        return None
+    size = 2 if version == (1, 0) else 4
+    length = int.from_bytes(fh.read(size), "little")
+    if length > _MAX_HEADER:
+        return None
+    found = _CANONICAL.fullmatch(fh.read(length).decode("latin1"))
+    if found is None:
+        return None
+    descr, fortran, shape = found.groups()
+    return (tuple(int(n) for n in shape.replace(",", " ").split()), fortran == "True",
+            np.dtype(descr))
 
 
 def _npy_header(fh) -> tuple[tuple, np.dtype] | None:
