@@ -200,7 +200,8 @@ class _Grid:
         if k is None:
             return np.max(np.abs(t - (t[0] + op(np.arange(t.size), step))))
         w = op(k, step, out=self.work)
-        w += t[0]
+        if t[0] != 0:   # x + 0 is x (the grid is never -0): a pass saved on most axes
+            w += t[0]
         w -= t          # -(t - grid): the same magnitude
         return np.abs(w, out=w).max()
 
