@@ -162,12 +162,13 @@ def time_axis(t) -> tuple[float, float] | None:
     if n < 2:
         return None
     span = float(t[-1] - t[0])
+    if not (np.isfinite(span) and span > 0) or not t[1] > t[0] or (n > 2 and not t[2] > t[1]):
+        return None   # the first steps, as scalars: most signals end here
     # A few samples first: a signal is rarely increasing there, and then no pass is made.
     probe = t[::max(1, n // 64)]
     # t[k+1] > t[k] is t[k+1] - t[k] > 0 for floats (a difference of two floats is zero only
     # when they are equal), without an array of differences.
-    if not (np.isfinite(span) and span > 0) or not np.all(probe[1:] > probe[:-1]) \
-            or not np.all(t[1:] > t[:-1]):
+    if not np.all(probe[1:] > probe[:-1]) or not np.all(t[1:] > t[:-1]):
         return None
     dt = span / (n - 1)
     if dt == 0 or not np.isfinite((n - 1) / span):
