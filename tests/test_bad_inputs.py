@@ -1121,6 +1121,9 @@ def spectral_files(tmp_path_factory):
     labels, quantities = ["1:+Z", "2:+Z"], ["force", "acceleration"]
     write_time(d / "band.npz", TimeData(np.vstack([force, response]), fs, labels,
                                         quantities=quantities))
+    # The same test sampled twice as fast: no repeat of the first.
+    write_time(d / "band_2048.npz", TimeData(np.vstack([force, response]), 2 * fs, labels,
+                                             quantities=quantities))
     # Force x 1e200, response x 1e-200: the FRF is ~1e-400, below the float range.
     write_time(d / "tiny_frf.npz", TimeData(np.vstack([1e200 * force, 1e-200 * response]), fs,
                                             labels, quantities=quantities))
@@ -1139,6 +1142,9 @@ SPECTRAL_CASES = [
     ("frf-same-file-twice", ("{d}/band.npz", "{d}/band.npz", "--out", "{d}/o2.npz"),
      r"frf: error: TIME_FILE .*band\.npz: holds the same samples as TIME_FILE .*band\.npz; "
      r"repeated measurements must be independent runs"),
+    ("frf-files-of-two-rates", ("{d}/band.npz", "{d}/band_2048.npz", "--out", "{d}/o6.npz"),
+     r"frf: error: TIME_FILE: .*band_2048\.npz is sampled at 2048 Hz, .*band\.npz at 1024 Hz; "
+     r"repeated measurements need one sampling rate"),
     ("frf-band-outside-the-excitation", ("{d}/band.npz", "--segment", "1024", "--band",
                                          "200:300", "--hz", "--out", "{d}/o3.npz"),
      r"frf: error: --excitation: '1:\+Z' carries no power at any line of 200-300 Hz"),

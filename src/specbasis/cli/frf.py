@@ -229,8 +229,6 @@ def _check_options(args) -> None:
 
 def _consistent(recs, names):
     """The recordings as repeats of one test: same channels, one sampling rate."""
-    import numpy as np
-
     first = recs[0]
     same = []
     for td, name in zip(recs, names, strict=True):
@@ -241,7 +239,7 @@ def _consistent(recs, names):
                     f"{list(getattr(td, what))} differ from {list(getattr(first, what))}; "
                     "repeated measurements need the same channels")
         # ASCII UFF keeps the sampling interval to 6 digits: a rate equal to that is one rate.
-        if not np.isclose(td.fs, first.fs, rtol=1e-5, atol=0):
+        if not abs(td.fs - first.fs) <= 1e-5 * abs(first.fs):   # np.isclose's test, scalar
             raise SpecbasisError(
                 f"TIME_FILE: {name} is sampled at {td.fs:.9g} Hz, {names[0]} at "
                 f"{first.fs:.9g} Hz; repeated measurements need one sampling rate")

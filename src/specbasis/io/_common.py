@@ -10,7 +10,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from ..budget import check_memory, check_ratio
+from ..budget import check_memory, check_ratio, memory_budget
 from ..errors import EmptyDataError, ShapeError, SpecbasisError
 from ..labels import label
 
@@ -223,8 +223,9 @@ def check_npy_claim(path, name: str, shape: tuple, dtype: np.dtype, stored: int)
             f"path: {quoted(path)}: array {name!r} claims {claimed:,} bytes of data but "
             f"the file holds only {stored:,}; the file is damaged"
         )
-    check_memory(claimed, f"path: {quoted(path)}: array {name!r} of shape {tuple(shape)} "
-                 f"and dtype {dtype}")
+    if claimed > memory_budget():   # the message only for a refusal (~10 us a file)
+        check_memory(claimed, f"path: {quoted(path)}: array {name!r} of shape "
+                     f"{tuple(shape)} and dtype {dtype}")
 
 
 #: Bytes of memory per byte of file that the text parsers use at their peak (Python
