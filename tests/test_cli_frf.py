@@ -517,3 +517,29 @@ def test_the_same_file_given_twice_is_refused_not_averaged(tmp_path, capsys):
         code, out, err = run([path, second, "--out", tmp_path / "frf.npz"], capsys)
         assert code == 2 and out == ""
         assert f"TIME_FILE {second}: holds the same samples as TIME_FILE {path}" in err
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e160])
+def test_crest_factor_is_the_force_peak_over_rms_about_each_files_mean(tmp_path, capsys,
+                                                                       scale):
+    # Three files of different hits, offsets and lengths; at 1e160 the squares of the
+    # force would overflow unscaled. Truth: the definition on the files' forces joined,
+    # each about its own mean, at unit scale; to 1e-12, as the squares are summed in
+    # another order (relative rounding of a sum of ~1e4 terms <= 1e4 x 1.1e-16).
+    tds = [hammer(amplitudes, noise=0.01, seed=k) for k, amplitudes in
+           enumerate([[1.0, 0.9], [1.1, 1.05, 0.95], [0.8]])]
+    paths, forces = [], []
+    for k, td in enumerate(tds):
+        data = td.data * scale
+        data[0] += 0.3 * k * scale                                   # an offset per file
+        forces.append(data[0] - data[0].mean())
+        paths.append(write_time(tmp_path / f"hit{k}.npz", TimeData(
+            data, FS, LABELS, quantities=QUANTITIES)))
+    x = np.concatenate(forces) / scale
+    truth = np.max(np.abs(x)) / np.sqrt(np.mean(x * x))
+    r, _ = run_json([*paths, "--impacts", "--length", "1.5", "--out", tmp_path / "f.npz"],
+                    capsys)
+    assert r["crest_factor"] is None   # --impacts given: not needed, not computed
+    r, _ = run_json([*paths, "--out", tmp_path / "f.npz"], capsys)
+    assert r["mode"] == "impacts"
+    assert r["crest_factor"] == pytest.approx(truth, rel=1e-12)
