@@ -154,7 +154,10 @@ def run(args) -> int:
     _check_options(args)
     out = Output(args)
     names = [str(p) for p in args.time]
-    recs = _consistent([read_recording(args, out, path) for path in args.time], names)
+    from ..io.npy_block import one_block
+
+    with one_block(args.time):   # many .npy files' samples in one allocation: huge pages
+        recs = _consistent([read_recording(args, out, path) for path in args.time], names)
     from ..repeats import refuse_identical
 
     # The same file twice is one run, not two repeats (as identify refuses for FRF files).
@@ -226,8 +229,6 @@ def _check_options(args) -> None:
 
 def _consistent(recs, names):
     """The recordings as repeats of one test: same channels, one sampling rate."""
-    import numpy as np
-
     first = recs[0]
     same = []
     for td, name in zip(recs, names, strict=True):
@@ -238,7 +239,7 @@ def _consistent(recs, names):
                     f"{list(getattr(td, what))} differ from {list(getattr(first, what))}; "
                     "repeated measurements need the same channels")
         # ASCII UFF keeps the sampling interval to 6 digits: a rate equal to that is one rate.
-        if not np.isclose(td.fs, first.fs, rtol=1e-5, atol=0):
+        if not abs(td.fs - first.fs) <= 1e-5 * abs(first.fs):   # np.isclose's test, scalar
             raise SpecbasisError(
                 f"TIME_FILE: {name} is sampled at {td.fs:.9g} Hz, {names[0]} at "
                 f"{first.fs:.9g} Hz; repeated measurements need one sampling rate")
@@ -248,17 +249,32 @@ def _consistent(recs, names):
 
 
 def _crest_factor(recs) -> float:
-    """Peak over rms of the first force channel, all files together."""
+    """Peak over rms of the first force channel, all files together (each about its mean)."""
     import numpy as np
 
     from .._linalg import unit_exponent
 
     c = int(recs[0].forces[0])
-    x = np.concatenate([td.data[c] - td.data[c].mean() for td in recs])
+    rows = [td.data[c] for td in recs]
+    means = [row.mean() for row in rows]
+    # Rounding is monotone, so max_k |x_k - m| is the larger of max x - m and m - min x:
+    # the peak without an array of deviations.
+    peak = max(max(row.max() - m, m - row.min()) for row, m in zip(rows, means, strict=True))
     # A ratio, taken at unit scale: x * x of samples near 1e±154 overflows or underflows.
-    x = np.ldexp(x, -unit_exponent(x))
-    rms = float(np.sqrt(np.mean(x * x)))
-    return float(np.max(np.abs(x)) / rms) if rms > 0 else float("inf")
+    e = unit_exponent(np.array([peak]))
+    # A product by a normal power of two is ldexp's correctly rounded x * 2**-e, 10x faster.
+    scale = 2.0 ** -e if -1022 <= -e <= 1023 else None
+    buf = np.empty(max(row.size for row in rows))
+    squares = 0.0
+    for row, m in zip(rows, means, strict=True):
+        x = np.subtract(row, m, out=buf[:row.size])     # one buffer for every file
+        if scale is None:
+            np.ldexp(x, -e, out=x)
+        else:
+            x *= scale
+        squares += float(np.dot(x, x))
+    rms = float(np.sqrt(squares / sum(row.size for row in rows)))
+    return float(np.ldexp(peak, -e) / rms) if rms > 0 else float("inf")
 
 
 def _default_segment(recs):

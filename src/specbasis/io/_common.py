@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -9,7 +10,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from ..budget import check_memory, check_ratio
+from ..budget import check_memory, check_ratio, memory_budget
 from ..errors import EmptyDataError, ShapeError, SpecbasisError
 from ..labels import label
 
@@ -91,18 +92,64 @@ def labels_from_strings(arr: np.ndarray, path, strip: bool = False) -> list[str]
     return [s.rstrip() for s in labels] if strip else labels
 
 
-def _npy_header(fh) -> tuple[tuple, np.dtype] | None:
-    """``(shape, dtype)`` of the .npy header at the file position (None if it is not one)."""
+def npy_header(fh) -> tuple[tuple[int, int], tuple, bool, np.dtype] | None:
+    """``(version, shape, fortran_order, dtype)`` of the .npy header at the file position.
+
+    None if it is not one numpy reads as an array without pickles (a damaged header or
+    an object dtype: np.load reports it). The file is left at the first data byte.
+    """
     fmt = np.lib.format
     try:
-        major, _ = fmt.read_magic(fh)
-        read = fmt.read_array_header_1_0 if major == 1 else fmt.read_array_header_2_0
-        shape, _, dtype = read(fh)
+        version = fmt.read_magic(fh)
+        start = fh.tell()
+        parsed = _canonical_header(fh, version)
+        if parsed is None:
+            fh.seek(start)
+            read = fmt.read_array_header_1_0 if version[0] == 1 else fmt.read_array_header_2_0
+            parsed = read(fh)
+        shape, fortran_order, dtype = parsed
     except Exception:  # a damaged header: np.load reports it
         return None
     if dtype.hasobject:
         return None  # refused by allow_pickle=False
-    return shape, dtype
+    return version, shape, fortran_order, dtype
+
+
+# The header as numpy writes it: its dict in this order and spelling, padded with blanks
+# to a newline. A shape is "()", "(5,)" or "(6, 25600)" (no leading zeros: Python
+# refuses "06"), a descr one simple type string.
+_CANONICAL = re.compile(
+    r"\{'descr': '([<>|=]?[A-Za-z]\d*)', 'fortran_order': (True|False), "
+    r"'shape': \((|(?:0|[1-9]\d*),|(?:0|[1-9]\d*)(?:, (?:0|[1-9]\d*))+)\), \} *\n")
+# numpy's own limit on a header's length (np.load's max_header_size).
+_MAX_HEADER = 10_000
+
+
+def _canonical_header(fh, version) -> tuple[tuple, bool, np.dtype] | None:
+    """``(shape, fortran_order, dtype)`` of a header as numpy writes it, else None.
+
+    What numpy's parser (a Python literal's evaluation, ~60 us) gives for the headers
+    it writes, in a regular expression; any other header (None, the file position then
+    undefined) is for numpy's parser to judge.
+    """
+    if version not in ((1, 0), (2, 0)):
+        return None
+    size = 2 if version == (1, 0) else 4
+    length = int.from_bytes(fh.read(size), "little")
+    if length > _MAX_HEADER:
+        return None
+    found = _CANONICAL.fullmatch(fh.read(length).decode("latin1"))
+    if found is None:
+        return None
+    descr, fortran, shape = found.groups()
+    return (tuple(int(n) for n in shape.replace(",", " ").split()), fortran == "True",
+            np.dtype(descr))
+
+
+def _npy_header(fh) -> tuple[tuple, np.dtype] | None:
+    """``(shape, dtype)`` of the .npy header at the file position (None if it is not one)."""
+    header = npy_header(fh)
+    return None if header is None else (header[1], header[3])
 
 
 def _member_header(zf, info) -> tuple[tuple, np.dtype] | None:
@@ -129,14 +176,14 @@ def check_npy_claims(path) -> None:
     import zipfile
 
     path = Path(path)
-    size = path.stat().st_size
     with open(path, "rb") as fh:
         magic = fh.read(6)
-    if magic == b"\x93NUMPY":
-        with open(path, "rb") as fh:
+        if magic == b"\x93NUMPY":
+            fh.seek(0)
             header = _npy_header(fh)
-        members = [(path.name, header, size, size)]
-    elif magic[:4] == b"PK\x03\x04":
+            size = path.stat().st_size
+            members = [(path.name, header, size, size)]
+    if magic[:4] == b"PK\x03\x04":
         try:
             with zipfile.ZipFile(path) as zf:
                 # np.load reads any member that starts with the magic as an array, whatever
@@ -145,21 +192,40 @@ def check_npy_claims(path) -> None:
                             info.compress_size) for info in zf.infolist()]
         except Exception:  # a damaged archive: np.load reports it
             return
-    else:
+    elif magic != b"\x93NUMPY":
         return
     for name, header, stored, compressed in members:
-        what = f"path: {quoted(path)}: array {name!r}"
-        check_ratio(stored, compressed, what)
-        if header is None:
-            continue
-        shape, dtype = header
-        claimed = int(np.prod(shape, dtype=object)) * dtype.itemsize
-        if claimed > stored:
-            raise SpecbasisError(
-                f"path: {quoted(path)}: array {name!r} claims {claimed:,} bytes of data but "
-                f"the file holds only {stored:,}; the file is damaged"
-            )
-        check_memory(claimed, f"{what} of shape {tuple(shape)} and dtype {dtype}")
+        if stored != compressed:  # stored whole (an .npy, a member not deflated): ratio 1
+            check_ratio(stored, compressed, f"path: {quoted(path)}: array {name!r}")
+        if header is not None:
+            check_npy_claim(path, name, *header, stored)
+
+
+def check_npy_claim(path, name: str, shape: tuple, dtype: np.dtype, stored: int) -> None:
+    """Refuse an array header claiming more bytes than ``stored`` or than the budget.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file, for the message.
+    name : str
+        The array's name in it (the file's name for an .npy).
+    shape, dtype
+        What its header says.
+    stored : int
+        Bytes the file (or .npz member, inflated) holds.
+    """
+    import math
+
+    claimed = math.prod(shape) * dtype.itemsize
+    if claimed > stored:
+        raise SpecbasisError(
+            f"path: {quoted(path)}: array {name!r} claims {claimed:,} bytes of data but "
+            f"the file holds only {stored:,}; the file is damaged"
+        )
+    if claimed > memory_budget():   # the message only for a refusal (~10 us a file)
+        check_memory(claimed, f"path: {quoted(path)}: array {name!r} of shape "
+                     f"{tuple(shape)} and dtype {dtype}")
 
 
 #: Bytes of memory per byte of file that the text parsers use at their peak (Python
