@@ -938,6 +938,7 @@ def time_files(tmp_path_factory):
     rows = hammer_records(1, noise=0.01, seed=5)[0]
     np.save(d / "rows.npy", rows)                              # time, force, acceleration
     np.save(d / "two_times.npy", np.vstack([rows, np.arange(rows.shape[1], dtype=float)]))
+    np.save(d / "no_samples.npy", np.zeros((0, 5)))            # channels of no sample
     specbasis.write_time(d / "typed.uff", specbasis.TimeData(
         rows[1:], 25600.0, ["1:+Z", "2:+Z"], quantities=["force", "acceleration"]),
         binary=True)
@@ -997,6 +998,10 @@ TIME_CASES = [
      Cli("frf", "{d}/rows.npy", "--fs", "1000", "--excitation", "1", "--kind",
          "accelerance", "--out", "{d}/o.npz"),
      r"frf: error: TIME_FILE: fs: 1000 Hz differs from the 25600 Hz that .*rows\.npy"),
+    ("cli-frf-empty-array-without-fs",
+     Cli("frf", "{d}/no_samples.npy", "--out", "{d}/o.npz"),
+     r"frf: error: .*no_samples\.npy' holds no samples \(an empty array: 0 channel\(s\) "
+     r"of 5 sample\(s\)\)"),
     ("cli-frf-layout-for-uff",
      Cli("frf", "{d}/typed.uff", "--layout", "columns", "--out", "{d}/o.npz"),
      r"frf: error: --layout: .*typed\.uff: applies to \.npy, \.npz and \.csv files"),

@@ -44,7 +44,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import SpecbasisError, TimeReadWarning
+from ..errors import EmptyDataError, SpecbasisError, TimeReadWarning
 from ._common import labels_from_strings, quoted
 from .csv import read_csv
 from .npy import load_plain, refusing_pickles
@@ -211,6 +211,10 @@ def _take_time(path, out, time_channel, fs, stored_fs, first_only=False):
     """Find the time channel (``time_channel``: "auto", an index, a label, None) and take it out."""
     data, labels = out["data"], out["labels"]
     out["n_file_channels"], out["time_index"] = data.shape[0], None
+    if data.size == 0:   # no channel or no sample to judge: refused as empty, not misread
+        raise EmptyDataError(
+            f"path: {quoted(path)} holds no samples (an empty array: {data.shape[0]} "
+            f"channel(s) of {data.shape[1]} sample(s)); it must hold channels of samples")
     if time_channel is None or (isinstance(time_channel, str)
                                 and time_channel.strip().lower() == "none"):
         return out
