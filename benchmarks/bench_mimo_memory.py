@@ -66,7 +66,7 @@ def _child(method: str, n_in: int, n_out: int, n: int) -> None:
         labels = [f"{k + 1}:+Z" for k in range(n_in + n_out)]
         td = TimeData(data, fs, labels, [k < n_in for k in range(n_in + n_out)],
                       ["force"] * n_in + ["acceleration"] * n_out)
-        del data                   # TimeData holds its own read-only copy: one copy held
+        del data                   # TimeData shares it (a read-only view): one copy held
     reset_peak()                   # the peak from here on: the estimation's
     t0 = time.perf_counter()
     if method == "specbasis":

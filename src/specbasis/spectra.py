@@ -484,6 +484,9 @@ def _products(acc, A, Bc, P, R) -> None:
     """
     n, m = A.shape[0], A.shape[1]
     for j in range(Bc.shape[0]):
+        if m == 1:                 # one segment (many channels): nothing to sum over
+            acc[:, j] += np.multiply(A[:, 0], Bc[j, 0], out=R[:n])
+            continue
         prod = np.multiply(A, Bc[j], out=P[:n, :m])
         acc[:, j] += np.add.reduce(prod, axis=1, out=R[:n])
 
