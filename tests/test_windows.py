@@ -18,6 +18,7 @@ from specbasis import (
     SpecbasisError,
     System,
     TimeData,
+    bootstrap_identify,
     estimate_frf,
     identify_complex_stiffness,
     identify_damping,
@@ -315,3 +316,39 @@ def test_the_result_says_the_window_was_undone_when_variances_weight_the_fit(vis
     r = identify_damping(frf, M, K, refine=False, full_output=True)
     assert r.window_corrected and "undone" in r.window_note
     assert rel(r.matrix, C) < 1e-9  # noise-free data: exact whatever the weights
+
+
+# --- the bootstrap resamples what the identification fits ------------------------------------
+
+def test_bootstrap_intervals_of_windowed_frfs_are_of_the_structure(viscous):
+    # Windowed FRFs with 1 % noise: every replicate is the identify function's own fit on
+    # the drawn lines, at s = σ + iω, so the replicates scatter about the structure's C
+    # (the estimate's error, 2 %), not about C + 2σM (the windowed FRFs' C, 60 % away).
+    M, C, K = viscous.M, viscous.C, viscous.K
+    rng = np.random.default_rng(3)
+    H = at_s(M, K, SIGMA + 1j * W, C=C)
+    H = H * (1 + 0.01 * (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)))
+    frf = FRFData(H, W, window=Window("exponential", SIGMA))
+    shift = np.linalg.norm(2 * SIGMA * M)
+    assert shift > 0.5 * np.linalg.norm(C)
+    for weighting in ("column-norm", "none"):            # the fast path, both weightings
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)  # its self-check must hold
+            res = bootstrap_identify("damping", frf, M, K, weighting=weighting, rng=4,
+                                     n_resamples=100)
+        np.testing.assert_array_equal(res.estimate,
+                                      identify_damping(frf, M, K, weighting=weighting,
+                                                       refine=False))
+        assert np.linalg.norm(res.mean - C) < 0.05 * np.linalg.norm(C) < 0.1 * shift
+        assert np.linalg.norm(res.std) < 0.05 * np.linalg.norm(C)
+    # Repeats resampled whole (the generic path: each resample identified again).
+    other = FRFData(at_s(M, K, SIGMA + 1j * W, C=C) * (1 + 0.01 * rng.standard_normal(H.shape)),
+                    W, window=frf.window)
+    res = bootstrap_identify("damping", [frf, other], M, K, method="repeats", rng=5,
+                             n_resamples=20, weighting="column-norm")
+    assert np.linalg.norm(res.mean - C) < 0.05 * np.linalg.norm(C)
+    # window_correction=False: the windowed FRFs' own matrix, C + 2σM give or take K's part.
+    plain = bootstrap_identify("damping", frf, M, K, rng=4, n_resamples=50,
+                               window_correction=False)
+    assert np.linalg.norm(plain.mean - C - 2 * SIGMA * M) < 0.3 * shift
+    assert np.linalg.norm(plain.mean - C) > 0.5 * shift

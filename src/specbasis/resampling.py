@@ -24,11 +24,13 @@ from ._linalg import column_norms
 from ._validate import system_matrix
 from .data import ResponseData
 from .errors import SpecbasisError
-from .estimators import mean_of
+from .estimators import mean_of, measured
 from .identify import identify_complex_stiffness, identify_damping
+from .windowcorrection import correction, data_window, unshifted_data
 
 __all__ = [
     "GEMM_MAX_R", "Regression", "as_repeats", "equation_terms", "resampling_units", "unit_counts",
+    "window_free",
 ]
 
 # Complex values per block of per-column outer products (4 MiB).
@@ -242,3 +244,42 @@ def equation_terms(fn, R, matrices, kwargs):
     if a.get("D") is not None:
         terms.append((1j, system_matrix("D", a["D"], n=R), 0))
     return terms, -1.0, -2, "mass"
+
+
+def window_free(fn, data, matrices, kwargs):
+    """``data`` as ResponseData (one, or a list of repeats) on which ``fn``'s own equation
+    at real ω is the one it fits: what the resamples are drawn from.
+
+    FRFData are converted (:meth:`~specbasis.FRFData.to_response_data`). FRFs estimated
+    under an exponential window, which ``fn`` undoes (``window_correction``, default
+    True: :mod:`specbasis.windowcorrection`), are moved by
+    :func:`~specbasis.windowcorrection.unshifted_data`, as ``fn``'s linear estimators
+    move them: a resample's fit is then ``fn``'s on the resampled lines, the window's
+    ``2σM`` left out of every replicate as it is of the estimate.
+    """
+    sigma, _ = correction(data_window(data), kwargs.get("window_correction", True))
+    converted, _ = measured(data, None)
+    if sigma == 0:
+        return converted
+    reps = as_repeats(converted)
+    problem = _problem(fn, reps[0].R, matrices, kwargs)
+    moved = [unshifted_data(problem, d, sigma) for d in reps]
+    return moved[0] if isinstance(converted, ResponseData) else moved
+
+
+def _problem(fn, R, matrices, kwargs):
+    """The :class:`~specbasis.identification.Problem` ``fn`` builds of its known matrices."""
+    from .problems import damping_problem, mass_problem, stiffness_problem
+
+    bound = inspect.signature(fn).bind(None, *matrices, **kwargs)
+    bound.apply_defaults()
+    a = bound.arguments
+
+    def known(name):
+        return None if a.get(name) is None else system_matrix(name, a[name], n=R)
+
+    if fn is identify_damping:
+        return damping_problem(known("M"), known("K"), a["model"])
+    if fn is identify_complex_stiffness:
+        return stiffness_problem(known("M"))
+    return mass_problem(known("K"), known("C"), known("D"))

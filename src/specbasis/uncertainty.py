@@ -50,7 +50,7 @@ from .data import ResponseData
 from .errors import EmptyDataError, NonUniqueWarning, ShapeError, SpecbasisError
 from .estimators import mean_of
 from .identify import identify_complex_stiffness, identify_damping, identify_mass
-from .resampling import Regression, as_repeats, resampling_units, unit_counts
+from .resampling import Regression, as_repeats, resampling_units, unit_counts, window_free
 
 __all__ = [
     "BOOTSTRAP_METHODS",
@@ -194,9 +194,13 @@ def bootstrap_identify(
         (:func:`~specbasis.identify_damping`,
         :func:`~specbasis.identify_complex_stiffness`,
         :func:`~specbasis.identify_mass`).
-    data : ResponseData or sequence of ResponseData
+    data : ResponseData, FRFData or a sequence of either
         The measurements, as the identify function takes them (a sequence
-        holds independent repeats of one test).
+        holds independent repeats of one test). FRFs estimated under an
+        exponential window are resampled with the window undone as the
+        identify function undoes it (``window_correction``): the intervals
+        are of the structure's matrix, not of the windowed FRFs'
+        (:func:`~specbasis.resampling.window_free`).
     *matrices
         The known model matrices, positionally as the identify function
         takes them (``M, K`` for damping, ``M`` for complex stiffness, ``K``
@@ -321,9 +325,10 @@ def bootstrap_identify(
     if kwargs.get("full_output"):
         raise SpecbasisError("full_output: the bootstrap needs the matrix; pass full_output=False")
     gen = _generator(rng)
+    estimate = np.asarray(fn(data, *matrices, **kwargs))
+    data = window_free(fn, data, matrices, kwargs)     # what the resamples are drawn from
     reps = as_repeats(data)
     weighting = _resolve(kwargs.get("weighting", _default_of(fn, "weighting")), len(reps))
-    estimate = np.asarray(fn(data, *matrices, **kwargs))
     run = dict(gen=gen, n_resamples=n_resamples, ci=ci, interval=interval,
                keep_samples=keep_samples)
 
