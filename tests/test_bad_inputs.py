@@ -797,7 +797,7 @@ CASES += [
      SpecbasisError, r"labels: label '12345678901:\+Z': node number 12345678901 has 11 digits"),
     ("cli-frf-out-uff-node-11-digits",
      Cli("frf", "{d}/node11_time.npz", "--out", "{d}/node11_frf.uff", "--quiet"),
-     CliFailed, r"frf: error: --out: responses: label '12345678901:\+Z': node number "
+     CliFailed, r"frf: error: --out: channels: label '12345678901:\+Z': node number "
                 r"12345678901 has 11 digits.*or write \.npz"),
     ("uff-ascii-value-spilling-over-its-field",
      lambda d: specbasis.read_frf(d / "uff_spilled.uff"),

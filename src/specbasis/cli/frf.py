@@ -167,6 +167,11 @@ def run(args) -> int:
             f"--kind: the quantity of response channel(s) "
             f"{', '.join(_unknown_quantities(recs[0]))} is unknown (the file stores none), so "
             "the FRF kind is too; give --kind receptance, mobility or accelerance")
+    if args.out.suffix.lower() != ".npz":
+        from ..io.uff import nodes_of
+
+        with reading("--out"):   # every channel is a response or a reference: before the work
+            nodes_of(recs[0].labels, "channels")
     mode, reason, crest = _mode(args, recs)
     if reason.startswith("auto"):
         out.note(f"AutoAveraging: {reason}")
