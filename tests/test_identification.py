@@ -629,3 +629,30 @@ def test_one_average_frf_file_end_to_end(tmp_path, capsys):
     # the fit weighted by round-off).
     np.testing.assert_allclose(C["frf"], C["plain"], rtol=1e-12, atol=0)
     assert rel(C["frf"], system.C) < 1e-3
+
+
+def test_a_white_residual_judged_by_its_rms_alone_names_additive_noise_and_the_remedy():
+    # Additive noise of 1e-4 of the peak (80 dB), no variances: the relative residual's
+    # rms is dominated by the FRFs' minima, 40 x the noise of the typical line, and the
+    # verdict reads model error although C is within 0.2 %. The reasons say that such
+    # noise gives the same figures, and that variances tell them apart; given, they do.
+    s = sb.examples.random_system(4, rng=0, damping="viscous", band=(1.0, 10.0))
+    w = np.linspace(0.5, 12.0, 300)
+    H = s.frf(w)
+    b = 1e-4 * np.abs(H).max()
+    rng = np.random.default_rng(100)
+    noisy = H + b * (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) / 2**0.5
+    r = quiet(identify_damping, sb.FRFData(noisy, w), s.M, s.K, full_output=True)
+    assert rel(r.matrix, s.C) < 0.005
+    assert r.verdict == "model-error" and "do not describe the structure" in r.reasons[0]
+    assert "additive noise near its minima" in r.reasons[1]
+    assert "give the FRFs' variances" in r.reasons[1]
+    known = quiet(identify_damping, sb.FRFData(noisy, w, variance=np.full(H.shape, b * b)), s.M,
+                  s.K, full_output=True)
+    assert known.verdict == "consistent" and rel(known.matrix, s.C) < 0.005
+    # A smooth misfit (a 2 % stiffness error) is model error without that caveat.
+    K = s.K * (1 + 0.02 * rng.standard_normal(s.K.shape))
+    wrong = quiet(identify_damping, sb.FRFData(H * (1 + 0.01 * rng.standard_normal(H.shape)), w),
+                  s.M, (K + K.T) / 2, full_output=True)
+    assert wrong.verdict == "model-error"
+    assert not any("additive noise" in reason for reason in wrong.reasons)

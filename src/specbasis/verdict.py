@@ -228,7 +228,9 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
     else:
         bad = smooth and ratio > math.sqrt(1 + _SMOOTH)
         how = f"the residual's white part {stats.noise_white:.3g}"
+    by_data = False
     if data_noise is not None and data_noise > 0 and stats.noise_fit > 3 * data_noise:
+        by_data = not bad
         bad = True
     if bad:
         reasons.append(
@@ -238,6 +240,16 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
                "as model error is, where noise is white" if smooth else "")
             + ": the known matrices do not describe the structure over this band"
         )
+        if by_data and not smooth:
+            # The rms against the data's typical-line estimate alone: noise that is no fixed
+            # fraction of the FRF (additive, at its minima) gives the same figures.
+            reasons.append(
+                f"but the residual is white (lag-1 correlation {stats.whiteness:.2f}) and at "
+                f"its own white part's level: only its rms ({stats.noise_fit / data_noise:.3g}"
+                f" x the noise of the data's typical line, {data_noise:.3g}) points to model "
+                "error, and noise that is not a fixed fraction of the FRF (additive noise "
+                "near its minima, which a relative rms weighs heavily) gives the same; give "
+                "the FRFs' variances (coherence, repeats) to tell them apart")
         return "model-error", tuple(reasons), noise
     loose = determined is None or determined > _UNDETERMINED
     weak = (rank >= R and weakest is not None and weakest < WEAK_MARGIN
