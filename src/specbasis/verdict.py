@@ -228,9 +228,9 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
     else:
         bad = smooth and ratio > math.sqrt(1 + _SMOOTH)
         how = f"the residual's white part {stats.noise_white:.3g}"
-    by_data = False
+    by_data = None   # the rms over the data's typical-line noise, when that alone says so
     if data_noise is not None and data_noise > 0 and stats.noise_fit > 3 * data_noise:
-        by_data = not bad
+        by_data = None if bad else stats.noise_fit / data_noise
         bad = True
     if bad:
         reasons.append(
@@ -240,13 +240,13 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
                "as model error is, where noise is white" if smooth else "")
             + ": the known matrices do not describe the structure over this band"
         )
-        if by_data and not smooth:
+        if by_data is not None and not smooth:
             # The rms against the data's typical-line estimate alone: noise that is no fixed
             # fraction of the FRF (additive, at its minima) gives the same figures.
             reasons.append(
                 f"but the residual is white (lag-1 correlation {stats.whiteness:.2f}) and at "
-                f"its own white part's level: only its rms ({stats.noise_fit / data_noise:.3g}"
-                f" x the noise of the data's typical line, {data_noise:.3g}) points to model "
+                f"its own white part's level: only its rms ({by_data:.3g} x the noise of "
+                f"the data's typical line, {data_noise:.3g}) points to model "
                 "error, and noise that is not a fixed fraction of the FRF (additive noise "
                 "near its minima, which a relative rms weighs heavily) gives the same; give "
                 "the FRFs' variances (coherence, repeats) to tell them apart")
