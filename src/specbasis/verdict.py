@@ -244,12 +244,12 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
             # The rms against the data's typical-line estimate alone: noise that is no fixed
             # fraction of the FRF (additive, at its minima) gives the same figures.
             reasons.append(
-                f"but the residual is white (lag-1 correlation {stats.whiteness:.2f}) and at "
-                f"its own white part's level: only its rms ({by_data:.3g} x the noise of "
-                f"the data's typical line, {data_noise:.3g}) points to model "
-                "error, and noise that is not a fixed fraction of the FRF (additive noise "
-                "near its minima, which a relative rms weighs heavily) gives the same; give "
-                "the FRFs' variances (coherence, repeats) to tell them apart")
+                f"but the residual is white (lag-1 correlation {stats.whiteness:.2f}): only "
+                f"its rms ({by_data:.3g} x the noise of the data's typical line, "
+                f"{data_noise:.3g}) points to model error, and noise that is not a fixed "
+                "fraction of the FRF (additive noise near its minima, which a relative rms "
+                "weighs heavily) gives the same; give the FRFs' variances (coherence, "
+                "repeats) to tell them apart")
         return "model-error", tuple(reasons), noise
     loose = determined is None or determined > _UNDETERMINED
     weak = (rank >= R and weakest is not None and weakest < WEAK_MARGIN
