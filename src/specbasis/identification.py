@@ -104,8 +104,10 @@ class Problem:
     natural_frequencies : numpy.ndarray or None
         Of the given ``M`` and ``K`` (damping only), for the frequency-unit check.
     modal : callable or None
-        ``(lines, matrices of the best linear start) -> [(elements, c0)]`` per unknown
-        or None: the modal model the ``"modal"`` start fits (:mod:`specbasis.starts`).
+        ``(lines, matrices of the best linear start, sigma=0) -> [(elements, c0)]`` per
+        unknown or None: the modal model the ``"modal"`` start fits
+        (:mod:`specbasis.starts`); ``sigma`` the data's exponential window, 1/s, whose
+        decay the modes read from the data carry.
     swapped : callable or None
         ``() -> Problem`` with ``M`` and ``K`` exchanged (damping only).
     rescalable : bool

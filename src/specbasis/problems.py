@@ -48,7 +48,7 @@ def damping_problem(M, K, model: str) -> Problem:
         unknowns=unknowns, linear=linear, system=system,
         checks=(("M", M, True), ("K", K, False)),
         natural_frequencies=None if modes is None else modes[0],
-        modal=lambda lines, _: proportional_damping(M, K, model, lines),
+        modal=lambda lines, _, sigma=0.0: proportional_damping(M, K, model, lines, sigma),
         swapped=lambda: damping_problem(K, M, model),
         modes=modes,
     )
@@ -68,7 +68,7 @@ def stiffness_problem(M) -> Problem:
                   ("D", lambda w: 1j * np.ones_like(w), lambda s: 1j * np.ones_like(s))),
         linear=linear, system=lambda A: System(M, np.real(A), D=np.imag(A)),
         checks=(("M", M, True),),
-        modal=lambda lines, start: proportional_stiffness(M, start[0], lines),
+        modal=lambda lines, start, sigma=0.0: proportional_stiffness(M, start[0], lines),
     )
 
 
@@ -99,5 +99,5 @@ def mass_problem(K, C, D) -> Problem:
         unknowns=(("M", lambda w: -(w**2) + 0j, lambda s: s**2),),
         linear=linear, system=lambda A: System(A, K, C=C, D=D),
         checks=(("K", K, False),), rescalable=C is not None,
-        modal=lambda lines, _: modal_mass(K, lines),
+        modal=lambda lines, _, sigma=0.0: modal_mass(K, lines),
     )

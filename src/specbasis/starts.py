@@ -49,8 +49,10 @@ def mass_normalised_modes(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.
         raise SpecbasisError("modal start: M is not positive definite") from None
 
 
-def modal_elements(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def modal_elements(M: np.ndarray, K: np.ndarray, modes=None) -> tuple[np.ndarray, np.ndarray]:
     """Rank-one element matrices of the modes of ``(K, M)`` and their ``ω_r²``.
+
+    ``modes``: :func:`mass_normalised_modes` of ``(M, K)`` when already found.
 
     Returns
     -------
@@ -65,29 +67,37 @@ def modal_elements(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray
     SpecbasisError
         ``M`` is not positive definite.
     """
-    lam, phi = mass_normalised_modes(M, K)
+    lam, phi = mass_normalised_modes(M, K) if modes is None else modes
     Mphi = M @ phi
     return np.einsum("ir,jr->rij", Mphi, Mphi), np.clip(lam, 0.0, None)
 
 
-def proportional_damping(M: np.ndarray, K: np.ndarray, model: str, lines: Lines | None = None):
+def proportional_damping(M: np.ndarray, K: np.ndarray, model: str, lines: Lines | None = None,
+                         sigma: float = 0.0):
     """Modal damping of the known ``M``, ``K``: ``[(elements, c0)]``.
 
     With ``lines``, each mode's coefficient read from the data
     (:func:`modal_damping_estimate`), :data:`ZETA0` where the data say nothing of a
     mode; without, :data:`ZETA0` for all: viscous ``c_r = 2 ζ0 ω_r``, hysteretic
     ``d_r = 2 ζ0 ω_r²`` (loss factor ``η = 2 ζ0``). Rigid-body modes start undamped.
+    ``sigma``: the data's exponential window (1/s), whose decay the modes read from
+    them carry: ``C + 2σM`` (``c_r + 2σ``, exact), hysteretic ``D + 2σωM`` (about
+    ``d_r + 2σω_r`` at the resonance); it is taken out (:mod:`specbasis.windowcorrection`).
     """
-    elements, lam = modal_elements(M, K)
+    modes = mass_normalised_modes(M, K)
+    elements, lam = modal_elements(M, K, modes)
     c0 = 2 * ZETA0 * (np.sqrt(lam) if model == "viscous" else lam)
     if lines is not None:
-        est = modal_damping_estimate(M, K, lines, model)
+        est = modal_damping_estimate(M, K, lines, model, modes)
+        if sigma:
+            est = np.clip(est - 2 * sigma * (1.0 if model == "viscous" else np.sqrt(lam)),
+                          0.0, None)
         c0 = np.where(np.isfinite(est), est, c0)
     return [(elements, c0)]
 
 
 def modal_damping_estimate(M: np.ndarray, K: np.ndarray, lines: Lines,
-                           model: str) -> np.ndarray:
+                           model: str, modes=None) -> np.ndarray:
     """Each mode's damping coefficient read from the data in modal coordinates, ``(R,)``.
 
     With modal damping the modal response ``q = Φᵀ M x`` of mode ``r`` (``φ_r``
@@ -104,12 +114,14 @@ def modal_damping_estimate(M: np.ndarray, K: np.ndarray, lines: Lines,
     of ``q_r`` near the resonance (the noise level squared, small). Clipped at 0;
     NaN for a mode the data do not excite or a rigid-body mode.
 
+    ``modes``: :func:`mass_normalised_modes` of ``(M, K)`` when already found.
+
     Raises
     ------
     SpecbasisError
         ``M`` is not positive definite.
     """
-    lam, phi = mass_normalised_modes(M, K)
+    lam, phi = mass_normalised_modes(M, K) if modes is None else modes
     L, R, n = lines.X.shape
     Mphi = M @ phi
     # (L, n, R) modal responses and forces, by two GEMMs over all columns at once.

@@ -110,11 +110,13 @@ def shifted_problem(problem, sigma: float):
             check = spectral_basis(Xm, noise=0, check_finite=False, method="sequential")
         return problem.linear(moved, weighting, noise, check)
 
-    swapped = problem.swapped
+    swapped, modal = problem.swapped, problem.modal
     return dataclasses.replace(
         problem, known_impedance=at(problem.known_impedance),
         unknowns=tuple((name, at(c), cs) for name, c, cs in problem.unknowns),
         linear=linear,
+        # The modes read from windowed data carry the window's decay: taken out.
+        modal=None if modal is None else (lambda lines, start: modal(lines, start, sigma)),
         swapped=None if swapped is None else (lambda: shifted_problem(swapped(), sigma)))
 
 
