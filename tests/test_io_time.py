@@ -585,3 +585,27 @@ def test_a_driving_point_force_and_response_share_a_node_and_direction(tmp_path,
     assert back.labels == ("1:+Z", "1:+Z", "2:+Z")
     assert back.excitation == (True, False, False)
     np.testing.assert_allclose(back.data, td.data, rtol=1e-6 if not binary else 0)
+
+
+def test_an_evenly_rising_signal_in_a_labelled_archive_is_not_taken_for_the_time(tmp_path):
+    # write_time's archives label every channel and store fs: a ramp among them (an
+    # encoder's angle, at any slope, even that of the time itself) is a signal, read back
+    # whole; an archive whose labels name a time channel still gives it up as the time,
+    # and one without fs is still searched for its time.
+    rng = np.random.default_rng(0)
+    n = 4096
+    for ramp in (np.arange(n) * 0.5, np.arange(n) / 1000.0):
+        td = TimeData(np.vstack([rng.standard_normal(n), ramp]), 1000.0)
+        back = read_time(write_time(tmp_path / "x.npz", td))
+        assert back.labels == td.labels and back.fs == 1000.0
+        np.testing.assert_array_equal(back.data, td.data)
+    signal = rng.standard_normal(n)
+    np.savez(tmp_path / "t.npz", data=np.vstack([np.arange(n) / 1000.0, signal]),
+             labels=np.array(["time", "1:+Z"]))
+    timed = read_time(tmp_path / "t.npz")
+    assert timed.labels == ("1:+Z",) and timed.fs == pytest.approx(1000.0, rel=1e-12)
+    np.testing.assert_array_equal(timed.data[0], signal)
+    np.savez(tmp_path / "z.npz", data=np.vstack([np.arange(n) / 1000.0, signal]),
+             labels=np.array(["Zeit", "1:+Z"]))
+    found = read_time(tmp_path / "z.npz")
+    assert found.labels == ("1:+Z",) and found.fs == pytest.approx(1000.0, rel=1e-12)

@@ -122,8 +122,14 @@ def read(path, fs=None, time_channel="auto", layout="auto"):
                     f"shape {flags.shape}; expected one bool per channel"
                 )
             out["excitation"] = flags.tolist()
-    # One channel alone is a signal, never its own time axis.
-    return _take_time(path, out, None if one and time_channel == "auto" else time_channel,
+    auto = isinstance(time_channel, str) and time_channel == "auto"
+    # One channel alone is a signal, never its own time axis; an archive that stores fs
+    # and labels its channels, none of them the time (as write_time's do), holds signals
+    # only: an evenly rising one (an encoder's angle, a counter) is not the time.
+    signals_only = one or (out["fs"] is not None and out["labels"] is not None
+                           and len(out["labels"]) == data.shape[0]
+                           and not any(_TIME_HEADER.match(lab) for lab in out["labels"]))
+    return _take_time(path, out, None if auto and signals_only else time_channel,
                       fs, out["fs"] is not None)
 
 
