@@ -176,3 +176,29 @@ def test_the_readers_hand_their_arrays_over_without_a_second_copy(tmp_path):
     td = read_time(tmp_path / "r.npy")
     assert td.fs == 256.0 and td.data.shape == (2, 256) and td.data.base is not None
     np.testing.assert_array_equal(td.data, rows[1:])
+
+
+def test_excitation_ranges_read_as_resolve_coordinates_reads_them():
+    # One grammar: "0 - 1" is the range 0-1 (blanks allowed), counting every channel, not
+    # a label to look for among the forces; a range that runs backwards is refused.
+    td = TimeData(np.random.default_rng(0).standard_normal((4, 64)), 100.0,
+                  ["a1", "f1", "a2", "f2"],
+                  quantities=["acceleration", "force", "acceleration", "force"])
+    for spec in ("0-1", "0 - 1", [0, 1], ["0 - 1"]):
+        assert td.with_excitation(spec).excitation == (True, True, False, False)
+    assert td.with_excitation("f2").excitation == (False, False, False, True)
+    with pytest.raises(SpecbasisError, match=r"range '1-0' runs backwards"):
+        td.with_excitation("1-0")
+
+
+def test_file_indices_shift_past_the_time_channel_with_the_same_grammar():
+    from specbasis.io.time import file_indices
+
+    # The file's channel 0 is its time: file indices 1..5 are channels 0..4 read.
+    assert file_indices("1-2", 0, 6) == [0, 1]
+    assert file_indices("1 - 2, 4", 0, 6) == [0, 1, 3]
+    assert file_indices(["F", 5], 0, 6) == ["F", 4]
+    with pytest.raises(SpecbasisError, match=r"range '4-3' runs backwards"):
+        file_indices("1,4-3", 0, 6)
+    with pytest.raises(SpecbasisError, match=r"index 0 is the file's time channel"):
+        file_indices("0-1", 0, 6)

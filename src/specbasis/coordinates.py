@@ -25,7 +25,8 @@ from ._validate import integer, is_integer, str_sequence
 from .errors import SpecbasisError
 from .labels import fold_directions, label_key
 
-__all__ = ["LabelIndex", "fold_directions", "label_index", "resolve_coordinates"]
+__all__ = ["LabelIndex", "fold_directions", "label_index", "resolve_coordinates",
+           "spec_tokens", "token_indices"]
 
 _INDEX = re.compile(r"^\d+$")
 _RANGE = re.compile(r"^(\d+)\s*-\s*(\d+)$")
@@ -141,6 +142,40 @@ def _tokens(option: str, spec) -> list[str | int]:
     return tokens
 
 
+def spec_tokens(option: str, spec) -> list[str | int]:
+    """The entries of a coordinate specification: ints and stripped strings.
+
+    ``"0,2, 5-7"`` or a sequence of indices and labels, as :func:`resolve_coordinates`
+    reads it (refused alike: empty entries, bools, other types).
+    """
+    return _tokens(option, spec)
+
+
+def token_indices(token: str | int, option: str = "coordinates") -> list[int] | None:
+    """The indices one entry of a specification names (an int, ``"3"``, ``"5 - 7"``), or
+    None when it is a label.
+
+    Raises
+    ------
+    SpecbasisError
+        A range that runs backwards (``"7-5"``).
+    """
+    if isinstance(token, int):
+        return [token]
+    if _INDEX.match(token):
+        return [int(token)]
+    rng = _RANGE.match(token)
+    if rng is None:
+        return None
+    lo, hi = int(rng.group(1)), int(rng.group(2))
+    if lo > hi:
+        raise SpecbasisError(
+            f"{option}: range {token!r} runs backwards; write the lower index first "
+            f"('{hi}-{lo}')"
+        )
+    return list(range(lo, hi + 1))
+
+
 def resolve_coordinates(
     spec: str | Sequence[str | int],
     labels: Sequence[str] | None = None,
@@ -251,23 +286,12 @@ def resolve_coordinates(
 
     picked: list[tuple[int, float, str | int]] = []
     for token in _tokens(option, spec):
-        if isinstance(token, int):
-            picked.append((checked(token, token), 1.0, token))
+        named = token_indices(token, option)
+        if named is not None:
+            checked(named[-1], token)
+            picked.extend((checked(i, token), 1.0, token) for i in named)
             continue
-        if _INDEX.match(token):
-            picked.append((checked(int(token), token), 1.0, token))
-            continue
-        rng = _RANGE.match(token)
-        if rng:
-            lo, hi = int(rng.group(1)), int(rng.group(2))
-            if lo > hi:
-                raise SpecbasisError(
-                    f"{option}: range {token!r} runs backwards; write the lower index first "
-                    f"('{hi}-{lo}')"
-                )
-            checked(hi, token)
-            picked.extend((i, 1.0, token) for i in range(lo, hi + 1))
-            continue
+        assert isinstance(token, str)  # token_indices took the ints
         text = token[1:].strip() if token.startswith("=") else token
         if not text:
             raise SpecbasisError(f"{option}: {token!r} names no label after '='")

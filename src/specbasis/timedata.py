@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validate import real_number, str_sequence
-from .coordinates import label_index, resolve_coordinates
+from .coordinates import label_index, resolve_coordinates, spec_tokens, token_indices
 from .errors import EmptyDataError, NonFiniteError, ShapeError, SpecbasisError
 from .labels import label_key
 
@@ -349,16 +349,9 @@ class TimeData:
 
 
 def _has_index(spec) -> bool:
-    """Whether a channel specification holds an index or range (``1``, ``"1"``, ``"0-2"``)."""
-    tokens = spec.split(",") if isinstance(spec, str) else list(spec)
-    for token in tokens:
-        if isinstance(token, numbers.Integral) and not isinstance(token, bool | np.bool_):
-            return True
-        text = str(token).strip()
-        lo, dash, hi = text.partition("-")
-        if text.isdigit() or (dash and lo.isdigit() and hi.isdigit()):
-            return True
-    return False
+    """Whether a channel specification holds an index or range (``1``, ``"1"``, ``"0 - 2"``)."""
+    return any(token_indices(t, "excitation") is not None
+               for t in spec_tokens("excitation", spec))
 
 
 def channel_index(label, labels, what: str, among=None) -> int:

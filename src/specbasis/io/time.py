@@ -19,7 +19,7 @@ import numpy as np
 from .._atomic import atomic_path
 from .._typing import PathLike
 from .._validate import real_number
-from ..coordinates import resolve_coordinates
+from ..coordinates import resolve_coordinates, spec_tokens, token_indices
 from ..errors import SpecbasisError, TimeFileNotFoundError, TimeReadWarning
 from ..timedata import TimeData
 from . import tdms, time_arrays, time_uff
@@ -183,17 +183,8 @@ def read_time(
 
 def _indices_only(spec) -> bool:
     """Whether every entry of a channel specification is an index or a range of them."""
-    tokens = spec.split(",") if isinstance(spec, str) else list(spec)
-    for token in tokens:
-        if isinstance(token, bool | np.bool_):
-            return False
-        if isinstance(token, int | np.integer):
-            continue
-        text = str(token).strip()
-        lo, dash, hi = text.partition("-")
-        if not (text.isdigit() or (dash and lo.isdigit() and hi.isdigit())):
-            return False
-    return bool(tokens)
+    return all(token_indices(t, "excitation") is not None
+               for t in spec_tokens("excitation", spec))
 
 
 def file_indices(spec, time_index: int, n_file: int) -> list:
@@ -207,16 +198,13 @@ def file_indices(spec, time_index: int, n_file: int) -> list:
     SpecbasisError
         An index naming the time channel, or beyond the file's channels.
     """
-    tokens = [t.strip() for t in spec.split(",")] if isinstance(spec, str) else list(spec)
     out: list = []
-    for token in tokens:
-        text = str(token).strip()
-        lo, dash, hi = text.partition("-")
-        if isinstance(token, bool) or not (isinstance(token, int | np.integer) or text.isdigit()
-                                           or (dash and lo.isdigit() and hi.isdigit())):
-            out.append(token)
+    for token in spec_tokens("excitation", spec):
+        named = token_indices(token, "excitation")
+        if named is None:
+            out.append(token)   # a label: the channels read carry it
             continue
-        for k in (range(int(lo), int(hi) + 1) if dash else [int(text)]):
+        for k in named:
             if k == time_index:
                 raise SpecbasisError(
                     f"excitation: index {k} is the file's time channel; an excitation is a "
