@@ -742,3 +742,49 @@ def test_clipped_channels_are_found_whether_channels_are_counted_together_or_one
     held = int(np.count_nonzero(np.abs(records[1, 4]) == 2.5))
     assert sum(b - a + 1 for _, a, b in clip.runs) == held
     assert {r for r, _, _ in clip.runs} == {1}
+
+
+def _hammer_impacts(scale, clip_records=(), rail=0.6, n=2048):
+    """Three hits (half-sines) on a damped oscillator, the force clipped in some records."""
+    pulse = np.sin(np.pi * np.arange(16) / 16)
+    force = np.zeros((3, n))
+    force[:, 20:36] = pulse * np.asarray(scale)[:, None]
+    response = scipy.signal.lfilter([0.01], [1, -1.9, 0.95], force)
+    records = np.stack([force, response], axis=1)
+    top = rail * records[:, 0].max()
+    for r in clip_records:
+        records[r, 0] = np.minimum(records[r, 0], top)
+    return Impacts(records, [0, n, 2 * n], [0.02, 2.02, 4.02], (), FS, ["F", "a"],
+                   (True, False), ("force", "acceleration"))
+
+
+def test_pooled_recordings_number_their_clipped_records_through_all_of_them():
+    # Recording B's records 1 and 2 clipped: pooled after A, they are records 4 and 5 of 6.
+    a = _hammer_impacts([0.5, 1.0, 0.8])
+    b = _hammer_impacts([0.3, 1.5, 1.2], clip_records=(1, 2), rail=0.3)   # rail 0.45
+    _, (text,) = saturation_warnings([a, b])
+    assert "2 of 6 impact records (4, 5) hold them" in text
+    assert "of impact record 4" in text and "of impact record 5" in text
+    _, (first,) = saturation_warnings([b, a])
+    assert "2 of 6 impact records (1, 2) hold them" in first
+
+
+def test_the_same_impacts_twice_are_refused_as_the_same_recording_twice_is():
+    a = _hammer_impacts([0.5, 1.0, 0.8])
+    with pytest.raises(SpecbasisError, match=r"source: impacts 1: holds the same records as "
+                                             r"source: impacts 0"):
+        estimate_frf([a, a])
+    b = _hammer_impacts([0.5, 1.0, 0.8 + 1e-9])
+    assert estimate_frf([a, b], full_output=True).n_averages == 6
+
+
+def test_a_record_held_at_the_rail_throughout_is_named_not_a_crash():
+    # The third record's force sits at its extreme for the whole record: no step into or
+    # out of the flat top to judge by, so all of it is the flat top.
+    imp = _hammer_impacts([0.5, 1.0, 0.8])
+    records = np.array(imp.records)
+    records[2, 0] = 2.0 * records[:, 0].max()
+    held = Impacts(records, imp.starts, imp.times, (), FS, ["F", "a"], (True, False),
+                   ("force", "acceleration"))
+    _, (text,) = saturation_warnings(held)
+    assert f"samples 0-{records.shape[2] - 1} of impact record 2" in text

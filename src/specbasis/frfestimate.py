@@ -320,14 +320,16 @@ def _warn_saturation(blocks, extremes, labels, refs, impacts, segment, overlap) 
     """One SaturationWarning per clipped channel (impact records, or repeats, named)."""
     runs: dict[int, list] = {}
     levels: dict[int, set] = {}
+    first = 0   # impact records are numbered through every recording's, in order
     for k, block in enumerate(blocks):
         for clip in find_saturation(block, extremes=extremes[k]):
             runs.setdefault(clip.channel, []).extend(
-                (r if impacts else k, a, b) for r, a, b in clip.runs)
+                (first + r if impacts else k, a, b) for r, a, b in clip.runs)
             levels.setdefault(clip.channel, set()).update(clip.levels)
+        first += block.shape[0]
     if not runs:
         return
-    n_rec = blocks[0].shape[0] if impacts else len(blocks)
+    n_rec = first if impacts else len(blocks)
     segments = None
     if segment is not None and not impacts:
         n_overlap = min(int(round(float(overlap) * int(segment))), int(segment) - 1)
@@ -568,6 +570,8 @@ def _source(source):
         from .impacts import pool_check
 
         pool_check(source, "source")
+        refuse_identical([s.records for s in source],
+                         [f"source: impacts {k}" for k in range(len(source))], "records")
         first = source[0]
         return ([np.asarray(s.records, dtype=float) for s in source], float(first.fs),
                 list(first.labels), list(first.excitation), list(first.quantities), True)

@@ -138,8 +138,12 @@ def _flat_runs(x, level, min_run):
     starts, ends = starts[long], ends[long]
     if starts.size == 0:
         return []
+    values = np.unique(x)
+    if values.size == 1:
+        # Held at the extreme throughout (no way in or out to judge): the whole record.
+        return [(0, x.size - 1)]
     # The channel's resolution: the closest two distinct values (a converter's step).
-    quantum = float(np.diff(np.unique(x)).min())
+    quantum = float(np.diff(values).min())
     n = x.size
     step_in = np.where(starts > 0, np.abs(x[np.maximum(starts - 1, 0)] - level), 0.0)
     step_out = np.where(ends < n - 1, np.abs(x[np.minimum(ends + 1, n - 1)] - level), 0.0)
