@@ -645,6 +645,7 @@ def test_a_white_residual_judged_by_its_rms_alone_names_additive_noise_and_the_r
     r = quiet(identify_damping, sb.FRFData(noisy, w), s.M, s.K, full_output=True)
     assert rel(r.matrix, s.C) < 0.005
     assert r.verdict == "model-error" and "do not describe the structure" in r.reasons[0]
+    assert "x the data's own noise estimate from their typical line" in r.reasons[0]
     assert "additive noise near its minima" in r.reasons[1]
     assert "give the FRFs' variances" in r.reasons[1]
     known = quiet(identify_damping, sb.FRFData(noisy, w, variance=np.full(H.shape, b * b)), s.M,

@@ -233,6 +233,9 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
         by_data = None if bad else stats.noise_fit / data_noise
         bad = True
     if bad:
+        if by_data is not None:   # the evidence is the data's own estimate, not the above
+            ratio, how = by_data, (f"the data's own noise estimate from their typical line "
+                                   f"{data_noise:.3g}")
         reasons.append(
             f"the FRF misfit is {stats.frf_error:.3g} and the residual's relative rms "
             f"{stats.noise_fit:.3g} is {ratio:.3g} x {how}"
@@ -244,12 +247,10 @@ def verdict(stats: ResidualStatistics, *, rank: int, R: int,
             # The rms against the data's typical-line estimate alone: noise that is no fixed
             # fraction of the FRF (additive, at its minima) gives the same figures.
             reasons.append(
-                f"but the residual is white (lag-1 correlation {stats.whiteness:.2f}): only "
-                f"its rms ({by_data:.3g} x the noise of the data's typical line, "
-                f"{data_noise:.3g}) points to model error, and noise that is not a fixed "
-                "fraction of the FRF (additive noise near its minima, which a relative rms "
-                "weighs heavily) gives the same; give the FRFs' variances (coherence, "
-                "repeats) to tell them apart")
+                f"but the residual is white (lag-1 correlation {stats.whiteness:.2f}), and "
+                "noise that is not a fixed fraction of the FRF (additive noise near its "
+                "minima, which a relative rms weighs heavily) gives the same figures; give the "
+                "FRFs' variances (coherence, repeats) to tell them apart")
         return "model-error", tuple(reasons), noise
     loose = determined is None or determined > _UNDETERMINED
     weak = (rank >= R and weakest is not None and weakest < WEAK_MARGIN
