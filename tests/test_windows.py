@@ -352,3 +352,13 @@ def test_bootstrap_intervals_of_windowed_frfs_are_of_the_structure(viscous):
                                window_correction=False)
     assert np.linalg.norm(plain.mean - C - 2 * SIGMA * M) < 0.3 * shift
     assert np.linalg.norm(plain.mean - C) > 0.5 * shift
+
+
+def test_a_refined_bootstrap_of_windowed_or_weighted_frfs_is_refused_not_misfitted(viscous):
+    M, C, K = viscous.M, viscous.C, viscous.K
+    H = at_s(M, K, SIGMA + 1j * W, C=C)
+    windowed = FRFData(H, W, window=Window("exponential", SIGMA))
+    weighted = FRFData(at_s(M, K, 1j * W, C=C), W, variance=1e-6 * np.abs(H) ** 2)
+    for frf, cause in ((windowed, "an exponential window"), (weighted, "variances")):
+        with pytest.raises(SpecbasisError, match=f"refine: .*carry {cause} cannot be redone"):
+            bootstrap_identify("damping", frf, M, K, refine=True, n_resamples=5, rng=0)

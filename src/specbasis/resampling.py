@@ -258,7 +258,16 @@ def window_free(fn, data, matrices, kwargs):
     ``2σM`` left out of every replicate as it is of the estimate.
     """
     sigma, _ = correction(data_window(data), kwargs.get("window_correction", True))
-    converted, _ = measured(data, None)
+    converted, variance = measured(data, None)
+    if kwargs.get("refine") and (sigma or variance is not None):
+        # A refined resample would be fitted to data without the variances that weight
+        # the estimate, or (windowed) to the moved data, which are a start only.
+        raise SpecbasisError(
+            "refine: the bootstrap refits every resample, and a refined fit of FRFs that "
+            "carry " + ("an exponential window" if sigma else "variances") + " cannot be "
+            "redone on resampled lines here; bootstrap the linear estimate (refine=False, "
+            "the default), or use the refined fit's own standard deviations "
+            "(full_output=True: Identification.std)")
     if sigma == 0:
         return converted
     reps = as_repeats(converted)

@@ -325,8 +325,9 @@ def bootstrap_identify(
     if kwargs.get("full_output"):
         raise SpecbasisError("full_output: the bootstrap needs the matrix; pass full_output=False")
     gen = _generator(rng)
+    drawn = window_free(fn, data, matrices, kwargs)    # what the resamples are drawn from
     estimate = np.asarray(fn(data, *matrices, **kwargs))
-    data = window_free(fn, data, matrices, kwargs)     # what the resamples are drawn from
+    data = drawn
     reps = as_repeats(data)
     weighting = _resolve(kwargs.get("weighting", _default_of(fn, "weighting")), len(reps))
     run = dict(gen=gen, n_resamples=n_resamples, ci=ci, interval=interval,
