@@ -788,3 +788,18 @@ def test_a_record_held_at_the_rail_throughout_is_named_not_a_crash():
                    ("force", "acceleration"))
     _, (text,) = saturation_warnings(held)
     assert f"samples 0-{records.shape[2] - 1} of impact record 2" in text
+
+
+@pytest.mark.parametrize(("band", "match"), [
+    ("1,2", r"band: expected \(low, high\) in rad/s"),
+    ((None, "x"), r"band: ends must be real numbers"),
+    ((float("nan"), None), r"band: ends must be real numbers"),
+    ((100.0, 10.0), r"band: low 100 exceeds high 10 rad/s"),
+])
+def test_a_bad_band_is_refused_as_frfdata_select_refuses_it(band, match):
+    imp = _hammer_impacts([0.5, 1.0, 0.8])
+    with pytest.raises(SpecbasisError, match=match):
+        estimate_frf(imp, band=band)
+    frf = estimate_frf(imp)
+    with pytest.raises(SpecbasisError, match=match):
+        frf.select(band=band)

@@ -180,6 +180,31 @@ def real_number(name: str, value, minimum: float | None = None, strict: bool = F
     return value
 
 
+def band_ends(band) -> tuple[float, float]:
+    """``(low, high)`` rad/s of a ``band=`` argument, an open end (None) as ∓inf.
+
+    Raises
+    ------
+    SpecbasisError
+        Not a pair, an end that is not a real number (or NaN), or low above high.
+    """
+    if isinstance(band, str | bytes) or not hasattr(band, "__len__") or len(band) != 2:
+        raise SpecbasisError(f"band: expected (low, high) in rad/s, got {band!r}")
+    ends = []
+    for end, default in zip(band, (-np.inf, np.inf), strict=True):
+        if end is None:
+            ends.append(default)
+        elif (isinstance(end, bool) or not isinstance(end, numbers.Real)
+              or math.isnan(float(end))):
+            raise SpecbasisError(f"band: ends must be real numbers (rad/s), got {band!r}")
+        else:
+            ends.append(float(end))
+    lo, hi = ends
+    if lo > hi:
+        raise SpecbasisError(f"band: low {lo:g} exceeds high {hi:g} rad/s")
+    return lo, hi
+
+
 def str_sequence(name: str, labels) -> tuple[str, ...]:
     """``labels`` as a tuple of str: refuses a single string, a non-sequence, other entries."""
     if isinstance(labels, str | bytes):

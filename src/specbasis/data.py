@@ -11,14 +11,12 @@
 
 from __future__ import annotations
 
-import math
-import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import check_finite, choice, finite_array, frequencies, str_sequence
+from ._validate import band_ends, check_finite, choice, finite_array, frequencies, str_sequence
 from .coordinates import resolve_coordinates
 from .errors import EmptyDataError, ShapeError, SpecbasisError, ZeroFrequencyError
 from .labels import fold_directions
@@ -537,20 +535,7 @@ class FRFData:
 
     def _band_lines(self, band) -> np.ndarray:
         """Boolean mask of the lines inside ``band`` (validated)."""
-        if isinstance(band, str | bytes) or not hasattr(band, "__len__") or len(band) != 2:
-            raise SpecbasisError(f"band: expected (low, high) in rad/s, got {band!r}")
-        ends = []
-        for end, default in zip(band, (-np.inf, np.inf), strict=True):
-            if end is None:
-                ends.append(default)
-            elif (isinstance(end, bool) or not isinstance(end, numbers.Real)
-                  or math.isnan(float(end))):
-                raise SpecbasisError(f"band: ends must be real numbers (rad/s), got {band!r}")
-            else:
-                ends.append(float(end))
-        lo, hi = ends
-        if lo > hi:
-            raise SpecbasisError(f"band: low {lo:g} exceeds high {hi:g} rad/s")
+        lo, hi = band_ends(band)
         keep = (self.omega >= lo) & (self.omega <= hi)
         if not keep.any():
             w = self.omega

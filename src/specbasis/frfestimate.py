@@ -18,7 +18,7 @@ import numpy as np
 
 from ._choices import ESTIMATORS
 from ._linalg import unit_exponent
-from ._validate import choice
+from ._validate import band_ends, choice
 from .coordinates import resolve_coordinates
 from .data import FRF_KINDS, FRFData
 from .errors import (
@@ -251,6 +251,7 @@ def estimate_frf(
     True
     """
     estimator = choice("estimator", estimator, ESTIMATORS, "FRF estimator")
+    band = None if band is None else band_ends(band)   # checked before the spectra's work
     window = choice("window", window, FRF_WINDOWS, "window")
     if not isinstance(full_output, bool):
         raise SpecbasisError(f"full_output: expected True or False, got {full_output!r}")
@@ -348,10 +349,10 @@ def _excited(spectra: Spectra, band, names) -> Spectra:
     if band is not None:
         lo, hi = band
         w = 2 * np.pi * f
-        inside = (w >= (-np.inf if lo is None else lo)) & (w <= (np.inf if hi is None else hi))
+        inside = (w >= lo) & (w <= hi)
         if not inside.any():
             raise EmptyDataError(
-                f"band: ({lo}, {hi}) rad/s holds no line of the spectra "
+                f"band: ({lo:g}, {hi:g}) rad/s holds no line of the spectra "
                 f"({f[0]:.6g}-{f[-1]:.6g} Hz, {2 * np.pi * f[0]:.6g}-{2 * np.pi * f[-1]:.6g} "
                 "rad/s)")
         spectra = spectra.lines(inside)
