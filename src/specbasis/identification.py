@@ -480,7 +480,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         return verdict(stats, rank=check.rank, R=R, known_noise=known_level, weakest=weakest,
                        data_noise=check.noise, determined=relative_std,
                        chi2=None if nm.kind != "variance" else chi2_of_variances(
-                           model.lines, model.responses(theta), nm.variance, model.n_params))
+                           lines, Xh, nm.variance, model.n_params))  # the fit's, as judged
 
     outcome, reasons, noise_level = judge()
     if refine and outcome == "model-error" and fit is not None:
@@ -491,7 +491,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
                                        NoiseModel("uniform", floor, power=power), psd)
         estimator = f"refined (least squares in {measure}, model error)"
         theta, cov = fit.theta, _covariance(fit.covariance, issued)
-        Xh = model.responses(theta)  # by blocks: no (L, R, R) receptance
+        Xh = fit.Xh  # the fit holds its responses
         stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
         outcome, reasons, noise_level = judge()
         if outcome != "model-error":
@@ -503,7 +503,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
             if fit is not None:
                 estimator = f"refined ({nm.kind} noise)"
                 theta, cov = fit.theta, _covariance(fit.covariance, issued)
-                Xh = model.responses(theta)  # by blocks: no (L, R, R) receptance
+                Xh = fit.Xh  # the fit holds its responses
                 stats = residual_statistics(lines, Xh, power, floor, dof_used=model.n_params)
                 outcome, reasons, noise_level = judge()
             if fit is None or outcome == "model-error":  # the weights lead away: keep it
