@@ -72,7 +72,8 @@ DENSE_COPIES = 5
 SAMPLE_PREDICTS = 4
 #: Conjugate-gradient iterations per step of the matrix-free path.
 MATRIX_FREE_CG = 60
-#: A fit whose steps cost conjugate gradients (a sampled, separable or no normal matrix)
+#: A fit whose normal matrix is not formed afresh at every step (sampled, separable,
+#: none, or a costly one kept once the steps are small: its convergence is then linear)
 #: stops once a step lowers the misfit by less than this fraction of the estimate's
 #: expected spread, ``2 Δφ / a² < STAT_DROP · P``, or once the rest its last two drops
 #: foretell (``Δφ ρ / (1 - ρ)``, ``ρ`` their ratio, below 1/2) is: what remains is far
@@ -551,7 +552,8 @@ def _fit(model: OutputErrorModel, theta0, noise: NoiseModel, psd: bool, max_iter
             rtol, 1e-5 if not separable else 1e-4)
         # Or converged to well within the statistical error: a step whose drop moves θ by
         # less than a hundredth of the estimate's own spread (Mahalanobis² 2 Δφ / a² under
-        # STAT_DROP · P, P its expectation), when each step costs conjugate gradients.
+        # STAT_DROP · P, P its expectation), when the normal matrix is not formed afresh
+        # at every step (conjugate gradients, or a costly matrix kept: linear convergence).
         # The rest of a linearly converging fit is about drop · ρ / (1 - ρ), ρ the ratio of
         # the last two drops: once that too is negligible the next step need not be made.
         scale_now = phi_t / max(n_values - model.n_params / 2, 1.0)
