@@ -939,6 +939,7 @@ def time_files(tmp_path_factory):
     np.save(d / "rows.npy", rows)                              # time, force, acceleration
     np.save(d / "two_times.npy", np.vstack([rows, np.arange(rows.shape[1], dtype=float)]))
     np.save(d / "no_samples.npy", np.zeros((0, 5)))            # channels of no sample
+    np.savez(d / "two_clocks.npz", data=rows, fs=np.float64(25600.0), t0=np.float64(5.0))
     specbasis.write_time(d / "typed.uff", specbasis.TimeData(
         rows[1:], 25600.0, ["1:+Z", "2:+Z"], quantities=["force", "acceleration"]),
         binary=True)
@@ -998,6 +999,11 @@ TIME_CASES = [
      Cli("frf", "{d}/rows.npy", "--fs", "1000", "--excitation", "1", "--kind",
          "accelerance", "--out", "{d}/o.npz"),
      r"frf: error: TIME_FILE: fs: 1000 Hz differs from the 25600 Hz that .*rows\.npy"),
+    ("cli-frf-stored-t0-against-the-time-row",
+     Cli("frf", "{d}/two_clocks.npz", "--excitation", "1", "--kind", "accelerance", "--out",
+         "{d}/o.npz"),
+     r"frf: error: .*two_clocks\.npz' stores t0 5 s, but its time channel 0 .*starts at 0 s; "
+     r"repair one of them"),
     ("cli-frf-empty-array-without-fs",
      Cli("frf", "{d}/no_samples.npy", "--out", "{d}/o.npz"),
      r"frf: error: .*no_samples\.npy' holds no samples \(an empty array: 0 channel\(s\) "

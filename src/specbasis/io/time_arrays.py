@@ -271,6 +271,11 @@ def _take_time(path, out, time_channel, fs, stored_fs, first_only=False):
         out["fs"] = rate
     if out["t0"] is None:
         out["t0"] = t0
+    elif rate is not None and abs(out["t0"] - t0) > 0.25 / rate:
+        # Two clocks for one recording, as for fs: neither is taken over the other.
+        raise SpecbasisError(
+            f"path: {quoted(path)} stores t0 {out['t0']:.9g} s, but its time channel "
+            f"{_names([k], labels)} starts at {t0:.9g} s; repair one of them")
     keep = [i for i in range(data.shape[0]) if i != k]
     if not keep:
         raise SpecbasisError(
