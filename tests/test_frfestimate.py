@@ -616,7 +616,7 @@ def test_chunked_spectra_equal_one_chunk_and_scipy_to_round_off(monkeypatch):
     rng = np.random.default_rng(14)
     x, y = rng.standard_normal((2, 6000)), rng.standard_normal((3, 6000))
     whole = cross_spectra(x, y, FS, segment=256, response_matrix=True)
-    monkeypatch.setattr(spectra, "CHUNK_BYTES", 1)            # one segment at a time
+    monkeypatch.setattr(spectra, "CHUNK_BYTES", 1)   # the fewest a chunk: 16 with Gyy_matrix
     one = cross_spectra(x, y, FS, segment=256, response_matrix=True)
     assert one.n_averages == whole.n_averages == 45
     for name in ("Gxx", "Gyx", "Gyy", "Gyy_matrix"):

@@ -115,15 +115,21 @@ def test_chunks_of_one_segment_and_numpy_without_rfft_out_give_the_same_sums(rec
                                                                             monkeypatch):
     options = dict(window="hann", segment=512)
     whole = spectra_of(records, [3], [0, 1, 2, 4], **options)
-    monkeypatch.setattr(spectra, "CHUNK_BYTES", 1)             # one segment per chunk
+    monkeypatch.setattr(spectra, "CHUNK_BYTES", 1)
+    # One segment per chunk; with the responses' full matrix 16 (its sum is added to
+    # once per chunk), so the 27 segments make 2 chunks there.
     one = spectra_of(records, [3], [0, 1, 2, 4], **options)
-    assert one.n_averages == whole.n_averages == 2 * 10 + 7
+    single = spectra_of(records, [3], [0, 1, 2, 4], response_matrix=False, **options)
+    assert one.n_averages == whole.n_averages == single.n_averages == 2 * 10 + 7
     n = 512
     truth = naive(records, [3], [0, 1, 2, 4], n, n // 2,
                   0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n) / n),
                   0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n) / n), "constant")
     assert_close(one, truth)
     assert_close(whole, truth)
+    assert single.Gyy_matrix is None
+    for got, want in zip((single.Gxx, single.Gyx, single.Gyy), truth[:3], strict=True):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
     # NumPy < 2.0 has no rfft(out=): the transform is copied into the buffer instead,
     # the same numbers bit for bit.
     monkeypatch.setattr(spectra, "_RFFT_OUT", False)

@@ -176,7 +176,10 @@ def cross_spectra(
     the scaling. The segments are transformed ``CHUNK_BYTES`` (8 MiB) at a time
     (fewer under a small memory budget) and their products summed, so the
     memory needed is that of the spectral matrices and one chunk, whatever the
-    records' length; a refusal names the segment, whose lines set it.
+    records' length; a refusal names the segment, whose lines set it. ``x`` and
+    ``y`` are first joined into one array of records (a copy, within the
+    budget); :func:`~specbasis.frfestimate.estimate_frf` reads its records where
+    they lie.
 
     Examples
     --------
@@ -200,6 +203,8 @@ def cross_spectra(
         )
     fs = real_number("fs", fs, 0.0, strict=True)
     n_in = x.shape[1]
+    check_memory(x.nbytes + y.nbytes, f"x, y: their records joined ({x.shape[0]} records "
+                 f"of {n_in + y.shape[1]} channels x {x.shape[2]:,} samples)")
     return record_spectra([np.concatenate([x, y], axis=1)], range(n_in),
                           range(n_in, n_in + y.shape[1]), fs, window=window, segment=segment,
                           overlap=overlap, detrend=detrend, force_window=force_window,
@@ -276,10 +281,12 @@ def record_spectra(blocks, refs, outs, fs, *, window, segment, overlap, detrend,
     lo, hi = int(min(refs.min(), outs.min())), int(max(refs.max(), outs.max())) + 1
     rect = bool((wx == 1).all() and (wy == 1).all())
     staged = not rect or exponents is not None
-    chunk = _check_spectra_memory(blocks, hi - lo, refs.size, outs.size, n_seg, step,
-                                  response_matrix, staged)
-    n_freq, n_in, n_out = n_seg // 2 + 1, refs.size, outs.size
     ri, oi = _rows(refs - lo), _rows(outs - lo)
+    # Rows that are no run of the transformed ones are gathered (copied) chunk by chunk.
+    gathered = sum(rows.size for rows in (ri, oi) if isinstance(rows, np.ndarray))
+    chunk = _check_spectra_memory(blocks, hi - lo, refs.size, outs.size, n_seg, step,
+                                  response_matrix, staged, gathered)
+    n_freq, n_in, n_out = n_seg // 2 + 1, refs.size, outs.size
     w = None if rect else _window_rows(wx, wy, refs - lo, hi - lo)
     scale2 = None if exponents is None else -np.asarray(exponents)[lo:hi][:, None, None]
     # The chunk's buffers, made once and refilled: fresh arrays of a chunk's size per chunk
@@ -287,14 +294,14 @@ def record_spectra(blocks, refs, outs, fs, *, window, segment, overlap, detrend,
     F = np.empty((hi - lo, chunk, n_freq), complex)
     T = np.empty((hi - lo, chunk, n_seg)) if staged else None
     P = np.empty((max(n_in, n_out), chunk, n_freq), complex)
-    C = np.empty((max(n_in, n_out if response_matrix else 0), chunk, n_freq), complex)
+    C = np.empty((n_in, chunk, n_freq), complex)
     R = np.empty((max(n_in, n_out), n_freq), complex)
     # Sums with the lines last, as the DFTs have them (every product is elementwise over
     # contiguous lines); Gyy as squares of the real and imaginary parts, side by side.
     sums = [np.zeros((n_in, n_in, n_freq), complex), np.zeros((n_out, n_in, n_freq), complex),
             np.zeros((n_out, 2 * n_freq))]
-    if response_matrix:
-        sums.append(np.zeros((n_out, n_out, n_freq), complex))
+    if response_matrix:   # lines first: a product per line (n_out x m by m x n_out)
+        sums.append(np.zeros((n_freq, n_out, n_out), complex))
     n_avg = 0
     spans = [(b[r, lo:hi], a, min(a + chunk, (b.shape[2] - n_seg) // step + 1))
              for b in blocks for r in range(b.shape[0])
@@ -315,25 +322,27 @@ def record_spectra(blocks, refs, outs, fs, *, window, segment, overlap, detrend,
     def lines_first(s):
         return np.multiply(s.transpose(2, 0, 1), scale[:, None, None], order="C")
 
-    full = lines_first(sums[3]) if response_matrix else None
+    full = sums[3] * scale[:, None, None] if response_matrix else None
     Gyy = (sums[2][:, 0::2] + sums[2][:, 1::2]).T * scale[:, None]
     return Spectra(freqs, lines_first(sums[0]), lines_first(sums[1]), np.ascontiguousarray(Gyy),
                    n_avg, described, rate, full)
 
 
 def _check_spectra_memory(blocks, n_ch, n_in, n_out, n_seg, step, response_matrix,
-                          staged) -> int:
+                          staged, gathered=0) -> int:
     """Segments per chunk, after refusing spectral matrices that exceed the memory budget.
 
     Per segment of a chunk: the DFTs of its ``n_ch`` channels, their products with one
-    channel's conjugate (the larger of the reference and response groups), the conjugates
-    (the references', and the responses' for their full matrix), and when ``staged`` the
-    samples scaled and windowed before the transform. The sums of the spectral matrices
-    are held beside them. The records themselves are not copied.
+    channel's conjugate (the larger of the reference and response groups), the
+    references' conjugates, the ``gathered`` channels' copies (rows that are no run of
+    the transformed ones), for the responses' full matrix their transposed copies (two),
+    and when ``staged`` the samples scaled and windowed before the transform. The sums of
+    the spectral matrices are held beside them. The records themselves are not copied.
     """
     n_freq = n_seg // 2 + 1
     wide = max(n_in, n_out)
-    per_segment = 16 * n_freq * (n_ch + wide + n_in + (n_out if response_matrix else 0)) \
+    per_segment = 16 * n_freq * (n_ch + wide + n_in + gathered
+                                 + (2 * n_out if response_matrix else 0)) \
         + (8 * n_seg * n_ch if staged else 0)
     # Chunks gather segments across records (a hammer test's records are one segment
     # each: one batch of products per chunk, not per record).
@@ -345,7 +354,10 @@ def _check_spectra_memory(blocks, n_ch, n_in, n_out, n_seg, step, response_matri
     # and the estimators' arrays need the rest), down to one segment: then the need is
     # refused.
     room = (memory_budget() // 2 - 2 * sums) // per_segment
-    chunk = max(1, min(per_block, CHUNK_BYTES // per_segment, room))
+    # The responses' full matrix (lines x n_out²) is added to once per chunk: 16 segments
+    # or more a chunk keep that traffic under the products' own (as far as the budget lets).
+    want = max(CHUNK_BYTES // per_segment, 16 if response_matrix else 1)
+    chunk = max(1, min(per_block, want, room))
     needed = chunk * per_segment + 2 * sums
     remedy = ("give a shorter segment (fewer lines: the spectral matrices and each segment's "
               "DFT shrink with it)")
@@ -462,15 +474,18 @@ def _segment_dfts(group, F, T, n_seg, step, detrend, w, scale2, refs, tail) -> n
 
 
 def _add_products(X, Y, P, C, R, sums) -> None:
-    """Add the segments' products to ``sums`` (lines last): ``X`` (n_in, m, n_freq) the
-    references' DFTs, ``Y`` (n_out, m, n_freq) the responses'; ``P``, ``C``, ``R`` work
-    space (products, conjugates, their sums over the segments)."""
+    """Add the segments' products to ``sums`` (lines last; the responses' full matrix, a
+    product per line, lines first): ``X`` (n_in, m, n_freq) the references' DFTs, ``Y``
+    (n_out, m, n_freq) the responses'; ``P``, ``C``, ``R`` work space (products,
+    conjugates, their sums over the segments)."""
     m, n_in, n_out = X.shape[1], X.shape[0], Y.shape[0]
     Xc = np.conjugate(X, out=C[:n_in, :m])
     _products(sums[0], X, Xc, P, R)
     _products(sums[1], Y, Xc, P, R)
     if len(sums) > 3:
-        _products(sums[3], Y, np.conjugate(Y, out=C[:n_out, :m]), P, R)
+        # (n_freq, n_out, m) contiguous, so that each line's product is one BLAS call.
+        Yt = np.ascontiguousarray(Y.transpose(2, 0, 1))
+        sums[3] += np.matmul(Yt, Yt.conj().transpose(0, 2, 1))
     # |Y|^2 as the squares of the real and imaginary parts (interleaved, last axis).
     sq = np.square(Y.view(np.float64), out=P[:n_out, :m].view(np.float64))
     sums[2] += np.add.reduce(sq, axis=1, out=R[:n_out].view(np.float64))
