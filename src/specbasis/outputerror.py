@@ -381,7 +381,6 @@ class OutputErrorModel:
         """
         if lines is not None:
             H, Xh, W = H[lines], Xh[lines], W[lines]
-        P = self.n_params
         if self.by_columns():
             # A few element coefficients (the modal start's): from the Jacobian's columns,
             # O(L n R² P), not the kernel's O(L n R⁴).
@@ -588,14 +587,17 @@ class Linearization:
 
     def jvp(self, direction: np.ndarray) -> np.ndarray:
         """``J δ``, shape (L, R, n)."""
+        out = self.H @ self._vx(direction)
+        out *= -1.0
+        return out
+
+    def _vx(self, direction: np.ndarray) -> np.ndarray:
+        """``Σ_k c_k(ω) Δ_k X̂`` (L, R, n): one GEMM per unknown over all lines at once."""
         L, R, n = self.Xh.shape
-        # Σ_k c_k(ω) Δ_k X̂: one GEMM per unknown over all lines at once, then the per-line H.
         VX = np.zeros((L, R, n), dtype=complex)
         for u, Dk in zip(self.model.unknowns, self.model.matrices(direction), strict=True):
             VX += u.coef[:, None, None] * (Dk @ self._flat).reshape(R, L, n).transpose(1, 0, 2)
-        out = self.H @ VX
-        out *= -1.0
-        return out
+        return VX
 
     def rhs(self, E: np.ndarray) -> np.ndarray:
         """``2 Re Jᴴ W e`` for a residual ``e`` (L, R, n)."""
@@ -620,9 +622,7 @@ class Linearization:
         in cache (``H`` is read twice per product otherwise: 230 MB at R = 60 over
         4,000 lines)."""
         L, R, n = self.Xh.shape
-        VX = np.zeros((L, R, n), dtype=complex)
-        for u, Dk in zip(self.model.unknowns, self.model.matrices(direction), strict=True):
-            VX += u.coef[:, None, None] * (Dk @ self._flat).reshape(R, L, n).transpose(1, 0, 2)
+        VX = self._vx(direction)
         Y = np.empty_like(VX)
         step = max(1, _APPLY_BLOCK_BYTES // (16 * R * R))
         for a in range(0, L, step):
