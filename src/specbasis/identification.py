@@ -164,8 +164,8 @@ def _elements(elements, R: int):
     return np.stack([system_matrix(f"elements[{k}]", B, n=R) for k, B in enumerate(items)])
 
 
-def _variance(variance, reps, lines: Lines):
-    """The variance of the mean of the repeats, in the line layout (validated)."""
+def _variance(variance, reps, Xm, lines: Lines):
+    """The variance of the mean ``Xm`` of the repeats, in the line layout (validated)."""
     R, N = reps[0].X.shape
     v = finite_array("variance", variance)
     try:
@@ -176,7 +176,6 @@ def _variance(variance, reps, lines: Lines):
         ) from None
     if np.iscomplexobj(v):
         raise SpecbasisError("variance: expected real variances >= 0, got complex")
-    Xm = mean_of(reps)[0]
     v = nonnegative_variance(v, Xm, value="x")  # round-off negatives (relative) are 0
     # Zeros (one average: coherence 1) say nothing: the level is estimated from the data
     # (None); some zero: taken as typical. Stack: warn <- informative_variance <- here <-
@@ -340,7 +339,7 @@ def identify_with_evidence(problem: Problem, reps, *, weighting, noise, refine=T
         # Once, in the line layout; None when they say nothing (then as if not given).
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", VarianceWarning)
-            variance = _variance(variance, reps, lines)
+            variance = _variance(variance, reps, Xm, lines)
         for w in caught:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
             issued.append(str(w.message))
