@@ -340,14 +340,14 @@ def read_op4(path, name=None):
     dtype = complex if m.ntype in (3, 4) else float
     # The header's NROW x NCOL, not the file's size, sizes the index pointers (and what
     # condensing a model of that order takes): a few bytes may claim 1e8 rows.
+    dense = not m.sparse and m.nrow * m.ncol <= _DENSE_LIMIT   # handed over as an array
     check_fe_order(m.nrow, m.ncol, rows.size, f"path: {quoted(path)}: OP4 {where}",
-                   itemsize=np.dtype(dtype).itemsize,
-                   dense=not m.sparse and m.nrow * m.ncol <= _DENSE_LIMIT)
+                   itemsize=np.dtype(dtype).itemsize, dense=dense)
     A = sp.csr_array(sp.coo_array((values.astype(dtype), (rows, cols)), shape=(m.nrow, m.ncol)))
     A.eliminate_zeros()
     if m.form == 6:
         A = _symmetric(path, where, A)
-    if not m.sparse and m.nrow * m.ncol <= _DENSE_LIMIT:
+    if dense:
         return A.toarray(), None, key
     return A, None, key
 
